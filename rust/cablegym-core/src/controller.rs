@@ -1,0 +1,218 @@
+//! The seed's controllers (MODEL.md §8): sliding mode control with pure sign or a boundary layer,
+//! and the robust task-space PID. Both use nominal (model) parameters only and end in the tension
+//! distribution of [`crate::tension`].
+
+use crate::error::{non_negative, positive, Error, Result};
+use crate::params::RobotParams;
+use crate::plant::{Plant, State};
+use crate::reference::RefSample;
+use crate::tension::{distribute, Distribution};
+use crate::Vec3;
+
+/// Gains of the sliding mode controller: `S = ė + Λ e`,
+/// `Ẍ_cmd = Ẍ_d + Λ ė + K ⊙ sat(S/Φ)` (`sign(S)` where `Φ = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmcGains {
+    /// Sliding-surface slope `Λ`, 1/s per axis. Default 5 (error time constant 0.2 s on the
+    /// surface; larger values ask for decelerations the 60 N tension limit cannot give on the
+    /// seed's 20 cm step).
+    pub lambda: Vec3,
+    /// Switching gain `K`, m/s², m/s², rad/s². Default `[2, 5, 2]`, from seed eq. (36) for
+    /// |Δm| ≤ 1 kg about 2.5 kg: the model error `(Δm/M_eff)(g + |ũ|)` is at most 4.94 m/s² in y
+    /// (gravity, at 1.5 kg) and the gain ratio `b/b̂ = M̂_eff/M_eff` lies in [0.75, 1.50], so
+    /// `K_y ≥ 3.3 + 0.34 |ũ| + 1.34 η` ≈ 4.7 with `|ũ| ≤ 2 m/s²` and `η = 0.5`; x and φ see only
+    /// the inertia error, `K ≥ 0.34 |ũ| + 1.34 η` ≈ 1.4.
+    pub k: Vec3,
+    /// Boundary-layer width `Φ`, m/s, m/s, rad/s. 0 is the seed's pure `sign(S)`.
+    /// Default for the boundary-layer controller: 0.02.
+    pub boundary: Vec3,
+}
+
+impl SmcGains {
+    /// The seed's pure-sign law (`Φ = 0`), which chatters.
+    pub fn sign() -> Self {
+        SmcGains {
+            boundary: Vec3::zeros(),
+            ..Self::boundary_layer()
+        }
+    }
+
+    /// The boundary-layer law with the documented default gains.
+    pub fn boundary_layer() -> Self {
+        SmcGains {
+            lambda: Vec3::repeat(5.0),
+            k: Vec3::new(2.0, 5.0, 2.0),
+            boundary: Vec3::repeat(0.02),
+        }
+    }
+
+    /// Checks the gains; the error names the first invalid one.
+    pub fn validate(&self) -> Result<()> {
+        for i in 0..3 {
+            positive("smc.lambda", self.lambda[i])?;
+            non_negative("smc.k", self.k[i])?;
+            non_negative("smc.boundary", self.boundary[i])?;
+        }
+        Ok(())
+    }
+}
+
+/// Gains of the robust PID: `Ẍ_cmd = K_p e + K_i ∫e + K_d ė`, with nominal gravity compensation
+/// in the tension distribution (Khosravi & Taghirad's internal-force term).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    /// Proportional gain, 1/s². Default 75 (with `K_d` and `K_i`: a triple pole at −5 rad/s).
+    pub kp: Vec3,
+    /// Integral gain, 1/s³. Default 125.
+    pub ki: Vec3,
+    /// Derivative gain, 1/s. Default 15.
+    pub kd: Vec3,
+    /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05.
+    pub integral_limit: Vec3,
+}
+
+impl Default for PidGains {
+    fn default() -> Self {
+        PidGains {
+            kp: Vec3::repeat(75.0),
+            ki: Vec3::repeat(125.0),
+            kd: Vec3::repeat(15.0),
+            integral_limit: Vec3::repeat(0.05),
+        }
+    }
+}
+
+impl PidGains {
+    /// Checks the gains; the error names the first invalid one.
+    pub fn validate(&self) -> Result<()> {
+        for i in 0..3 {
+            non_negative("pid.kp", self.kp[i])?;
+            non_negative("pid.ki", self.ki[i])?;
+            non_negative("pid.kd", self.kd[i])?;
+            positive("pid.integral_limit", self.integral_limit[i])?;
+        }
+        Ok(())
+    }
+}
+
+/// A feedback law producing a task-space acceleration command.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Law {
+    /// Sliding mode control.
+    Smc(SmcGains),
+    /// Robust PID, with its integrator state `∫e`.
+    Pid {
+        /// The gains.
+        gains: PidGains,
+        /// The integral of the tracking error so far.
+        integral: Vec3,
+    },
+}
+
+impl Law {
+    /// The names users pass: `"smc"` (boundary layer), `"smc_sign"` (the seed's), `"pid"`.
+    pub const NAMES: [&'static str; 3] = ["smc", "smc_sign", "pid"];
+
+    /// The law called `name`, with default gains.
+    pub fn by_name(name: &str) -> Result<Self> {
+        match name {
+            "smc" => Ok(Law::Smc(SmcGains::boundary_layer())),
+            "smc_sign" => Ok(Law::Smc(SmcGains::sign())),
+            "pid" => Ok(Law::Pid {
+                gains: PidGains::default(),
+                integral: Vec3::zeros(),
+            }),
+            _ => Err(Error::unknown("controller", name, &Self::NAMES)),
+        }
+    }
+
+    /// Clears internal state (the PID's integrator) for a new episode.
+    pub fn reset(&mut self) {
+        if let Law::Pid { integral, .. } = self {
+            *integral = Vec3::zeros();
+        }
+    }
+
+    /// The acceleration command for tracking error `e = X_d − X`, its rate `ė`, the reference
+    /// acceleration `acc_d`, over a control period `dt` (for the integrator).
+    pub fn command(&mut self, e: &Vec3, edot: &Vec3, acc_d: &Vec3, dt: f64) -> Vec3 {
+        match self {
+            Law::Smc(g) => {
+                let s = edot + g.lambda.component_mul(e);
+                let switching = Vec3::from_fn(|i, _| {
+                    let sat = if g.boundary[i] > 0.0 {
+                        (s[i] / g.boundary[i]).clamp(-1.0, 1.0)
+                    } else {
+                        // The seed's sign(S), with sign(0) = 0.
+                        if s[i] > 0.0 {
+                            1.0
+                        } else if s[i] < 0.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    };
+                    g.k[i] * sat
+                });
+                acc_d + g.lambda.component_mul(edot) + switching
+            }
+            Law::Pid { gains, integral } => {
+                *integral = (*integral + e * dt)
+                    .zip_map(&gains.integral_limit, |v, lim| v.clamp(-lim, lim));
+                gains.kp.component_mul(e)
+                    + gains.ki.component_mul(integral)
+                    + gains.kd.component_mul(edot)
+            }
+        }
+    }
+}
+
+/// A base controller: a feedback law on the nominal model, followed by tension distribution.
+#[derive(Debug, Clone)]
+pub struct BaseController {
+    /// The feedback law.
+    pub law: Law,
+    /// The controller's model of the robot (nominal parameters and the plant's cable model).
+    pub model: Plant,
+}
+
+/// What the base controller decided at one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlOutput {
+    /// The task-space acceleration command, after any residual.
+    pub acc_cmd: Vec3,
+    /// The distributed torques and predicted tensions.
+    pub distribution: Distribution,
+}
+
+impl BaseController {
+    /// A controller with `law` on the nominal parameters `model` (validated).
+    pub fn new(law: Law, model: Plant) -> Self {
+        BaseController { law, model }
+    }
+
+    /// The controller's output for the measured `state` and reference `r`, adding a task-space
+    /// acceleration `residual` to the law's command before distribution.
+    pub fn compute(
+        &mut self,
+        state: &State,
+        r: &RefSample,
+        residual: &Vec3,
+        dt: f64,
+    ) -> ControlOutput {
+        let e = r.pose - state.pose;
+        let edot = r.vel - state.vel;
+        let acc_cmd = self.law.command(&e, &edot, &r.acc, dt) + residual;
+        let (j, jdx) = self.model.jacobian_terms(state);
+        let distribution = distribute(self.model.params(), &j, &jdx, &state.vel, &acc_cmd);
+        ControlOutput {
+            acc_cmd,
+            distribution,
+        }
+    }
+
+    /// The nominal parameters.
+    pub fn nominal(&self) -> &RobotParams {
+        self.model.params()
+    }
+}

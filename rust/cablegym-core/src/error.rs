@@ -1,0 +1,127 @@
+//! Errors of the core crate. Each variant maps to its own Python exception class in the bindings.
+
+use std::fmt;
+
+/// Everything that can go wrong in the core, with enough context to name the culprit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// A parameter is out of its valid range (non-finite, non-positive, …).
+    InvalidParameter {
+        /// The parameter's name, as a user spells it (e.g. `"mass"`).
+        field: String,
+        /// The offending value, formatted.
+        value: String,
+        /// What would be valid (e.g. `"a finite number > 0"`).
+        expected: String,
+    },
+    /// An array or list has the wrong length or shape.
+    InvalidShape {
+        /// The parameter's name.
+        field: String,
+        /// The shape that was given.
+        got: String,
+        /// The shape that is required.
+        expected: String,
+    },
+    /// A name (task, controller, plant, …) is not one of the known choices.
+    UnknownChoice {
+        /// The parameter's name.
+        field: String,
+        /// The name that was given.
+        got: String,
+        /// The valid names.
+        valid: Vec<String>,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::InvalidParameter`] for `field` with `value` and what was `expected`.
+    pub fn invalid(field: &str, value: impl fmt::Display, expected: &str) -> Self {
+        Error::InvalidParameter {
+            field: field.to_string(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
+    /// An [`Error::UnknownChoice`] for `field`.
+    pub fn unknown(field: &str, got: &str, valid: &[&str]) -> Self {
+        Error::UnknownChoice {
+            field: field.to_string(),
+            got: got.to_string(),
+            valid: valid.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+
+    /// An [`Error::InvalidShape`] for `field`.
+    pub fn shape(field: &str, got: impl fmt::Display, expected: impl fmt::Display) -> Self {
+        Error::InvalidShape {
+            field: field.to_string(),
+            got: got.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidParameter {
+                field,
+                value,
+                expected,
+            } => {
+                write!(f, "invalid {field} = {value}: expected {expected}")
+            }
+            Error::InvalidShape {
+                field,
+                got,
+                expected,
+            } => {
+                write!(
+                    f,
+                    "invalid shape for {field}: got {got}, expected {expected}"
+                )
+            }
+            Error::UnknownChoice { field, got, valid } => {
+                write!(
+                    f,
+                    "unknown {field} {got:?}: valid choices are {}",
+                    valid.join(", ")
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// `Ok(value)` when `value` is finite and `> 0`, else an error naming `field`.
+pub fn positive(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number > 0"))
+    }
+}
+
+/// `Ok(value)` when `value` is finite and `>= 0`, else an error naming `field`.
+pub fn non_negative(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number >= 0"))
+    }
+}
+
+/// `Ok(value)` when `value` is finite, else an error naming `field`.
+pub fn finite(field: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, value, "a finite number"))
+    }
+}

@@ -1,0 +1,202 @@
+//! The seed's three experiments (MODEL.md §9) with any of the seed's controllers, at any true
+//! mass, on either plant.
+
+use crate::controller::{BaseController, Law};
+use crate::error::{positive, Error, Result};
+use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
+use crate::params::RobotParams;
+use crate::plant::{check_step, Plant, PlantKind, State};
+use crate::reference::{Circle, Reference};
+use crate::{Vec3, Vec4};
+use std::f64::consts::PI;
+
+/// One of the seed's experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Experiment {
+    /// A 20 cm step in x from home (seed Figs. 3–4).
+    StepX,
+    /// A π/9 rad rotation from home (seed Figs. 5–6).
+    StepPhi,
+    /// The 20 cm circle in 10 s, starting at rest at home (seed Figs. 7–9).
+    Circle,
+}
+
+impl Experiment {
+    /// The names users pass, in the order of [`Experiment::ALL`].
+    pub const NAMES: [&'static str; 3] = ["step_x", "step_phi", "circle"];
+    /// Every experiment.
+    pub const ALL: [Experiment; 3] = [Experiment::StepX, Experiment::StepPhi, Experiment::Circle];
+
+    /// Parses an experiment's name.
+    pub fn parse(name: &str) -> Result<Self> {
+        Self::NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| Self::ALL[i])
+            .ok_or_else(|| Error::unknown("task", name, &Self::NAMES))
+    }
+
+    /// The experiment's name.
+    pub fn name(&self) -> &'static str {
+        Self::NAMES[*self as usize]
+    }
+
+    /// The reference trajectory.
+    pub fn reference(&self) -> Reference {
+        match self {
+            Experiment::StepX => Reference::Step(Vec3::new(0.2, 0.0, 0.0)),
+            Experiment::StepPhi => Reference::Step(Vec3::new(0.0, 0.0, PI / 9.0)),
+            Experiment::Circle => Reference::Circle(Circle::seed()),
+        }
+    }
+
+    /// The default duration, s: 5 for the steps, one period (10) for the circle.
+    pub fn duration(&self) -> f64 {
+        match self {
+            Experiment::Circle => 10.0,
+            _ => 5.0,
+        }
+    }
+
+    /// The settling band: 2 % of the step, or of the circle's radius.
+    pub fn settle_band(&self) -> SettleBand {
+        match self {
+            Experiment::StepX | Experiment::Circle => SettleBand {
+                pos_band: 0.02 * 0.2,
+                phi_band: f64::INFINITY,
+            },
+            Experiment::StepPhi => SettleBand {
+                pos_band: f64::INFINITY,
+                phi_band: 0.02 * PI / 9.0,
+            },
+        }
+    }
+}
+
+/// How to run an experiment.
+#[derive(Debug, Clone)]
+pub struct ExperimentConfig {
+    /// Which experiment.
+    pub experiment: Experiment,
+    /// The controller's name, one of [`Law::NAMES`]. Default `"smc"`.
+    pub controller: String,
+    /// The plant's true mass, kg. Default 2.5 (the controller always assumes 2.5).
+    pub mass: f64,
+    /// The cable model (the controller models the same one). Default rigid.
+    pub plant: PlantKind,
+    /// Control period, s. Default 1e-3 (1 kHz).
+    pub control_dt: f64,
+    /// RK4 substeps per control period. Default 2 (physics at 2 kHz).
+    pub substeps: usize,
+    /// Duration, s. Default: [`Experiment::duration`].
+    pub duration: f64,
+    /// Start of the tracking-metrics window, s. Default 1.
+    pub window_start: f64,
+    /// Whether to keep the time series in [`ExperimentResult::trace`]. Default false.
+    pub record_trace: bool,
+}
+
+impl ExperimentConfig {
+    /// The defaults for `experiment`.
+    pub fn new(experiment: Experiment) -> Self {
+        ExperimentConfig {
+            experiment,
+            controller: "smc".to_string(),
+            mass: 2.5,
+            plant: PlantKind::Rigid,
+            control_dt: 1e-3,
+            substeps: 2,
+            duration: experiment.duration(),
+            window_start: 1.0,
+            record_trace: false,
+        }
+    }
+}
+
+/// Time series of one run, one entry per control tick.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// Tick times, s.
+    pub time: Vec<f64>,
+    /// Platform poses at the ticks.
+    pub pose: Vec<Vec3>,
+    /// Reference poses at the ticks.
+    pub reference: Vec<Vec3>,
+    /// True cable tensions during the ticks, N.
+    pub tension: Vec<Vec4>,
+    /// Applied motor torques, N·m.
+    pub torque: Vec<Vec4>,
+}
+
+/// What an experiment produced.
+#[derive(Debug, Clone)]
+pub struct ExperimentResult {
+    /// The §10 metrics.
+    pub metrics: Metrics,
+    /// Ticks at which the tension distribution had to saturate.
+    pub infeasible_ticks: u64,
+    /// Whether the state became non-finite (the run stopped there).
+    pub diverged: bool,
+    /// The time series, when requested.
+    pub trace: Option<Trace>,
+}
+
+/// Runs an experiment: plant with the true mass, controller on the nominal model.
+pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
+    check_step("control_dt", cfg.control_dt, 0.1)?;
+    positive("duration", cfg.duration)?;
+    if cfg.substeps == 0 {
+        return Err(Error::invalid("substeps", 0, "an integer >= 1"));
+    }
+    let nominal = RobotParams::default();
+    let plant = Plant::new(nominal.with_mass(cfg.mass)?, cfg.plant)?;
+    let mut controller = BaseController::new(
+        Law::by_name(&cfg.controller)?,
+        Plant::new(nominal, cfg.plant)?,
+    );
+    let reference = cfg.experiment.reference();
+    let mut recorder = MetricsRecorder::new(
+        cfg.window_start,
+        cfg.experiment.settle_band(),
+        plant.params().tau_min,
+    );
+    let mut trace = cfg.record_trace.then(Trace::default);
+    let ticks = (cfg.duration / cfg.control_dt).round() as usize;
+    let mut state = State::default();
+    let mut infeasible_ticks = 0;
+    let mut diverged = false;
+    for k in 0..ticks {
+        let t = k as f64 * cfg.control_dt;
+        let r = reference.sample(t);
+        let out = controller.compute(&state, &r, &Vec3::zeros(), cfg.control_dt);
+        let u = out.distribution.u;
+        infeasible_ticks += u64::from(!out.distribution.feasible);
+        let eval = plant.evaluate(&state, &u);
+        recorder.record(
+            t,
+            cfg.control_dt,
+            &(r.pose - state.pose),
+            &eval.tension,
+            &u,
+            &eval.drum_speed,
+        );
+        if let Some(tr) = trace.as_mut() {
+            tr.time.push(t);
+            tr.pose.push(state.pose);
+            tr.reference.push(r.pose);
+            tr.tension.push(eval.tension);
+            tr.torque.push(u);
+        }
+        state = plant.advance(&state, &u, cfg.control_dt, cfg.substeps);
+        if !state.is_finite() {
+            diverged = true;
+            break;
+        }
+    }
+    Ok(ExperimentResult {
+        metrics: recorder.finish(),
+        infeasible_ticks,
+        diverged,
+        trace,
+    })
+}

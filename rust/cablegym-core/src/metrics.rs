@@ -1,0 +1,175 @@
+//! The evaluation metrics of MODEL.md §10, accumulated tick by tick.
+
+use crate::{Vec3, Vec4};
+
+/// Tolerance on the tension floor, N: see [`Metrics::slack_fraction`].
+pub const FLOOR_TOLERANCE: f64 = 1e-6;
+
+/// The §10 metrics of one run. Tracking figures (`rmse_*`, `max_err_pos_mm`) cover the window
+/// `t ≥ window_start`; the others cover the whole run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// RMS of `|e_xy|` over the window, mm.
+    pub rmse_pos_mm: f64,
+    /// RMS of `e_φ` over the window, mrad.
+    pub rmse_phi_mrad: f64,
+    /// Maximum of `|e_xy|` over the window, mm.
+    pub max_err_pos_mm: f64,
+    /// Last time the settling error leaves its band (2 % of the step), s; 0 if it never does.
+    pub settling_time_s: f64,
+    /// Smallest cable tension, N.
+    pub min_tension_n: f64,
+    /// Largest cable tension, N.
+    pub max_tension_n: f64,
+    /// Share of control ticks with any `τ_i < τ_min − 1 µN` (the tolerance keeps a cable that the
+    /// distribution put exactly at the floor from counting through rounding).
+    pub slack_fraction: f64,
+    /// Count of control ticks with any `τ_i < 0` (the rigid model's slack events).
+    pub slack_events: u64,
+    /// Mean over ticks of `Σ_i |u_i(t) − u_i(t−Δt)|`, N·m per tick.
+    pub chattering: f64,
+    /// `∫ Σ |u_i q̇_i| dt`, J.
+    pub energy_j: f64,
+}
+
+impl Metrics {
+    /// The metric names of MODEL.md §10, in the order of [`Metrics::values`].
+    pub const NAMES: [&'static str; 10] = [
+        "rmse_pos_mm",
+        "rmse_phi_mrad",
+        "max_err_pos_mm",
+        "settling_time_s",
+        "min_tension_n",
+        "max_tension_n",
+        "slack_fraction",
+        "slack_events",
+        "chattering",
+        "energy_j",
+    ];
+
+    /// The values in the order of [`Metrics::NAMES`].
+    pub fn values(&self) -> [f64; 10] {
+        [
+            self.rmse_pos_mm,
+            self.rmse_phi_mrad,
+            self.max_err_pos_mm,
+            self.settling_time_s,
+            self.min_tension_n,
+            self.max_tension_n,
+            self.slack_fraction,
+            self.slack_events as f64,
+            self.chattering,
+            self.energy_j,
+        ]
+    }
+}
+
+/// Which error must settle, and its band: the run is settled while `|e_xy| ≤ pos_band` and
+/// `|e_φ| ≤ phi_band`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SettleBand {
+    /// Position band, m (`f64::INFINITY` to ignore position).
+    pub pos_band: f64,
+    /// Orientation band, rad (`f64::INFINITY` to ignore orientation).
+    pub phi_band: f64,
+}
+
+/// Accumulates [`Metrics`] over control ticks.
+#[derive(Debug, Clone)]
+pub struct MetricsRecorder {
+    window_start: f64,
+    band: SettleBand,
+    tau_min: f64,
+    ticks: u64,
+    window_ticks: u64,
+    sum_pos2: f64,
+    sum_phi2: f64,
+    max_pos: f64,
+    last_unsettled: f64,
+    min_tension: f64,
+    max_tension: f64,
+    below_min_ticks: u64,
+    slack_events: u64,
+    torque_variation: f64,
+    previous_u: Option<Vec4>,
+    energy: f64,
+}
+
+impl MetricsRecorder {
+    /// A recorder whose tracking window starts at `window_start` s, settling in `band`, counting
+    /// ticks under the tension floor `tau_min` N.
+    pub fn new(window_start: f64, band: SettleBand, tau_min: f64) -> Self {
+        MetricsRecorder {
+            window_start,
+            band,
+            tau_min,
+            ticks: 0,
+            window_ticks: 0,
+            sum_pos2: 0.0,
+            sum_phi2: 0.0,
+            max_pos: 0.0,
+            last_unsettled: 0.0,
+            min_tension: f64::INFINITY,
+            max_tension: f64::NEG_INFINITY,
+            below_min_ticks: 0,
+            slack_events: 0,
+            torque_variation: 0.0,
+            previous_u: None,
+            energy: 0.0,
+        }
+    }
+
+    /// Records one control tick at time `t` lasting `dt`: tracking error `e`, true tensions,
+    /// applied torques `u` and drum speeds `q̇`.
+    pub fn record(
+        &mut self,
+        t: f64,
+        dt: f64,
+        e: &Vec3,
+        tension: &Vec4,
+        u: &Vec4,
+        drum_speed: &Vec4,
+    ) {
+        self.ticks += 1;
+        let pos = e.xy().norm();
+        if t >= self.window_start {
+            self.window_ticks += 1;
+            self.sum_pos2 += pos * pos;
+            self.sum_phi2 += e.z * e.z;
+            self.max_pos = self.max_pos.max(pos);
+        }
+        if pos > self.band.pos_band || e.z.abs() > self.band.phi_band {
+            self.last_unsettled = t + dt;
+        }
+        self.min_tension = self.min_tension.min(tension.min());
+        self.max_tension = self.max_tension.max(tension.max());
+        if tension.min() < self.tau_min - FLOOR_TOLERANCE {
+            self.below_min_ticks += 1;
+        }
+        if tension.min() < 0.0 {
+            self.slack_events += 1;
+        }
+        if let Some(prev) = self.previous_u {
+            self.torque_variation += (u - prev).abs().sum();
+        }
+        self.previous_u = Some(*u);
+        self.energy += u.component_mul(drum_speed).abs().sum() * dt;
+    }
+
+    /// The metrics so far.
+    pub fn finish(&self) -> Metrics {
+        let wt = self.window_ticks.max(1) as f64;
+        Metrics {
+            rmse_pos_mm: 1e3 * (self.sum_pos2 / wt).sqrt(),
+            rmse_phi_mrad: 1e3 * (self.sum_phi2 / wt).sqrt(),
+            max_err_pos_mm: 1e3 * self.max_pos,
+            settling_time_s: self.last_unsettled,
+            min_tension_n: self.min_tension,
+            max_tension_n: self.max_tension,
+            slack_fraction: self.below_min_ticks as f64 / self.ticks.max(1) as f64,
+            slack_events: self.slack_events,
+            chattering: self.torque_variation / self.ticks.saturating_sub(1).max(1) as f64,
+            energy_j: self.energy,
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! The robot's parameters (MODEL.md §2–§3), validated on construction.
+
+use crate::error::{non_negative, positive, Error, Result};
+use crate::Vec2;
+
+/// Standard gravity used throughout, m/s² (MODEL.md §1).
+pub const STANDARD_GRAVITY: f64 = 9.8;
+
+/// Frame anchors `A_i` of the KNTU robot in the world frame, m (MODEL.md §2).
+pub const KNTU_ANCHORS: [[f64; 2]; 4] =
+    [[-1.05, 1.12], [1.05, 1.12], [-1.05, -1.12], [1.05, -1.12]];
+
+/// Cable attachment points `B_i` on the platform, in the platform frame, m (MODEL.md §2).
+pub const KNTU_ATTACHMENTS: [[f64; 2]; 4] =
+    [[-0.155, 0.0], [0.155, 0.0], [-0.155, 0.0], [0.155, 0.0]];
+
+/// Physical parameters of one robot. Build with [`RobotParams::default`] and change fields, then
+/// call [`RobotParams::validate`] (every constructor in this crate that takes parameters does).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotParams {
+    /// Platform (end-effector plus load) mass `m`, kg. Default 2.5 (the seed's nominal mass).
+    pub mass: f64,
+    /// Platform moment of inertia about z through P, `I_z`, kg·m². Default 0.05 (MODEL.md §3).
+    pub inertia: f64,
+    /// Drum-side motor inertia `I_m`, kg·m². Default 2.43e-4 (seed eq. (5)).
+    pub motor_inertia: f64,
+    /// Drum radius `r`, m. Default 0.035.
+    pub drum_radius: f64,
+    /// Viscous motor friction `D`, N·m·s/rad. Default 0 (the seed ignores it).
+    pub viscous_friction: f64,
+    /// Whether gravity acts along −y (vertical plane). Default `true`; `false` is the
+    /// horizontal-table variant.
+    pub gravity: bool,
+    /// Frame anchors `A_i`, m, world frame. Default [`KNTU_ANCHORS`].
+    pub anchors: [Vec2; 4],
+    /// Attachment points `B_i`, m, platform frame. Default [`KNTU_ATTACHMENTS`].
+    pub attachments: [Vec2; 4],
+    /// Lower tension bound `τ_min` kept by the tension distribution, N. Default 5 N: enough margin
+    /// that the ±1 kg model error of the seed's experiments keeps every cable taut (MODEL.md §7).
+    pub tau_min: f64,
+    /// Upper tension bound `τ_max`, N. Default 60 N (the CASPR KNTU force limit).
+    pub tau_max: f64,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            mass: 2.5,
+            inertia: 0.05,
+            motor_inertia: 2.43e-4,
+            drum_radius: 0.035,
+            viscous_friction: 0.0,
+            gravity: true,
+            anchors: KNTU_ANCHORS.map(|a| Vec2::new(a[0], a[1])),
+            attachments: KNTU_ATTACHMENTS.map(|b| Vec2::new(b[0], b[1])),
+            tau_min: 5.0,
+            tau_max: 60.0,
+        }
+    }
+}
+
+impl RobotParams {
+    /// The parameters with a different `mass`, validated.
+    pub fn with_mass(&self, mass: f64) -> Result<Self> {
+        let p = RobotParams {
+            mass,
+            ..self.clone()
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Checks every field; the error names the first invalid one.
+    pub fn validate(&self) -> Result<()> {
+        positive("mass", self.mass)?;
+        positive("inertia", self.inertia)?;
+        positive("motor_inertia", self.motor_inertia)?;
+        positive("drum_radius", self.drum_radius)?;
+        non_negative("viscous_friction", self.viscous_friction)?;
+        positive("tau_min", self.tau_min)?;
+        positive("tau_max", self.tau_max)?;
+        if self.tau_max <= self.tau_min {
+            return Err(Error::invalid("tau_max", self.tau_max, "a value > tau_min"));
+        }
+        for (i, a) in self.anchors.iter().enumerate() {
+            if !(a.x.is_finite() && a.y.is_finite()) {
+                return Err(Error::invalid(
+                    &format!("anchors[{i}]"),
+                    a.transpose(),
+                    "finite",
+                ));
+            }
+        }
+        for (i, b) in self.attachments.iter().enumerate() {
+            if !(b.x.is_finite() && b.y.is_finite()) {
+                return Err(Error::invalid(
+                    &format!("attachments[{i}]"),
+                    b.transpose(),
+                    "finite",
+                ));
+            }
+            if (self.anchors[i] - b).norm() < 1e-6 {
+                return Err(Error::invalid(
+                    &format!("attachments[{i}]"),
+                    b.transpose(),
+                    "a point away from its anchor at the home pose",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Gravity acceleration in use, m/s²: [`STANDARD_GRAVITY`] or 0.
+    pub fn g(&self) -> f64 {
+        if self.gravity {
+            STANDARD_GRAVITY
+        } else {
+            0.0
+        }
+    }
+
+    /// The drum inertia reflected to one cable, `I_m / r²`, kg.
+    pub fn reflected_inertia(&self) -> f64 {
+        self.motor_inertia / (self.drum_radius * self.drum_radius)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_reflected_inertia_matches_model() {
+        let p = RobotParams::default();
+        p.validate().unwrap();
+        assert!((p.reflected_inertia() - 0.198).abs() < 5e-4);
+    }
+
+    #[test]
+    fn invalid_fields_are_named() {
+        let cases: Vec<(&str, RobotParams)> = vec![
+            (
+                "mass",
+                RobotParams {
+                    mass: -1.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "inertia",
+                RobotParams {
+                    inertia: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "motor_inertia",
+                RobotParams {
+                    motor_inertia: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "drum_radius",
+                RobotParams {
+                    drum_radius: f64::INFINITY,
+                    ..Default::default()
+                },
+            ),
+            (
+                "viscous_friction",
+                RobotParams {
+                    viscous_friction: -0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "tau_max",
+                RobotParams {
+                    tau_max: 4.0,
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (field, p) in cases {
+            match p.validate() {
+                Err(Error::InvalidParameter { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: expected an error, got {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! Tension distribution for one degree of redundancy (MODEL.md §7): the closed form of Pott's
+//! method, with the null vector of `Jᵀ` chosen positive.
+
+use crate::params::RobotParams;
+use crate::{Jacobian, Vec3, Vec4};
+use nalgebra::Matrix3;
+
+/// The unit null vector `n` of `Jᵀ` (so `Jᵀ n = 0`), with the sign that makes its components
+/// positive. `None` when no sign does: the pose is outside the wrench-closure workspace.
+///
+/// Component i is `(−1)^i` times the 3×3 minor of `Jᵀ` without column i (a generalized cross
+/// product), which is exact and needs no decomposition.
+pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
+    let minor = |skip: usize| {
+        let rows: Vec<usize> = (0..4).filter(|&r| r != skip).collect();
+        Matrix3::from_fn(|a, b| j[(rows[a], b)]).determinant()
+    };
+    let n = Vec4::new(minor(0), -minor(1), minor(2), -minor(3));
+    let norm = n.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    let n = n / norm;
+    if n.iter().all(|&v| v > 0.0) {
+        Some(n)
+    } else if n.iter().all(|&v| v < 0.0) {
+        Some(-n)
+    } else {
+        None
+    }
+}
+
+/// The result of distributing one command.
+#[derive(Debug, Clone, Copy)]
+pub struct Distribution {
+    /// Motor torques to apply, N·m (positive winds in).
+    pub u: Vec4,
+    /// Tensions the model predicts for `u` at the commanded acceleration, N.
+    pub tension: Vec4,
+    /// Whether `τ_min ≤ τ ≤ τ_max` was met exactly with the commanded wrench. When `false`
+    /// the tensions were saturated (see [`distribute`]) and the wrench is not exactly delivered.
+    pub feasible: bool,
+}
+
+/// Motor torques that give the task-space acceleration `acc_cmd` under the model `model`, with the
+/// slackest cable at `τ_min` (the minimum-norm feasible solution).
+///
+/// With the platform wrench `W = M̂ Ẍ_cmd + Ĝ`, the tensions are `τ = −(Jᵀ)⁺ W + λ n` with
+/// `λ = maxᵢ (τ_min − τ_p,i)/n_i`, feasible iff `λ ≤ minᵢ (τ_max − τ_p,i)/n_i`. The torques are
+/// those that make the model's drums deliver `τ` while accelerating at `Ẍ_cmd`:
+/// `u = r τ − (I_m (J Ẍ_cmd + J̇Ẋ) + D̂ J Ẋ)/r`.
+///
+/// Saturation when infeasible: positivity wins. λ keeps the slackest cable at `τ_min`, then any
+/// cable above `τ_max` is clipped to it. Outside the wrench-closure workspace (no positive `n`),
+/// the minimum-norm tensions are clipped to `[τ_min, τ_max]`.
+///
+/// `j` and `jdx` are the controller's `J` and `J̇Ẋ` at the measured state (exact kinematics, or
+/// the constant ones of the paper plant).
+pub fn distribute(
+    model: &RobotParams,
+    j: &Jacobian,
+    jdx: &Vec4,
+    vel: &Vec3,
+    acc_cmd: &Vec3,
+) -> Distribution {
+    let jt = j.transpose();
+    let m = Matrix3::from_diagonal(&Vec3::new(model.mass, model.mass, model.inertia));
+    let wrench = m * acc_cmd + Vec3::new(0.0, model.mass * model.g(), 0.0);
+    // (Jᵀ)⁺ = J (JᵀJ)⁻¹; JᵀJ is invertible wherever the cables span the plane's wrenches.
+    let jtj_inv = (jt * j).try_inverse().unwrap_or_else(Matrix3::zeros);
+    let tau_p = -(j * (jtj_inv * wrench));
+    let (lo, hi) = (model.tau_min, model.tau_max);
+    let (tension, feasible) = match null_vector(j) {
+        Some(n) => {
+            let lambda_lo = (0..4)
+                .map(|i| (lo - tau_p[i]) / n[i])
+                .fold(f64::MIN, f64::max);
+            let lambda_hi = (0..4)
+                .map(|i| (hi - tau_p[i]) / n[i])
+                .fold(f64::MAX, f64::min);
+            let tau = tau_p + n * lambda_lo;
+            if lambda_lo <= lambda_hi {
+                (tau, true)
+            } else {
+                (tau.map(|t| t.min(hi)), false)
+            }
+        }
+        None => (tau_p.map(|t| t.clamp(lo, hi)), false),
+    };
+    let r = model.drum_radius;
+    let drum = (j * acc_cmd + jdx) * model.motor_inertia + (j * vel) * model.viscous_friction;
+    Distribution {
+        u: tension * r - drum / r,
+        tension,
+        feasible,
+    }
+}
