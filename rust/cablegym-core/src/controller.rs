@@ -95,11 +95,55 @@ impl PidGains {
     }
 }
 
+/// Integral action for the sliding surface of [`Law::SmcIntegral`]:
+/// `S = ė + Λ e + Λ_I ∫e`, `Ẍ_cmd = Ẍ_d + Λ ė + Λ_I e + K ⊙ sat(S/Φ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegralGains {
+    /// Integral gain `Λ_I`, 1/s². Default 16 with `Λ = 8` (the `"smc_integral"` law), so that on
+    /// the surface the error obeys `ë + Λ ė + Λ_I e = 0` with a double pole at −4 rad/s.
+    pub ki: Vec3,
+    /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05. The integral
+    /// also runs only while the surface is inside the boundary layer.
+    pub integral_limit: Vec3,
+}
+
+impl Default for IntegralGains {
+    fn default() -> Self {
+        IntegralGains {
+            ki: Vec3::repeat(6.25),
+            integral_limit: Vec3::repeat(0.05),
+        }
+    }
+}
+
+/// `sat(s/Φ)` for `Φ > 0`, the seed's `sign(s)` (with sign(0) = 0) for `Φ = 0`.
+fn switching(s: f64, boundary: f64) -> f64 {
+    if boundary > 0.0 {
+        (s / boundary).clamp(-1.0, 1.0)
+    } else if s > 0.0 {
+        1.0
+    } else if s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// A feedback law producing a task-space acceleration command.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Law {
     /// Sliding mode control.
     Smc(SmcGains),
+    /// Sliding mode control with an integral term in the sliding surface (a strong classical
+    /// baseline: it removes the steady error a load mismatch leaves inside the boundary layer).
+    SmcIntegral {
+        /// The sliding-mode gains.
+        gains: SmcGains,
+        /// The integral gains.
+        integral_gains: IntegralGains,
+        /// The integral of the tracking error so far.
+        integral: Vec3,
+    },
     /// Robust PID, with its integrator state `∫e`.
     Pid {
         /// The gains.
@@ -110,8 +154,9 @@ pub enum Law {
 }
 
 impl Law {
-    /// The names users pass: `"smc"` (boundary layer), `"smc_sign"` (the seed's), `"pid"`.
-    pub const NAMES: [&'static str; 3] = ["smc", "smc_sign", "pid"];
+    /// The names users pass: `"smc"` (boundary layer), `"smc_sign"` (the seed's), `"pid"`,
+    /// `"smc_integral"` (boundary layer with integral action).
+    pub const NAMES: [&'static str; 4] = ["smc", "smc_sign", "pid", "smc_integral"];
 
     /// The law called `name`, with default gains.
     pub fn by_name(name: &str) -> Result<Self> {
@@ -122,14 +167,25 @@ impl Law {
                 gains: PidGains::default(),
                 integral: Vec3::zeros(),
             }),
+            "smc_integral" => Ok(Law::SmcIntegral {
+                gains: SmcGains {
+                    lambda: Vec3::repeat(8.0),
+                    ..SmcGains::boundary_layer()
+                },
+                integral_gains: IntegralGains::default(),
+                integral: Vec3::zeros(),
+            }),
             _ => Err(Error::unknown("controller", name, &Self::NAMES)),
         }
     }
 
     /// Clears internal state (the PID's integrator) for a new episode.
     pub fn reset(&mut self) {
-        if let Law::Pid { integral, .. } = self {
-            *integral = Vec3::zeros();
+        match self {
+            Law::Pid { integral, .. } | Law::SmcIntegral { integral, .. } => {
+                *integral = Vec3::zeros()
+            }
+            Law::Smc(_) => {}
         }
     }
 
@@ -139,22 +195,26 @@ impl Law {
         match self {
             Law::Smc(g) => {
                 let s = edot + g.lambda.component_mul(e);
-                let switching = Vec3::from_fn(|i, _| {
-                    let sat = if g.boundary[i] > 0.0 {
-                        (s[i] / g.boundary[i]).clamp(-1.0, 1.0)
-                    } else {
-                        // The seed's sign(S), with sign(0) = 0.
-                        if s[i] > 0.0 {
-                            1.0
-                        } else if s[i] < 0.0 {
-                            -1.0
-                        } else {
-                            0.0
-                        }
-                    };
-                    g.k[i] * sat
-                });
-                acc_d + g.lambda.component_mul(edot) + switching
+                let sw = Vec3::from_fn(|i, _| g.k[i] * switching(s[i], g.boundary[i]));
+                acc_d + g.lambda.component_mul(edot) + sw
+            }
+            Law::SmcIntegral {
+                gains: g,
+                integral_gains: ig,
+                integral,
+            } => {
+                // Conditional integration: only inside the boundary layer, so that the large
+                // errors of a reaching phase (a step, the circle's start) do not wind it up.
+                let s0 = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
+                for i in 0..3 {
+                    if s0[i].abs() < g.boundary[i] {
+                        integral[i] = (integral[i] + e[i] * dt)
+                            .clamp(-ig.integral_limit[i], ig.integral_limit[i]);
+                    }
+                }
+                let s = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
+                let sw = Vec3::from_fn(|i, _| g.k[i] * switching(s[i], g.boundary[i]));
+                acc_d + g.lambda.component_mul(edot) + ig.ki.component_mul(e) + sw
             }
             Law::Pid { gains, integral } => {
                 *integral = (*integral + e * dt)

@@ -1,6 +1,7 @@
 //! The seed's three experiments (MODEL.md §9) with any of the seed's controllers, at any true
 //! mass, on either plant.
 
+use crate::closed_loop::{ClosedLoop, Command};
 use crate::controller::{BaseController, Law};
 use crate::error::{positive, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
@@ -150,45 +151,47 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     }
     let nominal = RobotParams::default();
     let plant = Plant::new(nominal.with_mass(cfg.mass)?, cfg.plant)?;
-    let mut controller = BaseController::new(
+    let tau_min = plant.params().tau_min;
+    let controller = BaseController::new(
         Law::by_name(&cfg.controller)?,
         Plant::new(nominal, cfg.plant)?,
     );
+    let mut robot = ClosedLoop {
+        plant,
+        controller: Some(controller),
+        state: State::default(),
+        time: 0.0,
+        control_dt: cfg.control_dt,
+        substeps: cfg.substeps,
+    };
     let reference = cfg.experiment.reference();
-    let mut recorder = MetricsRecorder::new(
-        cfg.window_start,
-        cfg.experiment.settle_band(),
-        plant.params().tau_min,
-    );
+    let mut recorder =
+        MetricsRecorder::new(cfg.window_start, cfg.experiment.settle_band(), tau_min);
     let mut trace = cfg.record_trace.then(Trace::default);
     let ticks = (cfg.duration / cfg.control_dt).round() as usize;
-    let mut state = State::default();
     let mut infeasible_ticks = 0;
     let mut diverged = false;
-    for k in 0..ticks {
-        let t = k as f64 * cfg.control_dt;
-        let r = reference.sample(t);
-        let out = controller.compute(&state, &r, &Vec3::zeros(), cfg.control_dt);
-        let u = out.distribution.u;
-        infeasible_ticks += u64::from(!out.distribution.feasible);
-        let eval = plant.evaluate(&state, &u);
+    for _ in 0..ticks {
+        let t = robot.time;
+        let pose = robot.state.pose;
+        let tick = robot.tick(&reference, &Command::default());
+        infeasible_ticks += u64::from(!tick.feasible);
         recorder.record(
             t,
             cfg.control_dt,
-            &(r.pose - state.pose),
-            &eval.tension,
-            &u,
-            &eval.drum_speed,
+            &tick.error,
+            &tick.tension,
+            &tick.u,
+            &tick.drum_speed,
         );
         if let Some(tr) = trace.as_mut() {
             tr.time.push(t);
-            tr.pose.push(state.pose);
-            tr.reference.push(r.pose);
-            tr.tension.push(eval.tension);
-            tr.torque.push(u);
+            tr.pose.push(pose);
+            tr.reference.push(tick.reference.pose);
+            tr.tension.push(tick.tension);
+            tr.torque.push(tick.u);
         }
-        state = plant.advance(&state, &u, cfg.control_dt, cfg.substeps);
-        if !state.is_finite() {
+        if !robot.state.is_finite() {
             diverged = true;
             break;
         }

@@ -8,7 +8,10 @@
 //! This crate has no Python dependency; the `cablegym-py` crate only converts types.
 #![warn(missing_docs)]
 
+pub mod batch;
+pub mod closed_loop;
 pub mod controller;
+pub mod env;
 pub mod error;
 pub mod experiment;
 pub mod kinematics;

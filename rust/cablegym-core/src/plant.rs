@@ -164,6 +164,74 @@ impl Plant {
     }
 }
 
+/// The largest RK4 step [`simulate`] takes when the caller does not choose, s.
+pub const DEFAULT_MAX_SUBSTEP: f64 = 5e-4;
+
+/// An open-loop trajectory: one more pose and velocity than torques.
+#[derive(Debug, Clone, Default)]
+pub struct OpenLoop {
+    /// Poses at `t = k dt`, k = 0..=T.
+    pub pose: Vec<Vec3>,
+    /// Velocities at the same times.
+    pub velocity: Vec<Vec3>,
+    /// Tensions at the start of each interval, N.
+    pub tension: Vec<Vec4>,
+    /// Whether the state became non-finite; the trajectory stops at the last finite state.
+    pub diverged: bool,
+}
+
+/// Applies each row of `torques` (N·m) for `dt` seconds from `start`, in `substeps` RK4 steps per
+/// interval (default: enough that each is at most [`DEFAULT_MAX_SUBSTEP`]).
+pub fn simulate(
+    plant: &Plant,
+    start: State,
+    torques: &[Vec4],
+    dt: f64,
+    substeps: Option<usize>,
+) -> Result<OpenLoop> {
+    positive("dt", dt)?;
+    if !start.is_finite() {
+        return Err(Error::invalid(
+            "x0/v0",
+            format!("{:?}", start),
+            "finite values",
+        ));
+    }
+    for (k, u) in torques.iter().enumerate() {
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(Error::invalid(
+                &format!("torques[{k}]"),
+                u.transpose(),
+                "finite values",
+            ));
+        }
+    }
+    let substeps = match substeps {
+        Some(0) => return Err(Error::invalid("substeps", 0, "an integer >= 1")),
+        Some(n) => n,
+        None => (dt / DEFAULT_MAX_SUBSTEP).ceil().max(1.0) as usize,
+    };
+    let mut out = OpenLoop {
+        pose: vec![start.pose],
+        velocity: vec![start.vel],
+        ..Default::default()
+    };
+    let mut state = start;
+    for u in torques {
+        out.tension.push(plant.evaluate(&state, u).tension);
+        let next = plant.advance(&state, u, dt, substeps);
+        if !next.is_finite() {
+            out.diverged = true;
+            out.tension.pop();
+            break;
+        }
+        state = next;
+        out.pose.push(state.pose);
+        out.velocity.push(state.vel);
+    }
+    Ok(out)
+}
+
 /// Checks an integration step: finite, `> 0`, and at most `max`, naming `field`.
 pub fn check_step(field: &str, dt: f64, max: f64) -> Result<f64> {
     positive(field, dt)?;

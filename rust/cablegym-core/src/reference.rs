@@ -186,6 +186,34 @@ impl Waypoints {
     }
 }
 
+/// A sum of sinusoids per axis, `X_d(t) = c + Σ_k a_k sin(ω_k t + p_k)`: smooth, with exact
+/// derivatives; the `"random"` training task draws one per episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sinusoids {
+    /// Offset `c`, m, m, rad.
+    pub offset: Vec3,
+    /// Terms `(amplitude a, angular frequency ω rad/s, phase p rad)` for each axis.
+    pub terms: [Vec<(f64, f64, f64)>; 3],
+}
+
+impl Sinusoids {
+    fn sample(&self, t: f64) -> RefSample {
+        let mut out = RefSample {
+            pose: self.offset,
+            ..Default::default()
+        };
+        for (axis, terms) in self.terms.iter().enumerate() {
+            for &(a, w, p) in terms {
+                let (s, c) = (w * t + p).sin_cos();
+                out.pose[axis] += a * s;
+                out.vel[axis] += a * w * c;
+                out.acc[axis] -= a * w * w * s;
+            }
+        }
+        out
+    }
+}
+
 /// A reference trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Reference {
@@ -195,6 +223,8 @@ pub enum Reference {
     Circle(Circle),
     /// Smoothly interpolated waypoints.
     Waypoints(Waypoints),
+    /// A sum of sinusoids.
+    Sinusoids(Sinusoids),
 }
 
 impl Reference {
@@ -207,6 +237,7 @@ impl Reference {
             },
             Reference::Circle(c) => c.sample(t),
             Reference::Waypoints(w) => w.sample(t),
+            Reference::Sinusoids(s) => s.sample(t),
         }
     }
 }
@@ -258,6 +289,19 @@ mod tests {
         // Away from the knots, and across them: continuity means finite differences still agree.
         check_derivatives(&w, 0.01, 4.99);
         assert_eq!(w.sample(6.0).vel, Vec3::zeros());
+    }
+
+    #[test]
+    fn sinusoid_derivatives_match_finite_differences() {
+        let s = Sinusoids {
+            offset: Vec3::new(0.01, -0.02, 0.0),
+            terms: [
+                vec![(0.1, 1.3, 0.2), (0.05, 2.1, 1.0)],
+                vec![(0.08, 0.7, -0.4)],
+                vec![(0.1, 1.9, 0.3)],
+            ],
+        };
+        check_derivatives(&Reference::Sinusoids(s), 0.0, 10.0);
     }
 
     #[test]

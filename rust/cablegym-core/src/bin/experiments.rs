@@ -8,7 +8,7 @@ use cablegym_core::metrics::Metrics;
 use cablegym_core::plant::PlantKind;
 use std::process::ExitCode;
 
-const CONTROLLERS: [&str; 3] = ["smc", "smc_sign", "pid"];
+const CONTROLLERS: [&str; 4] = ["smc", "smc_sign", "pid", "smc_integral"];
 const MASSES: [f64; 3] = [1.5, 2.5, 3.5];
 
 fn parse_plant() -> Result<PlantKind, String> {

@@ -1,0 +1,137 @@
+"""Keyword arguments of the environments: validation, defaults and conversion for the Rust core.
+
+Every environment (`CableRobotEnv`, `CableRobotVectorEnv`, `cablegym.sb3.CableRobotVecEnv`) takes
+the keyword arguments of :func:`env_options`; its signature is the single source of their names
+and defaults.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablegym import _core
+
+Triple = float | Sequence[float]
+Pair = float | Sequence[float]
+
+
+def env_options(
+    task: str = "circle",
+    *,
+    reference: np.ndarray | str | os.PathLike[str] | None = None,
+    plant: str = "rigid",
+    base: str = "smc",
+    action: str = "residual",
+    agent_dt: float = 0.01,
+    control_dt: float = 0.001,
+    physics_dt: float = 0.0005,
+    episode_time: float = 10.0,
+    residual_scale: Triple = (5.0, 5.0, 5.0),
+    residual_torque_scale: float = 0.2,
+    torque_scale: float = 2.1,
+    mass: float = 2.5,
+    mass_range: Pair | None = None,
+    inertia_range: Pair = (0.05, 0.05),
+    friction_range: Pair = (0.0, 0.0),
+    init_pose_noise: Triple = (0.0, 0.0, 0.0),
+    pose_noise: Triple = (0.0, 0.0, 0.0),
+    tension_noise: float = 0.0,
+    integral_time: float = 1.0,
+    sigma_pos: Pair = (0.001, 0.01),
+    sigma_phi: Pair = (0.002, 0.02),
+    tension_weight: float = 1.0,
+    smooth_weight: float = 0.01,
+    terminate_on_slack: bool = False,
+    workspace: Triple = (0.6, 0.7, 0.6),
+    metrics_window_start: float = 1.0,
+) -> dict[str, Any]:
+    """The Rust core's configuration dict for these options (see `CableRobotEnv` for each).
+
+    ``mass`` is the true mass when ``mass_range`` is None; otherwise the mass is drawn uniformly
+    from ``mass_range`` at every reset. ``reference`` (rows ``[t, x, y, phi]``, an array or a CSV
+    path with header ``t,x,y,phi``) is required by, and only allowed with, ``task="custom"``.
+    """
+    options = dict(locals())
+    options["mass_range"] = (mass, mass) if mass_range is None else mass_range
+    del options["mass"]
+    options["reference"] = None if reference is None else load_reference(reference)
+    return options
+
+
+OPTION_NAMES: tuple[str, ...] = tuple(inspect.signature(env_options).parameters)
+
+
+def check_option_names(kwargs: dict[str, Any], extra: Sequence[str] = ()) -> None:
+    """Raise ValueError naming any keyword that is not an environment option."""
+    valid = (*OPTION_NAMES, *extra)
+    unknown = sorted(set(kwargs) - set(valid))
+    if unknown:
+        raise ValueError(
+            f"unknown keyword argument(s) {', '.join(unknown)}; valid ones are {', '.join(valid)}"
+        )
+
+
+def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray:
+    """Rows ``[t, x, y, phi]`` (s, m, m, rad) as a float64 (K, 4) array, from an array or CSV."""
+    if isinstance(reference, str | os.PathLike):
+        path = Path(reference)
+        if not path.is_file():
+            raise ValueError(f"reference: no CSV file at {path}")
+        with path.open() as f:
+            header = [h.strip() for h in f.readline().split(",")]
+        if header != ["t", "x", "y", "phi"]:
+            raise ValueError(f"reference CSV {path} must start with the header t,x,y,phi")
+        rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    else:
+        rows = np.asarray(reference, dtype=np.float64)
+    if rows.ndim != 2 or rows.shape[1] != 4 or rows.shape[0] == 0:
+        raise ValueError(f"reference must have shape (K, 4) with rows [t, x, y, phi], got {rows.shape}")
+    return np.ascontiguousarray(rows, dtype=np.float64)
+
+
+def validate_action(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Actions as a C-contiguous float32 array of ``shape``, finite; ValueError otherwise."""
+    arr = np.asarray(actions)
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(f"action must be a float array of shape {shape}, got dtype {arr.dtype}")
+    if arr.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("action contains NaN or inf; every entry must be finite in [-1, 1]")
+    return np.ascontiguousarray(arr, dtype=np.float32)
+
+
+def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[str, Any]) -> Any:
+    """A `_core.BatchCore`; a missing seed is drawn from the OS's entropy."""
+    if not isinstance(num_envs, int | np.integer) or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if not isinstance(num_threads, int | np.integer) or num_threads < 0:
+        raise ValueError(f"num_threads must be an integer >= 0 (0: one per core), got {num_threads!r}")
+    return _core.BatchCore(int(num_envs), draw_seed(seed), options, int(num_threads))
+
+
+def draw_seed(seed: int | None) -> int:
+    """``seed`` checked to be a non-negative int, or a fresh one from the OS's entropy."""
+    if seed is None:
+        return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+    if not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+    return int(seed)
+
+
+def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | None:
+    """Per-robot seeds for the core: s + i for an int s, a list as given, None to continue."""
+    if seed is None:
+        return None
+    if isinstance(seed, int | np.integer):
+        return np.arange(n, dtype=np.uint64) + np.uint64(draw_seed(int(seed)))
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed list must have length num_envs={n}, got {len(seeds)}")
+    return np.array([draw_seed(s) for s in seeds], dtype=np.uint64)

@@ -1,0 +1,51 @@
+"""Spaces and info decoding shared by every environment class over the Rust batch."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from cablegym import _core
+
+REASONS = np.array(_core.TERMINATION_REASONS)
+
+
+def single_spaces(core: Any) -> tuple[spaces.Box, spaces.Box]:
+    """(observation space, action space) of one robot of ``core``."""
+    bound = np.float32(_core.OBS_BOUND)
+    obs = spaces.Box(-bound, bound, shape=(core.obs_dim,), dtype=np.float32)
+    act = spaces.Box(-1.0, 1.0, shape=(core.action_dim,), dtype=np.float32)
+    return obs, act
+
+
+def new_info_rows(n: int) -> np.ndarray:
+    """A fresh (n, INFO_DIM) buffer for the core's info rows."""
+    return np.zeros((n, _core.INFO_DIM), dtype=np.float64)
+
+
+def decode_info(rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The named views of the core's info rows (no copies but the reason names)."""
+    t, e, r = _core.INFO_TENSION, _core.INFO_TRACKING_ERROR, _core.INFO_REWARD_TERMS
+    return {
+        "tension": rows[:, t : t + 4],
+        "tracking_error": rows[:, e : e + 3],
+        "reward_tracking": rows[:, r],
+        "reward_tension": rows[:, r + 1],
+        "reward_smooth": rows[:, r + 2],
+        "termination_reason": REASONS[rows[:, _core.INFO_REASON].astype(np.intp)],
+        "slack_ticks": rows[:, _core.INFO_SLACK_TICKS].astype(np.int64),
+        "infeasible_ticks": rows[:, _core.INFO_INFEASIBLE_TICKS].astype(np.int64),
+        "time": rows[:, _core.INFO_TIME],
+        "mass": rows[:, _core.INFO_MASS],
+    }
+
+
+def info_row(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    """Robot i's entries of a decoded info dict, as a single environment reports them."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        v = value[i]
+        out[key] = v.copy() if isinstance(v, np.ndarray) else v.item()
+    return out

@@ -1,0 +1,201 @@
+"""`CableRobotEnv`: the KNTU planar cable robot as a Gymnasium environment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import EzPickle
+
+from cablegym import _core
+from cablegym.config import check_option_names, env_options, new_core, seed_array, validate_action
+from cablegym.core_io import decode_info, info_row, new_info_rows, single_spaces
+from cablegym.rendering import CableRobotRenderer
+
+
+class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
+    r"""
+    ## Description
+    The KNTU planar cable-driven parallel robot of Taherkhani, Eftekhari & Fakharian's *Designing
+    and simulation of a sliding mode controller for a cable-driven parallel-planar robot*: a
+    platform of mass m (default 2.5 kg) moving in a vertical plane (x right, y up, φ
+    counter-clockwise), held by four cables wound on drum motors at the corners of a 2.1 m ×
+    2.24 m frame — three degrees of freedom, four actuators, one degree of redundancy. Cables can
+    only pull. The physics (MODEL.md §4: exact pose-dependent Jacobian, drum inertia, RK4) runs in
+    Rust. By default a sliding mode controller (the *base* controller, on the nominal 2.5 kg
+    model) tracks the reference and the agent adds a **residual** acceleration to its command;
+    the agent's job is to beat sliding mode when the true mass differs from the nominal one.
+
+    Time structure: one agent step lasts `agent_dt` (10 ms); inside it the base controller runs
+    every `control_dt` (1 ms) and the physics every `physics_dt` (RK4, 0.5 ms); the action is
+    held over the step.
+
+    ## Action Space
+    `Box(-1, 1, (3,) or (4,), float32)`, by `action`:
+
+    | action              | size | meaning | unit per unit action |
+    |---------------------|------|---------|----------------------|
+    | `"residual"`        | 3    | task-space acceleration added to the base command before tension distribution: (ẍ, ÿ, φ̈) | `residual_scale` m/s², m/s², rad/s² (5, 5, 5) |
+    | `"residual_torque"` | 4    | motor torques added after tension distribution, cables 1–4 | `residual_torque_scale` N·m (0.2) |
+    | `"torque"`          | 4    | motor torques, no base controller (`base="none"`); positive winds in | `torque_scale` N·m (2.1) |
+
+    ## Observation Space
+    `Box(-50, 50, (25 + action size,), float32)`; each block is divided by its scale and clipped
+    to ±50 (X̃ is the measured pose, with `pose_noise`):
+
+    | index | observation | unit | scale |
+    |-------|-------------|------|-------|
+    | 0–2   | tracking error X_d − X̃ (x, y, φ) | m, m, rad | 0.01 |
+    | 3–5   | error rate Ẋ_d − Ẋ | m/s, m/s, rad/s | 0.1 |
+    | 6–8   | leaky integral z of the error, ż = e − z/`integral_time` | m·s, m·s, rad·s | 0.01 |
+    | 9–11  | measured pose X̃ | m, m, rad | 0.5 |
+    | 12–14 | velocity Ẋ | m/s, m/s, rad/s | 0.5, 0.5, 1 |
+    | 15–17 | reference velocity Ẋ_d | m/s, m/s, rad/s | 0.5, 0.5, 1 |
+    | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
+    | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − 30)/30 | N | 30 |
+    | 25–   | previous action | — | 1 |
+
+    ## Rewards
+    Per step, with e the tracking error after the step:
+    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|²`
+    where (σ₁, σ₂) = `sigma_pos`, (ς₁, ς₂) = `sigma_phi` (a narrow and a wide width, so the reward
+    has a gradient far from and close to the reference), P is the mean over the step's control
+    ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
+    w_s = `smooth_weight`. The components are in `info` (`reward_tracking`, `reward_tension`,
+    `reward_smooth`). A diverged step scores P = 4 and no tracking reward.
+
+    ## Starting State
+    At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
+    mass is drawn from `mass_range` (or is `mass`), the inertia from `inertia_range`, the viscous
+    motor friction from `friction_range`, each episode, from the env's own random stream; the base
+    controller always assumes the nominal 2.5 kg, 0.05 kg·m², no friction. `task` sets the
+    reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
+    10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15 rad,
+    0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
+    interpolated by quintic Hermite segments).
+
+    ## Episode End
+    Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
+    (`workspace`), when a cable tension goes negative and `terminate_on_slack`, or when the state
+    stops being finite (the observation then holds the last finite state); `info["termination_reason"]`
+    says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
+    (10 s, 1000 steps). `info` always has `"tension"` (4 true tensions, N), `"tracking_error"`
+    (x, y in m, φ in rad), `"time"`, `"mass"`, `"slack_ticks"` and `"infeasible_ticks"` (control
+    ticks with a negative tension or a saturated tension distribution), and, at the end of an
+    episode, `"episode_metrics"` (MODEL.md §10).
+
+    ## Arguments
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    | `task` | str | `"circle"` | `"step_x"`, `"step_phi"`, `"circle"`, `"random"` or `"custom"`. |
+    | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
+    | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)) or `"paper"` (the seed's constant J). |
+    | `base` | str | `"smc"` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"` or `"none"`. |
+    | `action` | str | `"residual"` | `"residual"`, `"residual_torque"` or `"torque"`. |
+    | `agent_dt` | float | `0.01` | agent step, s. |
+    | `control_dt` | float | `0.001` | base controller period, s (divides `agent_dt`). |
+    | `physics_dt` | float | `0.0005` | RK4 step, s (divides `control_dt`). |
+    | `episode_time` | float | `10.0` | episode length before truncation, s. |
+    | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action, m/s², m/s², rad/s². |
+    | `residual_torque_scale` | float | `0.2` | residual torque per unit action, N·m. |
+    | `torque_scale` | float | `2.1` | torque per unit action in `"torque"` mode, N·m. |
+    | `mass` | float | `2.5` | true platform mass, kg (when `mass_range` is None). |
+    | `mass_range` | (float, float) or None | `None` | true mass drawn uniformly per episode, kg; training uses (1.5, 3.5). |
+    | `inertia_range` | (float, float) | `(0.05, 0.05)` | true inertia drawn per episode, kg·m². |
+    | `friction_range` | (float, float) | `(0.0, 0.0)` | true viscous motor friction drawn per episode, N·m·s/rad. |
+    | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the initial pose offset, m, m, rad (≤ 0.3). |
+    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the observed pose's noise, m, m, rad. |
+    | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise, N. |
+    | `integral_time` | float | `1.0` | time constant of the leaky error integral, s. |
+    | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the reward, m. |
+    | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the reward, rad. |
+    | `tension_weight` | float | `1.0` | weight of the tension-floor penalty. |
+    | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
+    | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
+    | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
+    | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
+    | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        check_option_names(kwargs)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
+            )
+        EzPickle.__init__(self, render_mode=render_mode, **kwargs)
+        self._options = env_options(**kwargs)
+        self._core = new_core(1, None, 1, self._options)
+        self.observation_space, self.action_space = single_spaces(self._core)
+        self.render_mode = render_mode
+        self._renderer: CableRobotRenderer | None = None
+        self._rows = new_info_rows(1)
+        self._path: np.ndarray | None = None
+        self._done = False
+
+    @property
+    def core(self) -> Any:
+        """The underlying `cablegym._core.BatchCore` (one robot)."""
+        return self._core
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
+        self._rows = new_info_rows(1)
+        self._core.reset(obs, self._rows, seeds=seed_array(seed, 1))
+        self._path = None
+        self._done = False
+        if self.render_mode == "human":
+            self.render()
+        return obs[0], info_row(decode_info(self._rows), 0)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = validate_action(action, self.action_space.shape)[None, :]
+        d = self._core.obs_dim
+        obs = np.empty((1, d), dtype=np.float32)
+        reward = np.empty(1, dtype=np.float32)
+        terminated = np.empty(1, dtype=bool)
+        truncated = np.empty(1, dtype=bool)
+        self._rows = new_info_rows(1)
+        self._core.step(a, "disabled", obs, np.empty((1, d), dtype=np.float32), reward, terminated, truncated, self._rows)
+        info = info_row(decode_info(self._rows), 0)
+        if terminated[0] or truncated[0]:
+            info["episode_metrics"] = self._core.episode_metrics(0)
+        if self.render_mode == "human":
+            self.render()
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+
+    def episode_metrics(self) -> dict[str, float] | None:
+        """MODEL.md §10 metrics of the last finished episode (None before one ends)."""
+        return self._core.episode_metrics(0)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            self._renderer = CableRobotRenderer(np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS))
+        pose, _, t = self._core.state(0)
+        if self._path is None:
+            times = np.linspace(0.0, self._options["episode_time"], 400)
+            self._path = self._core.reference_poses(0, times)[:, :2]
+        target = self._core.reference_poses(0, np.array([t]))[0]
+        tension = decode_info(self._rows)["tension"][0]
+        frame = self._renderer.render(pose, tension, reference_path=self._path, target=target, time=t)
+        if self.render_mode == "human":
+            self._renderer.show(frame, self.metadata["render_fps"])
+            return None
+        return frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

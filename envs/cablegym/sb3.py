@@ -1,0 +1,101 @@
+"""`CableRobotVecEnv`: a stable-baselines3 VecEnv over the Rust batch (no Python sub-envs)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from cablegym.config import check_option_names, env_options, new_core, seed_array, validate_action
+from cablegym.core_io import decode_info, new_info_rows, single_spaces
+
+
+class CableRobotVecEnv(VecEnv):
+    """``num_envs`` cable robots as one stable-baselines3 VecEnv.
+
+    Takes every keyword argument of `cablegym.CableRobotEnv`, plus ``num_threads`` (0: one per
+    core). Episodes reset in the step that ends them: ``info["terminal_observation"]`` holds the
+    last observation and ``info["TimeLimit.truncated"]`` tells truncation from termination. Every
+    step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s + i.
+    """
+
+    def __init__(self, num_envs: int = 1, *, num_threads: int = 0, **env_kwargs: Any) -> None:
+        check_option_names(env_kwargs)
+        self._options = env_options(**env_kwargs)
+        self._core = new_core(num_envs, None, num_threads, self._options)
+        obs_space, act_space = single_spaces(self._core)
+        super().__init__(int(num_envs), obs_space, act_space)
+        self._actions: np.ndarray | None = None
+        self.env_kwargs = dict(env_kwargs)
+
+    @property
+    def core(self) -> Any:
+        """The underlying `cablegym._core.BatchCore`."""
+        return self._core
+
+    def reset(self) -> np.ndarray:
+        obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
+        rows = new_info_rows(self.num_envs)
+        seeds = None if self._seeds[0] is None else seed_array(list(self._seeds), self.num_envs)
+        self._core.reset(obs, rows, seeds=seeds)
+        self._reset_seeds()
+        self._reset_options()
+        info = decode_info(rows)
+        self.reset_infos = [{"tension": info["tension"][i], "tracking_error": info["tracking_error"][i]} for i in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = validate_action(actions, (self.num_envs, *self.action_space.shape))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() without step_async()")
+        n, d = self.num_envs, self._core.obs_dim
+        obs = np.empty((n, d), dtype=np.float32)
+        final_obs = np.zeros((n, d), dtype=np.float32)
+        reward = np.empty(n, dtype=np.float32)
+        terminated = np.empty(n, dtype=bool)
+        truncated = np.empty(n, dtype=bool)
+        rows = new_info_rows(n)
+        self._core.step(self._actions, "same_step", obs, final_obs, reward, terminated, truncated, rows)
+        self._actions = None
+        decoded = decode_info(rows)
+        tension, error = decoded["tension"], decoded["tracking_error"]
+        infos: list[dict[str, Any]] = [{"tension": tension[i], "tracking_error": error[i]} for i in range(n)]
+        dones = terminated | truncated
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = final_obs[i]
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            infos[i]["termination_reason"] = str(decoded["termination_reason"][i])
+            infos[i]["episode_metrics"] = self._core.episode_metrics(int(i))
+        return obs, reward, dones, infos
+
+    def close(self) -> None:
+        """Nothing to release: the batch lives in Rust and is freed with this object."""
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(f"CableRobotVecEnv sub-envs have no settable attribute {attr_name!r}")
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        method = getattr(self, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+    def episode_metrics(self, i: int) -> dict[str, float] | None:
+        """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
+        return self._core.episode_metrics(i)

@@ -1,0 +1,67 @@
+"""Open-loop simulation (for model validation) and the seed's closed-loop experiments."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cablegym import _core
+
+PARAM_KEYS = ("mass", "inertia", "motor_inertia", "drum_radius", "viscous_friction", "gravity")
+
+
+def simulate(
+    torques: np.ndarray,
+    *,
+    dt: float,
+    x0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    plant: str = "rigid",
+    params: dict[str, Any] | None = None,
+    substeps: int | None = None,
+) -> dict[str, np.ndarray]:
+    """Apply motor torques open loop and return the trajectory.
+
+    Args:
+        torques: (T, 4) motor torques, N·m (positive winds the cable in), each held for ``dt``.
+        dt: interval, s.
+        x0, v0: initial pose [x, y, φ] (m, m, rad) and velocity; default home at rest.
+        plant: ``"rigid"`` (exact kinematics) or ``"paper"`` (the seed's constant Jacobian).
+        params: overrides of ``mass`` (kg), ``inertia`` (kg·m²), ``motor_inertia`` (kg·m²),
+            ``drum_radius`` (m), ``viscous_friction`` (N·m·s/rad), ``gravity`` (bool).
+        substeps: RK4 steps per interval (default: steps of at most 0.5 ms).
+
+    Returns:
+        ``{"pose": (T+1, 3), "velocity": (T+1, 3), "tension": (T, 4), "diverged": bool}``;
+        ``tension[k]`` is at the start of interval k. A diverging run stops at its last finite
+        state (fewer rows) with ``diverged`` True.
+    """
+    u = np.asarray(torques, dtype=np.float64)
+    if u.ndim != 2 or u.shape[1] != 4:
+        raise ValueError(f"torques must have shape (T, 4), got {u.shape}")
+    if params is not None:
+        unknown = sorted(set(params) - set(PARAM_KEYS))
+        if unknown:
+            raise ValueError(f"unknown params {unknown}; valid keys are {', '.join(PARAM_KEYS)}")
+    vec = [None if v is None else np.ascontiguousarray(v, dtype=np.float64) for v in (x0, v0)]
+    return _core.simulate(np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps)
+
+
+def run_experiment(
+    task: str,
+    controller: str = "smc",
+    mass: float = 2.5,
+    *,
+    plant: str = "rigid",
+    duration: float | None = None,
+    trace: bool = False,
+) -> dict[str, Any]:
+    """Run one of the seed's experiments (``"step_x"``, ``"step_phi"``, ``"circle"``) in Rust.
+
+    ``controller`` is ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's) or ``"pid"``; it
+    assumes 2.5 kg whatever the true ``mass``. Returns ``{"metrics": {...}, "infeasible_ticks",
+    "diverged"}`` and, with ``trace``, the time series ``time``, ``pose``, ``reference``,
+    ``tension`` and ``torque`` (one row per 1 ms control tick).
+    """
+    return _core.run_experiment(task, controller, mass, plant, duration, trace)

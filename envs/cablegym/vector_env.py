@@ -1,0 +1,167 @@
+"""`CableRobotVectorEnv`: a native Gymnasium vector environment over one Rust batch."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from cablegym.config import (
+    check_option_names,
+    env_options,
+    new_core,
+    seed_array,
+    validate_action,
+)
+from cablegym.core_io import decode_info, new_info_rows, single_spaces
+from cablegym.rendering import CableRobotRenderer
+from cablegym import _core
+
+_MODES = {
+    AutoresetMode.NEXT_STEP: "next_step",
+    AutoresetMode.SAME_STEP: "same_step",
+    AutoresetMode.DISABLED: "disabled",
+}
+
+
+class CableRobotVectorEnv(VectorEnv):
+    """``num_envs`` cable robots stepped together in Rust (GIL released, split across threads).
+
+    Takes every keyword argument of `cablegym.CableRobotEnv` (see its docstring for the
+    description, spaces, rewards and episode end), plus:
+
+    | Parameter        | Type          | Default     | Description |
+    |------------------|---------------|-------------|-------------|
+    | `num_envs`       | int           | 1           | Robots in the batch. |
+    | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`). |
+    | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
+    | `render_mode`    | str or None   | None        | `"rgb_array"` renders sub-env 0. |
+    | `max_episode_steps` | int or None | None       | truncate after this many steps too (set by `gym.make_vec` from the registration). |
+
+    Sub-env i of a batch reset with seed s behaves exactly as a `CableRobotEnv` reset with seed
+    s + i. ``info`` holds arrays with a leading batch axis (with Gymnasium's ``_key`` masks);
+    with ``SAME_STEP``, ``info["final_obs"]`` and ``info["final_info"]`` carry the last step of
+    the episodes that ended.
+    """
+
+    metadata = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": ["rgb_array"],
+        "render_fps": 100,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        num_threads: int = 0,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        check_option_names(kwargs)
+        if max_episode_steps is not None:
+            # As with gym.make's TimeLimit: whichever of the two limits comes first truncates.
+            steps_time = int(max_episode_steps) * kwargs.get("agent_dt", 0.01)
+            kwargs["episode_time"] = min(kwargs.get("episode_time", steps_time), steps_time)
+        mode = AutoresetMode(autoreset_mode)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self._options = env_options(**kwargs)
+        self._core = new_core(num_envs, None, num_threads, self._options)
+        self.num_envs = int(num_envs)
+        self.single_observation_space, self.single_action_space = single_spaces(self._core)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.autoreset_mode = mode
+        self.render_mode = render_mode
+        self._mode = _MODES[mode]
+        self._needs_reset = np.zeros(self.num_envs, dtype=bool)
+        self._renderer: CableRobotRenderer | None = None
+        self._last_info = new_info_rows(self.num_envs)
+
+    @property
+    def core(self) -> Any:
+        """The underlying `cablegym._core.BatchCore`."""
+        return self._core
+
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i."""
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        mask = None
+        if options and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+        obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
+        if mask is not None:
+            obs[:] = self._obs
+        rows = new_info_rows(self.num_envs)
+        self._core.reset(obs, rows, seeds=seed_array(seed, self.num_envs), mask=mask)
+        self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
+        self._obs = obs
+        self._last_info = rows
+        return obs, decode_info(rows) | self._masks(rows)
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every sub-env by one agent step (``agent_dt``) with ``actions`` in [-1, 1]."""
+        actions = validate_action(actions, self.action_space.shape)
+        n, d = self.num_envs, self._core.obs_dim
+        obs = np.empty((n, d), dtype=np.float32)
+        final_obs = np.zeros((n, d), dtype=np.float32)
+        reward = np.empty(n, dtype=np.float32)
+        terminated = np.empty(n, dtype=bool)
+        truncated = np.empty(n, dtype=bool)
+        rows = new_info_rows(n)
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._needs_reset.any():
+            raise RuntimeError(
+                "step() on sub-envs whose episode ended with autoreset DISABLED: reset them with "
+                "options={'reset_mask': ...} first"
+            )
+        self._core.step(actions, self._mode, obs, final_obs, reward, terminated, truncated, rows)
+        done = terminated | truncated
+        info: dict[str, Any] = decode_info(rows) | self._masks(rows)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            final = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(done):
+                final[i] = final_obs[i]
+            info["final_obs"], info["_final_obs"] = final, done.copy()
+            info["final_info"] = {k: v for k, v in info.items() if not k.startswith(("final", "_final"))}
+            info["_final_info"] = done.copy()
+        if self.autoreset_mode == AutoresetMode.DISABLED:
+            self._needs_reset |= done
+        self._obs = obs
+        self._last_info = rows
+        return obs, reward, terminated, truncated, info
+
+    def episode_metrics(self, i: int) -> dict[str, float] | None:
+        """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
+        return self._core.episode_metrics(i)
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """A frame of sub-env 0 in ``"rgb_array"`` mode."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = CableRobotRenderer(np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS))
+        pose, _, t = self._core.state(0)
+        tension = decode_info(self._last_info)["tension"][0]
+        target = self._core.reference_poses(0, np.array([t]))[0]
+        return (self._renderer.render(pose, tension, target=target, time=t),)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _masks(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        every = np.ones(self.num_envs, dtype=bool)
+        return {f"_{k}": every for k in decode_info(rows[:1])}

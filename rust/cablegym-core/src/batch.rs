@@ -1,0 +1,570 @@
+//! N robots stepped together, split across threads. Each robot owns its random stream, seeded
+//! from (seed, index), so results never depend on the batch size or the thread count.
+
+use crate::closed_loop::{ClosedLoop, Command};
+use crate::controller::{BaseController, Law};
+use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
+use crate::error::{Error, Result};
+use crate::metrics::{Metrics, MetricsRecorder};
+use crate::params::RobotParams;
+use crate::plant::{Plant, State};
+use crate::reference::Reference;
+use crate::tension::distribute;
+use crate::{Vec3, Vec4};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+
+/// What to do with a robot whose episode ended (Gymnasium's autoreset modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autoreset {
+    /// Keep it as it is; the caller resets it.
+    Disabled,
+    /// Reset it at its next step, which returns the reset observation, reward 0 and no flags.
+    NextStep,
+    /// Reset it in the same step; the final observation goes to the `final_obs` buffer.
+    SameStep,
+}
+
+/// Why an episode ended, as stored in the [`INFO_REASON`] column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Reason {
+    /// Not terminated.
+    None = 0,
+    /// A cable tension went negative with `terminate_on_slack`.
+    Slack = 1,
+    /// The platform left the workspace box.
+    Workspace = 2,
+    /// The state became non-finite (the simulation diverged).
+    NonFinite = 3,
+}
+
+impl Reason {
+    /// The names of the reasons, indexed by their codes.
+    pub const NAMES: [&'static str; 4] = ["", "slack", "workspace", "non_finite"];
+}
+
+/// Columns of the per-robot info row: tensions (4, N), tracking error (3: x, y in m, φ in rad).
+pub const INFO_TENSION: usize = 0;
+/// Column of the tracking error (3 values).
+pub const INFO_TRACKING_ERROR: usize = 4;
+/// Columns of the reward components: tracking, tension penalty, smoothness penalty.
+pub const INFO_REWARD_TERMS: usize = 7;
+/// Column of the termination [`Reason`] code.
+pub const INFO_REASON: usize = 10;
+/// Column of the count of control ticks in the step with a negative tension.
+pub const INFO_SLACK_TICKS: usize = 11;
+/// Column of the count of control ticks in the step whose tension distribution saturated.
+pub const INFO_INFEASIBLE_TICKS: usize = 12;
+/// Column of the episode time after the step, s.
+pub const INFO_TIME: usize = 13;
+/// Column of the episode's true mass, kg.
+pub const INFO_MASS: usize = 14;
+/// Length of an info row.
+pub const INFO_DIM: usize = 15;
+
+/// Observation scales: the raw quantity divided by these is of order one in normal operation.
+const ERROR_SCALE: f64 = 0.01;
+const RATE_SCALE: f64 = 0.1;
+const INTEGRAL_SCALE: f64 = 0.01;
+const POSE_SCALE: f64 = 0.5;
+const VEL_SCALE: [f64; 3] = [0.5, 0.5, 1.0];
+const ACC_SCALE: f64 = 1.0;
+const TENSION_OFFSET: f64 = 30.0;
+
+/// Batches smaller than this step on the calling thread: splitting them costs more than it saves.
+const MIN_PARALLEL: usize = 32;
+
+#[derive(Debug, Clone)]
+struct Robot {
+    lp: ClosedLoop,
+    reference: Reference,
+    rng: ChaCha8Rng,
+    integral: Vec3,
+    prev_action: [f64; 4],
+    last_u: Vec4,
+    steps: usize,
+    recorder: MetricsRecorder,
+    finished: Option<Metrics>,
+    needs_reset: bool,
+}
+
+/// The output rows of one robot for one step.
+struct Row<'a> {
+    obs: &'a mut [f32],
+    final_obs: &'a mut [f32],
+    reward: &'a mut f32,
+    terminated: &'a mut bool,
+    truncated: &'a mut bool,
+    info: &'a mut [f64],
+}
+
+/// A batch of robots sharing one [`EnvConfig`].
+pub struct Batch {
+    cfg: EnvConfig,
+    nominal: RobotParams,
+    robots: Vec<Robot>,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Batch {
+    /// `n` robots with `cfg`, robot i seeded with `seed + i`, stepped on `num_threads` threads
+    /// (0: rayon's default, one per core). Every robot is reset.
+    pub fn new(cfg: EnvConfig, n: usize, seed: u64, num_threads: usize) -> Result<Self> {
+        cfg.validate()?;
+        if n == 0 {
+            return Err(Error::invalid("num_envs", 0, "an integer >= 1"));
+        }
+        let pool = if num_threads == 1 {
+            None
+        } else {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(num_threads)
+                    .build()
+                    .map_err(|e| Error::invalid("num_threads", num_threads, &e.to_string()))?,
+            )
+        };
+        let nominal = RobotParams::default();
+        let robots = (0..n)
+            .map(|i| new_robot(&cfg, &nominal, seed.wrapping_add(i as u64)))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Batch {
+            cfg,
+            nominal,
+            robots,
+            pool,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The number of robots.
+    pub fn len(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Whether the batch is empty (never: [`Batch::new`] needs `n ≥ 1`).
+    pub fn is_empty(&self) -> bool {
+        self.robots.is_empty()
+    }
+
+    /// Resets the robots where `mask` is true (all when `None`). With `seeds` (one per robot),
+    /// robot i's stream restarts from `seeds[i]`; without, it continues. Writes observations
+    /// (N × obs_dim) and info rows (N × [`INFO_DIM`]) of the reset robots.
+    pub fn reset(
+        &mut self,
+        seeds: Option<&[u64]>,
+        mask: Option<&[bool]>,
+        obs: &mut [f32],
+        info: &mut [f64],
+    ) -> Result<()> {
+        let (d, n) = (self.cfg.obs_dim(), self.robots.len());
+        check_len("observation buffer", obs.len(), n * d)?;
+        check_len("info buffer", info.len(), n * INFO_DIM)?;
+        if let Some(m) = mask {
+            check_len("mask", m.len(), n)?;
+        }
+        if let Some(s) = seeds {
+            check_len("seeds", s.len(), n)?;
+        }
+        for (i, ((robot, o), inf)) in self
+            .robots
+            .iter_mut()
+            .zip(obs.chunks_mut(d))
+            .zip(info.chunks_mut(INFO_DIM))
+            .enumerate()
+        {
+            if mask.is_none_or(|m| m[i]) {
+                if let Some(s) = seeds {
+                    robot.rng = ChaCha8Rng::seed_from_u64(s[i]);
+                }
+                reset_robot(robot, &self.cfg, &self.nominal)?;
+                write_obs(robot, &self.cfg, o);
+                write_reset_info(robot, inf);
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps every robot by one agent step with `actions` (N × action_dim, clipped to [−1, 1]).
+    /// Writes observations, final observations (for [`Autoreset::SameStep`]), rewards,
+    /// termination and truncation flags, and info rows.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        actions: &[f32],
+        autoreset: Autoreset,
+        obs: &mut [f32],
+        final_obs: &mut [f32],
+        reward: &mut [f32],
+        terminated: &mut [bool],
+        truncated: &mut [bool],
+        info: &mut [f64],
+    ) -> Result<()> {
+        let (d, a, n) = (self.cfg.obs_dim(), self.cfg.action.dim(), self.robots.len());
+        check_len("actions", actions.len(), n * a)?;
+        check_len("observation buffer", obs.len(), n * d)?;
+        check_len("final observation buffer", final_obs.len(), n * d)?;
+        check_len("reward buffer", reward.len(), n)?;
+        check_len("terminated buffer", terminated.len(), n)?;
+        check_len("truncated buffer", truncated.len(), n)?;
+        check_len("info buffer", info.len(), n * INFO_DIM)?;
+        let (cfg, nominal) = (&self.cfg, &self.nominal);
+        let run = |((((((robot, act), o), f), r), te), tr): RowZip<'_>, info: &mut [f64]| {
+            let row = Row {
+                obs: o,
+                final_obs: f,
+                reward: r,
+                terminated: te,
+                truncated: tr,
+                info,
+            };
+            step_robot(robot, cfg, nominal, act, autoreset, row)
+        };
+        match &self.pool {
+            Some(pool) if n >= MIN_PARALLEL => pool.install(|| {
+                self.robots
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(a))
+                    .zip(obs.par_chunks_mut(d))
+                    .zip(final_obs.par_chunks_mut(d))
+                    .zip(reward.par_iter_mut())
+                    .zip(terminated.par_iter_mut())
+                    .zip(truncated.par_iter_mut())
+                    .zip(info.par_chunks_mut(INFO_DIM))
+                    .with_min_len(8)
+                    .try_for_each(|(z, inf)| run(z, inf))
+            }),
+            _ => self
+                .robots
+                .iter_mut()
+                .zip(actions.chunks(a))
+                .zip(obs.chunks_mut(d))
+                .zip(final_obs.chunks_mut(d))
+                .zip(reward.iter_mut())
+                .zip(terminated.iter_mut())
+                .zip(truncated.iter_mut())
+                .zip(info.chunks_mut(INFO_DIM))
+                .try_for_each(|(z, inf)| run(z, inf)),
+        }
+    }
+
+    /// The §10 metrics of robot `i`'s last finished episode, if one has finished.
+    pub fn episode_metrics(&self, i: usize) -> Option<Metrics> {
+        self.robots.get(i).and_then(|r| r.finished)
+    }
+
+    /// The §10 metrics of robot `i`'s current episode so far.
+    pub fn current_metrics(&self, i: usize) -> Option<Metrics> {
+        self.robots.get(i).map(|r| r.recorder.finish())
+    }
+
+    /// Robot i's state and time.
+    pub fn state(&self, i: usize) -> Option<(State, f64)> {
+        self.robots.get(i).map(|r| (r.lp.state, r.lp.time))
+    }
+
+    /// Robot i's reference pose at its current time.
+    pub fn reference_pose(&self, i: usize, t: f64) -> Option<Vec3> {
+        self.robots.get(i).map(|r| r.reference.sample(t).pose)
+    }
+}
+
+type RowZip<'a> = (
+    (
+        (
+            (((&'a mut Robot, &'a [f32]), &'a mut [f32]), &'a mut [f32]),
+            &'a mut f32,
+        ),
+        &'a mut bool,
+    ),
+    &'a mut bool,
+);
+
+fn check_len(field: &str, got: usize, want: usize) -> Result<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(Error::shape(
+            field,
+            format!("{got} values"),
+            format!("{want} values"),
+        ))
+    }
+}
+
+fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot> {
+    let plant = Plant::new(nominal.clone(), cfg.plant)?;
+    let mut robot = Robot {
+        lp: ClosedLoop {
+            plant,
+            controller: None,
+            state: State::default(),
+            time: 0.0,
+            control_dt: cfg.control_dt,
+            substeps: cfg.substeps(),
+        },
+        reference: Reference::Step(Vec3::zeros()),
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        integral: Vec3::zeros(),
+        prev_action: [0.0; 4],
+        last_u: Vec4::zeros(),
+        steps: 0,
+        recorder: MetricsRecorder::new(0.0, cfg.task.settle_band(), nominal.tau_min),
+        finished: None,
+        needs_reset: false,
+    };
+    reset_robot(&mut robot, cfg, nominal)?;
+    Ok(robot)
+}
+
+/// Starts a new episode: draws the true parameters, initial pose and reference from the robot's
+/// stream (always the same count of draws, so streams stay aligned across configurations).
+fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Result<()> {
+    let rng = &mut robot.rng;
+    let params = RobotParams {
+        mass: cfg.mass.sample(rng),
+        inertia: cfg.inertia.sample(rng),
+        viscous_friction: cfg.viscous_friction.sample(rng),
+        ..nominal.clone()
+    };
+    let offset = Vec3::from_fn(|i, _| cfg.init_pose_noise[i] * rng.random_range(-1.0..=1.0));
+    robot.reference = cfg.task.reference(rng);
+    robot.lp.plant = Plant::new(params, cfg.plant)?;
+    robot.lp.controller = match cfg.base.law_name() {
+        Some(name) => Some(BaseController::new(
+            Law::by_name(name)?,
+            Plant::new(nominal.clone(), cfg.plant)?,
+        )),
+        None => None,
+    };
+    robot.lp.state = State {
+        pose: offset,
+        vel: Vec3::zeros(),
+    };
+    robot.lp.time = 0.0;
+    robot.integral = Vec3::zeros();
+    robot.prev_action = [0.0; 4];
+    robot.steps = 0;
+    robot.recorder = MetricsRecorder::new(
+        cfg.metrics_window_start,
+        cfg.task.settle_band(),
+        nominal.tau_min,
+    );
+    robot.needs_reset = false;
+    // Before the first tick the tensions are those the controller would ask for to hold the pose.
+    robot.last_u = match &robot.lp.controller {
+        Some(c) => {
+            let (j, jdx) = c.model.jacobian_terms(&robot.lp.state);
+            distribute(c.nominal(), &j, &jdx, &Vec3::zeros(), &Vec3::zeros()).u
+        }
+        None => Vec4::zeros(),
+    };
+    Ok(())
+}
+
+fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
+    match cfg.action {
+        ActionMode::Residual => Command {
+            residual_acc: Vec3::new(action[0], action[1], action[2])
+                .component_mul(&cfg.residual_scale),
+            torque: Vec4::zeros(),
+        },
+        ActionMode::ResidualTorque => Command {
+            residual_acc: Vec3::zeros(),
+            torque: Vec4::from(*action) * cfg.residual_torque_scale,
+        },
+        ActionMode::Torque => Command {
+            residual_acc: Vec3::zeros(),
+            torque: Vec4::from(*action) * cfg.torque_scale,
+        },
+    }
+}
+
+fn step_robot(
+    robot: &mut Robot,
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    act: &[f32],
+    autoreset: Autoreset,
+    row: Row<'_>,
+) -> Result<()> {
+    if autoreset == Autoreset::NextStep && robot.needs_reset {
+        reset_robot(robot, cfg, nominal)?;
+        write_obs(robot, cfg, row.obs);
+        write_reset_info(robot, row.info);
+        *row.reward = 0.0;
+        *row.terminated = false;
+        *row.truncated = false;
+        return Ok(());
+    }
+    let mut action = [0.0; 4];
+    for (a, v) in action.iter_mut().zip(act) {
+        // NaN maps to 0 so that no input can poison the state (the Python layer rejects NaN).
+        *a = if v.is_nan() {
+            0.0
+        } else {
+            f64::from(*v).clamp(-1.0, 1.0)
+        };
+    }
+    let cmd = command(cfg, &action);
+    let before = robot.lp.state;
+    let (mut penalty, mut slack_ticks, mut infeasible) = (0.0, 0u32, 0u32);
+    let ticks = cfg.ticks_per_step();
+    let tau_min = nominal.tau_min;
+    for _ in 0..ticks {
+        let t = robot.lp.time;
+        let tick = robot.lp.tick(&robot.reference, &cmd);
+        robot.recorder.record(
+            t,
+            cfg.control_dt,
+            &tick.error,
+            &tick.tension,
+            &tick.u,
+            &tick.drum_speed,
+        );
+        robot.last_u = tick.u;
+        penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
+        slack_ticks += u32::from(tick.tension.min() < 0.0);
+        infeasible += u32::from(!tick.feasible);
+        if !robot.lp.state.is_finite() {
+            break;
+        }
+    }
+    robot.steps += 1;
+    let diverged = !robot.lp.state.is_finite();
+    if diverged {
+        // Never hand NaN to the caller: the last finite state stands in for the observation.
+        robot.lp.state = before;
+    }
+    let r = robot.reference.sample(robot.lp.time);
+    let e = r.pose - robot.lp.state.pose;
+    robot.integral += (e - robot.integral / cfg.integral_time) * cfg.agent_dt;
+    let smooth: f64 = action
+        .iter()
+        .zip(&robot.prev_action)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum();
+    robot.prev_action = action;
+    let tracking = if diverged {
+        0.0
+    } else {
+        tracking_reward(cfg, &e)
+    };
+    let penalty = if diverged {
+        4.0
+    } else {
+        penalty / ticks as f64
+    };
+    *row.reward = (tracking - cfg.tension_weight * penalty - cfg.smooth_weight * smooth) as f32;
+    let pose = robot.lp.state.pose;
+    let w = cfg.workspace;
+    let reason = if diverged {
+        Reason::NonFinite
+    } else if pose.x.abs() > w.x || pose.y.abs() > w.y || pose.z.abs() > w.z {
+        Reason::Workspace
+    } else if cfg.terminate_on_slack && slack_ticks > 0 {
+        Reason::Slack
+    } else {
+        Reason::None
+    };
+    *row.terminated = reason != Reason::None;
+    *row.truncated = !*row.terminated && robot.steps >= cfg.max_steps();
+    write_obs(robot, cfg, row.obs);
+    let info = row.info;
+    write_tension_and_error(robot, info);
+    info[INFO_REWARD_TERMS] = tracking;
+    info[INFO_REWARD_TERMS + 1] = penalty;
+    info[INFO_REWARD_TERMS + 2] = smooth;
+    info[INFO_REASON] = f64::from(reason as u8);
+    info[INFO_SLACK_TICKS] = f64::from(slack_ticks);
+    info[INFO_INFEASIBLE_TICKS] = f64::from(infeasible);
+    if *row.terminated || *row.truncated {
+        robot.finished = Some(robot.recorder.finish());
+        match autoreset {
+            Autoreset::SameStep => {
+                row.final_obs.copy_from_slice(row.obs);
+                reset_robot(robot, cfg, nominal)?;
+                write_obs(robot, cfg, row.obs);
+            }
+            Autoreset::NextStep => robot.needs_reset = true,
+            Autoreset::Disabled => {}
+        }
+    }
+    Ok(())
+}
+
+fn tracking_reward(cfg: &EnvConfig, e: &Vec3) -> f64 {
+    let pos2 = e.xy().norm_squared();
+    let phi2 = e.z * e.z;
+    let narrow = (-pos2 / cfg.sigma_pos.0.powi(2) - phi2 / cfg.sigma_phi.0.powi(2)).exp();
+    let wide = (-pos2 / cfg.sigma_pos.1.powi(2) - phi2 / cfg.sigma_phi.1.powi(2)).exp();
+    0.5 * (narrow + wide)
+}
+
+fn true_tension(robot: &Robot) -> Vec4 {
+    robot
+        .lp
+        .plant
+        .evaluate(&robot.lp.state, &robot.last_u)
+        .tension
+}
+
+fn write_tension_and_error(robot: &Robot, info: &mut [f64]) {
+    let tension = true_tension(robot);
+    let e = robot.reference.sample(robot.lp.time).pose - robot.lp.state.pose;
+    info[INFO_TENSION..INFO_TENSION + 4].copy_from_slice(tension.as_slice());
+    info[INFO_TRACKING_ERROR..INFO_TRACKING_ERROR + 3].copy_from_slice(e.as_slice());
+    info[INFO_TIME] = robot.lp.time;
+    info[INFO_MASS] = robot.lp.plant.params().mass;
+}
+
+fn write_reset_info(robot: &Robot, info: &mut [f64]) {
+    info.fill(0.0);
+    write_tension_and_error(robot, info);
+}
+
+/// Observation layout (each block divided by its scale, then clipped to ±[`OBS_BOUND`]):
+/// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
+/// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
+/// tensions (τ̃ − 30)/30, previous action.
+fn write_obs(robot: &mut Robot, cfg: &EnvConfig, obs: &mut [f32]) {
+    let s = robot.lp.state;
+    let r = robot.reference.sample(robot.lp.time);
+    let rng = &mut robot.rng;
+    let noise = Vec3::from_fn(|i, _| {
+        let z: f64 = rng.sample(StandardNormal);
+        z * cfg.pose_noise[i]
+    });
+    let pose = s.pose + noise;
+    let tension = true_tension(robot).map(|t| {
+        let z: f64 = robot.rng.sample(StandardNormal);
+        t + z * cfg.tension_noise
+    });
+    let e = r.pose - pose;
+    let edot = r.vel - s.vel;
+    let mut k = 0;
+    let mut put = |v: f64| {
+        obs[k] = (v as f32).clamp(-OBS_BOUND, OBS_BOUND);
+        k += 1;
+    };
+    e.iter().for_each(|v| put(v / ERROR_SCALE));
+    edot.iter().for_each(|v| put(v / RATE_SCALE));
+    robot.integral.iter().for_each(|v| put(v / INTEGRAL_SCALE));
+    pose.iter().for_each(|v| put(v / POSE_SCALE));
+    (0..3).for_each(|i| put(s.vel[i] / VEL_SCALE[i]));
+    (0..3).for_each(|i| put(r.vel[i] / VEL_SCALE[i]));
+    r.acc.iter().for_each(|v| put(v / ACC_SCALE));
+    tension
+        .iter()
+        .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
+    robot.prev_action[..cfg.action.dim()]
+        .iter()
+        .for_each(|a| put(*a));
+}

@@ -1,0 +1,424 @@
+//! Configuration of the reinforcement-learning environment: task, time structure, action mode,
+//! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
+
+use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::experiment::Experiment;
+use crate::metrics::SettleBand;
+use crate::plant::PlantKind;
+use crate::reference::{Reference, Sinusoids, Waypoints};
+use crate::Vec3;
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// What the agent's action means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActionMode {
+    /// 3 values scaled by `residual_scale` to a task-space acceleration added to the base
+    /// controller's command before tension distribution.
+    Residual,
+    /// 4 values scaled by `residual_torque_scale` to motor torques added after distribution.
+    ResidualTorque,
+    /// 4 values scaled by `torque_scale` to motor torques; no base controller.
+    Torque,
+}
+
+impl ActionMode {
+    /// The names users pass.
+    pub const NAMES: [&'static str; 3] = ["residual", "residual_torque", "torque"];
+
+    /// Parses an action mode.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "residual" => Ok(ActionMode::Residual),
+            "residual_torque" => Ok(ActionMode::ResidualTorque),
+            "torque" => Ok(ActionMode::Torque),
+            _ => Err(Error::unknown("action", name, &Self::NAMES)),
+        }
+    }
+
+    /// The action's length.
+    pub fn dim(&self) -> usize {
+        match self {
+            ActionMode::Residual => 3,
+            _ => 4,
+        }
+    }
+}
+
+/// The reference a robot tracks during an episode.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Task {
+    /// One of the seed's experiments.
+    Seed(Experiment),
+    /// A random sum of sinusoids per episode inside a safe workspace (for training).
+    Random,
+    /// User waypoints.
+    Custom(Waypoints),
+}
+
+impl Task {
+    /// The names users pass.
+    pub const NAMES: [&'static str; 5] = ["step_x", "step_phi", "circle", "random", "custom"];
+
+    /// The task called `name`; `"custom"` needs `waypoints`.
+    pub fn parse(name: &str, waypoints: Option<Waypoints>) -> Result<Self> {
+        match (name, waypoints) {
+            ("random", None) => Ok(Task::Random),
+            ("custom", Some(w)) => Ok(Task::Custom(w)),
+            ("custom", None) => Err(Error::invalid(
+                "reference",
+                "None",
+                "an array of rows [t, x, y, phi] (or a CSV path) for task=\"custom\"",
+            )),
+            (other, None) => Experiment::parse(other)
+                .map(Task::Seed)
+                .map_err(|_| Error::unknown("task", other, &Self::NAMES)),
+            (other, Some(_)) => Err(Error::invalid(
+                "reference",
+                "an array",
+                &format!("None unless task=\"custom\" (task is {other:?})"),
+            )),
+        }
+    }
+
+    /// The reference for a new episode, drawing from `rng` for the random task.
+    pub fn reference(&self, rng: &mut impl Rng) -> Reference {
+        match self {
+            Task::Seed(e) => e.reference(),
+            Task::Custom(w) => Reference::Waypoints(w.clone()),
+            Task::Random => random_reference(rng),
+        }
+    }
+
+    /// The settling band used by the episode metrics.
+    pub fn settle_band(&self) -> SettleBand {
+        match self {
+            Task::Seed(e) => e.settle_band(),
+            _ => SettleBand {
+                pos_band: 0.004,
+                phi_band: f64::INFINITY,
+            },
+        }
+    }
+}
+
+/// Largest position excursion of the random task's reference, m.
+pub const RANDOM_POS_AMPLITUDE: f64 = 0.25;
+/// Largest orientation excursion of the random task's reference, rad.
+pub const RANDOM_PHI_AMPLITUDE: f64 = 0.15;
+
+/// Three sinusoids per axis with frequencies in [0.05, 0.3] Hz and amplitudes summing to at
+/// most [`RANDOM_POS_AMPLITUDE`] (x, y) and [`RANDOM_PHI_AMPLITUDE`] (φ), about an offset within
+/// ±2 cm: a reference whose speed (≤ 0.5 m/s) and acceleration (≤ 0.9 m/s²) are like the
+/// seed's circle's or gentler, and which stays well inside the wrench-closure workspace.
+fn random_reference(rng: &mut impl Rng) -> Reference {
+    let mut terms: [Vec<(f64, f64, f64)>; 3] = Default::default();
+    for (axis, axis_terms) in terms.iter_mut().enumerate() {
+        let budget = if axis == 2 {
+            RANDOM_PHI_AMPLITUDE
+        } else {
+            RANDOM_POS_AMPLITUDE - 0.02
+        };
+        let weights: [f64; 3] = [rng.random(), rng.random(), rng.random()];
+        let scale = rng.random_range(0.3..1.0) * budget / weights.iter().sum::<f64>().max(1e-9);
+        for w in weights {
+            let freq = rng.random_range(0.05..0.3);
+            axis_terms.push((w * scale, 2.0 * PI * freq, rng.random_range(-PI..PI)));
+        }
+    }
+    let offset = Vec3::new(
+        rng.random_range(-0.02..0.02),
+        rng.random_range(-0.02..0.02),
+        0.0,
+    );
+    Reference::Sinusoids(Sinusoids { offset, terms })
+}
+
+/// The base controller under the agent's action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseKind {
+    /// Boundary-layer SMC (the default).
+    Smc,
+    /// The seed's pure-sign SMC.
+    SmcSign,
+    /// The robust PID.
+    Pid,
+    /// Boundary-layer SMC with an integral term in the sliding surface.
+    SmcIntegral,
+    /// No base controller (only with `action="torque"` or `"residual_torque"`).
+    None,
+}
+
+impl BaseKind {
+    /// The names users pass.
+    pub const NAMES: [&'static str; 5] = ["smc", "smc_sign", "pid", "smc_integral", "none"];
+
+    /// Parses a base controller name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "smc" => Ok(BaseKind::Smc),
+            "smc_sign" => Ok(BaseKind::SmcSign),
+            "pid" => Ok(BaseKind::Pid),
+            "smc_integral" => Ok(BaseKind::SmcIntegral),
+            "none" => Ok(BaseKind::None),
+            _ => Err(Error::unknown("base", name, &Self::NAMES)),
+        }
+    }
+
+    /// The controller law's name, or `None`.
+    pub fn law_name(&self) -> Option<&'static str> {
+        match self {
+            BaseKind::Smc => Some("smc"),
+            BaseKind::SmcSign => Some("smc_sign"),
+            BaseKind::Pid => Some("pid"),
+            BaseKind::SmcIntegral => Some("smc_integral"),
+            BaseKind::None => None,
+        }
+    }
+}
+
+/// A closed interval `[lo, hi]` sampled uniformly (a point when `lo == hi`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl Range {
+    /// The single value `v`.
+    pub fn point(v: f64) -> Self {
+        Range { lo: v, hi: v }
+    }
+
+    /// Draws a value. A point range still consumes one draw, so that a robot's stream stays
+    /// aligned whatever the ranges are.
+    pub fn sample(&self, rng: &mut impl Rng) -> f64 {
+        let u: f64 = rng.random();
+        self.lo + (self.hi - self.lo) * u
+    }
+
+    fn validate(&self, field: &str, check: fn(&str, f64) -> Result<f64>) -> Result<()> {
+        check(field, self.lo)?;
+        check(field, self.hi)?;
+        if self.hi < self.lo {
+            return Err(Error::invalid(
+                field,
+                format!("({}, {})", self.lo, self.hi),
+                "lo <= hi",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Every setting of the environment. Field docs give meaning, unit and default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvConfig {
+    /// The reference to track. Default the seed's circle.
+    pub task: Task,
+    /// Cable model of the plant (and of the controller's model). Default rigid.
+    pub plant: PlantKind,
+    /// Base controller. Default boundary-layer SMC.
+    pub base: BaseKind,
+    /// Action mode. Default residual.
+    pub action: ActionMode,
+    /// Agent step, s. Default 0.01.
+    pub agent_dt: f64,
+    /// Base controller period, s. Default 0.001 (1 kHz); must divide `agent_dt`.
+    pub control_dt: f64,
+    /// RK4 step, s. Default 0.0005 (2 kHz); must divide `control_dt`.
+    pub physics_dt: f64,
+    /// Episode length, s (truncation). Default 10.
+    pub episode_time: f64,
+    /// Residual acceleration per unit action, m/s², m/s², rad/s². Default `[5, 5, 5]`: cancelling
+    /// the ±1 kg load error needs `Δm g / M̂_eff ≈ 3.3 m/s²` in y.
+    pub residual_scale: Vec3,
+    /// Residual motor torque per unit action, N·m. Default 0.2.
+    pub residual_torque_scale: f64,
+    /// Motor torque per unit action in torque mode, N·m. Default 2.1 (`r τ_max`).
+    pub torque_scale: f64,
+    /// True platform mass, sampled per episode, kg. Default 2.5 (a point).
+    pub mass: Range,
+    /// True platform inertia, sampled per episode, kg·m². Default 0.05.
+    pub inertia: Range,
+    /// True viscous motor friction, sampled per episode, N·m·s/rad. Default 0.
+    pub viscous_friction: Range,
+    /// Half-widths of the uniform initial pose offset from home, m, m, rad. Default 0.
+    pub init_pose_noise: Vec3,
+    /// Standard deviation of the observed pose's noise, m, m, rad. Default 0.
+    pub pose_noise: Vec3,
+    /// Standard deviation of the observed tensions' noise, N. Default 0.
+    pub tension_noise: f64,
+    /// Time constant of the leaky error integral in the observation, s. Default 1.
+    pub integral_time: f64,
+    /// Narrow and wide position widths of the tracking reward, m. Default (0.001, 0.01).
+    pub sigma_pos: (f64, f64),
+    /// Narrow and wide orientation widths of the tracking reward, rad. Default (0.002, 0.02).
+    pub sigma_phi: (f64, f64),
+    /// Weight of the tension-floor penalty `Σ relu(τ_min − τ_i)/τ_min`. Default 1.
+    pub tension_weight: f64,
+    /// Weight of the action-smoothness penalty `|a − a_prev|²`. Default 0.01.
+    pub smooth_weight: f64,
+    /// End the episode when any cable tension goes negative. Default false.
+    pub terminate_on_slack: bool,
+    /// Workspace half-widths `|x|, |y|, |φ|` beyond which the episode ends, m, m, rad.
+    /// Default `[0.6, 0.7, 0.6]`.
+    pub workspace: Vec3,
+    /// Start of the episode metrics' tracking window, s. Default 1.
+    pub metrics_window_start: f64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            task: Task::Seed(Experiment::Circle),
+            plant: PlantKind::Rigid,
+            base: BaseKind::Smc,
+            action: ActionMode::Residual,
+            agent_dt: 0.01,
+            control_dt: 0.001,
+            physics_dt: 0.0005,
+            episode_time: 10.0,
+            residual_scale: Vec3::repeat(5.0),
+            residual_torque_scale: 0.2,
+            torque_scale: 2.1,
+            mass: Range::point(2.5),
+            inertia: Range::point(0.05),
+            viscous_friction: Range::point(0.0),
+            init_pose_noise: Vec3::zeros(),
+            pose_noise: Vec3::zeros(),
+            tension_noise: 0.0,
+            integral_time: 1.0,
+            sigma_pos: (0.001, 0.01),
+            sigma_phi: (0.002, 0.02),
+            tension_weight: 1.0,
+            smooth_weight: 0.01,
+            terminate_on_slack: false,
+            workspace: Vec3::new(0.6, 0.7, 0.6),
+            metrics_window_start: 1.0,
+        }
+    }
+}
+
+/// Whether `big` is a whole multiple of `small` (to 1e-9 relative).
+fn ratio(big: f64, small: f64) -> Option<usize> {
+    let n = (big / small).round();
+    ((n >= 1.0) && ((n * small - big).abs() <= 1e-9 * big)).then_some(n as usize)
+}
+
+impl EnvConfig {
+    /// Checks every field; the error names the first invalid one.
+    pub fn validate(&self) -> Result<()> {
+        positive("agent_dt", self.agent_dt)?;
+        positive("control_dt", self.control_dt)?;
+        positive("physics_dt", self.physics_dt)?;
+        if self.physics_dt > 0.005 {
+            return Err(Error::invalid(
+                "physics_dt",
+                self.physics_dt,
+                "a step <= 0.005 s",
+            ));
+        }
+        if ratio(self.agent_dt, self.control_dt).is_none() {
+            return Err(Error::invalid(
+                "control_dt",
+                self.control_dt,
+                "a divisor of agent_dt",
+            ));
+        }
+        if ratio(self.control_dt, self.physics_dt).is_none() {
+            return Err(Error::invalid(
+                "physics_dt",
+                self.physics_dt,
+                "a divisor of control_dt",
+            ));
+        }
+        positive("episode_time", self.episode_time)?;
+        if self.episode_time < self.agent_dt {
+            return Err(Error::invalid(
+                "episode_time",
+                self.episode_time,
+                "at least agent_dt",
+            ));
+        }
+        for v in self.residual_scale.iter() {
+            non_negative("residual_scale", *v)?;
+        }
+        non_negative("residual_torque_scale", self.residual_torque_scale)?;
+        non_negative("torque_scale", self.torque_scale)?;
+        self.mass.validate("mass_range", positive)?;
+        self.inertia.validate("inertia_range", positive)?;
+        self.viscous_friction
+            .validate("friction_range", non_negative)?;
+        for v in self.init_pose_noise.iter() {
+            non_negative("init_pose_noise", *v)?;
+        }
+        if self.init_pose_noise.x > 0.3
+            || self.init_pose_noise.y > 0.3
+            || self.init_pose_noise.z > 0.3
+        {
+            return Err(Error::invalid(
+                "init_pose_noise",
+                self.init_pose_noise.transpose(),
+                "half-widths <= 0.3",
+            ));
+        }
+        for v in self.pose_noise.iter() {
+            non_negative("pose_noise", *v)?;
+        }
+        non_negative("tension_noise", self.tension_noise)?;
+        positive("integral_time", self.integral_time)?;
+        for (name, (a, b)) in [("sigma_pos", self.sigma_pos), ("sigma_phi", self.sigma_phi)] {
+            positive(name, a)?;
+            positive(name, b)?;
+        }
+        non_negative("tension_weight", self.tension_weight)?;
+        non_negative("smooth_weight", self.smooth_weight)?;
+        for v in self.workspace.iter() {
+            positive("workspace", *v)?;
+        }
+        finite("metrics_window_start", self.metrics_window_start)?;
+        match (self.base, self.action) {
+            (BaseKind::None, ActionMode::Residual) => Err(Error::invalid(
+                "base",
+                "\"none\"",
+                "a controller (\"smc\", \"smc_sign\", \"pid\", \"smc_integral\") for action=\"residual\"",
+            )),
+            (b, ActionMode::Torque) if b != BaseKind::None => Err(Error::invalid(
+                "base",
+                format!("{:?}", b.law_name().unwrap_or("none")),
+                "\"none\" for action=\"torque\" (the action is the whole command)",
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Control ticks per agent step.
+    pub fn ticks_per_step(&self) -> usize {
+        ratio(self.agent_dt, self.control_dt).unwrap_or(1)
+    }
+
+    /// RK4 substeps per control tick.
+    pub fn substeps(&self) -> usize {
+        ratio(self.control_dt, self.physics_dt).unwrap_or(1)
+    }
+
+    /// Agent steps per episode.
+    pub fn max_steps(&self) -> usize {
+        (self.episode_time / self.agent_dt).round().max(1.0) as usize
+    }
+
+    /// Length of the observation vector.
+    pub fn obs_dim(&self) -> usize {
+        OBS_BASE_DIM + self.action.dim()
+    }
+}
+
+/// Observation entries before the previous action: error, its rate and leaky integral, pose,
+/// velocity, reference velocity and acceleration (3 each), then the 4 tensions.
+pub const OBS_BASE_DIM: usize = 7 * 3 + 4;
+
+/// Every observation entry is clipped to `±OBS_BOUND` (the observation space's bounds).
+pub const OBS_BOUND: f32 = 50.0;

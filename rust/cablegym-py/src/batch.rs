@@ -1,0 +1,271 @@
+//! `BatchCore`: the batched environment kernel, stepping into caller-provided NumPy arrays with the
+//! GIL released.
+
+use crate::config::config_from_dict;
+use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use crate::sim::metrics_dict;
+use cablegym_core::batch::{self, Autoreset, Batch, Reason};
+use numpy::{
+    PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
+    PyReadwriteArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyIndexError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// (pose, velocity, time) of one robot.
+type StateTuple<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64);
+
+/// N robots under one configuration (see `cablegym.CableRobotVectorEnv` for the meaning of
+/// every option).
+#[pyclass(module = "cablegym._core")]
+pub struct BatchCore {
+    inner: Batch,
+}
+
+fn autoreset(mode: &str) -> PyResult<Autoreset> {
+    match mode {
+        "disabled" => Ok(Autoreset::Disabled),
+        "next_step" => Ok(Autoreset::NextStep),
+        "same_step" => Ok(Autoreset::SameStep),
+        _ => Err(UnknownChoiceError::new_err(format!(
+            "unknown autoreset {mode:?}: valid choices are disabled, next_step, same_step"
+        ))),
+    }
+}
+
+fn shape_check(name: &str, got: &[usize], want: &[usize]) -> PyResult<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(InvalidShapeError::new_err(format!(
+            "{name} must have shape {want:?}, got {got:?}"
+        )))
+    }
+}
+
+fn contiguous<'a, T>(
+    name: &str,
+    r: Result<&'a mut [T], numpy::NotContiguousError>,
+) -> PyResult<&'a mut [T]> {
+    r.map_err(|_| InvalidShapeError::new_err(format!("{name} must be C-contiguous")))
+}
+
+#[pymethods]
+impl BatchCore {
+    #[new]
+    #[pyo3(signature = (num_envs, seed, config, num_threads=0))]
+    fn new(
+        num_envs: usize,
+        seed: u64,
+        config: &Bound<'_, PyDict>,
+        num_threads: usize,
+    ) -> PyResult<Self> {
+        let cfg = config_from_dict(config)?;
+        Ok(BatchCore {
+            inner: Batch::new(cfg, num_envs, seed, num_threads).map_err(to_py)?,
+        })
+    }
+
+    /// Number of robots.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// Length of an observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.config().obs_dim()
+    }
+
+    /// Length of an action.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.config().action.dim()
+    }
+
+    /// Agent steps per episode.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.inner.config().max_steps()
+    }
+
+    /// Resets the robots where `mask` is true (all when None), writing their rows of `obs`
+    /// (N, obs_dim) float32 and `info` (N, INFO_DIM) float64. With `seeds` (N,) uint64, robot i
+    /// restarts its stream from seeds[i].
+    #[pyo3(signature = (obs, info, seeds=None, mask=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        mut obs: PyReadwriteArray2<'_, f32>,
+        mut info: PyReadwriteArray2<'_, f64>,
+        seeds: Option<PyReadonlyArray1<'_, u64>>,
+        mask: Option<PyReadonlyArray1<'_, bool>>,
+    ) -> PyResult<()> {
+        let n = self.inner.len();
+        shape_check("obs", obs.shape(), &[n, self.obs_dim()])?;
+        shape_check("info", info.shape(), &[n, batch::INFO_DIM])?;
+        let mask = match &mask {
+            Some(m) => {
+                shape_check("mask", m.shape(), &[n])?;
+                Some(
+                    m.as_slice()
+                        .map_err(|_| InvalidShapeError::new_err("mask must be contiguous"))?,
+                )
+            }
+            None => None,
+        };
+        let seeds = match &seeds {
+            Some(s) => {
+                shape_check("seeds", s.shape(), &[n])?;
+                Some(
+                    s.as_slice()
+                        .map_err(|_| InvalidShapeError::new_err("seeds must be contiguous"))?,
+                )
+            }
+            None => None,
+        };
+        let obs = contiguous("obs", obs.as_slice_mut())?;
+        let info = contiguous("info", info.as_slice_mut())?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seeds, mask, obs, info))
+            .map_err(to_py)
+    }
+
+    /// Steps every robot with `actions` (N, action_dim) float32, writing every output array in
+    /// place. `autoreset` is "disabled", "next_step" or "same_step".
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        autoreset_mode: &str,
+        mut obs: PyReadwriteArray2<'_, f32>,
+        mut final_obs: PyReadwriteArray2<'_, f32>,
+        mut reward: PyReadwriteArray1<'_, f32>,
+        mut terminated: PyReadwriteArray1<'_, bool>,
+        mut truncated: PyReadwriteArray1<'_, bool>,
+        mut info: PyReadwriteArray2<'_, f64>,
+    ) -> PyResult<()> {
+        let n = self.inner.len();
+        let d = self.obs_dim();
+        shape_check("actions", actions.shape(), &[n, self.action_dim()])?;
+        shape_check("obs", obs.shape(), &[n, d])?;
+        shape_check("final_obs", final_obs.shape(), &[n, d])?;
+        shape_check("reward", reward.shape(), &[n])?;
+        shape_check("terminated", terminated.shape(), &[n])?;
+        shape_check("truncated", truncated.shape(), &[n])?;
+        shape_check("info", info.shape(), &[n, batch::INFO_DIM])?;
+        let mode = autoreset(autoreset_mode)?;
+        let actions = actions
+            .as_slice()
+            .map_err(|_| InvalidShapeError::new_err("actions must be C-contiguous"))?;
+        let obs = contiguous("obs", obs.as_slice_mut())?;
+        let final_obs = contiguous("final_obs", final_obs.as_slice_mut())?;
+        let reward = contiguous("reward", reward.as_slice_mut())?;
+        let terminated = contiguous("terminated", terminated.as_slice_mut())?;
+        let truncated = contiguous("truncated", truncated.as_slice_mut())?;
+        let info = contiguous("info", info.as_slice_mut())?;
+        let inner = &mut self.inner;
+        py.detach(|| {
+            inner.step(
+                actions, mode, obs, final_obs, reward, terminated, truncated, info,
+            )
+        })
+        .map_err(to_py)
+    }
+
+    /// The MODEL.md §10 metrics of robot i's last finished episode (None before one finishes).
+    fn episode_metrics<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.check_index(i)?;
+        self.inner
+            .episode_metrics(i)
+            .map(|m| metrics_dict(py, &m))
+            .transpose()
+    }
+
+    /// The MODEL.md §10 metrics of robot i's current episode so far.
+    fn current_metrics<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        self.check_index(i)?;
+        let m = self
+            .inner
+            .current_metrics(i)
+            .ok_or_else(|| PyIndexError::new_err("env index"))?;
+        metrics_dict(py, &m)
+    }
+
+    /// Robot i's (pose, velocity, time).
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+    ) -> PyResult<StateTuple<'py>> {
+        self.check_index(i)?;
+        let (s, t) = self
+            .inner
+            .state(i)
+            .ok_or_else(|| PyIndexError::new_err("env index"))?;
+        Ok((
+            PyArray1::from_slice(py, s.pose.as_slice()),
+            PyArray1::from_slice(py, s.vel.as_slice()),
+            t,
+        ))
+    }
+
+    /// Robot i's reference poses at `times` (K,) as a (K, 3) array.
+    fn reference_poses<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+        times: PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        self.check_index(i)?;
+        let times = times.as_array();
+        let out = numpy::PyArray2::<f64>::zeros(py, [times.len(), 3], false);
+        {
+            let mut rw = out.readwrite();
+            let mut a = rw.as_array_mut();
+            for (k, t) in times.iter().enumerate() {
+                let p = self.inner.reference_pose(i, *t).unwrap_or_default();
+                for j in 0..3 {
+                    a[[k, j]] = p[j];
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl BatchCore {
+    fn check_index(&self, i: usize) -> PyResult<()> {
+        if i < self.inner.len() {
+            Ok(())
+        } else {
+            Err(PyIndexError::new_err(format!(
+                "env index {i} out of range for {} envs",
+                self.inner.len()
+            )))
+        }
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<BatchCore>()?;
+    m.add("INFO_DIM", batch::INFO_DIM)?;
+    m.add("INFO_TENSION", batch::INFO_TENSION)?;
+    m.add("INFO_TRACKING_ERROR", batch::INFO_TRACKING_ERROR)?;
+    m.add("INFO_REWARD_TERMS", batch::INFO_REWARD_TERMS)?;
+    m.add("INFO_REASON", batch::INFO_REASON)?;
+    m.add("INFO_SLACK_TICKS", batch::INFO_SLACK_TICKS)?;
+    m.add("INFO_INFEASIBLE_TICKS", batch::INFO_INFEASIBLE_TICKS)?;
+    m.add("INFO_TIME", batch::INFO_TIME)?;
+    m.add("INFO_MASS", batch::INFO_MASS)?;
+    m.add("TERMINATION_REASONS", Reason::NAMES.to_vec())?;
+    m.add("OBS_BOUND", cablegym_core::env::OBS_BOUND)?;
+    Ok(())
+}

@@ -1,0 +1,187 @@
+//! Conversion of the environment's keyword arguments (a dict) to `EnvConfig`, and back.
+
+use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
+use cablegym_core::plant::PlantKind;
+use cablegym_core::reference::Waypoints;
+use cablegym_core::Vec3;
+use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The keys `config_from_dict` accepts.
+pub const KEYS: [&str; 26] = [
+    "task",
+    "reference",
+    "plant",
+    "base",
+    "action",
+    "agent_dt",
+    "control_dt",
+    "physics_dt",
+    "episode_time",
+    "residual_scale",
+    "residual_torque_scale",
+    "torque_scale",
+    "mass_range",
+    "inertia_range",
+    "friction_range",
+    "init_pose_noise",
+    "pose_noise",
+    "tension_noise",
+    "integral_time",
+    "sigma_pos",
+    "sigma_phi",
+    "tension_weight",
+    "smooth_weight",
+    "terminate_on_slack",
+    "workspace",
+    "metrics_window_start",
+];
+
+fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(Vec3::repeat(x));
+    }
+    let xs: Vec<f64> = v
+        .extract()
+        .map_err(|_| InvalidShapeError::new_err(format!("{key} must be a number or 3 numbers")))?;
+    if xs.len() != 3 {
+        return Err(InvalidShapeError::new_err(format!(
+            "{key} must have 3 values, got {}",
+            xs.len()
+        )));
+    }
+    Ok(Vec3::new(xs[0], xs[1], xs[2]))
+}
+
+fn pair(key: &str, v: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok((x, x));
+    }
+    let xs: Vec<f64> = v
+        .extract()
+        .map_err(|_| InvalidShapeError::new_err(format!("{key} must be (low, high): 2 numbers")))?;
+    match xs.as_slice() {
+        [a, b] => Ok((*a, *b)),
+        _ => Err(InvalidShapeError::new_err(format!(
+            "{key} must have 2 values, got {}",
+            xs.len()
+        ))),
+    }
+}
+
+fn range(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Range> {
+    pair(key, v).map(|(lo, hi)| Range { lo, hi })
+}
+
+/// Waypoints from an (K, 4) array of rows `[t, x, y, φ]`.
+pub fn waypoints(rows: PyReadonlyArray2<'_, f64>) -> PyResult<Waypoints> {
+    let shape = rows.shape();
+    if shape[1] != 4 || shape[0] == 0 {
+        return Err(InvalidShapeError::new_err(format!(
+            "reference must have shape (K, 4) with rows [t, x, y, phi], got {shape:?}"
+        )));
+    }
+    let a = rows.as_array();
+    let times = a.column(0).to_vec();
+    let poses = a
+        .rows()
+        .into_iter()
+        .map(|r| Vec3::new(r[1], r[2], r[3]))
+        .collect();
+    Waypoints::new(times, poses).map_err(to_py)
+}
+
+/// An `EnvConfig` from the defaults with the entries of `d` applied.
+pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
+    let mut c = EnvConfig::default();
+    let mut task_name = "circle".to_string();
+    let mut reference = None;
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        match key.as_str() {
+            "task" => task_name = v.extract()?,
+            "reference" => {
+                if !v.is_none() {
+                    reference = Some(waypoints(v.extract()?)?);
+                }
+            }
+            "plant" => c.plant = PlantKind::parse(&v.extract::<String>()?).map_err(to_py)?,
+            "base" => c.base = BaseKind::parse(&v.extract::<String>()?).map_err(to_py)?,
+            "action" => c.action = ActionMode::parse(&v.extract::<String>()?).map_err(to_py)?,
+            "agent_dt" => c.agent_dt = v.extract()?,
+            "control_dt" => c.control_dt = v.extract()?,
+            "physics_dt" => c.physics_dt = v.extract()?,
+            "episode_time" => c.episode_time = v.extract()?,
+            "residual_scale" => c.residual_scale = vec3(&key, &v)?,
+            "residual_torque_scale" => c.residual_torque_scale = v.extract()?,
+            "torque_scale" => c.torque_scale = v.extract()?,
+            "mass_range" => c.mass = range(&key, &v)?,
+            "inertia_range" => c.inertia = range(&key, &v)?,
+            "friction_range" => c.viscous_friction = range(&key, &v)?,
+            "init_pose_noise" => c.init_pose_noise = vec3(&key, &v)?,
+            "pose_noise" => c.pose_noise = vec3(&key, &v)?,
+            "tension_noise" => c.tension_noise = v.extract()?,
+            "integral_time" => c.integral_time = v.extract()?,
+            "sigma_pos" => c.sigma_pos = pair(&key, &v)?,
+            "sigma_phi" => c.sigma_phi = pair(&key, &v)?,
+            "tension_weight" => c.tension_weight = v.extract()?,
+            "smooth_weight" => c.smooth_weight = v.extract()?,
+            "terminate_on_slack" => c.terminate_on_slack = v.extract()?,
+            "workspace" => c.workspace = vec3(&key, &v)?,
+            "metrics_window_start" => c.metrics_window_start = v.extract()?,
+            _ => {
+                return Err(UnknownChoiceError::new_err(format!(
+                    "unknown option {key:?}: valid options are {}",
+                    KEYS.join(", ")
+                )))
+            }
+        }
+    }
+    c.task = Task::parse(&task_name, reference).map_err(to_py)?;
+    c.validate().map_err(to_py)?;
+    Ok(c)
+}
+
+/// The default configuration as a dict with the keys of `config_from_dict` (no `reference`).
+#[pyfunction]
+fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let c = EnvConfig::default();
+    let d = PyDict::new(py);
+    let v3 = |v: Vec3| (v.x, v.y, v.z);
+    d.set_item("task", "circle")?;
+    d.set_item("plant", PlantKind::NAMES[c.plant as usize])?;
+    d.set_item("base", c.base.law_name().unwrap_or("none"))?;
+    d.set_item("action", ActionMode::NAMES[c.action as usize])?;
+    d.set_item("agent_dt", c.agent_dt)?;
+    d.set_item("control_dt", c.control_dt)?;
+    d.set_item("physics_dt", c.physics_dt)?;
+    d.set_item("episode_time", c.episode_time)?;
+    d.set_item("residual_scale", v3(c.residual_scale))?;
+    d.set_item("residual_torque_scale", c.residual_torque_scale)?;
+    d.set_item("torque_scale", c.torque_scale)?;
+    d.set_item("mass_range", (c.mass.lo, c.mass.hi))?;
+    d.set_item("inertia_range", (c.inertia.lo, c.inertia.hi))?;
+    d.set_item(
+        "friction_range",
+        (c.viscous_friction.lo, c.viscous_friction.hi),
+    )?;
+    d.set_item("init_pose_noise", v3(c.init_pose_noise))?;
+    d.set_item("pose_noise", v3(c.pose_noise))?;
+    d.set_item("tension_noise", c.tension_noise)?;
+    d.set_item("integral_time", c.integral_time)?;
+    d.set_item("sigma_pos", c.sigma_pos)?;
+    d.set_item("sigma_phi", c.sigma_phi)?;
+    d.set_item("tension_weight", c.tension_weight)?;
+    d.set_item("smooth_weight", c.smooth_weight)?;
+    d.set_item("terminate_on_slack", c.terminate_on_slack)?;
+    d.set_item("workspace", v3(c.workspace))?;
+    d.set_item("metrics_window_start", c.metrics_window_start)?;
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! Open-loop simulation and the seed's experiments.
+
+use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
+use cablegym_core::metrics::Metrics;
+use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
+use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State};
+use cablegym_core::{Vec3, Vec4};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The §10 metrics as a dict keyed by their MODEL.md names.
+pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, v) in Metrics::NAMES.iter().zip(m.values()) {
+        if *name == "slack_events" {
+            d.set_item(name, m.slack_events)?;
+        } else {
+            d.set_item(name, v)?;
+        }
+    }
+    Ok(d)
+}
+
+const PARAM_KEYS: [&str; 6] = [
+    "mass",
+    "inertia",
+    "motor_inertia",
+    "drum_radius",
+    "viscous_friction",
+    "gravity",
+];
+
+fn params_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotParams> {
+    let mut p = RobotParams::default();
+    if let Some(d) = d {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            match key.as_str() {
+                "mass" => p.mass = v.extract()?,
+                "inertia" => p.inertia = v.extract()?,
+                "motor_inertia" => p.motor_inertia = v.extract()?,
+                "drum_radius" => p.drum_radius = v.extract()?,
+                "viscous_friction" => p.viscous_friction = v.extract()?,
+                "gravity" => p.gravity = v.extract()?,
+                _ => {
+                    return Err(UnknownChoiceError::new_err(format!(
+                        "unknown params key {key:?}: valid keys are {}",
+                        PARAM_KEYS.join(", ")
+                    )))
+                }
+            }
+        }
+    }
+    p.validate().map_err(to_py)?;
+    Ok(p)
+}
+
+fn vec3_arg(name: &str, v: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Vec3> {
+    match v {
+        None => Ok(Vec3::zeros()),
+        Some(a) => {
+            let s = a.as_array();
+            if s.len() != 3 {
+                return Err(InvalidShapeError::new_err(format!(
+                    "{name} must have shape (3,), got ({},)",
+                    s.len()
+                )));
+            }
+            Ok(Vec3::new(s[0], s[1], s[2]))
+        }
+    }
+}
+
+fn rows<'py, const D: usize>(
+    py: Python<'py>,
+    v: &[nalgebra::SVector<f64, D>],
+) -> Bound<'py, PyArray2<f64>> {
+    let data: Vec<Vec<f64>> = v.iter().map(|x| x.as_slice().to_vec()).collect();
+    if data.is_empty() {
+        return PyArray2::zeros(py, [0, D], false);
+    }
+    PyArray2::from_vec2(py, &data).expect("rows of equal length")
+}
+
+/// Open-loop simulation of one robot: torques (T, 4) held for dt each.
+#[pyfunction]
+#[pyo3(signature = (torques, dt, x0=None, v0=None, plant="rigid", params=None, substeps=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    torques: PyReadonlyArray2<'_, f64>,
+    dt: f64,
+    x0: Option<PyReadonlyArray1<'_, f64>>,
+    v0: Option<PyReadonlyArray1<'_, f64>>,
+    plant: &str,
+    params: Option<&Bound<'_, PyDict>>,
+    substeps: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let shape = torques.shape();
+    if shape[1] != 4 {
+        return Err(InvalidShapeError::new_err(format!(
+            "torques must have shape (T, 4), got {shape:?}"
+        )));
+    }
+    let u: Vec<Vec4> = torques
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| Vec4::new(r[0], r[1], r[2], r[3]))
+        .collect();
+    let start = State {
+        pose: vec3_arg("x0", x0)?,
+        vel: vec3_arg("v0", v0)?,
+    };
+    let plant = Plant::new(
+        params_from_dict(params)?,
+        PlantKind::parse(plant).map_err(to_py)?,
+    )
+    .map_err(to_py)?;
+    let out = py
+        .detach(|| simulate_core(&plant, start, &u, dt, substeps))
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("pose", rows(py, &out.pose))?;
+    d.set_item("velocity", rows(py, &out.velocity))?;
+    d.set_item("tension", rows(py, &out.tension))?;
+    d.set_item("diverged", out.diverged)?;
+    Ok(d)
+}
+
+/// Runs one of the seed's experiments; returns {"metrics", "infeasible_ticks", "diverged"} and,
+/// with `trace`, time series "time" (K,), "pose", "reference" (K, 3), "tension", "torque" (K, 4).
+#[pyfunction]
+#[pyo3(signature = (task, controller="smc", mass=2.5, plant="rigid", duration=None, trace=false))]
+fn run_experiment<'py>(
+    py: Python<'py>,
+    task: &str,
+    controller: &str,
+    mass: f64,
+    plant: &str,
+    duration: Option<f64>,
+    trace: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut cfg = ExperimentConfig::new(Experiment::parse(task).map_err(to_py)?);
+    cfg.controller = controller.to_string();
+    cfg.mass = mass;
+    cfg.plant = PlantKind::parse(plant).map_err(to_py)?;
+    if let Some(t) = duration {
+        cfg.duration = t;
+    }
+    cfg.record_trace = trace;
+    let r = py.detach(|| experiment::run(&cfg)).map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("metrics", metrics_dict(py, &r.metrics)?)?;
+    d.set_item("infeasible_ticks", r.infeasible_ticks)?;
+    d.set_item("diverged", r.diverged)?;
+    if let Some(tr) = r.trace {
+        d.set_item("time", numpy::PyArray1::from_vec(py, tr.time))?;
+        d.set_item("pose", rows(py, &tr.pose))?;
+        d.set_item("reference", rows(py, &tr.reference))?;
+        d.set_item("tension", rows(py, &tr.tension))?;
+        d.set_item("torque", rows(py, &tr.torque))?;
+    }
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(run_experiment, m)?)?;
+    m.add("ANCHORS", KNTU_ANCHORS.to_vec())?;
+    m.add("ATTACHMENTS", KNTU_ATTACHMENTS.to_vec())?;
+    m.add("METRIC_NAMES", Metrics::NAMES.to_vec())?;
+    m.add("EXPERIMENTS", Experiment::NAMES.to_vec())?;
+    let p = RobotParams::default();
+    m.add("TAU_MIN", p.tau_min)?;
+    m.add("TAU_MAX", p.tau_max)?;
+    Ok(())
+}
