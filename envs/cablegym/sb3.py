@@ -27,6 +27,7 @@ class CableRobotVecEnv(VecEnv):
         self._options = env_options(**env_kwargs)
         self._core = new_core(num_envs, None, num_threads, self._options)
         obs_space, act_space = single_spaces(self._core)
+        self.render_mode: str | None = None  # read by VecEnv.__init__ (which warns without it)
         super().__init__(int(num_envs), obs_space, act_space)
         self._actions: np.ndarray | None = None
         self.env_kwargs = dict(env_kwargs)

@@ -200,11 +200,7 @@ impl BatchCore {
     }
 
     /// Robot i's (pose, velocity, time).
-    fn state<'py>(
-        &self,
-        py: Python<'py>,
-        i: usize,
-    ) -> PyResult<StateTuple<'py>> {
+    fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<StateTuple<'py>> {
         self.check_index(i)?;
         let (s, t) = self
             .inner

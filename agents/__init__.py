@@ -1,0 +1,1 @@
+"""Training, evaluation and baselines for cablegym (run as ``python -m agents.<prog>``)."""

@@ -1,0 +1,100 @@
+"""What the agents' programs share: tasks, environment construction, YAML and torch settings."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import yaml
+from cablegym.sb3 import CableRobotVecEnv
+from cablegym.vector_env import CableRobotVectorEnv
+from gymnasium.vector import AutoresetMode
+
+AGENTS_DIR = Path(__file__).resolve().parent
+ZOO_DIR = AGENTS_DIR / "zoo"
+CONFIG_DIR = AGENTS_DIR / "configs"
+DEFAULT_REFERENCE = AGENTS_DIR / "references" / "rounded_square.csv"
+
+# Each task's natural episode length, s: the seed's 5 s steps, 10 s for the tracking tasks.
+TASK_SECONDS: dict[str, float] = {
+    "step_x": 5.0,
+    "step_phi": 5.0,
+    "circle": 10.0,
+    "random": 10.0,
+    "custom": 10.0,
+}
+SEED_EXPERIMENTS = ("step_x", "step_phi", "circle")
+TRACKING_TASKS = ("circle", "random", "custom")
+
+# The env options that define what a policy's observation and action mean (or, for the base
+# controller, the policy itself): a policy carries these into evaluation. Everything else (task,
+# mass, noise, randomisation, reward) is set by the evaluation, the same for every policy.
+POLICY_OPTION_KEYS = (
+    "plant",
+    "base",
+    "action",
+    "agent_dt",
+    "control_dt",
+    "physics_dt",
+    "residual_scale",
+    "residual_torque_scale",
+    "torque_scale",
+    "integral_time",
+)
+
+
+def make_sb3_env(num_envs: int, **env_kwargs: Any) -> CableRobotVecEnv:
+    """A `CableRobotVecEnv` with ``env_kwargs``, one Rust thread per core."""
+    with warnings.catch_warnings():
+        # SB3's VecEnv base class warns when a VecEnv defines no render_mode; this one renders
+        # nothing, so the warning says nothing useful.
+        warnings.filterwarnings("ignore", message="The `render_mode` attribute is not defined")
+        return CableRobotVecEnv(num_envs, **env_kwargs)
+
+
+def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:
+    """A one-robot `CableRobotVectorEnv` that stops at the episode's end (for time series)."""
+    return CableRobotVectorEnv(1, autoreset_mode=AutoresetMode.DISABLED, num_threads=1,
+                               **env_kwargs)
+
+
+def task_kwargs(task: str, mass: float, *, reference: Path | None = None,
+                episode_time: float | None = None) -> dict[str, Any]:
+    """Env options for evaluating ``task`` at a fixed true ``mass`` (kg).
+
+    ``episode_time`` defaults to the task's natural length; ``reference`` (a CSV) is used by the
+    custom task only and defaults to the shipped rounded square.
+    """
+    if task not in TASK_SECONDS:
+        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
+    kwargs: dict[str, Any] = {
+        "task": task,
+        "mass": float(mass),
+        "episode_time": TASK_SECONDS[task] if episode_time is None else float(episode_time),
+    }
+    if task == "custom":
+        kwargs["reference"] = str(DEFAULT_REFERENCE if reference is None else reference)
+    return kwargs
+
+
+def load_yaml(path: Path) -> dict[str, Any]:
+    """A YAML mapping from ``path``."""
+    with Path(path).open() as f:
+        data = yaml.safe_load(f)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a YAML mapping at the top level")
+    return data
+
+
+def save_yaml(data: dict[str, Any], path: Path) -> None:
+    """Write ``data`` to ``path`` as block-style YAML, keys in their given order."""
+    with Path(path).open("w") as f:
+        yaml.safe_dump(data, f, sort_keys=False, default_flow_style=None)
+
+
+def set_torch_threads(threads: int) -> None:
+    """Limit torch's intra-op threads (on 2 cores the Rust batch and torch take turns)."""
+    import torch
+
+    torch.set_num_threads(max(1, int(threads)))

@@ -1,0 +1,1 @@
+"""Reference trajectories shipped for evaluation (CSV, header t,x,y,phi)."""

@@ -1,0 +1,119 @@
+"""Type stubs of the native module ``cablegym._core`` (the pyo3 bindings of cablegym-core)."""
+
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "ANCHORS",
+    "ATTACHMENTS",
+    "BatchCore",
+    "EXPERIMENTS",
+    "INFO_DIM",
+    "INFO_INFEASIBLE_TICKS",
+    "INFO_MASS",
+    "INFO_REASON",
+    "INFO_REWARD_TERMS",
+    "INFO_SLACK_TICKS",
+    "INFO_TENSION",
+    "INFO_TIME",
+    "INFO_TRACKING_ERROR",
+    "InvalidParameterError",
+    "InvalidShapeError",
+    "METRIC_NAMES",
+    "OBS_BOUND",
+    "TAU_MAX",
+    "TAU_MIN",
+    "TERMINATION_REASONS",
+    "UnknownChoiceError",
+    "default_config",
+    "run_experiment",
+    "simulate",
+]
+
+class InvalidParameterError(ValueError):
+    """A parameter is out of its valid range."""
+
+class InvalidShapeError(ValueError):
+    """An array or list has the wrong shape."""
+
+class UnknownChoiceError(ValueError):
+    """A name is not one of the valid choices."""
+
+@final
+class BatchCore:
+    """N robots under one configuration."""
+
+    def __new__(
+        cls, num_envs: int, seed: int, config: dict[str, Any], num_threads: int = 0
+    ) -> BatchCore: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    def reset(
+        self,
+        obs: npt.NDArray[np.float32],
+        info: npt.NDArray[np.float64],
+        seeds: npt.NDArray[np.uint64] | None = None,
+        mask: npt.NDArray[np.bool_] | None = None,
+    ) -> None: ...
+    def step(
+        self,
+        actions: npt.NDArray[np.float32],
+        autoreset_mode: str,
+        obs: npt.NDArray[np.float32],
+        final_obs: npt.NDArray[np.float32],
+        reward: npt.NDArray[np.float32],
+        terminated: npt.NDArray[np.bool_],
+        truncated: npt.NDArray[np.bool_],
+        info: npt.NDArray[np.float64],
+    ) -> None: ...
+    def episode_metrics(self, i: int) -> dict[str, float] | None: ...
+    def current_metrics(self, i: int) -> dict[str, float]: ...
+    def state(self, i: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]: ...
+    def reference_poses(
+        self, i: int, times: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]: ...
+
+def default_config() -> dict[str, Any]: ...
+def simulate(
+    torques: npt.NDArray[np.float64],
+    dt: float,
+    x0: npt.NDArray[np.float64] | None = None,
+    v0: npt.NDArray[np.float64] | None = None,
+    plant: str = "rigid",
+    params: dict[str, Any] | None = None,
+    substeps: int | None = None,
+) -> dict[str, Any]: ...
+def run_experiment(
+    task: str,
+    controller: str = "smc",
+    mass: float = 2.5,
+    plant: str = "rigid",
+    duration: float | None = None,
+    trace: bool = False,
+) -> dict[str, Any]: ...
+
+INFO_DIM: int
+INFO_TENSION: int
+INFO_TRACKING_ERROR: int
+INFO_REWARD_TERMS: int
+INFO_REASON: int
+INFO_SLACK_TICKS: int
+INFO_INFEASIBLE_TICKS: int
+INFO_TIME: int
+INFO_MASS: int
+TERMINATION_REASONS: list[str]
+OBS_BOUND: float
+ANCHORS: list[list[float]]
+ATTACHMENTS: list[list[float]]
+METRIC_NAMES: list[str]
+EXPERIMENTS: list[str]
+TAU_MIN: float
+TAU_MAX: float

@@ -1,0 +1,202 @@
+//! The batched environment: determinism across thread counts and batch sizes, autoreset, and
+//! agreement with the seed's experiments.
+
+use cablegym_core::batch::{Autoreset, Batch, INFO_DIM, INFO_REASON, INFO_TIME};
+use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
+use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
+
+struct Outputs {
+    obs: Vec<f32>,
+    reward: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    info: Vec<f64>,
+}
+
+fn rollout(
+    cfg: &EnvConfig,
+    n: usize,
+    threads: usize,
+    steps: usize,
+    mode: Autoreset,
+) -> Vec<Outputs> {
+    let mut batch = Batch::new(cfg.clone(), n, 7, threads).unwrap();
+    let (d, a) = (cfg.obs_dim(), cfg.action.dim());
+    let mut out = Vec::new();
+    for k in 0..steps {
+        // Deterministic, varied actions per robot and step.
+        let actions: Vec<f32> = (0..n * a)
+            .map(|j| (((j * 31 + k * 17) % 200) as f32 / 100.0 - 1.0) * 0.3)
+            .collect();
+        let mut o = Outputs {
+            obs: vec![0.0; n * d],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            info: vec![0.0; n * INFO_DIM],
+        };
+        let mut final_obs = vec![0.0; n * d];
+        batch
+            .step(
+                &actions,
+                mode,
+                &mut o.obs,
+                &mut final_obs,
+                &mut o.reward,
+                &mut o.terminated,
+                &mut o.truncated,
+                &mut o.info,
+            )
+            .unwrap();
+        out.push(o);
+    }
+    out
+}
+
+fn training_config() -> EnvConfig {
+    EnvConfig {
+        task: Task::Random,
+        mass: Range { lo: 1.5, hi: 3.5 },
+        init_pose_noise: cablegym_core::Vec3::new(0.02, 0.02, 0.02),
+        episode_time: 0.3,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let cfg = training_config();
+    let one = rollout(&cfg, 64, 1, 50, Autoreset::SameStep);
+    let two = rollout(&cfg, 64, 2, 50, Autoreset::SameStep);
+    for (a, b) in one.iter().zip(&two) {
+        assert_eq!(a.obs, b.obs);
+        assert_eq!(a.reward, b.reward);
+        assert_eq!(a.info, b.info);
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_batch_size() {
+    let cfg = training_config();
+    let d = cfg.obs_dim();
+    // `rollout`'s actions depend only on the robot's index and the step, so the first 8 robots
+    // of both batches get the same ones.
+    let big = rollout(&cfg, 64, 2, 40, Autoreset::NextStep);
+    let small = rollout(&cfg, 8, 1, 40, Autoreset::NextStep);
+    for (b, s) in big.iter().zip(&small) {
+        assert_eq!(&b.obs[..8 * d], &s.obs[..]);
+        assert_eq!(&b.reward[..8], &s.reward[..]);
+        assert_eq!(&b.terminated[..8], &s.terminated[..]);
+    }
+}
+
+#[test]
+fn truncation_arrives_after_episode_time_and_next_step_resets() {
+    let cfg = EnvConfig {
+        episode_time: 0.05,
+        ..Default::default()
+    };
+    let steps = rollout(&cfg, 2, 1, 7, Autoreset::NextStep);
+    let flags: Vec<bool> = steps.iter().map(|s| s.truncated[0]).collect();
+    assert_eq!(flags, vec![false, false, false, false, true, false, false]);
+    // The step after the truncation is the reset: reward 0 and time back to 0.
+    assert_eq!(steps[5].reward[0], 0.0);
+    assert!(steps[5].info[INFO_TIME].abs() < 1e-12);
+}
+
+#[test]
+fn zero_residual_batch_reproduces_the_seed_experiment_metrics() {
+    for e in Experiment::ALL {
+        for mass in [1.5, 3.5] {
+            let cfg = EnvConfig {
+                task: Task::Seed(e),
+                mass: Range::point(mass),
+                episode_time: e.duration(),
+                ..Default::default()
+            };
+            let mut batch = Batch::new(cfg.clone(), 1, 0, 1).unwrap();
+            let d = cfg.obs_dim();
+            let (mut obs, mut fin, mut info) = (vec![0.0; d], vec![0.0; d], vec![0.0; INFO_DIM]);
+            let (mut r, mut te, mut tr) = ([0.0f32], [false], [false]);
+            while !tr[0] {
+                batch
+                    .step(
+                        &[0.0; 3],
+                        Autoreset::Disabled,
+                        &mut obs,
+                        &mut fin,
+                        &mut r,
+                        &mut te,
+                        &mut tr,
+                        &mut info,
+                    )
+                    .unwrap();
+                assert!(!te[0]);
+            }
+            let mut ecfg = ExperimentConfig::new(e);
+            ecfg.mass = mass;
+            let want = run(&ecfg).unwrap().metrics;
+            assert_eq!(
+                batch.episode_metrics(0).unwrap(),
+                want,
+                "{e:?} at {mass} kg"
+            );
+        }
+    }
+}
+
+#[test]
+fn full_torque_ends_the_episode_with_a_reason_and_finite_observations() {
+    let cfg = EnvConfig {
+        base: BaseKind::None,
+        action: ActionMode::Torque,
+        ..Default::default()
+    };
+    let mut batch = Batch::new(cfg.clone(), 1, 0, 1).unwrap();
+    let d = cfg.obs_dim();
+    let (mut obs, mut fin, mut info) = (vec![0.0; d], vec![0.0; d], vec![0.0; INFO_DIM]);
+    let (mut r, mut te, mut tr) = ([0.0f32], [false], [false]);
+    for _ in 0..1000 {
+        batch
+            .step(
+                &[1.0, -1.0, -1.0, 1.0],
+                Autoreset::Disabled,
+                &mut obs,
+                &mut fin,
+                &mut r,
+                &mut te,
+                &mut tr,
+                &mut info,
+            )
+            .unwrap();
+        assert!(obs.iter().all(|v| v.is_finite()) && r[0].is_finite());
+        if te[0] {
+            break;
+        }
+    }
+    assert!(te[0], "a full-torque command should leave the workspace");
+    assert!(info[INFO_REASON] > 0.0);
+}
+
+#[test]
+fn wrong_buffer_lengths_are_errors_not_panics() {
+    let cfg = EnvConfig::default();
+    let mut batch = Batch::new(cfg.clone(), 2, 0, 1).unwrap();
+    let d = cfg.obs_dim();
+    let (mut obs, mut fin, mut info) =
+        (vec![0.0; 2 * d], vec![0.0; 2 * d], vec![0.0; 2 * INFO_DIM]);
+    let (mut r, mut te, mut tr) = ([0.0f32; 2], [false; 2], [false; 2]);
+    let e = batch
+        .step(
+            &[0.0; 5],
+            Autoreset::Disabled,
+            &mut obs,
+            &mut fin,
+            &mut r,
+            &mut te,
+            &mut tr,
+            &mut info,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("actions"), "{e}");
+}
