@@ -537,16 +537,18 @@ fn write_reset_info(robot: &Robot, info: &mut [f64]) {
 fn write_obs(robot: &mut Robot, cfg: &EnvConfig, obs: &mut [f32]) {
     let s = robot.lp.state;
     let r = robot.reference.sample(robot.lp.time);
+    let tension = true_tension(robot);
     let rng = &mut robot.rng;
-    let noise = Vec3::from_fn(|i, _| {
-        let z: f64 = rng.sample(StandardNormal);
-        z * cfg.pose_noise[i]
-    });
-    let pose = s.pose + noise;
-    let tension = true_tension(robot).map(|t| {
-        let z: f64 = robot.rng.sample(StandardNormal);
-        t + z * cfg.tension_noise
-    });
+    // Noise-free configurations draw nothing, which keeps the hot path free of sampling.
+    let mut noisy = |std: f64| {
+        if std > 0.0 {
+            std * rng.sample::<f64, _>(StandardNormal)
+        } else {
+            0.0
+        }
+    };
+    let pose = s.pose + Vec3::from_fn(|i, _| noisy(cfg.pose_noise[i]));
+    let tension = tension.map(|t| t + noisy(cfg.tension_noise));
     let e = r.pose - pose;
     let edot = r.vel - s.vel;
     let mut k = 0;

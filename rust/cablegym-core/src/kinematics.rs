@@ -3,65 +3,77 @@
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec2, Vec3, Vec4};
 
-/// The cable geometry at one pose.
+/// One cable's geometry at one pose: the only place the kinematics formulas live.
 #[derive(Debug, Clone, Copy)]
-pub struct Kinematics {
-    /// Cable lengths `L_i = |A_i − p − R B_i|`, m.
-    pub lengths: Vec4,
-    /// Unit vectors `û_i` from the platform point towards the anchor.
-    pub unit: [Vec2; 4],
-    /// Attachment points rotated into the world frame, `R(φ) B_i`, m.
-    pub rotated_attachments: [Vec2; 4],
-    /// The Jacobian `J` with `L̇ = J Ẋ`: row i is `−[û_iᵀ, (R B_i) × û_i]`.
-    pub jacobian: Jacobian,
+pub struct Cable {
+    /// Length `L_i = |A_i − p − R B_i|`, m.
+    pub length: f64,
+    /// Unit vector `û_i` from the platform point towards the anchor.
+    pub unit: Vec2,
+    /// The attachment point rotated into the world frame, `R(φ) B_i`, m.
+    pub rotated_attachment: Vec2,
+    /// The Jacobian row `−[û_iᵀ, (R B_i) × û_i]`.
+    pub row: Vec3,
 }
 
-fn cross(a: &Vec2, b: &Vec2) -> f64 {
-    a.x * b.y - a.y * b.x
+impl Cable {
+    /// Cable `i` of `params` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
+    #[inline]
+    pub fn at(params: &RobotParams, i: usize, x: f64, y: f64, s: f64, c: f64) -> Self {
+        let b = params.attachments[i];
+        let rb = Vec2::new(c * b.x - s * b.y, s * b.x + c * b.y);
+        let d = params.anchors[i] - Vec2::new(x, y) - rb;
+        let length = d.norm();
+        let unit = d * (1.0 / length);
+        let row = Vec3::new(-unit.x, -unit.y, -(rb.x * unit.y - rb.y * unit.x));
+        Cable {
+            length,
+            unit,
+            rotated_attachment: rb,
+            row,
+        }
+    }
+
+    /// This cable's entry of `J̇(X, Ẋ) Ẋ`, m/s²:
+    /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
+    #[inline]
+    pub fn jdot_xdot(&self, vel: &Vec3) -> f64 {
+        let rb = self.rotated_attachment;
+        let w = vel.z;
+        let ldot = self.row.dot(vel);
+        let ddot = -(Vec2::new(vel.x, vel.y) + w * Vec2::new(-rb.y, rb.x));
+        (ddot.norm_squared() - ldot * ldot) / self.length + w * w * self.unit.dot(&rb)
+    }
+}
+
+/// The geometry of all four cables at one pose.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics {
+    /// The cables.
+    pub cables: [Cable; 4],
+    /// Cable lengths, m.
+    pub lengths: Vec4,
+    /// The Jacobian `J` with `L̇ = J Ẋ`.
+    pub jacobian: Jacobian,
 }
 
 impl Kinematics {
     /// The cable geometry of `params` at `pose = [x, y, φ]`.
     pub fn at(params: &RobotParams, pose: &Vec3) -> Self {
         let (s, c) = pose.z.sin_cos();
-        let p = Vec2::new(pose.x, pose.y);
-        let mut lengths = Vec4::zeros();
-        let mut unit = [Vec2::zeros(); 4];
-        let mut rotated = [Vec2::zeros(); 4];
-        let mut jacobian = Jacobian::zeros();
-        for i in 0..4 {
-            let b = params.attachments[i];
-            let rb = Vec2::new(c * b.x - s * b.y, s * b.x + c * b.y);
-            let d = params.anchors[i] - p - rb;
-            let l = d.norm();
-            let u = d / l;
-            lengths[i] = l;
-            unit[i] = u;
-            rotated[i] = rb;
-            jacobian[(i, 0)] = -u.x;
-            jacobian[(i, 1)] = -u.y;
-            jacobian[(i, 2)] = -cross(&rb, &u);
-        }
+        let cables = [0, 1, 2, 3].map(|i| Cable::at(params, i, pose.x, pose.y, s, c));
+        let lengths = Vec4::from_fn(|i, _| cables[i].length);
+        let jacobian = Jacobian::from_fn(|i, k| cables[i].row[k]);
         Kinematics {
+            cables,
             lengths,
-            unit,
-            rotated_attachments: rotated,
             jacobian,
         }
     }
 
-    /// The velocity product `J̇(X, Ẋ) Ẋ`, m/s², for platform velocity `vel`:
-    /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
+    /// The velocity product `J̇(X, Ẋ) Ẋ`, m/s², for platform velocity `vel`.
     pub fn jdot_xdot(&self, vel: &Vec3) -> Vec4 {
-        let pdot = Vec2::new(vel.x, vel.y);
-        let w = vel.z;
-        let ldot = self.jacobian * vel;
-        Vec4::from_fn(|i, _| {
-            let rb = self.rotated_attachments[i];
-            let ddot = -(pdot + w * Vec2::new(-rb.y, rb.x));
-            (ddot.norm_squared() - ldot[i] * ldot[i]) / self.lengths[i]
-                + w * w * self.unit[i].dot(&rb)
-        })
+        Vec4::from_fn(|i, _| self.cables[i].jdot_xdot(vel))
     }
 }
 
@@ -84,8 +96,8 @@ mod tests {
                 // The φ column of eq. (3) is in cm (moment arm 12.11 cm); ours is in m.
                 let scale = if j == 2 { 143.4 * 100.0 } else { 143.4 };
                 let got = k.jacobian[(i, j)] * scale;
-                // Printed to the unit for 89.5/112 (±0.05) and to ±0.5 for 1736.
-                let tol = if j == 2 { 0.5 } else { 0.05 };
+                // Half a unit of the last printed digit: ±0.05 for 89.5, ±0.5 for 112 and 1736.
+                let tol = if j == 0 { 0.05 } else { 0.5 };
                 assert!(
                     (got - want).abs() <= tol,
                     "J[{i}][{j}] = {got}, seed {want}"

@@ -2,7 +2,7 @@
 //! fixed-step RK4.
 
 use crate::error::{positive, Error, Result};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Cable, Kinematics};
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec3, Vec4};
 use nalgebra::Matrix3;
@@ -106,32 +106,65 @@ impl Plant {
     /// `(M + (I_m/r²) JᵀJ) Ẍ = −G − Jᵀ[(I_m J̇Ẋ + D J Ẋ)/r² + u/r]`, and the tensions
     /// `τ = (I_m (J Ẍ + J̇Ẋ) + D J Ẋ)/r² + u/r`.
     pub fn evaluate(&self, state: &State, u: &Vec4) -> Evaluation {
-        let p = &self.params;
-        let (j, jdx) = self.jacobian_terms(state);
-        let r = p.drum_radius;
-        let r2 = r * r;
-        let ldot = j * state.vel;
-        let m = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia));
-        let m_eff = m + j.transpose() * j * p.reflected_inertia();
-        let gravity = Vec3::new(0.0, p.mass * p.g(), 0.0);
-        let drive = (jdx * p.motor_inertia + ldot * p.viscous_friction) / r2 + u / r;
-        let rhs = -gravity - j.transpose() * drive;
-        // M_eff is symmetric positive definite for any J, so Cholesky cannot fail on finite input;
-        // a non-finite state falls back to NaN, which the callers detect and report.
-        let acc = m_eff
-            .cholesky()
-            .map_or(Vec3::repeat(f64::NAN), |c| c.solve(&rhs));
-        let tension = (j * acc) * (p.motor_inertia / r2) + drive;
+        let (acc, rows, drive, ldot) = self.solve(state, u);
+        let k = self.params.motor_inertia / self.params.drum_radius.powi(2);
+        let tension = Vec4::from_fn(|i, _| rows[i].dot(&acc) * k + drive[i]);
         Evaluation {
             acc,
             tension,
-            drum_speed: ldot / r,
+            drum_speed: ldot / self.params.drum_radius,
         }
+    }
+
+    /// The platform acceleration alone (what the integrator needs).
+    pub fn acceleration(&self, state: &State, u: &Vec4) -> Vec3 {
+        self.solve(state, u).0
+    }
+
+    /// Forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
+    /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. One pass over the cables accumulates JᵀJ and
+    /// Jᵀ·drive without forming J.
+    #[inline]
+    fn solve(&self, state: &State, u: &Vec4) -> (Vec3, [Vec3; 4], Vec4, Vec4) {
+        let p = &self.params;
+        let vel = &state.vel;
+        let inv_r = 1.0 / p.drum_radius;
+        let (im_r2, d_r2) = (
+            p.motor_inertia * inv_r * inv_r,
+            p.viscous_friction * inv_r * inv_r,
+        );
+        let (s, c) = match self.kind {
+            PlantKind::Rigid => state.pose.z.sin_cos(),
+            PlantKind::Paper => (0.0, 1.0),
+        };
+        let mut rows = [Vec3::zeros(); 4];
+        let mut drive = Vec4::zeros();
+        let mut ldot = Vec4::zeros();
+        let mut jtj = Matrix3::zeros();
+        let mut jt_drive = Vec3::zeros();
+        for i in 0..4 {
+            let (row, jdx) = match self.kind {
+                PlantKind::Rigid => {
+                    let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
+                    (cable.row, cable.jdot_xdot(vel))
+                }
+                PlantKind::Paper => (self.home_jacobian.row(i).transpose(), 0.0),
+            };
+            ldot[i] = row.dot(vel);
+            drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
+            jtj += row * row.transpose();
+            jt_drive += row * drive[i];
+            rows[i] = row;
+        }
+        let m_eff = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia))
+            + jtj * p.reflected_inertia();
+        let acc = solve_spd3(&m_eff, &(-Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_drive));
+        (acc, rows, drive, ldot)
     }
 
     /// One classic RK4 step of length `dt` with `u` held, returning the new state.
     pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
-        let f = |s: &State| (s.vel, self.evaluate(s, u).acc);
+        let f = |s: &State| (s.vel, self.acceleration(s, u));
         let add = |s: &State, k: &(Vec3, Vec3), h: f64| State {
             pose: s.pose + k.0 * h,
             vel: s.vel + k.1 * h,
@@ -230,6 +263,26 @@ pub fn simulate(
         out.velocity.push(state.vel);
     }
     Ok(out)
+}
+
+/// Solves `m x = b` for a symmetric 3×3 `m` by its adjugate: `M_eff` is symmetric positive
+/// definite for any `J`, so the determinant is positive on finite input; a non-finite state gives
+/// NaN, which the callers detect and report.
+fn solve_spd3(m: &Matrix3<f64>, b: &Vec3) -> Vec3 {
+    let (a, d, e) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
+    let (bb, f, c) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
+    let c00 = bb * c - f * f;
+    let c01 = e * f - d * c;
+    let c02 = d * f - bb * e;
+    let c11 = a * c - e * e;
+    let c12 = d * e - a * f;
+    let c22 = a * bb - d * d;
+    let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
+    Vec3::new(
+        (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
+        (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
+        (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
+    )
 }
 
 /// Checks an integration step: finite, `> 0`, and at most `max`, naming `field`.

@@ -12,7 +12,12 @@ use nalgebra::Matrix3;
 /// product), which is exact and needs no decomposition.
 pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
     let minor = |skip: usize| {
-        let rows: Vec<usize> = (0..4).filter(|&r| r != skip).collect();
+        let rows = match skip {
+            0 => [1, 2, 3],
+            1 => [0, 2, 3],
+            2 => [0, 1, 3],
+            _ => [0, 1, 2],
+        };
         Matrix3::from_fn(|a, b| j[(rows[a], b)]).determinant()
     };
     let n = Vec4::new(minor(0), -minor(1), minor(2), -minor(3));
