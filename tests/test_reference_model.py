@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+
 from reference_model import (
     DEFAULT_PARAMS,
     G,

@@ -3,6 +3,7 @@
 import matplotlib
 import numpy as np
 import pytest
+
 from cablegym.rendering import PLATFORM_COLOR, SLACK_COLOR, TARGET_COLOR, CableRobotRenderer
 
 matplotlib.use("Agg")  # headless; pyplot is imported only inside the tests, after this

@@ -50,6 +50,8 @@ def env_options(
     terminate_on_slack: bool = False,
     workspace: Triple = (0.6, 0.7, 0.6),
     metrics_window_start: float = 1.0,
+    cable_stiffness: float = 1e5,
+    cable_damping: float = 50.0,
 ) -> dict[str, Any]:
     """The Rust core's configuration dict for these options (see `CableRobotEnv` for each).
 
@@ -65,6 +67,9 @@ def env_options(
 
 
 OPTION_NAMES: tuple[str, ...] = tuple(inspect.signature(env_options).parameters)
+OPTION_DEFAULTS: dict[str, Any] = {
+    k: p.default for k, p in inspect.signature(env_options).parameters.items()
+}
 
 
 def check_option_names(kwargs: dict[str, Any], extra: Sequence[str] = ()) -> None:

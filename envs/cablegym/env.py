@@ -90,7 +90,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     |-----------|------|---------|-------------|
     | `task` | str | `"circle"` | `"step_x"`, `"step_phi"`, `"circle"`, `"random"` or `"custom"`. |
     | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
-    | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)) or `"paper"` (the seed's constant J). |
+    | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `base` | str | `"smc"` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"` or `"none"`. |
     | `action` | str | `"residual"` | `"residual"`, `"residual_torque"` or `"torque"`. |
     | `agent_dt` | float | `0.01` | agent step, s. |
@@ -115,6 +115,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
+    | `cable_stiffness` | float | `100000.0` | `plant="elastic"`: cable axial stiffness EA, N. |
+    | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping, N·s/m. |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History

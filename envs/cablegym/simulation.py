@@ -8,7 +8,16 @@ import numpy as np
 
 from cablegym import _core
 
-PARAM_KEYS = ("mass", "inertia", "motor_inertia", "drum_radius", "viscous_friction", "gravity")
+PARAM_KEYS = (
+    "mass",
+    "inertia",
+    "motor_inertia",
+    "drum_radius",
+    "viscous_friction",
+    "gravity",
+    "cable_stiffness",
+    "cable_damping",
+)
 
 
 def simulate(
@@ -27,10 +36,13 @@ def simulate(
         torques: (T, 4) motor torques, N·m (positive winds the cable in), each held for ``dt``.
         dt: interval, s.
         x0, v0: initial pose [x, y, φ] (m, m, rad) and velocity; default home at rest.
-        plant: ``"rigid"`` (exact kinematics) or ``"paper"`` (the seed's constant Jacobian).
+        plant: ``"rigid"`` (exact kinematics), ``"paper"`` (the seed's constant Jacobian) or
+            ``"elastic"`` (spring–damper cables; each starts stretched to carry ``u_i(0)/r``).
         params: overrides of ``mass`` (kg), ``inertia`` (kg·m²), ``motor_inertia`` (kg·m²),
-            ``drum_radius`` (m), ``viscous_friction`` (N·m·s/rad), ``gravity`` (bool).
-        substeps: RK4 steps per interval (default: steps of at most 0.5 ms).
+            ``drum_radius`` (m), ``viscous_friction`` (N·m·s/rad), ``gravity`` (bool),
+            ``cable_stiffness`` (EA, N) and ``cable_damping`` (N·s/m).
+        substeps: RK4 steps per interval (default: steps of at most 0.5 ms, and for the elastic
+            plant at most 0.12/ω of its stiffest mode; an unstable choice is an error).
 
     Returns:
         ``{"pose": (T+1, 3), "velocity": (T+1, 3), "tension": (T, 4), "diverged": bool}``;

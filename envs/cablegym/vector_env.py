@@ -9,6 +9,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from cablegym.config import (
+    OPTION_DEFAULTS,
     check_option_names,
     env_options,
     new_core,
@@ -41,9 +42,11 @@ class CableRobotVectorEnv(VectorEnv):
     | `max_episode_steps` | int or None | None       | truncate after this many steps too (set by `gym.make_vec` from the registration). |
 
     Sub-env i of a batch reset with seed s behaves exactly as a `CableRobotEnv` reset with seed
-    s + i. ``info`` holds arrays with a leading batch axis (with Gymnasium's ``_key`` masks);
-    with ``SAME_STEP``, ``info["final_obs"]`` and ``info["final_info"]`` carry the last step of
-    the episodes that ended.
+    s + i. ``info`` holds arrays with a leading batch axis (with Gymnasium's ``_key`` masks) and,
+    for the episodes that ended, ``info["episode_metrics"]`` (a dict of such arrays); with
+    ``SAME_STEP``, ``info["final_obs"]`` and ``info["final_info"]`` carry the last step of the
+    episodes that ended (``episode_metrics`` then sits in ``final_info``) and ``info`` the reset
+    state.
     """
 
     metadata = {
@@ -65,8 +68,10 @@ class CableRobotVectorEnv(VectorEnv):
         check_option_names(kwargs)
         if max_episode_steps is not None:
             # As with gym.make's TimeLimit: whichever of the two limits comes first truncates.
-            steps_time = int(max_episode_steps) * kwargs.get("agent_dt", 0.01)
-            kwargs["episode_time"] = min(kwargs.get("episode_time", steps_time), steps_time)
+            agent_dt = kwargs.get("agent_dt", OPTION_DEFAULTS["agent_dt"])
+            steps_time = int(max_episode_steps) * agent_dt
+            episode_time = kwargs.get("episode_time", OPTION_DEFAULTS["episode_time"])
+            kwargs["episode_time"] = min(episode_time, steps_time)
         mode = AutoresetMode(autoreset_mode)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -83,6 +88,9 @@ class CableRobotVectorEnv(VectorEnv):
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._renderer: CableRobotRenderer | None = None
         self._last_info = new_info_rows(self.num_envs)
+        # Observations of every sub-env, so that a first reset with a reset_mask has the others'.
+        self._obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
+        self._core.reset(self._obs, self._last_info)
 
     @property
     def core(self) -> Any:
@@ -107,7 +115,8 @@ class CableRobotVectorEnv(VectorEnv):
         self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
         self._obs = obs
         self._last_info = rows
-        return obs, decode_info(rows) | self._masks(rows)
+        reset = np.ones(self.num_envs, dtype=bool) if mask is None else mask
+        return obs, decode_info(rows) | self._masks(reset)
 
     def step(
         self, actions: np.ndarray
@@ -116,7 +125,6 @@ class CableRobotVectorEnv(VectorEnv):
         actions = validate_action(actions, self.action_space.shape)
         n, d = self.num_envs, self._core.obs_dim
         obs = np.empty((n, d), dtype=np.float32)
-        final_obs = np.zeros((n, d), dtype=np.float32)
         reward = np.empty(n, dtype=np.float32)
         terminated = np.empty(n, dtype=bool)
         truncated = np.empty(n, dtype=bool)
@@ -126,16 +134,25 @@ class CableRobotVectorEnv(VectorEnv):
                 "step() on sub-envs whose episode ended with autoreset DISABLED: reset them with "
                 "options={'reset_mask': ...} first"
             )
-        self._core.step(actions, self._mode, obs, final_obs, reward, terminated, truncated, rows)
+        # SAME_STEP resets the finished robots after the step (as Gymnasium does), so that their
+        # obs and info are the reset ones and final_obs/final_info hold the last step's.
+        same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
+        mode = "disabled" if same_step else self._mode
+        unused = np.empty((n, d), dtype=np.float32)
+        self._core.step(actions, mode, obs, unused, reward, terminated, truncated, rows)
         done = terminated | truncated
-        info: dict[str, Any] = decode_info(rows) | self._masks(rows)
-        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+        every = np.ones(n, dtype=bool)
+        info: dict[str, Any] = decode_info(rows) | self._masks(every) | self._metrics(done)
+        if same_step and done.any():
             final = np.full(n, None, dtype=object)
             for i in np.flatnonzero(done):
-                final[i] = final_obs[i]
+                final[i] = obs[i].copy()
+            final_info = info | self._masks(done)
+            rows = rows.copy()
+            self._core.reset(obs, rows, mask=done)
+            info = decode_info(rows) | self._masks(every)
             info["final_obs"], info["_final_obs"] = final, done.copy()
-            info["final_info"] = {k: v for k, v in info.items() if not k.startswith(("final", "_final"))}
-            info["_final_info"] = done.copy()
+            info["final_info"], info["_final_info"] = final_info, done.copy()
         if self.autoreset_mode == AutoresetMode.DISABLED:
             self._needs_reset |= done
         self._obs = obs
@@ -162,6 +179,18 @@ class CableRobotVectorEnv(VectorEnv):
             self._renderer.close()
             self._renderer = None
 
-    def _masks(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        every = np.ones(self.num_envs, dtype=bool)
-        return {f"_{k}": every for k in decode_info(rows[:1])}
+    def _masks(self, mask: np.ndarray) -> dict[str, np.ndarray]:
+        return {f"_{k}": mask for k in decode_info(new_info_rows(1))}
+
+    def _metrics(self, done: np.ndarray) -> dict[str, Any]:
+        """``episode_metrics`` of the finished episodes, batched as Gymnasium batches a dict."""
+        if not done.any():
+            return {}
+        batched: dict[str, np.ndarray] = {}
+        for i in np.flatnonzero(done):
+            for k, v in self._core.episode_metrics(int(i)).items():
+                batched.setdefault(k, np.zeros(self.num_envs, dtype=type(v)))[i] = v
+        return {
+            "episode_metrics": batched | {f"_{k}": done for k in batched},
+            "_episode_metrics": done,
+        }

@@ -127,7 +127,7 @@ impl Batch {
                     .map_err(|e| Error::invalid("num_threads", num_threads, &e.to_string()))?,
             )
         };
-        let nominal = RobotParams::default();
+        let nominal = cfg.nominal_params();
         let robots = (0..n)
             .map(|i| new_robot(&cfg, &nominal, seed.wrapping_add(i as u64)))
             .collect::<Result<Vec<_>>>()?;
@@ -340,14 +340,12 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.lp.controller = match cfg.base.law_name() {
         Some(name) => Some(BaseController::new(
             Law::by_name(name)?,
-            Plant::new(nominal.clone(), cfg.plant)?,
+            Plant::new(nominal.clone(), cfg.plant.controller_model())?,
         )),
         None => None,
     };
-    robot.lp.state = State {
-        pose: offset,
-        vel: Vec3::zeros(),
-    };
+    robot.lp.state = State::platform(offset, Vec3::zeros());
+    robot.lp.hold_in_equilibrium();
     robot.lp.time = 0.0;
     robot.integral = Vec3::zeros();
     robot.prev_action = [0.0; 4];
@@ -414,7 +412,7 @@ fn step_robot(
         };
     }
     let cmd = command(cfg, &action);
-    let before = robot.lp.state;
+    let (before, before_u, before_time) = (robot.lp.state, robot.last_u, robot.lp.time);
     let (mut penalty, mut slack_ticks, mut infeasible) = (0.0, 0u32, 0u32);
     let ticks = cfg.ticks_per_step();
     let tau_min = nominal.tau_min;
@@ -440,8 +438,11 @@ fn step_robot(
     robot.steps += 1;
     let diverged = !robot.lp.state.is_finite();
     if diverged {
-        // Never hand NaN to the caller: the last finite state stands in for the observation.
+        // Never hand NaN to the caller: the last finite state (with its torques and time) stands
+        // in for the observation.
         robot.lp.state = before;
+        robot.last_u = before_u;
+        robot.lp.time = before_time;
     }
     let r = robot.reference.sample(robot.lp.time);
     let e = r.pose - robot.lp.state.pose;

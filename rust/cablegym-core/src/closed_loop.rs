@@ -5,6 +5,7 @@
 use crate::controller::BaseController;
 use crate::plant::{Plant, State};
 use crate::reference::{RefSample, Reference};
+use crate::tension::distribute;
 use crate::{Vec3, Vec4};
 
 /// What is added to (or replaces) the base controller's output during a tick.
@@ -51,6 +52,22 @@ pub struct ClosedLoop {
 }
 
 impl ClosedLoop {
+    /// Puts the elastic plant's cables in static equilibrium at the current pose, each carrying
+    /// the tension that holds the true platform still (the distribution of §7 with the plant's
+    /// true parameters). No effect on the rigid plants, whose tensions follow from the torques.
+    pub fn hold_in_equilibrium(&mut self) {
+        let (j, jdx) = self.plant.jacobian_terms(&self.state);
+        let hold = distribute(
+            self.plant.params(),
+            &j,
+            &jdx,
+            &self.state.vel,
+            &Vec3::zeros(),
+        );
+        let state = self.state;
+        self.plant.pretension(&state, &hold.tension);
+    }
+
     /// Runs one control period with `command` and advances the plant.
     pub fn tick(&mut self, reference: &Reference, command: &Command) -> Tick {
         let r = reference.sample(self.time);

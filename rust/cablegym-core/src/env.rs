@@ -4,7 +4,8 @@
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
-use crate::plant::PlantKind;
+use crate::params::RobotParams;
+use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::Vec3;
 use rand::Rng;
@@ -268,6 +269,10 @@ pub struct EnvConfig {
     pub workspace: Vec3,
     /// Start of the episode metrics' tracking window, s. Default 1.
     pub metrics_window_start: f64,
+    /// Elastic plant: cable axial stiffness EA, N. Default 1e5.
+    pub cable_stiffness: f64,
+    /// Elastic plant: cable damping, N·s/m. Default 50.
+    pub cable_damping: f64,
 }
 
 impl Default for EnvConfig {
@@ -298,6 +303,8 @@ impl Default for EnvConfig {
             terminate_on_slack: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
             metrics_window_start: 1.0,
+            cable_stiffness: 1e5,
+            cable_damping: 50.0,
         }
     }
 }
@@ -361,7 +368,7 @@ impl EnvConfig {
         {
             return Err(Error::invalid(
                 "init_pose_noise",
-                self.init_pose_noise.transpose(),
+                format!("{:?}", self.init_pose_noise.as_slice()),
                 "half-widths <= 0.3",
             ));
         }
@@ -380,6 +387,18 @@ impl EnvConfig {
             positive("workspace", *v)?;
         }
         finite("metrics_window_start", self.metrics_window_start)?;
+        positive("cable_stiffness", self.cable_stiffness)?;
+        non_negative("cable_damping", self.cable_damping)?;
+        if self.plant == PlantKind::Elastic {
+            let limit = self.nominal_plant()?.max_stable_step();
+            if self.physics_dt > limit {
+                return Err(Error::invalid(
+                    "physics_dt",
+                    self.physics_dt,
+                    &format!("a step <= {limit:.2e} s, the stable limit of the elastic plant's stiffest mode"),
+                ));
+            }
+        }
         match (self.base, self.action) {
             (BaseKind::None, ActionMode::Residual) => Err(Error::invalid(
                 "base",
@@ -393,6 +412,19 @@ impl EnvConfig {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// The nominal robot parameters with this configuration's cable properties.
+    pub fn nominal_params(&self) -> RobotParams {
+        RobotParams {
+            cable_stiffness: self.cable_stiffness,
+            cable_damping: self.cable_damping,
+            ..RobotParams::default()
+        }
+    }
+
+    fn nominal_plant(&self) -> Result<Plant> {
+        Plant::new(self.nominal_params(), self.plant)
     }
 
     /// Control ticks per agent step.

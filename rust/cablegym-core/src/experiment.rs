@@ -154,7 +154,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     let tau_min = plant.params().tau_min;
     let controller = BaseController::new(
         Law::by_name(&cfg.controller)?,
-        Plant::new(nominal, cfg.plant)?,
+        Plant::new(nominal, cfg.plant.controller_model())?,
     );
     let mut robot = ClosedLoop {
         plant,
@@ -164,6 +164,15 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
         control_dt: cfg.control_dt,
         substeps: cfg.substeps,
     };
+    robot.hold_in_equilibrium();
+    let limit = robot.plant.max_stable_step();
+    if cfg.control_dt / cfg.substeps as f64 > limit {
+        return Err(Error::invalid(
+            "substeps",
+            cfg.substeps,
+            &format!("enough substeps that control_dt/substeps <= {limit:.2e} s (elastic plant)"),
+        ));
+    }
     let reference = cfg.experiment.reference();
     let mut recorder =
         MetricsRecorder::new(cfg.window_start, cfg.experiment.settle_band(), tau_min);

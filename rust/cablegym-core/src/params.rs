@@ -40,6 +40,13 @@ pub struct RobotParams {
     pub tau_min: f64,
     /// Upper tension bound `τ_max`, N. Default 60 N (the CASPR KNTU force limit).
     pub tau_max: f64,
+    /// Axial stiffness `EA` of the elastic plant's cables, N (the stiffness of cable i is
+    /// `EA/ℓ_i`). Default 1e5 N, a 1–1.5 mm steel or UHMWPE cable: its drum mode is at 95 Hz.
+    pub cable_stiffness: f64,
+    /// Damping of the elastic plant's cables, N·s/m. Default 50: a damping ratio of 0.21 for
+    /// the drum mode at the home pose (`c / 2√(k I_m/r²)`). Below about 0.2 the seed's
+    /// boundary-layer SMC, run at 1 kHz on the rigid model, destabilises that 95 Hz mode.
+    pub cable_damping: f64,
 }
 
 impl Default for RobotParams {
@@ -55,6 +62,8 @@ impl Default for RobotParams {
             attachments: KNTU_ATTACHMENTS.map(|b| Vec2::new(b[0], b[1])),
             tau_min: 5.0,
             tau_max: 60.0,
+            cable_stiffness: 1e5,
+            cable_damping: 50.0,
         }
     }
 }
@@ -79,6 +88,8 @@ impl RobotParams {
         non_negative("viscous_friction", self.viscous_friction)?;
         positive("tau_min", self.tau_min)?;
         positive("tau_max", self.tau_max)?;
+        positive("cable_stiffness", self.cable_stiffness)?;
+        non_negative("cable_damping", self.cable_damping)?;
         if self.tau_max <= self.tau_min {
             return Err(Error::invalid("tau_max", self.tau_max, "a value > tau_min"));
         }
@@ -86,7 +97,7 @@ impl RobotParams {
             if !(a.x.is_finite() && a.y.is_finite()) {
                 return Err(Error::invalid(
                     &format!("anchors[{i}]"),
-                    a.transpose(),
+                    format!("{:?}", a.as_slice()),
                     "finite",
                 ));
             }
@@ -95,14 +106,14 @@ impl RobotParams {
             if !(b.x.is_finite() && b.y.is_finite()) {
                 return Err(Error::invalid(
                     &format!("attachments[{i}]"),
-                    b.transpose(),
+                    format!("{:?}", b.as_slice()),
                     "finite",
                 ));
             }
             if (self.anchors[i] - b).norm() < 1e-6 {
                 return Err(Error::invalid(
                     &format!("attachments[{i}]"),
-                    b.transpose(),
+                    format!("{:?}", b.as_slice()),
                     "a point away from its anchor at the home pose",
                 ));
             }

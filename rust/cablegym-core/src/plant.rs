@@ -1,4 +1,5 @@
-//! The rigid-cable plant and the seed's constant-Jacobian plant (MODEL.md §4), integrated with
+//! The plants (MODEL.md §4–§5): rigid cables with exact kinematics, the seed's constant-Jacobian
+//! model, and unilateral elastic cables with the drums as their own states; integrated with
 //! fixed-step RK4.
 
 use crate::error::{positive, Error, Result};
@@ -14,29 +15,47 @@ pub enum PlantKind {
     Rigid,
     /// The seed's small-motion model: `J = J(0)` constant and `J̇ = 0` (seed eqs. (7)–(8)).
     Paper,
+    /// Unilateral spring–damper cables (MODEL.md §5): the drums are states of their own, so a
+    /// cable really goes slack (tension exactly 0) and takes up again.
+    Elastic,
 }
 
 impl PlantKind {
     /// The names users pass, in the order of the variants.
-    pub const NAMES: [&'static str; 2] = ["rigid", "paper"];
+    pub const NAMES: [&'static str; 3] = ["rigid", "paper", "elastic"];
 
-    /// Parses `"rigid"` or `"paper"`.
+    /// Parses `"rigid"`, `"paper"` or `"elastic"`.
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "rigid" => Ok(PlantKind::Rigid),
             "paper" => Ok(PlantKind::Paper),
+            "elastic" => Ok(PlantKind::Elastic),
             _ => Err(Error::unknown("plant", name, &Self::NAMES)),
+        }
+    }
+
+    /// The model a controller designed for this plant uses: the elastic plant's controllers are
+    /// designed on the rigid model, as the seed's are.
+    pub fn controller_model(&self) -> PlantKind {
+        match self {
+            PlantKind::Elastic => PlantKind::Rigid,
+            other => *other,
         }
     }
 }
 
-/// The platform's mechanical state.
+/// The mechanical state. The drum states are used by the elastic plant only (the rigid plants
+/// tie the drums to the cables).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
     /// Pose `X = [x, y, φ]`, m, m, rad.
     pub pose: Vec3,
     /// Velocity `Ẋ`, m/s, m/s, rad/s.
     pub vel: Vec3,
+    /// Drum angles `q`, rad (`q > 0` pays cable out).
+    pub drum: Vec4,
+    /// Drum angular velocities `q̇`, rad/s.
+    pub drum_vel: Vec4,
 }
 
 impl State {
@@ -45,7 +64,27 @@ impl State {
         self.pose
             .iter()
             .chain(self.vel.iter())
+            .chain(self.drum.iter())
+            .chain(self.drum_vel.iter())
             .all(|v| v.is_finite())
+    }
+
+    /// A platform pose and velocity with the drums at rest at zero.
+    pub fn platform(pose: Vec3, vel: Vec3) -> Self {
+        State {
+            pose,
+            vel,
+            ..Default::default()
+        }
+    }
+
+    fn plus(&self, d: &State, h: f64) -> State {
+        State {
+            pose: self.pose + d.pose * h,
+            vel: self.vel + d.vel * h,
+            drum: self.drum + d.drum * h,
+            drum_vel: self.drum_vel + d.drum_vel * h,
+        }
     }
 }
 
@@ -54,10 +93,13 @@ impl State {
 pub struct Evaluation {
     /// Platform acceleration `Ẍ`.
     pub acc: Vec3,
-    /// Cable tensions `τ`, N (negative means the rigid-cable assumption broke: slack).
+    /// Cable tensions `τ`, N (for the rigid plants, negative means the rigid-cable assumption
+    /// broke: slack; the elastic plant's are never negative).
     pub tension: Vec4,
-    /// Drum angular velocities `q̇ = J Ẋ / r`, rad/s (for the energy metric).
+    /// Drum angular velocities `q̇`, rad/s (`J Ẋ / r` for the rigid plants).
     pub drum_speed: Vec4,
+    /// Drum angular accelerations `q̈`, rad/s² (elastic plant; zero for the rigid ones).
+    pub drum_acc: Vec4,
 }
 
 /// A plant: the true parameters of one robot and its cable model.
@@ -66,17 +108,21 @@ pub struct Plant {
     params: RobotParams,
     kind: PlantKind,
     home_jacobian: Jacobian,
+    /// Elastic plant: unstretched cable lengths at `q = 0`, `ℓ_i0`, m.
+    rest_lengths: Vec4,
 }
 
 impl Plant {
-    /// A plant of `kind` with validated `params`.
+    /// A plant of `kind` with validated `params`. The elastic plant's cables start just taut at
+    /// the home pose with `q = 0`; [`Plant::pretension`] stretches them.
     pub fn new(params: RobotParams, kind: PlantKind) -> Result<Self> {
         params.validate()?;
-        let home_jacobian = Kinematics::at(&params, &Vec3::zeros()).jacobian;
+        let home = Kinematics::at(&params, &Vec3::zeros());
         Ok(Plant {
             params,
             kind,
-            home_jacobian,
+            home_jacobian: home.jacobian,
+            rest_lengths: home.lengths,
         })
     }
 
@@ -90,10 +136,39 @@ impl Plant {
         self.kind
     }
 
+    /// Elastic plant: sets the unstretched lengths so that at `state` cable i carries
+    /// `tension[i]` N statically (`τ = (EA/ℓ)(L − ℓ)`, so `ℓ = EA·L/(EA + τ)`); a tension ≤ 0
+    /// leaves the cable exactly unstretched. No effect on the rigid plants.
+    pub fn pretension(&mut self, state: &State, tension: &Vec4) {
+        if self.kind != PlantKind::Elastic {
+            return;
+        }
+        let ea = self.params.cable_stiffness;
+        let k = Kinematics::at(&self.params, &state.pose);
+        for i in 0..4 {
+            let free = ea * k.lengths[i] / (ea + tension[i].max(0.0));
+            self.rest_lengths[i] = free - self.params.drum_radius * state.drum[i];
+        }
+    }
+
+    /// The largest RK4 step that is stable for this plant, s: `2.5/ω` for the elastic plant's
+    /// stiffest mode (a drum on a cable at half its home length), infinite for the rigid ones.
+    pub fn max_stable_step(&self) -> f64 {
+        match self.kind {
+            PlantKind::Elastic => {
+                let shortest = 0.5 * self.rest_lengths.min();
+                let k = self.params.cable_stiffness / shortest;
+                let omega = (k / self.params.reflected_inertia()).sqrt();
+                2.5 / omega
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
     /// `J` and `J̇Ẋ` as this plant models them at `state`.
     pub fn jacobian_terms(&self, state: &State) -> (Jacobian, Vec4) {
         match self.kind {
-            PlantKind::Rigid => {
+            PlantKind::Rigid | PlantKind::Elastic => {
                 let k = Kinematics::at(&self.params, &state.pose);
                 (k.jacobian, k.jdot_xdot(&state.vel))
             }
@@ -101,11 +176,23 @@ impl Plant {
         }
     }
 
-    /// Forward dynamics (seed eq. (10), exact form of MODEL.md §4) for motor torques `u`, N·m
-    /// (positive winds the cable in):
+    /// The dynamics at `state` for motor torques `u`, N·m (positive winds the cable in).
+    ///
+    /// Rigid plants (seed eq. (10), exact form of MODEL.md §4):
     /// `(M + (I_m/r²) JᵀJ) Ẍ = −G − Jᵀ[(I_m J̇Ẋ + D J Ẋ)/r² + u/r]`, and the tensions
     /// `τ = (I_m (J Ẍ + J̇Ẋ) + D J Ẋ)/r² + u/r`.
+    ///
+    /// Elastic plant (MODEL.md §5): `ℓ_i = ℓ_i0 + r q_i`, `δ_i = L_i − ℓ_i`,
+    /// `τ_i = max(0, (EA/ℓ_i) δ_i + c δ̇_i)` while `δ_i > 0` and 0 otherwise;
+    /// `M Ẍ + G = −Jᵀ τ` and `I_m q̈ + D q̇ = r (τ + ½ τ_e ε) − u` with `τ_e = (EA/ℓ) δ` and the
+    /// strain `ε = δ/ℓ`. The `½ τ_e ε` term (about 10⁻⁴ of τ) is the exact derivative of the
+    /// cable's strain energy `½ (EA/ℓ) δ²` with respect to the paid-out length; MODEL.md's motor
+    /// equation `r τ` drops it, which would make an undamped cable gain or lose energy as the
+    /// drum turns.
     pub fn evaluate(&self, state: &State, u: &Vec4) -> Evaluation {
+        if self.kind == PlantKind::Elastic {
+            return self.elastic(state, u);
+        }
         let (acc, rows, drive, ldot) = self.solve(state, u);
         let k = self.params.motor_inertia / self.params.drum_radius.powi(2);
         let tension = Vec4::from_fn(|i, _| rows[i].dot(&acc) * k + drive[i]);
@@ -113,15 +200,49 @@ impl Plant {
             acc,
             tension,
             drum_speed: ldot / self.params.drum_radius,
+            drum_acc: Vec4::zeros(),
         }
     }
 
-    /// The platform acceleration alone (what the integrator needs).
+    fn elastic(&self, state: &State, u: &Vec4) -> Evaluation {
+        let p = &self.params;
+        let r = p.drum_radius;
+        let (s, c) = state.pose.z.sin_cos();
+        let mut tension = Vec4::zeros();
+        let mut drum_pull = Vec4::zeros();
+        let mut jt_tau = Vec3::zeros();
+        for i in 0..4 {
+            let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
+            let free = self.rest_lengths[i] + r * state.drum[i];
+            let stretch = cable.length - free;
+            if stretch > 0.0 {
+                let rate = cable.row.dot(&state.vel) - r * state.drum_vel[i];
+                let elastic = p.cable_stiffness / free * stretch;
+                tension[i] = (elastic + p.cable_damping * rate).max(0.0);
+                if tension[i] > 0.0 {
+                    // ∂/∂ℓ of the strain energy ½(EA/ℓ)δ² is −τ_e(1 + ε/2): see `evaluate`.
+                    drum_pull[i] = tension[i] + 0.5 * elastic * stretch / free;
+                }
+            }
+            jt_tau += cable.row * tension[i];
+        }
+        let force = -Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_tau;
+        let acc = Vec3::new(force.x / p.mass, force.y / p.mass, force.z / p.inertia);
+        let drum_acc = (drum_pull * r - u - state.drum_vel * p.viscous_friction) / p.motor_inertia;
+        Evaluation {
+            acc,
+            tension,
+            drum_speed: state.drum_vel,
+            drum_acc,
+        }
+    }
+
+    /// The platform acceleration alone (what the rigid plants' integrator needs).
     pub fn acceleration(&self, state: &State, u: &Vec4) -> Vec3 {
         self.solve(state, u).0
     }
 
-    /// Forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
+    /// Rigid forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
     /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. One pass over the cables accumulates JᵀJ and
     /// Jᵀ·drive without forming J.
     #[inline]
@@ -134,8 +255,8 @@ impl Plant {
             p.viscous_friction * inv_r * inv_r,
         );
         let (s, c) = match self.kind {
-            PlantKind::Rigid => state.pose.z.sin_cos(),
             PlantKind::Paper => (0.0, 1.0),
+            _ => state.pose.z.sin_cos(),
         };
         let mut rows = [Vec3::zeros(); 4];
         let mut drive = Vec4::zeros();
@@ -144,11 +265,11 @@ impl Plant {
         let mut jt_drive = Vec3::zeros();
         for i in 0..4 {
             let (row, jdx) = match self.kind {
-                PlantKind::Rigid => {
+                PlantKind::Paper => (self.home_jacobian.row(i).transpose(), 0.0),
+                _ => {
                     let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
                     (cable.row, cable.jdot_xdot(vel))
                 }
-                PlantKind::Paper => (self.home_jacobian.row(i).transpose(), 0.0),
             };
             ldot[i] = row.dot(vel);
             drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
@@ -162,21 +283,37 @@ impl Plant {
         (acc, rows, drive, ldot)
     }
 
+    /// The time derivative of `state` (the rigid plants leave the drum states still).
+    fn derivative(&self, state: &State, u: &Vec4) -> State {
+        match self.kind {
+            PlantKind::Elastic => {
+                let e = self.elastic(state, u);
+                State {
+                    pose: state.vel,
+                    vel: e.acc,
+                    drum: state.drum_vel,
+                    drum_vel: e.drum_acc,
+                }
+            }
+            _ => State {
+                pose: state.vel,
+                vel: self.acceleration(state, u),
+                ..Default::default()
+            },
+        }
+    }
+
     /// One classic RK4 step of length `dt` with `u` held, returning the new state.
     pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
-        let f = |s: &State| (s.vel, self.acceleration(s, u));
-        let add = |s: &State, k: &(Vec3, Vec3), h: f64| State {
-            pose: s.pose + k.0 * h,
-            vel: s.vel + k.1 * h,
-        };
-        let k1 = f(state);
-        let k2 = f(&add(state, &k1, dt / 2.0));
-        let k3 = f(&add(state, &k2, dt / 2.0));
-        let k4 = f(&add(state, &k3, dt));
-        State {
-            pose: state.pose + (k1.0 + (k2.0 + k3.0) * 2.0 + k4.0) * (dt / 6.0),
-            vel: state.vel + (k1.1 + (k2.1 + k3.1) * 2.0 + k4.1) * (dt / 6.0),
-        }
+        let k1 = self.derivative(state, u);
+        let k2 = self.derivative(&state.plus(&k1, dt / 2.0), u);
+        let k3 = self.derivative(&state.plus(&k2, dt / 2.0), u);
+        let k4 = self.derivative(&state.plus(&k3, dt), u);
+        state
+            .plus(&k1, dt / 6.0)
+            .plus(&k2, dt / 3.0)
+            .plus(&k3, dt / 3.0)
+            .plus(&k4, dt / 6.0)
     }
 
     /// Integrates over `dt` in `substeps` equal RK4 steps with `u` held.
@@ -185,15 +322,30 @@ impl Plant {
         (0..substeps).fold(*state, |s, _| self.rk4_step(&s, u, h))
     }
 
-    /// Mechanical energy `½ẊᵀM_effẊ + m g y`, J (the drums' kinetic energy included).
+    /// Mechanical energy, J: kinetic (platform and drums) plus gravity, plus for the elastic plant
+    /// the cables' elastic energy `½ (EA/ℓ_i) δ_i²` of the stretched ones.
     pub fn energy(&self, state: &State) -> f64 {
         let p = &self.params;
-        let (j, _) = self.jacobian_terms(state);
-        let ldot = j * state.vel;
-        let platform = 0.5
-            * (p.mass * (state.vel.x.powi(2) + state.vel.y.powi(2))
-                + p.inertia * state.vel.z.powi(2));
-        platform + 0.5 * p.reflected_inertia() * ldot.norm_squared() + p.mass * p.g() * state.pose.y
+        let v = &state.vel;
+        let platform = 0.5 * (p.mass * (v.x * v.x + v.y * v.y) + p.inertia * v.z * v.z);
+        let gravity = p.mass * p.g() * state.pose.y;
+        match self.kind {
+            PlantKind::Elastic => {
+                let k = Kinematics::at(p, &state.pose);
+                let elastic: f64 = (0..4)
+                    .map(|i| {
+                        let free = self.rest_lengths[i] + p.drum_radius * state.drum[i];
+                        let stretch = (k.lengths[i] - free).max(0.0);
+                        0.5 * p.cable_stiffness / free * stretch * stretch
+                    })
+                    .sum();
+                platform + 0.5 * p.motor_inertia * state.drum_vel.norm_squared() + elastic + gravity
+            }
+            _ => {
+                let (j, _) = self.jacobian_terms(state);
+                platform + 0.5 * p.reflected_inertia() * (j * v).norm_squared() + gravity
+            }
+        }
     }
 }
 
@@ -214,7 +366,10 @@ pub struct OpenLoop {
 }
 
 /// Applies each row of `torques` (N·m) for `dt` seconds from `start`, in `substeps` RK4 steps per
-/// interval (default: enough that each is at most [`DEFAULT_MAX_SUBSTEP`]).
+/// interval (default: enough that each is at most [`DEFAULT_MAX_SUBSTEP`], and for the elastic
+/// plant at most 0.12/ω of its stiffest mode, so that RK4 stays accurate). The elastic plant
+/// starts with each cable stretched to carry `u_i(0)/r` (to the ε/2 correction of
+/// [`Plant::evaluate`], so that the drums start in exact static balance).
 pub fn simulate(
     plant: &Plant,
     start: State,
@@ -226,7 +381,11 @@ pub fn simulate(
     if !start.is_finite() {
         return Err(Error::invalid(
             "x0/v0",
-            format!("{:?}", start),
+            format!(
+                "pose {:?}, velocity {:?}",
+                start.pose.as_slice(),
+                start.vel.as_slice()
+            ),
             "finite values",
         ));
     }
@@ -234,16 +393,32 @@ pub fn simulate(
         if !u.iter().all(|v| v.is_finite()) {
             return Err(Error::invalid(
                 &format!("torques[{k}]"),
-                u.transpose(),
+                format!("{:?}", u.as_slice()),
                 "finite values",
             ));
         }
     }
+    let mut plant = plant.clone();
+    if let Some(u0) = torques.first() {
+        // Each elastic cable starts stretched so that its drum is in static balance with the
+        // first torque: r τ (1 + ε/2) = u_i(0) with ε = τ/EA.
+        let (ea, r) = (plant.params().cable_stiffness, plant.params().drum_radius);
+        let tension = u0.map(|u| ea * ((1.0 + 2.0 * (u / r).max(0.0) / ea).sqrt() - 1.0));
+        plant.pretension(&start, &tension);
+    }
+    let limit = plant.max_stable_step();
     let substeps = match substeps {
         Some(0) => return Err(Error::invalid("substeps", 0, "an integer >= 1")),
         Some(n) => n,
-        None => (dt / DEFAULT_MAX_SUBSTEP).ceil().max(1.0) as usize,
+        None => (dt / DEFAULT_MAX_SUBSTEP.min(0.12 * limit)).ceil().max(1.0) as usize,
     };
+    if dt / substeps as f64 > limit {
+        return Err(Error::invalid(
+            "substeps",
+            substeps,
+            &format!("enough substeps that dt/substeps <= {limit:.2e} s (the elastic plant's stiffest mode)"),
+        ));
+    }
     let mut out = OpenLoop {
         pose: vec![start.pose],
         velocity: vec![start.vel],
@@ -300,8 +475,8 @@ mod tests {
 
     #[test]
     fn unknown_plant_lists_valid_names() {
-        let e = PlantKind::parse("elastic").unwrap_err();
-        assert!(e.to_string().contains("rigid, paper"), "{e}");
+        let e = PlantKind::parse("flexible").unwrap_err();
+        assert!(e.to_string().contains("rigid, paper, elastic"), "{e}");
     }
 
     #[test]

@@ -97,10 +97,7 @@ fn horizontal_plant() -> Plant {
 fn energy_is_conserved_without_torque_or_friction() {
     // Gravity off: with gravity and u = 0 the platform falls out of the frame within 2 s.
     let plant = horizontal_plant();
-    let mut s = State {
-        pose: Vec3::new(0.05, -0.02, 0.1),
-        vel: Vec3::new(0.12, -0.08, 0.3),
-    };
+    let mut s = State::platform(Vec3::new(0.05, -0.02, 0.1), Vec3::new(0.12, -0.08, 0.3));
     let e0 = plant.energy(&s);
     for _ in 0..2000 {
         s = plant.rk4_step(&s, &Vec4::zeros(), 1e-3);
@@ -117,10 +114,7 @@ fn energy_is_conserved_without_torque_or_friction() {
 #[test]
 fn energy_with_gravity_is_conserved_during_a_short_fall() {
     let plant = Plant::new(RobotParams::default(), PlantKind::Rigid).unwrap();
-    let mut s = State {
-        pose: Vec3::zeros(),
-        vel: Vec3::new(0.2, 0.0, -0.5),
-    };
+    let mut s = State::platform(Vec3::zeros(), Vec3::new(0.2, 0.0, -0.5));
     let e0 = plant.energy(&s);
     for _ in 0..300 {
         s = plant.rk4_step(&s, &Vec4::zeros(), 1e-3);
@@ -136,10 +130,7 @@ fn energy_with_gravity_is_conserved_during_a_short_fall() {
 #[test]
 fn rk4_error_falls_sixteen_fold_when_the_step_halves() {
     let plant = horizontal_plant();
-    let s0 = State {
-        pose: Vec3::new(0.05, -0.02, 0.1),
-        vel: Vec3::new(0.4, -0.3, 1.0),
-    };
+    let s0 = State::platform(Vec3::new(0.05, -0.02, 0.1), Vec3::new(0.4, -0.3, 1.0));
     let u = Vec4::new(0.3, 0.1, 0.2, 0.25);
     let run = |dt: f64| plant.advance(&s0, &u, 0.5, (0.5 / dt).round() as usize);
     let truth = run(1e-4);
@@ -180,7 +171,7 @@ fn distribution_puts_the_slackest_cable_at_the_floor_and_delivers_the_command() 
         assert!(d.feasible, "at {pose} with {acc}: {}", d.tension);
         assert!((d.tension.min() - p.tau_min).abs() < 1e-9, "{}", d.tension);
         // The model itself, driven by u, must accelerate as commanded with those tensions.
-        let eval = plant.evaluate(&State { pose, vel }, &d.u);
+        let eval = plant.evaluate(&State::platform(pose, vel), &d.u);
         assert!((eval.acc - acc).norm() < 1e-9, "{} vs {acc}", eval.acc);
         assert!((eval.tension - d.tension).norm() < 1e-9);
     }

@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 26] = [
+pub const KEYS: [&str; 28] = [
     "task",
     "reference",
     "plant",
@@ -37,6 +37,8 @@ pub const KEYS: [&str; 26] = [
     "terminate_on_slack",
     "workspace",
     "metrics_window_start",
+    "cable_stiffness",
+    "cable_damping",
 ];
 
 fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
@@ -131,6 +133,8 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "terminate_on_slack" => c.terminate_on_slack = v.extract()?,
             "workspace" => c.workspace = vec3(&key, &v)?,
             "metrics_window_start" => c.metrics_window_start = v.extract()?,
+            "cable_stiffness" => c.cable_stiffness = v.extract()?,
+            "cable_damping" => c.cable_damping = v.extract()?,
             _ => {
                 return Err(UnknownChoiceError::new_err(format!(
                     "unknown option {key:?}: valid options are {}",
@@ -178,6 +182,8 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
     d.set_item("workspace", v3(c.workspace))?;
     d.set_item("metrics_window_start", c.metrics_window_start)?;
+    d.set_item("cable_stiffness", c.cable_stiffness)?;
+    d.set_item("cable_damping", c.cable_damping)?;
     Ok(d)
 }
 

@@ -23,13 +23,15 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, Py
     Ok(d)
 }
 
-const PARAM_KEYS: [&str; 6] = [
+const PARAM_KEYS: [&str; 8] = [
     "mass",
     "inertia",
     "motor_inertia",
     "drum_radius",
     "viscous_friction",
     "gravity",
+    "cable_stiffness",
+    "cable_damping",
 ];
 
 fn params_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotParams> {
@@ -44,6 +46,8 @@ fn params_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotParams> {
                 "drum_radius" => p.drum_radius = v.extract()?,
                 "viscous_friction" => p.viscous_friction = v.extract()?,
                 "gravity" => p.gravity = v.extract()?,
+                "cable_stiffness" => p.cable_stiffness = v.extract()?,
+                "cable_damping" => p.cable_damping = v.extract()?,
                 _ => {
                     return Err(UnknownChoiceError::new_err(format!(
                         "unknown params key {key:?}: valid keys are {}",
@@ -110,10 +114,7 @@ fn simulate<'py>(
         .into_iter()
         .map(|r| Vec4::new(r[0], r[1], r[2], r[3]))
         .collect();
-    let start = State {
-        pose: vec3_arg("x0", x0)?,
-        vel: vec3_arg("v0", v0)?,
-    };
+    let start = State::platform(vec3_arg("x0", x0)?, vec3_arg("v0", v0)?);
     let plant = Plant::new(
         params_from_dict(params)?,
         PlantKind::parse(plant).map_err(to_py)?,

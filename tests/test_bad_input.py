@@ -1,0 +1,192 @@
+"""Bad input is refused with a precise ValueError, leaves the env usable, and extreme (but valid)
+commands end episodes cleanly without NaN."""
+
+import numpy as np
+import pytest
+
+import cablegym
+from cablegym import InvalidParameterError, InvalidShapeError, UnknownChoiceError
+from cablegym.config import OPTION_NAMES
+from cablegym.sb3 import CableRobotVecEnv
+
+ENV_CLASSES = {
+    "single": cablegym.CableRobotEnv,
+    "vector": lambda **kw: cablegym.CableRobotVectorEnv(2, **kw),
+    "sb3": lambda **kw: CableRobotVecEnv(2, **kw),
+}
+
+
+def twins(**kwargs) -> tuple[cablegym.CableRobotEnv, cablegym.CableRobotEnv]:
+    """Two envs reset alike: one gets bad input, the other shows what it should do after."""
+    pair = (cablegym.CableRobotEnv(**kwargs), cablegym.CableRobotEnv(**kwargs))
+    for env in pair:
+        env.reset(seed=0)
+        env.step(np.full(env.action_space.shape, 0.5, dtype=np.float32))
+    return pair
+
+
+def assert_steps_alike(env, twin, steps: int = 5) -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        action = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+        got, expected = env.step(action), twin.step(action)
+        np.testing.assert_array_equal(got[0], expected[0])
+        assert got[1:4] == expected[1:4]
+
+
+@pytest.mark.parametrize(
+    ("action", "bad"),
+    [
+        ("residual", np.zeros(4)),
+        ("residual", np.zeros(2)),
+        ("residual", np.zeros((1, 3))),
+        ("residual", 0.0),
+        ("residual", ["a", "b", "c"]),
+        ("residual", "abc"),
+        ("residual", None),
+        ("residual", [0.0, None, 0.0]),
+        ("residual_torque", np.zeros(3)),
+        ("residual_torque", np.array(["0", "0", "0", "0"])),
+    ],
+)
+def test_wrong_action_shape_or_dtype_names_the_expected_shape(action, bad):
+    env, twin = twins(action=action)
+    size = env.action_space.shape[0]
+    with pytest.raises(ValueError, match=rf"\({size},\)"):
+        env.step(bad)
+    assert_steps_alike(env, twin)  # the refused step changed nothing
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_non_finite_action_is_refused(value):
+    env, twin = twins()
+    with pytest.raises(ValueError, match="NaN or inf"):
+        env.step(np.array([0.0, value, 0.0], dtype=np.float32))
+    assert_steps_alike(env, twin)
+
+
+def test_vector_envs_name_their_batched_action_shape():
+    envs = cablegym.CableRobotVectorEnv(4)
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match=r"\(4, 3\)"):
+        envs.step(np.zeros((3, 3), dtype=np.float32))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        envs.step(np.full((4, 3), np.nan, dtype=np.float32))
+    assert envs.step(np.zeros((4, 3), dtype=np.float32))[0].shape == (4, 28)
+    sb3_env = CableRobotVecEnv(4)
+    sb3_env.reset()
+    with pytest.raises(ValueError, match=r"\(4, 3\)"):
+        sb3_env.step(np.zeros((4, 4), dtype=np.float32))
+    assert sb3_env.step(np.zeros((4, 3), dtype=np.float32))[0].shape == (4, 28)
+
+
+@pytest.mark.parametrize("kind", ENV_CLASSES)
+def test_unknown_keyword_lists_the_valid_ones(kind):
+    with pytest.raises(ValueError, match="masss") as excinfo:
+        ENV_CLASSES[kind](masss=3.0)
+    message = str(excinfo.value)
+    assert all(name in message for name in OPTION_NAMES)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error"),
+    [
+        ({"mass": -1.0}, InvalidParameterError),
+        ({"mass": 0.0}, InvalidParameterError),
+        ({"mass": float("nan")}, InvalidParameterError),
+        ({"mass_range": (3.0, 2.0)}, InvalidParameterError),
+        ({"inertia_range": (-0.1, 0.1)}, InvalidParameterError),
+        ({"task": "square"}, UnknownChoiceError),
+        ({"action": "force"}, UnknownChoiceError),
+        ({"base": "lqr"}, UnknownChoiceError),
+        ({"plant": "elastic_rope"}, UnknownChoiceError),
+        ({"physics_dt": 0.0003}, InvalidParameterError),
+        ({"control_dt": 0.003}, InvalidParameterError),
+        ({"agent_dt": -0.01}, InvalidParameterError),
+        ({"episode_time": float("inf")}, InvalidParameterError),
+        ({"init_pose_noise": 0.5}, InvalidParameterError),
+        ({"residual_scale": (1.0, 2.0)}, InvalidShapeError),
+        ({"sigma_pos": (0.1, 0.2, 0.3)}, InvalidShapeError),
+        ({"base": "none"}, InvalidParameterError),  # residual needs a base controller
+        ({"action": "torque"}, InvalidParameterError),  # torque needs base="none"
+        ({"task": "custom"}, InvalidParameterError),  # without a reference
+        ({"reference": np.zeros((2, 4))}, InvalidParameterError),  # not with task="circle"
+        ({"task": "custom", "reference": np.zeros((2, 4))}, InvalidParameterError),  # t repeats
+        ({"task": "custom", "reference": np.zeros((2, 3))}, ValueError),
+    ],
+)
+@pytest.mark.parametrize("kind", ENV_CLASSES)
+def test_out_of_range_option_raises_its_error_class(kind, kwargs, error):
+    env, twin = twins()
+    with pytest.raises(error):
+        ENV_CLASSES[kind](**kwargs)
+    assert_steps_alike(env, twin)  # an existing env is unaffected
+
+
+def test_error_classes_are_value_errors():
+    for error in (InvalidParameterError, InvalidShapeError, UnknownChoiceError):
+        assert issubclass(error, ValueError)
+
+
+def run_to_the_end(env, action_of, steps: int) -> tuple[bool, bool, dict, list[np.ndarray]]:
+    env.reset(seed=0)
+    observations = []
+    for k in range(steps):
+        obs, reward, terminated, truncated, info = env.step(action_of(k))
+        observations.append(obs)
+        assert np.isfinite(reward)
+        assert np.all(np.isfinite(info["tension"])) and np.all(np.isfinite(info["tracking_error"]))
+        if terminated or truncated:
+            break
+    return terminated, truncated, info, observations
+
+
+@pytest.mark.parametrize("plant", ["rigid", "paper"])
+@pytest.mark.parametrize(
+    "pattern",
+    [
+        [-1.0, -1.0, -1.0, -1.0],
+        [1.0, -1.0, 1.0, -1.0],
+        [1.0, 1.0, -1.0, -1.0],
+        [-1.0, -1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0, -1.0],
+        "random signs",
+    ],
+)
+def test_full_torque_commands_end_the_episode_cleanly(plant, pattern):
+    env = cablegym.CableRobotEnv(action="torque", base="none", plant=plant, episode_time=10.0)
+    rng = np.random.default_rng(0)
+    if pattern == "random signs":
+        signs = rng.choice([-1.0, 1.0], size=(1000, 4)).astype(np.float32)
+    else:
+        signs = np.tile(np.array(pattern, dtype=np.float32), (1000, 1))
+    terminated, truncated, info, observations = run_to_the_end(env, lambda k: signs[k], 1000)
+    assert terminated and not truncated
+    assert info["termination_reason"] in {"workspace", "non_finite"}
+    assert np.all(np.isfinite(observations))
+    assert all(env.observation_space.contains(obs) for obs in observations)
+
+
+def test_all_cables_winding_in_at_full_torque_stays_finite_to_the_end():
+    # Four equal pulls hold the platform below home (rigid plant): the episode may run out.
+    env = cablegym.CableRobotEnv(action="torque", base="none", episode_time=10.0)
+    terminated, truncated, info, observations = run_to_the_end(
+        env, lambda _: np.ones(4, dtype=np.float32), 1000
+    )
+    assert terminated or truncated
+    assert info["termination_reason"] in {"", "workspace", "non_finite"}
+    assert np.all(np.isfinite(observations))
+
+
+# Valid torque scales (finite, >= 0) so large that the state blows up within one step; at 1e308
+# N·m the torque over the drum radius (u/r) itself overflows to inf.
+@pytest.mark.parametrize("torque_scale", [1e6, 1e300, 1e308])
+def test_diverging_step_terminates_with_the_last_finite_state(torque_scale):
+    env = cablegym.CableRobotEnv(action="torque", base="none", torque_scale=torque_scale)
+    start, _ = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.array([1, -1, 1, -1], np.float32))
+    assert terminated and info["termination_reason"] == "non_finite"
+    assert np.isfinite(reward)
+    np.testing.assert_array_equal(obs[9:15], start[9:15])  # pose and velocity from before it
+    assert np.all(np.isfinite(obs)), obs
+    assert np.all(np.isfinite(info["tension"])), info["tension"]

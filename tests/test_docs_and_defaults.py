@@ -1,0 +1,124 @@
+"""CableRobotEnv's docstring tables agree with the code, and Python's defaults with Rust's."""
+
+import ast
+import inspect
+import re
+
+import numpy as np
+import pytest
+
+import cablegym
+from cablegym import _core
+from cablegym.config import env_options
+
+ACTION_MODES = [("residual", "smc"), ("residual_torque", "smc"), ("torque", "none")]
+
+
+def doc_table(section: str) -> list[list[str]]:
+    """Body rows (cells stripped) of the first table under ``## {section}`` in the docstring."""
+    text = inspect.getdoc(cablegym.CableRobotEnv)
+    body = text.split(f"## {section}\n", 1)[1].split("\n## ", 1)[0]
+    lines = [line.strip() for line in body.splitlines() if line.strip().startswith("|")]
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines]
+    return rows[2:]  # drop the header and its |---| rule
+
+
+def unquote(cell: str) -> str:
+    assert cell.startswith("`") and cell.endswith("`"), cell
+    return cell[1:-1]
+
+
+def documented_arguments() -> list[tuple[str, object]]:
+    return [(unquote(row[0]), ast.literal_eval(unquote(row[2]))) for row in doc_table("Arguments")]
+
+
+def real_arguments() -> list[tuple[str, object]]:
+    params = list(inspect.signature(env_options).parameters.values())
+    render_mode = inspect.signature(cablegym.CableRobotEnv.__init__).parameters["render_mode"]
+    return [(p.name, p.default) for p in [*params, render_mode]]
+
+
+def test_arguments_table_lists_every_option_in_signature_order():
+    assert [name for name, _ in documented_arguments()] == [name for name, _ in real_arguments()]
+
+
+def test_arguments_table_defaults_are_the_real_defaults():
+    for (name, documented), (_, real) in zip(documented_arguments(), real_arguments(), strict=True):
+        assert documented == real, name
+        assert type(documented) is type(real), name  # 1.0 is not 1, (1, 2) is not [1, 2]
+
+
+def observation_blocks() -> list[tuple[int, int | None]]:
+    """(first, last) indices of each Observation Space row; last is None for an open "25–"."""
+    blocks = []
+    for row in doc_table("Observation Space"):
+        match = re.fullmatch(r"(\d+)–(\d*)", row[0])
+        assert match, row[0]
+        blocks.append((int(match[1]), int(match[2]) if match[2] else None))
+    return blocks
+
+
+@pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+def test_observation_table_covers_exactly_obs_dim_entries(action, base):
+    env = cablegym.CableRobotEnv(action=action, base=base)
+    obs_dim, action_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    blocks = observation_blocks()
+    *closed, (open_first, open_last) = blocks
+    assert open_last is None  # only the previous action's block is open-ended
+    covered = [i for first, last in closed for i in range(first, last + 1)]
+    covered += range(open_first, obs_dim)
+    assert covered == list(range(obs_dim))  # contiguous, no gap, no overlap
+    assert obs_dim - open_first == action_dim  # the open block is the previous action
+
+
+@pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+def test_action_table_gives_the_real_action_size(action, base):
+    sizes = {unquote(row[0]).strip('"'): int(row[1]) for row in doc_table("Action Space")}
+    env = cablegym.CableRobotEnv(action=action, base=base)
+    assert env.action_space.shape == (sizes[action],)
+
+
+def test_observation_blocks_hold_what_the_table_says():
+    # The circle (radius 0.2 m, period 10 s, phi = 0) has a known reference velocity and
+    # acceleration; no noise, so the measured pose is the true one.
+    integral_time = 0.5
+    env = cablegym.CableRobotEnv(
+        task="circle", action="residual_torque", integral_time=integral_time
+    )
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    integral = np.zeros(3)
+    for _ in range(30):
+        action = rng.uniform(-1.2, 1.2, 4).astype(np.float32)  # beyond ±1 to see the clipping
+        obs, _, _, _, info = env.step(action)
+        error = info["tracking_error"]
+        integral += (error - integral / integral_time) * 0.01  # ż = e − z/T at every agent step
+    pose, velocity, t = env.core.state(0)
+    w = 2 * np.pi / 10.0
+    ref_velocity = 0.2 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])
+    ref_acceleration = -0.2 * w**2 * np.array([np.cos(w * t), np.sin(w * t), 0.0])
+    vel_scale = np.array([0.5, 0.5, 1.0])
+    expected = np.concatenate(
+        [
+            error / 0.01,
+            (ref_velocity - velocity) / 0.1,
+            integral / 0.01,
+            pose / 0.5,
+            velocity / vel_scale,
+            ref_velocity / vel_scale,
+            ref_acceleration / 1.0,
+            (info["tension"] - 30.0) / 30.0,
+            np.clip(action, -1.0, 1.0),
+        ]
+    )
+    assert obs.shape == expected.shape
+    np.testing.assert_allclose(obs, expected, rtol=1e-5, atol=1e-5)
+
+
+def test_env_options_defaults_agree_with_rust_defaults():
+    python = env_options()
+    rust = _core.default_config()
+    assert set(python) - {"reference"} == set(rust)
+    for key in rust:
+        value = python[key]
+        assert (tuple(value) if isinstance(value, list | tuple) else value) == rust[key], key

@@ -1,0 +1,215 @@
+"""The single environment's API: env checkers, registration, pickling and rendering."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import cablegym
+from cablegym.rendering import PLATFORM_COLOR
+
+TASKS = ["step_x", "step_phi", "circle", "random", "custom"]
+# (action, base): "torque" is the whole command, so it needs base="none".
+ACTION_MODES = [("residual", "smc"), ("residual_torque", "smc"), ("torque", "none")]
+# Rows [t, x, y, phi] (s, m, m, rad) for task="custom".
+REFERENCE = np.array([[0.0, 0.0, 0.0, 0.0], [0.3, 0.05, 0.02, 0.05], [0.6, 0.1, 0.0, 0.0]])
+
+
+def task_kwargs(task: str, action: str, base: str) -> dict:
+    kwargs = {"task": task, "action": action, "base": base, "episode_time": 0.3}
+    if task == "custom":
+        kwargs["reference"] = REFERENCE
+    return kwargs
+
+
+def rollout(env: gym.Env, seed: int, steps: int, action_seed: int = 0) -> list[tuple]:
+    """(obs, reward, terminated, truncated, info) of ``steps`` random steps after a seeded reset."""
+    rng = np.random.default_rng(action_seed)
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, False, False, info)]
+    for _ in range(steps):
+        action = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+        out.append(env.step(action))
+        if out[-1][2] or out[-1][3]:
+            obs, info = env.reset()
+            out.append((obs, 0.0, False, False, info))
+    return out
+
+
+def assert_same_rollouts(a: list[tuple], b: list[tuple]) -> None:
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        for u, v in zip(x, y, strict=True):
+            if isinstance(u, dict):
+                assert u.keys() == v.keys()
+                for key in u:
+                    np.testing.assert_array_equal(u[key], v[key], err_msg=key)
+            else:
+                np.testing.assert_array_equal(u, v)
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+def test_gymnasium_env_checker_passes(task, action, base):
+    # Made through gym.make so that the env has a spec and the checker tries every render mode.
+    env = gym.make("cablegym/CableRobot-v0", **task_kwargs(task, action, base))
+    gym_check_env(env.unwrapped)
+    env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+def test_sb3_env_checker_passes(task, action, base):
+    sb3_check_env(cablegym.CableRobotEnv(**task_kwargs(task, action, base)))
+
+
+@pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+def test_spaces_follow_the_action_mode(action, base):
+    env = cablegym.CableRobotEnv(action=action, base=base)
+    size = 3 if action == "residual" else 4
+    assert env.action_space.shape == (size,)
+    assert env.action_space.dtype == np.float32
+    np.testing.assert_array_equal(env.action_space.low, -1.0)
+    np.testing.assert_array_equal(env.action_space.high, 1.0)
+    assert env.observation_space.shape == (25 + size,)
+    assert env.observation_space.dtype == np.float32
+
+
+def test_gym_make_circle_gives_a_time_limited_cable_robot():
+    env = gym.make("cablegym/CableRobot-v0", task="circle")
+    assert isinstance(env.unwrapped, cablegym.CableRobotEnv)
+    assert env.spec.max_episode_steps == 1000
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    # The circle's reference starts 0.2 m to the right of home, where the robot rests.
+    np.testing.assert_allclose(info["tracking_error"], [0.2, 0.0, 0.0])
+    obs, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+    assert env.observation_space.contains(obs)
+    assert np.isfinite(reward) and not terminated and not truncated
+    assert info["time"] == pytest.approx(0.01)
+
+
+def test_make_vec_with_vector_entry_point_gives_the_native_vector_env():
+    envs = gym.make_vec(
+        "cablegym/CableRobot-v0", num_envs=8, vectorization_mode="vector_entry_point", task="circle"
+    )
+    assert isinstance(envs, cablegym.CableRobotVectorEnv)
+    assert envs.num_envs == 8
+    obs, info = envs.reset(seed=0)
+    assert obs.shape == (8, 28) and obs.dtype == np.float32
+    obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    assert obs.shape == (8, 28)
+    assert reward.shape == terminated.shape == truncated.shape == (8,)
+    assert info["tension"].shape == (8, 4)
+    envs.close()
+
+
+@pytest.mark.parametrize(
+    ("name", "task", "steps"),
+    [
+        ("cablegym/CableRobotStepX-v0", "step_x", 500),
+        ("cablegym/CableRobotStepPhi-v0", "step_phi", 500),
+        ("cablegym/CableRobotCircle-v0", "circle", 1000),
+        ("cablegym/CableRobotRandom-v0", "random", 1000),
+    ],
+)
+def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name, task, steps):
+    env = gym.make(name)
+    assert env.spec.max_episode_steps == steps
+    # The episode_time the core truncates at agrees with the registered step limit.
+    assert env.unwrapped.core.max_steps == steps
+    env.reset(seed=0)
+    times = np.linspace(0.0, 10.0, 50)
+    expected = cablegym.CableRobotEnv(task=task, mass_range=(1.5, 3.5))
+    expected.reset(seed=0)
+    np.testing.assert_array_equal(
+        env.unwrapped.core.reference_poses(0, times), expected.core.reference_poses(0, times)
+    )
+
+
+def test_random_variant_draws_the_mass_from_the_training_range():
+    env = gym.make("cablegym/CableRobotRandom-v0")
+    masses = np.array([env.reset(seed=s)[1]["mass"] for s in range(20)])
+    assert np.all((masses >= 1.5) & (masses <= 3.5))
+    assert masses.std() > 0.2  # drawn, not fixed
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"task": "random", "mass_range": (1.5, 3.5), "init_pose_noise": 0.01, "pose_noise": 1e-3},
+        {"task": "custom", "reference": REFERENCE, "action": "residual_torque"},
+    ],
+)
+def test_unpickled_env_behaves_like_the_original(kwargs):
+    env = cablegym.CableRobotEnv(episode_time=0.2, **kwargs)
+    env.reset(seed=1)
+    env.step(env.action_space.sample())  # mid-episode state must not matter
+    clone = pickle.loads(pickle.dumps(env))
+    assert isinstance(clone, cablegym.CableRobotEnv)
+    assert_same_rollouts(rollout(clone, seed=5, steps=45), rollout(env, seed=5, steps=45))
+
+
+def test_same_seed_reproduces_and_another_seed_differs():
+    kwargs = {"task": "random", "mass_range": (1.5, 3.5), "episode_time": 0.2}
+    first = rollout(cablegym.CableRobotEnv(**kwargs), seed=3, steps=30)
+    assert_same_rollouts(first, rollout(cablegym.CableRobotEnv(**kwargs), seed=3, steps=30))
+    other = rollout(cablegym.CableRobotEnv(**kwargs), seed=4, steps=30)
+    assert not np.array_equal(first[0][0], other[0][0])
+
+
+def platform_centroid(frame: np.ndarray) -> np.ndarray:
+    """(row, column) centroid of the platform's fill colour in ``frame``."""
+    mask = np.all(np.abs(frame.astype(int) - np.array(PLATFORM_COLOR)) <= 12, axis=-1)
+    rows, cols = np.nonzero(mask)
+    assert rows.size > 0, "the platform is not in the frame"
+    return np.array([rows.mean(), cols.mean()])
+
+
+def test_metadata_declares_render_modes_and_fps():
+    for env_class in (cablegym.CableRobotEnv, cablegym.CableRobotVectorEnv):
+        assert env_class.metadata["render_fps"] > 0
+        assert "rgb_array" in env_class.metadata["render_modes"]
+
+
+def test_rgb_array_render_draws_the_robot_where_it_is():
+    env = gym.make("cablegym/CableRobot-v0", task="step_x", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.dtype == np.uint8
+    start = platform_centroid(frame)
+    for _ in range(100):  # one second towards the step's target x = 0.2 m
+        env.step(np.zeros(3, dtype=np.float32))
+    moved = platform_centroid(env.render())
+    assert moved[1] - start[1] > 10  # pixels to the right: the frame follows the platform
+    assert abs(moved[0] - start[0]) < 5  # and it stays at the same height
+    env.close()
+
+
+def test_render_without_a_render_mode_warns_and_returns_none():
+    env = cablegym.CableRobotEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+def test_human_render_mode_steps_headless():
+    env = cablegym.CableRobotEnv(render_mode="human", episode_time=0.05)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.zeros(3, dtype=np.float32))
+    assert env.render() is None
+    env.close()
+
+
+def test_vector_env_renders_its_first_sub_env():
+    envs = cablegym.CableRobotVectorEnv(3, render_mode="rgb_array")
+    envs.reset(seed=0)
+    (frame,) = envs.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    platform_centroid(frame)
+    envs.close()
