@@ -28,8 +28,14 @@ def unquote(cell: str) -> str:
     return cell[1:-1]
 
 
+def documented_default(cell: str) -> object:
+    # `inf` (an unlimited bound) is the one default that is not a Python literal.
+    text = unquote(cell)
+    return float("inf") if text == "inf" else ast.literal_eval(text)
+
+
 def documented_arguments() -> list[tuple[str, object]]:
-    return [(unquote(row[0]), ast.literal_eval(unquote(row[2]))) for row in doc_table("Arguments")]
+    return [(unquote(row[0]), documented_default(row[2])) for row in doc_table("Arguments")]
 
 
 def real_arguments() -> list[tuple[str, object]]:
@@ -121,4 +127,8 @@ def test_env_options_defaults_agree_with_rust_defaults():
     assert set(python) - {"reference"} == set(rust)
     for key in rust:
         value = python[key]
-        assert (tuple(value) if isinstance(value, list | tuple) else value) == rust[key], key
+        value = tuple(value) if isinstance(value, list | tuple) else value
+        if isinstance(rust[key], tuple) and not isinstance(value, tuple):
+            # A range option given as one number is the point range (v, v).
+            value = (value,) * len(rust[key])
+        assert value == rust[key], key

@@ -18,6 +18,7 @@ __all__ = [
     "INFO_SLACK_TICKS",
     "INFO_TENSION",
     "INFO_TIME",
+    "INFO_TORQUE",
     "INFO_TRACKING_ERROR",
     "InvalidParameterError",
     "InvalidShapeError",
@@ -109,6 +110,7 @@ INFO_SLACK_TICKS: int
 INFO_INFEASIBLE_TICKS: int
 INFO_TIME: int
 INFO_MASS: int
+INFO_TORQUE: int
 TERMINATION_REASONS: list[str]
 OBS_BOUND: float
 ANCHORS: list[list[float]]

@@ -23,6 +23,7 @@ from types import ModuleType
 
 import numpy as np
 
+from cablegym import _core
 from cablegym.env import CableRobotEnv
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -59,7 +60,7 @@ def raw_core_rate(n: int, threads: int, seconds: float) -> float:
         np.empty(n, np.float32),
         np.empty(n, bool),
         np.empty(n, bool),
-        np.empty((n, 15), np.float64),
+        np.empty((n, _core.INFO_DIM), np.float64),
     )
     return rate(lambda: core.step(actions, "same_step", *bufs), n, seconds)
 
@@ -140,8 +141,10 @@ def main(argv: list[str] | None = None) -> None:
 
     single = single_env_rate(secs)
     one = raw_core_rate(1, 1, secs)
-    print(f"\nsingle env: {1e6 / single:.1f} µs per step; the Rust step of one robot "
-          f"{1e6 / one:.1f} µs; overhead {1e6 / single - 1e6 / one:.1f} µs per step")
+    print(
+        f"\nsingle env: {1e6 / single:.1f} µs per step; the Rust step of one robot "
+        f"{1e6 / one:.1f} µs; overhead {1e6 / single - 1e6 / one:.1f} µs per step"
+    )
 
     model = load_numpy_model()
     if model is None:
@@ -150,8 +153,10 @@ def main(argv: list[str] | None = None) -> None:
         n = 256
         np_rate = numpy_rate(model, n, secs)
         rust = results[max(THREADS)][BATCHES.index(n)]
-        print(f"NumPy implementation, batch {n}: {np_rate:,.0f} agent-steps/s; the Rust vector "
-              f"env on {max(THREADS)} threads is {rust / np_rate:.0f}× faster")
+        print(
+            f"NumPy implementation, batch {n}: {np_rate:,.0f} agent-steps/s; the Rust vector "
+            f"env on {max(THREADS)} threads is {rust / np_rate:.0f}× faster"
+        )
 
     import matplotlib
 
@@ -161,8 +166,13 @@ def main(argv: list[str] | None = None) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for threads, rates in results.items():
         ax.plot(BATCHES, rates, marker="o", label=f"{threads} thread(s)")
-    ax.set(xscale="log", yscale="log", xlabel="batch size (robots)", ylabel="agent-steps/s",
-           title="CableRobotVectorEnv throughput (circle, SMC 1 kHz, RK4 2 kHz)")
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="batch size (robots)",
+        ylabel="agent-steps/s",
+        title="CableRobotVectorEnv throughput (circle, SMC 1 kHz, RK4 2 kHz)",
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     args.out.mkdir(parents=True, exist_ok=True)

@@ -50,20 +50,66 @@ def env_options(
     terminate_on_slack: bool = False,
     workspace: Triple = (0.6, 0.7, 0.6),
     metrics_window_start: float = 1.0,
-    cable_stiffness: float = 1e5,
+    cable_stiffness: Pair = 1e5,
     cable_damping: float = 50.0,
+    coulomb_friction: Pair = 0.0,
+    anchor_error: float = 0.0,
+    measurement_delay: Pair = 0.0,
+    torque_limit: float = float("inf"),
+    torque_rate_limit: float = float("inf"),
+    disturbance: str = "none",
+    disturbance_wrench: Triple = (0.0, 0.0, 0.0),
+    disturbance_time: Pair = 1.0,
+    disturbance_duration: float = 0.1,
+    disturbance_frequency: float = 1.0,
+    payload_change: Pair = 0.0,
+    payload_time: Pair = (2.0, 8.0),
+    randomize: str = "none",
 ) -> dict[str, Any]:
     """The Rust core's configuration dict for these options (see `CableRobotEnv` for each).
 
     ``mass`` is the true mass when ``mass_range`` is None; otherwise the mass is drawn uniformly
     from ``mass_range`` at every reset. ``reference`` (rows ``[t, x, y, phi]``, an array or a CSV
     path with header ``t,x,y,phi``) is required by, and only allowed with, ``task="custom"``.
+    ``randomize`` applies a preset of `RANDOMIZE_PRESETS` to every option left at its default.
     """
     options = dict(locals())
+    if randomize not in RANDOMIZE_PRESETS:
+        raise _core.UnknownChoiceError(
+            f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
+        )
+    del options["randomize"]
+    for key, value in RANDOMIZE_PRESETS[randomize].items():
+        if options[key] == OPTION_DEFAULTS[key]:
+            options[key] = value
+    mass, mass_range = options.pop("mass"), options["mass_range"]
     options["mass_range"] = (mass, mass) if mass_range is None else mass_range
-    del options["mass"]
     options["reference"] = None if reference is None else load_reference(reference)
     return options
+
+
+RANDOMIZE_PRESETS: dict[str, dict[str, Any]] = {
+    "none": {},
+    # The seed's load uncertainty, |Δm| <= 1 kg about the nominal 2.5 kg.
+    "seed": {"mass_range": (1.5, 3.5)},
+    # Every imperfection at once, at magnitudes a real KNTU-sized robot could show.
+    "full": {
+        "mass_range": (1.5, 3.5),
+        "inertia_range": (0.04, 0.06),
+        "friction_range": (0.0, 0.002),
+        "coulomb_friction": (0.0, 0.02),
+        "cable_stiffness": (8e4, 1.2e5),
+        "anchor_error": 0.005,
+        "measurement_delay": (0.0, 0.002),
+        "pose_noise": (0.0002, 0.0002, 0.0005),
+        "tension_noise": 0.5,
+        "disturbance": "step",
+        "disturbance_wrench": (2.0, 2.0, 0.05),
+        "disturbance_time": (1.0, 9.0),
+        "payload_change": (-0.5, 0.5),
+        "payload_time": (2.0, 8.0),
+    },
+}
 
 
 OPTION_NAMES: tuple[str, ...] = tuple(inspect.signature(env_options).parameters)
@@ -96,7 +142,9 @@ def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray
     else:
         rows = np.asarray(reference, dtype=np.float64)
     if rows.ndim != 2 or rows.shape[1] != 4 or rows.shape[0] == 0:
-        raise ValueError(f"reference must have shape (K, 4) with rows [t, x, y, phi], got {rows.shape}")
+        raise ValueError(
+            f"reference must have shape (K, 4) with rows [t, x, y, phi], got {rows.shape}"
+        )
     return np.ascontiguousarray(rows, dtype=np.float64)
 
 
@@ -117,7 +165,9 @@ def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[st
     if not isinstance(num_envs, int | np.integer) or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
     if not isinstance(num_threads, int | np.integer) or num_threads < 0:
-        raise ValueError(f"num_threads must be an integer >= 0 (0: one per core), got {num_threads!r}")
+        raise ValueError(
+            f"num_threads must be an integer >= 0 (0: one per core), got {num_threads!r}"
+        )
     return _core.BatchCore(int(num_envs), draw_seed(seed), options, int(num_threads))
 
 

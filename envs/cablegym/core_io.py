@@ -39,6 +39,7 @@ def decode_info(rows: np.ndarray) -> dict[str, np.ndarray]:
         "infeasible_ticks": rows[:, _core.INFO_INFEASIBLE_TICKS].astype(np.int64),
         "time": rows[:, _core.INFO_TIME],
         "mass": rows[:, _core.INFO_MASS],
+        "torque": rows[:, _core.INFO_TORQUE : _core.INFO_TORQUE + 4],
     }
 
 

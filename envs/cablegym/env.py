@@ -81,7 +81,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     stops being finite (the observation then holds the last finite state); `info["termination_reason"]`
     says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
     (10 s, 1000 steps). `info` always has `"tension"` (4 true tensions, N), `"tracking_error"`
-    (x, y in m, φ in rad), `"time"`, `"mass"`, `"slack_ticks"` and `"infeasible_ticks"` (control
+    (x, y in m, φ in rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m),
+    `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_ticks"` and `"infeasible_ticks"` (control
     ticks with a negative tension or a saturated tension distribution), and, at the end of an
     episode, `"episode_metrics"` (MODEL.md §10).
 
@@ -105,7 +106,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `inertia_range` | (float, float) | `(0.05, 0.05)` | true inertia drawn per episode, kg·m². |
     | `friction_range` | (float, float) | `(0.0, 0.0)` | true viscous motor friction drawn per episode, N·m·s/rad. |
     | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the initial pose offset, m, m, rad (≤ 0.3). |
-    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the observed pose's noise, m, m, rad. |
+    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's), m, m, rad. |
     | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise, N. |
     | `integral_time` | float | `1.0` | time constant of the leaky error integral, s. |
     | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the reward, m. |
@@ -115,8 +116,21 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
-    | `cable_stiffness` | float | `100000.0` | `plant="elastic"`: cable axial stiffness EA, N. |
-    | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping, N·s/m. |
+    | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA, N, or a range drawn per episode. |
+    | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping, N·s/m (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it). |
+    | `coulomb_friction` | float or (float, float) | `0.0` | Coulomb motor friction, N·m (a range: drawn per episode). |
+    | `anchor_error` | float | `0.0` | half-width of the true anchors' uniform position error per coordinate, m (≤ 0.05); the controller keeps the nominal ones. |
+    | `measurement_delay` | float or (float, float) | `0.0` | delay of the controller's and the observation's measurements, s (≤ 0.05, rounded to control ticks). |
+    | `torque_limit` | float | `inf` | largest motor torque magnitude, N·m. |
+    | `torque_rate_limit` | float | `inf` | largest motor torque rate, N·m/s. |
+    | `disturbance` | str | `"none"` | external wrench profile: `"none"`, `"step"`, `"impulse"` or `"sinusoid"`. |
+    | `disturbance_wrench` | float or 3 floats | `(0.0, 0.0, 0.0)` | disturbance amplitude (F_x, F_y, M_z), N, N, N·m. |
+    | `disturbance_time` | float or (float, float) | `1.0` | disturbance start, s (a range: drawn per episode). |
+    | `disturbance_duration` | float | `0.1` | length of an impulse, s. |
+    | `disturbance_frequency` | float | `1.0` | frequency of a sinusoid, Hz. |
+    | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), kg. |
+    | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change, s. |
+    | `randomize` | str | `"none"` | domain-randomization preset applied to options left at their defaults: `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History
@@ -167,7 +181,16 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         terminated = np.empty(1, dtype=bool)
         truncated = np.empty(1, dtype=bool)
         self._rows = new_info_rows(1)
-        self._core.step(a, "disabled", obs, np.empty((1, d), dtype=np.float32), reward, terminated, truncated, self._rows)
+        self._core.step(
+            a,
+            "disabled",
+            obs,
+            np.empty((1, d), dtype=np.float32),
+            reward,
+            terminated,
+            truncated,
+            self._rows,
+        )
         info = info_row(decode_info(self._rows), 0)
         if terminated[0] or truncated[0]:
             info["episode_metrics"] = self._core.episode_metrics(0)
@@ -184,14 +207,18 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
         if self._renderer is None:
-            self._renderer = CableRobotRenderer(np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS))
+            self._renderer = CableRobotRenderer(
+                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS)
+            )
         pose, _, t = self._core.state(0)
         if self._path is None:
             times = np.linspace(0.0, self._options["episode_time"], 400)
             self._path = self._core.reference_poses(0, times)[:, :2]
         target = self._core.reference_poses(0, np.array([t]))[0]
         tension = decode_info(self._rows)["tension"][0]
-        frame = self._renderer.render(pose, tension, reference_path=self._path, target=target, time=t)
+        frame = self._renderer.render(
+            pose, tension, reference_path=self._path, target=target, time=t
+        )
         if self.render_mode == "human":
             self._renderer.show(frame, self.metadata["render_fps"])
             return None

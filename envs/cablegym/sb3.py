@@ -45,7 +45,10 @@ class CableRobotVecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         info = decode_info(rows)
-        self.reset_infos = [{"tension": info["tension"][i], "tracking_error": info["tracking_error"][i]} for i in range(self.num_envs)]
+        self.reset_infos = [
+            {"tension": info["tension"][i], "tracking_error": info["tracking_error"][i]}
+            for i in range(self.num_envs)
+        ]
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -61,11 +64,15 @@ class CableRobotVecEnv(VecEnv):
         terminated = np.empty(n, dtype=bool)
         truncated = np.empty(n, dtype=bool)
         rows = new_info_rows(n)
-        self._core.step(self._actions, "same_step", obs, final_obs, reward, terminated, truncated, rows)
+        self._core.step(
+            self._actions, "same_step", obs, final_obs, reward, terminated, truncated, rows
+        )
         self._actions = None
         decoded = decode_info(rows)
         tension, error = decoded["tension"], decoded["tracking_error"]
-        infos: list[dict[str, Any]] = [{"tension": tension[i], "tracking_error": error[i]} for i in range(n)]
+        infos: list[dict[str, Any]] = [
+            {"tension": tension[i], "tracking_error": error[i]} for i in range(n)
+        ]
         dones = terminated | truncated
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = final_obs[i]
@@ -84,7 +91,11 @@ class CableRobotVecEnv(VecEnv):
         raise AttributeError(f"CableRobotVecEnv sub-envs have no settable attribute {attr_name!r}")
 
     def env_method(
-        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
     ) -> list[Any]:
         method = getattr(self, method_name)
         return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]

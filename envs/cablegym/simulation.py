@@ -57,7 +57,9 @@ def simulate(
         if unknown:
             raise ValueError(f"unknown params {unknown}; valid keys are {', '.join(PARAM_KEYS)}")
     vec = [None if v is None else np.ascontiguousarray(v, dtype=np.float64) for v in (x0, v0)]
-    return _core.simulate(np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps)
+    return _core.simulate(
+        np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps
+    )
 
 
 def run_experiment(

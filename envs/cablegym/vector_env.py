@@ -8,6 +8,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from cablegym import _core
 from cablegym.config import (
     OPTION_DEFAULTS,
     check_option_names,
@@ -18,7 +19,6 @@ from cablegym.config import (
 )
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
 from cablegym.rendering import CableRobotRenderer
-from cablegym import _core
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -106,7 +106,9 @@ class CableRobotVectorEnv(VectorEnv):
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
-                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)"
+                )
         obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
         if mask is not None:
             obs[:] = self._obs
@@ -168,7 +170,9 @@ class CableRobotVectorEnv(VectorEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = CableRobotRenderer(np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS))
+            self._renderer = CableRobotRenderer(
+                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS)
+            )
         pose, _, t = self._core.state(0)
         tension = decode_info(self._last_info)["tension"][0]
         target = self._core.reference_poses(0, np.array([t]))[0]

@@ -62,8 +62,10 @@ pub const INFO_INFEASIBLE_TICKS: usize = 12;
 pub const INFO_TIME: usize = 13;
 /// Column of the episode's true mass, kg.
 pub const INFO_MASS: usize = 14;
+/// Columns of the motor torques applied during the step's last control tick (4), N·m.
+pub const INFO_TORQUE: usize = 15;
 /// Length of an info row.
-pub const INFO_DIM: usize = 15;
+pub const INFO_DIM: usize = 19;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -302,14 +304,7 @@ fn check_len(field: &str, got: usize, want: usize) -> Result<()> {
 fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot> {
     let plant = Plant::new(nominal.clone(), cfg.plant)?;
     let mut robot = Robot {
-        lp: ClosedLoop {
-            plant,
-            controller: None,
-            state: State::default(),
-            time: 0.0,
-            control_dt: cfg.control_dt,
-            substeps: cfg.substeps(),
-        },
+        lp: ClosedLoop::new(plant, None, cfg.control_dt, cfg.substeps()),
         reference: Reference::Step(Vec3::zeros()),
         rng: ChaCha8Rng::seed_from_u64(seed),
         integral: Vec3::zeros(),
@@ -328,13 +323,22 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
 /// stream (always the same count of draws, so streams stay aligned across configurations).
 fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Result<()> {
     let rng = &mut robot.rng;
-    let params = RobotParams {
+    let mut params = RobotParams {
         mass: cfg.mass.sample(rng),
         inertia: cfg.inertia.sample(rng),
         viscous_friction: cfg.viscous_friction.sample(rng),
+        coulomb_friction: cfg.coulomb_friction.sample(rng),
+        cable_stiffness: cfg.cable_stiffness.sample(rng),
         ..nominal.clone()
     };
+    for anchor in params.anchors.iter_mut() {
+        for k in 0..2 {
+            anchor[k] += cfg.anchor_error * rng.random_range(-1.0..=1.0);
+        }
+    }
     let offset = Vec3::from_fn(|i, _| cfg.init_pose_noise[i] * rng.random_range(-1.0..=1.0));
+    let imperfections = cfg.imperfections(rng);
+    let noise_seed: u64 = rng.random();
     robot.reference = cfg.task.reference(rng);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
@@ -344,9 +348,12 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
         )),
         None => None,
     };
-    robot.lp.state = State::platform(offset, Vec3::zeros());
+    robot.lp.restart(
+        State::platform(offset, Vec3::zeros()),
+        imperfections,
+        noise_seed,
+    );
     robot.lp.hold_in_equilibrium();
-    robot.lp.time = 0.0;
     robot.integral = Vec3::zeros();
     robot.prev_action = [0.0; 4];
     robot.steps = 0;
@@ -524,6 +531,7 @@ fn write_tension_and_error(robot: &Robot, info: &mut [f64]) {
     info[INFO_TRACKING_ERROR..INFO_TRACKING_ERROR + 3].copy_from_slice(e.as_slice());
     info[INFO_TIME] = robot.lp.time;
     info[INFO_MASS] = robot.lp.plant.params().mass;
+    info[INFO_TORQUE..INFO_TORQUE + 4].copy_from_slice(robot.last_u.as_slice());
 }
 
 fn write_reset_info(robot: &Robot, info: &mut [f64]) {
@@ -536,7 +544,7 @@ fn write_reset_info(robot: &Robot, info: &mut [f64]) {
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
 /// tensions (τ̃ − 30)/30, previous action.
 fn write_obs(robot: &mut Robot, cfg: &EnvConfig, obs: &mut [f32]) {
-    let s = robot.lp.state;
+    let s = robot.lp.delayed_state();
     let r = robot.reference.sample(robot.lp.time);
     let tension = true_tension(robot);
     let rng = &mut robot.rng;

@@ -3,10 +3,14 @@
 //! exists once.
 
 use crate::controller::BaseController;
+use crate::error::{Error, Result};
 use crate::plant::{Plant, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 
 /// What is added to (or replaces) the base controller's output during a tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -34,7 +38,111 @@ pub struct Tick {
     pub feasible: bool,
 }
 
-/// A robot under control: true plant, optional base controller, state and clock.
+/// How an external disturbance wrench varies in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DisturbanceKind {
+    /// No disturbance.
+    None,
+    /// The wrench from `start` on.
+    Step,
+    /// The wrench during `[start, start + duration)`.
+    Impulse,
+    /// `wrench · sin(2π f (t − start))` from `start` on.
+    Sinusoid,
+}
+
+impl DisturbanceKind {
+    /// The names users pass.
+    pub const NAMES: [&'static str; 4] = ["none", "step", "impulse", "sinusoid"];
+
+    /// Parses a disturbance kind.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "none" => Ok(DisturbanceKind::None),
+            "step" => Ok(DisturbanceKind::Step),
+            "impulse" => Ok(DisturbanceKind::Impulse),
+            "sinusoid" => Ok(DisturbanceKind::Sinusoid),
+            _ => Err(Error::unknown("disturbance", name, &Self::NAMES)),
+        }
+    }
+}
+
+/// An external wrench on the platform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    /// Its time profile.
+    pub kind: DisturbanceKind,
+    /// Its amplitude `(F_x, F_y, M_z)`, N, N, N·m.
+    pub wrench: Vec3,
+    /// When it starts, s.
+    pub start: f64,
+    /// How long an impulse lasts, s.
+    pub duration: f64,
+    /// The sinusoid's frequency, Hz.
+    pub frequency: f64,
+}
+
+impl Disturbance {
+    /// No disturbance.
+    pub fn none() -> Self {
+        Disturbance {
+            kind: DisturbanceKind::None,
+            wrench: Vec3::zeros(),
+            start: 0.0,
+            duration: 0.0,
+            frequency: 0.0,
+        }
+    }
+
+    /// The wrench at time `t`, s.
+    pub fn at(&self, t: f64) -> Vec3 {
+        if t < self.start {
+            return Vec3::zeros();
+        }
+        match self.kind {
+            DisturbanceKind::None => Vec3::zeros(),
+            DisturbanceKind::Step => self.wrench,
+            DisturbanceKind::Impulse if t < self.start + self.duration => self.wrench,
+            DisturbanceKind::Impulse => Vec3::zeros(),
+            DisturbanceKind::Sinusoid => {
+                self.wrench * (2.0 * std::f64::consts::PI * self.frequency * (t - self.start)).sin()
+            }
+        }
+    }
+}
+
+/// What separates a real robot from the model: sensing, actuation and disturbances. The default
+/// has none of them (the seed's experiments).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imperfections {
+    /// Largest motor torque magnitude, N·m (`f64::INFINITY`: unlimited).
+    pub torque_limit: f64,
+    /// Largest motor torque rate, N·m/s (`f64::INFINITY`: unlimited).
+    pub torque_rate_limit: f64,
+    /// Control ticks by which the controller's (and the observation's) measurement lags.
+    pub delay_ticks: usize,
+    /// Standard deviation of the controller's pose measurement noise, m, m, rad.
+    pub pose_noise: Vec3,
+    /// External wrench on the platform.
+    pub disturbance: Disturbance,
+    /// A payload change: at `.0` s the true mass changes by `.1` kg.
+    pub payload_change: Option<(f64, f64)>,
+}
+
+impl Default for Imperfections {
+    fn default() -> Self {
+        Imperfections {
+            torque_limit: f64::INFINITY,
+            torque_rate_limit: f64::INFINITY,
+            delay_ticks: 0,
+            pose_noise: Vec3::zeros(),
+            disturbance: Disturbance::none(),
+            payload_change: None,
+        }
+    }
+}
+
+/// A robot under control: true plant, optional base controller, state, clock and imperfections.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
     /// The plant with the true parameters.
@@ -49,9 +157,68 @@ pub struct ClosedLoop {
     pub control_dt: f64,
     /// RK4 substeps per control period.
     pub substeps: usize,
+    imperfections: Imperfections,
+    /// The last `delay_ticks` states, oldest at `history_head`.
+    history: Vec<State>,
+    history_head: usize,
+    previous_u: Option<Vec4>,
+    payload_changed: bool,
+    noise: ChaCha8Rng,
 }
 
 impl ClosedLoop {
+    /// A robot at rest at home at t = 0 with no imperfections.
+    pub fn new(
+        plant: Plant,
+        controller: Option<BaseController>,
+        control_dt: f64,
+        substeps: usize,
+    ) -> Self {
+        ClosedLoop {
+            plant,
+            controller,
+            state: State::default(),
+            time: 0.0,
+            control_dt,
+            substeps,
+            imperfections: Imperfections::default(),
+            history: Vec::new(),
+            history_head: 0,
+            previous_u: None,
+            payload_changed: false,
+            noise: ChaCha8Rng::seed_from_u64(0),
+        }
+    }
+
+    /// Starts an episode at `state`, t = 0, with `imperfections`; the measurement noise draws from
+    /// a stream seeded with `noise_seed`.
+    pub fn restart(&mut self, state: State, imperfections: Imperfections, noise_seed: u64) {
+        self.state = state;
+        self.time = 0.0;
+        self.history.clear();
+        self.history.resize(imperfections.delay_ticks, state);
+        self.history_head = 0;
+        self.previous_u = None;
+        self.payload_changed = false;
+        self.noise = ChaCha8Rng::seed_from_u64(noise_seed);
+        self.imperfections = imperfections;
+        self.plant.set_external_wrench(Vec3::zeros());
+    }
+
+    /// The imperfections in force.
+    pub fn imperfections(&self) -> &Imperfections {
+        &self.imperfections
+    }
+
+    /// The state as the (delayed) sensors see it now, before noise.
+    pub fn delayed_state(&self) -> State {
+        if self.history.is_empty() {
+            self.state
+        } else {
+            self.history[self.history_head]
+        }
+    }
+
     /// Puts the elastic plant's cables in static equilibrium at the current pose, each carrying
     /// the tension that holds the true platform still (the distribution of §7 with the plant's
     /// true parameters). No effect on the rigid plants, whose tensions follow from the torques.
@@ -70,10 +237,29 @@ impl ClosedLoop {
 
     /// Runs one control period with `command` and advances the plant.
     pub fn tick(&mut self, reference: &Reference, command: &Command) -> Tick {
-        let r = reference.sample(self.time);
-        let (u, feasible) = match self.controller.as_mut() {
+        let t = self.time;
+        let imp = &self.imperfections;
+        if let Some((when, delta)) = imp.payload_change {
+            if !self.payload_changed && t >= when {
+                self.payload_changed = true;
+                // The change is validated against the sampled masses; keep a floor regardless.
+                let mass = (self.plant.params().mass + delta).max(MIN_MASS);
+                self.plant.set_mass(mass).ok();
+            }
+        }
+        if imp.disturbance.kind != DisturbanceKind::None {
+            self.plant.set_external_wrench(imp.disturbance.at(t));
+        }
+        let mut measured = self.delayed_state();
+        if imp.pose_noise != Vec3::zeros() {
+            let noise = &mut self.noise;
+            measured.pose +=
+                Vec3::from_fn(|i, _| imp.pose_noise[i] * noise.sample::<f64, _>(StandardNormal));
+        }
+        let r = reference.sample(t);
+        let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = c.compute(&self.state, &r, &command.residual_acc, self.control_dt);
+                let out = c.compute(&measured, &r, &command.residual_acc, self.control_dt);
                 (
                     out.distribution.u + command.torque,
                     out.distribution.feasible,
@@ -81,6 +267,12 @@ impl ClosedLoop {
             }
             None => (command.torque, true),
         };
+        u = u.map(|v| v.clamp(-imp.torque_limit, imp.torque_limit));
+        if let Some(prev) = self.previous_u {
+            let step = imp.torque_rate_limit * self.control_dt;
+            u = u.zip_map(&prev, |v, p| v.clamp(p - step, p + step));
+        }
+        self.previous_u = Some(u);
         let eval = self.plant.evaluate(&self.state, &u);
         let tick = Tick {
             reference: r,
@@ -90,6 +282,10 @@ impl ClosedLoop {
             drum_speed: eval.drum_speed,
             feasible,
         };
+        if !self.history.is_empty() {
+            self.history[self.history_head] = self.state;
+            self.history_head = (self.history_head + 1) % self.history.len();
+        }
         self.state = self
             .plant
             .advance(&self.state, &u, self.control_dt, self.substeps);
@@ -97,3 +293,6 @@ impl ClosedLoop {
         tick
     }
 }
+
+/// The smallest true mass a payload change can leave, kg.
+pub const MIN_MASS: f64 = 0.1;

@@ -1,6 +1,7 @@
 //! Configuration of the reinforcement-learning environment: task, time structure, action mode,
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
+use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
@@ -269,10 +270,37 @@ pub struct EnvConfig {
     pub workspace: Vec3,
     /// Start of the episode metrics' tracking window, s. Default 1.
     pub metrics_window_start: f64,
-    /// Elastic plant: cable axial stiffness EA, N. Default 1e5.
-    pub cable_stiffness: f64,
+    /// Elastic plant: cable axial stiffness EA, sampled per episode, N. Default 1e5.
+    pub cable_stiffness: Range,
     /// Elastic plant: cable damping, N·s/m. Default 50.
     pub cable_damping: f64,
+    /// True Coulomb motor friction, sampled per episode, N·m. Default 0.
+    pub coulomb_friction: Range,
+    /// Half-width of the uniform error of each anchor coordinate of the true plant (the
+    /// controller keeps the nominal anchors), m. Default 0; at most 0.05.
+    pub anchor_error: f64,
+    /// Measurement delay of the controller and the observation, sampled per episode and rounded
+    /// to control ticks, s. Default 0; at most 0.05.
+    pub measurement_delay: Range,
+    /// Largest motor torque magnitude, N·m. Default unlimited.
+    pub torque_limit: f64,
+    /// Largest motor torque rate, N·m/s. Default unlimited.
+    pub torque_rate_limit: f64,
+    /// Time profile of the external disturbance wrench. Default none.
+    pub disturbance: DisturbanceKind,
+    /// Amplitude of the disturbance wrench `(F_x, F_y, M_z)`, N, N, N·m. Default 0.
+    pub disturbance_wrench: Vec3,
+    /// Start of the disturbance, sampled per episode, s. Default 1.
+    pub disturbance_time: Range,
+    /// Length of an impulse disturbance, s. Default 0.1.
+    pub disturbance_duration: f64,
+    /// Frequency of a sinusoidal disturbance, Hz. Default 1.
+    pub disturbance_frequency: f64,
+    /// Change of the true mass during the episode (a payload picked up > 0 or dropped < 0),
+    /// sampled per episode, kg. Default 0 (none).
+    pub payload_change: Range,
+    /// Time of the payload change, sampled per episode, s. Default (2, 8).
+    pub payload_time: Range,
 }
 
 impl Default for EnvConfig {
@@ -303,8 +331,20 @@ impl Default for EnvConfig {
             terminate_on_slack: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
             metrics_window_start: 1.0,
-            cable_stiffness: 1e5,
+            cable_stiffness: Range::point(1e5),
             cable_damping: 50.0,
+            coulomb_friction: Range::point(0.0),
+            anchor_error: 0.0,
+            measurement_delay: Range::point(0.0),
+            torque_limit: f64::INFINITY,
+            torque_rate_limit: f64::INFINITY,
+            disturbance: DisturbanceKind::None,
+            disturbance_wrench: Vec3::zeros(),
+            disturbance_time: Range::point(1.0),
+            disturbance_duration: 0.1,
+            disturbance_frequency: 1.0,
+            payload_change: Range::point(0.0),
+            payload_time: Range { lo: 2.0, hi: 8.0 },
         }
     }
 }
@@ -387,8 +427,51 @@ impl EnvConfig {
             positive("workspace", *v)?;
         }
         finite("metrics_window_start", self.metrics_window_start)?;
-        positive("cable_stiffness", self.cable_stiffness)?;
+        self.cable_stiffness.validate("cable_stiffness", positive)?;
         non_negative("cable_damping", self.cable_damping)?;
+        self.coulomb_friction
+            .validate("coulomb_friction", non_negative)?;
+        non_negative("anchor_error", self.anchor_error)?;
+        if self.anchor_error > 0.05 {
+            return Err(Error::invalid(
+                "anchor_error",
+                self.anchor_error,
+                "a half-width <= 0.05 m",
+            ));
+        }
+        self.measurement_delay
+            .validate("measurement_delay", non_negative)?;
+        if self.measurement_delay.hi > 0.05 {
+            return Err(Error::invalid(
+                "measurement_delay",
+                self.measurement_delay.hi,
+                "a delay <= 0.05 s",
+            ));
+        }
+        for (name, v) in [
+            ("torque_limit", self.torque_limit),
+            ("torque_rate_limit", self.torque_rate_limit),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(Error::invalid(name, v, "a number > 0 (inf: unlimited)"));
+            }
+        }
+        for v in self.disturbance_wrench.iter() {
+            finite("disturbance_wrench", *v)?;
+        }
+        self.disturbance_time
+            .validate("disturbance_time", non_negative)?;
+        positive("disturbance_duration", self.disturbance_duration)?;
+        positive("disturbance_frequency", self.disturbance_frequency)?;
+        self.payload_change.validate("payload_change", finite)?;
+        self.payload_time.validate("payload_time", non_negative)?;
+        if self.mass.lo + self.payload_change.lo < MIN_MASS {
+            return Err(Error::invalid(
+                "payload_change",
+                self.payload_change.lo,
+                &format!("a change that leaves at least {MIN_MASS} kg of the lightest mass_range"),
+            ));
+        }
         if self.plant == PlantKind::Elastic {
             let limit = self.nominal_plant()?.max_stable_step();
             if self.physics_dt > limit {
@@ -417,14 +500,43 @@ impl EnvConfig {
     /// The nominal robot parameters with this configuration's cable properties.
     pub fn nominal_params(&self) -> RobotParams {
         RobotParams {
-            cable_stiffness: self.cable_stiffness,
+            cable_stiffness: 0.5 * (self.cable_stiffness.lo + self.cable_stiffness.hi),
             cable_damping: self.cable_damping,
             ..RobotParams::default()
         }
     }
 
     fn nominal_plant(&self) -> Result<Plant> {
-        Plant::new(self.nominal_params(), self.plant)
+        // The stiffest cable the episodes can draw sets the stable step.
+        let params = RobotParams {
+            cable_stiffness: self.cable_stiffness.hi,
+            ..self.nominal_params()
+        };
+        Plant::new(params, self.plant)
+    }
+
+    /// The imperfections of one episode, drawn from `rng` (always the same count of draws).
+    pub fn imperfections(&self, rng: &mut impl Rng) -> Imperfections {
+        let delay = self.measurement_delay.sample(rng);
+        let start = self.disturbance_time.sample(rng);
+        let (delta, when) = (
+            self.payload_change.sample(rng),
+            self.payload_time.sample(rng),
+        );
+        Imperfections {
+            torque_limit: self.torque_limit,
+            torque_rate_limit: self.torque_rate_limit,
+            delay_ticks: (delay / self.control_dt).round() as usize,
+            pose_noise: self.pose_noise,
+            disturbance: Disturbance {
+                kind: self.disturbance,
+                wrench: self.disturbance_wrench,
+                start,
+                duration: self.disturbance_duration,
+                frequency: self.disturbance_frequency,
+            },
+            payload_change: (delta != 0.0).then_some((when, delta)),
+        }
     }
 
     /// Control ticks per agent step.

@@ -6,7 +6,7 @@ use crate::controller::{BaseController, Law};
 use crate::error::{positive, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
 use crate::params::RobotParams;
-use crate::plant::{check_step, Plant, PlantKind, State};
+use crate::plant::{check_step, Plant, PlantKind};
 use crate::reference::{Circle, Reference};
 use crate::{Vec3, Vec4};
 use std::f64::consts::PI;
@@ -156,14 +156,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
         Law::by_name(&cfg.controller)?,
         Plant::new(nominal, cfg.plant.controller_model())?,
     );
-    let mut robot = ClosedLoop {
-        plant,
-        controller: Some(controller),
-        state: State::default(),
-        time: 0.0,
-        control_dt: cfg.control_dt,
-        substeps: cfg.substeps,
-    };
+    let mut robot = ClosedLoop::new(plant, Some(controller), cfg.control_dt, cfg.substeps);
     robot.hold_in_equilibrium();
     let limit = robot.plant.max_stable_step();
     if cfg.control_dt / cfg.substeps as f64 > limit {

@@ -6,6 +6,9 @@ use crate::Vec2;
 /// Standard gravity used throughout, m/s² (MODEL.md §1).
 pub const STANDARD_GRAVITY: f64 = 9.8;
 
+/// Drum speed over which the Coulomb friction's sign is smoothed, rad/s.
+pub const COULOMB_SMOOTHING: f64 = 0.01;
+
 /// Frame anchors `A_i` of the KNTU robot in the world frame, m (MODEL.md §2).
 pub const KNTU_ANCHORS: [[f64; 2]; 4] =
     [[-1.05, 1.12], [1.05, 1.12], [-1.05, -1.12], [1.05, -1.12]];
@@ -28,6 +31,9 @@ pub struct RobotParams {
     pub drum_radius: f64,
     /// Viscous motor friction `D`, N·m·s/rad. Default 0 (the seed ignores it).
     pub viscous_friction: f64,
+    /// Coulomb motor friction `C`, N·m: a torque `C·sign(q̇)` opposing each drum's rotation
+    /// (smoothed as `C·tanh(q̇/0.01 rad/s)` so that RK4 sees a continuous force). Default 0.
+    pub coulomb_friction: f64,
     /// Whether gravity acts along −y (vertical plane). Default `true`; `false` is the
     /// horizontal-table variant.
     pub gravity: bool,
@@ -57,6 +63,7 @@ impl Default for RobotParams {
             motor_inertia: 2.43e-4,
             drum_radius: 0.035,
             viscous_friction: 0.0,
+            coulomb_friction: 0.0,
             gravity: true,
             anchors: KNTU_ANCHORS.map(|a| Vec2::new(a[0], a[1])),
             attachments: KNTU_ATTACHMENTS.map(|b| Vec2::new(b[0], b[1])),
@@ -86,6 +93,7 @@ impl RobotParams {
         positive("motor_inertia", self.motor_inertia)?;
         positive("drum_radius", self.drum_radius)?;
         non_negative("viscous_friction", self.viscous_friction)?;
+        non_negative("coulomb_friction", self.coulomb_friction)?;
         positive("tau_min", self.tau_min)?;
         positive("tau_max", self.tau_max)?;
         positive("cable_stiffness", self.cable_stiffness)?;
@@ -125,6 +133,16 @@ impl RobotParams {
     pub fn g(&self) -> f64 {
         if self.gravity {
             STANDARD_GRAVITY
+        } else {
+            0.0
+        }
+    }
+
+    /// The Coulomb friction torque on a drum turning at `q̇` rad/s, N·m (smoothed sign).
+    #[inline]
+    pub fn coulomb_torque(&self, drum_speed: f64) -> f64 {
+        if self.coulomb_friction > 0.0 {
+            self.coulomb_friction * (drum_speed / COULOMB_SMOOTHING).tanh()
         } else {
             0.0
         }

@@ -110,6 +110,8 @@ pub struct Plant {
     home_jacobian: Jacobian,
     /// Elastic plant: unstretched cable lengths at `q = 0`, `ℓ_i0`, m.
     rest_lengths: Vec4,
+    /// External wrench on the platform (disturbance), N, N, N·m.
+    external_wrench: Vec3,
 }
 
 impl Plant {
@@ -123,6 +125,7 @@ impl Plant {
             kind,
             home_jacobian: home.jacobian,
             rest_lengths: home.lengths,
+            external_wrench: Vec3::zeros(),
         })
     }
 
@@ -134,6 +137,17 @@ impl Plant {
     /// The cable model.
     pub fn kind(&self) -> PlantKind {
         self.kind
+    }
+
+    /// Sets the external wrench on the platform (held until changed), N, N, N·m.
+    pub fn set_external_wrench(&mut self, wrench: Vec3) {
+        self.external_wrench = wrench;
+    }
+
+    /// Changes the true platform mass (a payload picked up or dropped), kg.
+    pub fn set_mass(&mut self, mass: f64) -> Result<()> {
+        self.params.mass = positive("mass", mass)?;
+        Ok(())
     }
 
     /// Elastic plant: sets the unstretched lengths so that at `state` cable i carries
@@ -179,12 +193,13 @@ impl Plant {
     /// The dynamics at `state` for motor torques `u`, N·m (positive winds the cable in).
     ///
     /// Rigid plants (seed eq. (10), exact form of MODEL.md §4):
-    /// `(M + (I_m/r²) JᵀJ) Ẍ = −G − Jᵀ[(I_m J̇Ẋ + D J Ẋ)/r² + u/r]`, and the tensions
-    /// `τ = (I_m (J Ẍ + J̇Ẋ) + D J Ẋ)/r² + u/r`.
+    /// `(M + (I_m/r²) JᵀJ) Ẍ = −G + W − Jᵀ[(I_m J̇Ẋ + D J Ẋ)/r² + (u + C s(q̇))/r]`, and the
+    /// tensions `τ = (I_m (J Ẍ + J̇Ẋ) + D J Ẋ)/r² + (u + C s(q̇))/r`, with `W` the external wrench
+    /// and `C s(q̇)` the smoothed Coulomb friction.
     ///
     /// Elastic plant (MODEL.md §5): `ℓ_i = ℓ_i0 + r q_i`, `δ_i = L_i − ℓ_i`,
     /// `τ_i = max(0, (EA/ℓ_i) δ_i + c δ̇_i)` while `δ_i > 0` and 0 otherwise;
-    /// `M Ẍ + G = −Jᵀ τ` and `I_m q̈ + D q̇ = r (τ + ½ τ_e ε) − u` with `τ_e = (EA/ℓ) δ` and the
+    /// `M Ẍ + G = W − Jᵀ τ` and `I_m q̈ + D q̇ + C s(q̇) = r (τ + ½ τ_e ε) − u` with `τ_e = (EA/ℓ) δ` and the
     /// strain `ε = δ/ℓ`. The `½ τ_e ε` term (about 10⁻⁴ of τ) is the exact derivative of the
     /// cable's strain energy `½ (EA/ℓ) δ²` with respect to the paid-out length; MODEL.md's motor
     /// equation `r τ` drops it, which would make an undamped cable gain or lose energy as the
@@ -226,9 +241,12 @@ impl Plant {
             }
             jt_tau += cable.row * tension[i];
         }
-        let force = -Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_tau;
+        let force = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_tau;
         let acc = Vec3::new(force.x / p.mass, force.y / p.mass, force.z / p.inertia);
-        let drum_acc = (drum_pull * r - u - state.drum_vel * p.viscous_friction) / p.motor_inertia;
+        let friction = state
+            .drum_vel
+            .map(|w| w * p.viscous_friction + p.coulomb_torque(w));
+        let drum_acc = (drum_pull * r - u - friction) / p.motor_inertia;
         Evaluation {
             acc,
             tension,
@@ -272,15 +290,16 @@ impl Plant {
                 }
             };
             ldot[i] = row.dot(vel);
-            drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
+            drive[i] =
+                jdx * im_r2 + ldot[i] * d_r2 + (u[i] + p.coulomb_torque(ldot[i] * inv_r)) * inv_r;
             jtj += row * row.transpose();
             jt_drive += row * drive[i];
             rows[i] = row;
         }
         let m_eff = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia))
             + jtj * p.reflected_inertia();
-        let acc = solve_spd3(&m_eff, &(-Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_drive));
-        (acc, rows, drive, ldot)
+        let rhs = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_drive;
+        (solve_spd3(&m_eff, &rhs), rows, drive, ldot)
     }
 
     /// The time derivative of `state` (the rigid plants leave the drum states still).

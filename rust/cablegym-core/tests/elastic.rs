@@ -147,14 +147,12 @@ fn circle_path(kind: PlantKind, stiffness: f64, substeps: usize) -> Vec<Vec3> {
         Law::by_name("smc").unwrap(),
         Plant::new(RobotParams::default(), PlantKind::Rigid).unwrap(),
     );
-    let mut lp = ClosedLoop {
-        plant: Plant::new(p, kind).unwrap(),
-        controller: Some(controller),
-        state: State::default(),
-        time: 0.0,
-        control_dt: 1e-3,
+    let mut lp = ClosedLoop::new(
+        Plant::new(p, kind).unwrap(),
+        Some(controller),
+        1e-3,
         substeps,
-    };
+    );
     lp.hold_in_equilibrium();
     let r = Reference::Circle(Circle::seed());
     (0..3000)

@@ -261,6 +261,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INFO_INFEASIBLE_TICKS", batch::INFO_INFEASIBLE_TICKS)?;
     m.add("INFO_TIME", batch::INFO_TIME)?;
     m.add("INFO_MASS", batch::INFO_MASS)?;
+    m.add("INFO_TORQUE", batch::INFO_TORQUE)?;
     m.add("TERMINATION_REASONS", Reason::NAMES.to_vec())?;
     m.add("OBS_BOUND", cablegym_core::env::OBS_BOUND)?;
     Ok(())

@@ -1,6 +1,7 @@
 //! Conversion of the environment's keyword arguments (a dict) to `EnvConfig`, and back.
 
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use cablegym_core::closed_loop::DisturbanceKind;
 use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
 use cablegym_core::plant::PlantKind;
 use cablegym_core::reference::Waypoints;
@@ -10,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 28] = [
+pub const KEYS: [&str; 40] = [
     "task",
     "reference",
     "plant",
@@ -39,6 +40,18 @@ pub const KEYS: [&str; 28] = [
     "metrics_window_start",
     "cable_stiffness",
     "cable_damping",
+    "coulomb_friction",
+    "anchor_error",
+    "measurement_delay",
+    "torque_limit",
+    "torque_rate_limit",
+    "disturbance",
+    "disturbance_wrench",
+    "disturbance_time",
+    "disturbance_duration",
+    "disturbance_frequency",
+    "payload_change",
+    "payload_time",
 ];
 
 fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
@@ -133,7 +146,21 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "terminate_on_slack" => c.terminate_on_slack = v.extract()?,
             "workspace" => c.workspace = vec3(&key, &v)?,
             "metrics_window_start" => c.metrics_window_start = v.extract()?,
-            "cable_stiffness" => c.cable_stiffness = v.extract()?,
+            "cable_stiffness" => c.cable_stiffness = range(&key, &v)?,
+            "coulomb_friction" => c.coulomb_friction = range(&key, &v)?,
+            "anchor_error" => c.anchor_error = v.extract()?,
+            "measurement_delay" => c.measurement_delay = range(&key, &v)?,
+            "torque_limit" => c.torque_limit = v.extract()?,
+            "torque_rate_limit" => c.torque_rate_limit = v.extract()?,
+            "disturbance" => {
+                c.disturbance = DisturbanceKind::parse(&v.extract::<String>()?).map_err(to_py)?
+            }
+            "disturbance_wrench" => c.disturbance_wrench = vec3(&key, &v)?,
+            "disturbance_time" => c.disturbance_time = range(&key, &v)?,
+            "disturbance_duration" => c.disturbance_duration = v.extract()?,
+            "disturbance_frequency" => c.disturbance_frequency = v.extract()?,
+            "payload_change" => c.payload_change = range(&key, &v)?,
+            "payload_time" => c.payload_time = range(&key, &v)?,
             "cable_damping" => c.cable_damping = v.extract()?,
             _ => {
                 return Err(UnknownChoiceError::new_err(format!(
@@ -182,8 +209,24 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
     d.set_item("workspace", v3(c.workspace))?;
     d.set_item("metrics_window_start", c.metrics_window_start)?;
-    d.set_item("cable_stiffness", c.cable_stiffness)?;
+    let r = |r: Range| (r.lo, r.hi);
+    d.set_item("cable_stiffness", r(c.cable_stiffness))?;
     d.set_item("cable_damping", c.cable_damping)?;
+    d.set_item("coulomb_friction", r(c.coulomb_friction))?;
+    d.set_item("anchor_error", c.anchor_error)?;
+    d.set_item("measurement_delay", r(c.measurement_delay))?;
+    d.set_item("torque_limit", c.torque_limit)?;
+    d.set_item("torque_rate_limit", c.torque_rate_limit)?;
+    d.set_item(
+        "disturbance",
+        DisturbanceKind::NAMES[c.disturbance as usize],
+    )?;
+    d.set_item("disturbance_wrench", v3(c.disturbance_wrench))?;
+    d.set_item("disturbance_time", r(c.disturbance_time))?;
+    d.set_item("disturbance_duration", c.disturbance_duration)?;
+    d.set_item("disturbance_frequency", c.disturbance_frequency)?;
+    d.set_item("payload_change", r(c.payload_change))?;
+    d.set_item("payload_time", r(c.payload_time))?;
     Ok(d)
 }
 

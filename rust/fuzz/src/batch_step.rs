@@ -1,0 +1,465 @@
+//! `Batch::new`, `Batch::reset` and `Batch::step` on any configuration: construction either
+//! fails with an error, or every later call with well-sized buffers succeeds without panicking
+//! and writes only finite, in-bounds observations, finite rewards and finite info rows; a call
+//! with a misshapen buffer is an error.
+
+use crate::real::{ActionValue, Real};
+use arbitrary::Arbitrary;
+use cablegym_core::batch::{Autoreset, Batch, INFO_DIM};
+use cablegym_core::closed_loop::DisturbanceKind;
+use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task, OBS_BOUND};
+use cablegym_core::experiment::Experiment;
+use cablegym_core::plant::PlantKind;
+use cablegym_core::reference::Waypoints;
+use cablegym_core::Vec3;
+
+/// The most robots in a fuzzed batch.
+pub const MAX_ROBOTS: usize = 8;
+/// The most operations (steps and resets) in one input.
+pub const MAX_OPS: usize = 64;
+/// The most RK4 substeps one input may cost (robots × steps × ticks × substeps). A valid
+/// configuration may legitimately ask for far more (a 1 ns physics step); the harness skips such
+/// inputs so that each run stays fast.
+pub const MAX_RK4_STEPS: usize = 40_000;
+
+/// The reference to track.
+#[derive(Arbitrary, Debug, Clone)]
+pub enum TaskInput {
+    /// The seed's step in x.
+    StepX,
+    /// The seed's step in φ.
+    StepPhi,
+    /// The seed's circle.
+    Circle,
+    /// Random sinusoids.
+    Random,
+    /// Waypoints `[t, x, y, φ]` about `t = 0.5 k`, 5 cm away from home.
+    Custom(Vec<[Real; 4]>),
+}
+
+/// The three step periods.
+#[derive(Arbitrary, Debug, Clone)]
+pub enum Timing {
+    /// `physics_dt`, and whole multiples of it: `control_dt = substeps · physics_dt`,
+    /// `agent_dt = ticks · control_dt` (0 counts as 1).
+    Nested {
+        /// The RK4 step (nominal 0.5 ms).
+        physics_dt: Real,
+        /// RK4 steps per control tick.
+        substeps: u8,
+        /// Control ticks per agent step.
+        ticks: u8,
+    },
+    /// Any three values about the defaults.
+    Free {
+        /// Nominal 10 ms.
+        agent_dt: Real,
+        /// Nominal 1 ms.
+        control_dt: Real,
+        /// Nominal 0.5 ms.
+        physics_dt: Real,
+    },
+}
+
+/// One call on the batch.
+#[derive(Arbitrary, Debug, Clone)]
+pub enum OpInput {
+    /// A step with these action entries (repeated to fill the batch's actions; none: zeros).
+    Step {
+        /// Action entries.
+        actions: Vec<ActionValue>,
+        /// 0 disabled, 1 next step, 2 same step (modulo 3).
+        autoreset: u8,
+    },
+    /// A reset, with per-robot seeds `seed + i`, of the robots whose bit is set in `mask`.
+    Reset {
+        /// Seed of robot 0.
+        seed: Option<u64>,
+        /// Bit i: reset robot i (`None`: all).
+        mask: Option<u8>,
+    },
+    /// A step whose action buffer has one entry too many or too few.
+    MisshapenStep {
+        /// Whether the buffer is too long.
+        too_long: bool,
+    },
+}
+
+/// Every field of [`EnvConfig`], the batch size, seed and the calls to make.
+#[derive(Arbitrary, Debug, Clone)]
+pub struct BatchInput {
+    task: TaskInput,
+    plant: u8,
+    base: u8,
+    action: u8,
+    timing: Timing,
+    episode_time: Real,
+    residual_scale: [Real; 3],
+    residual_torque_scale: Real,
+    torque_scale: Real,
+    mass: [Real; 2],
+    inertia: [Real; 2],
+    viscous_friction: [Real; 2],
+    init_pose_noise: [Real; 3],
+    pose_noise: [Real; 3],
+    tension_noise: Real,
+    integral_time: Real,
+    sigma_pos: [Real; 2],
+    sigma_phi: [Real; 2],
+    tension_weight: Real,
+    smooth_weight: Real,
+    terminate_on_slack: bool,
+    workspace: [Real; 3],
+    metrics_window_start: Real,
+    cable_stiffness: [Real; 2],
+    cable_damping: Real,
+    coulomb_friction: [Real; 2],
+    anchor_error: Real,
+    measurement_delay: [Real; 2],
+    torque_limit: Real,
+    torque_rate_limit: Real,
+    disturbance: u8,
+    disturbance_wrench: [Real; 3],
+    disturbance_time: [Real; 2],
+    disturbance_duration: Real,
+    disturbance_frequency: Real,
+    payload_change: [Real; 2],
+    payload_time: [Real; 2],
+    robots: u8,
+    seed: u64,
+    ops: Vec<OpInput>,
+}
+
+/// One decoded call.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Op {
+    /// `step` with these actions (robots × action_dim) and mode.
+    Step(Vec<f32>, Autoreset),
+    /// `reset` with optional per-robot seeds and mask.
+    Reset(Option<Vec<u64>>, Option<Vec<bool>>),
+    /// `step` with an action buffer of the wrong length: must be an error.
+    MisshapenStep(Vec<f32>),
+}
+
+/// A decoded input: what [`check`] runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchCase {
+    /// The configuration (not validated).
+    pub cfg: EnvConfig,
+    /// Robots in the batch, 1..=[`MAX_ROBOTS`].
+    pub robots: usize,
+    /// The batch's seed.
+    pub seed: u64,
+    /// The calls after the first full reset.
+    pub ops: Vec<Op>,
+}
+
+fn vec3(v: &[Real; 3], nominal: Vec3) -> Vec3 {
+    Vec3::new(v[0].value(nominal.x), v[1].value(nominal.y), v[2].value(nominal.z))
+}
+
+fn range(v: &[Real; 2], nominal: &Range) -> Range {
+    Range {
+        lo: v[0].value(nominal.lo),
+        hi: v[1].value(nominal.hi),
+    }
+}
+
+fn pair(v: &[Real; 2], nominal: (f64, f64)) -> (f64, f64) {
+    (v[0].value(nominal.0), v[1].value(nominal.1))
+}
+
+impl TaskInput {
+    /// The task, or `None` when the waypoints are refused (their constructor's error is the
+    /// expected outcome then).
+    fn task(&self) -> Option<Task> {
+        Some(match self {
+            TaskInput::StepX => Task::Seed(Experiment::StepX),
+            TaskInput::StepPhi => Task::Seed(Experiment::StepPhi),
+            TaskInput::Circle => Task::Seed(Experiment::Circle),
+            TaskInput::Random => Task::Random,
+            TaskInput::Custom(rows) => {
+                let rows = &rows[..rows.len().min(8)];
+                let times = (0..rows.len())
+                    .map(|k| rows[k][0].value(0.5 * k as f64))
+                    .collect();
+                let poses = rows
+                    .iter()
+                    .map(|r| Vec3::new(r[1].value(0.05), r[2].value(0.05), r[3].value(0.05)))
+                    .collect();
+                Task::Custom(Waypoints::new(times, poses).ok()?)
+            }
+        })
+    }
+}
+
+impl Timing {
+    /// `(agent_dt, control_dt, physics_dt)`.
+    fn periods(&self) -> (f64, f64, f64) {
+        match self {
+            Timing::Nested {
+                physics_dt,
+                substeps,
+                ticks,
+            } => {
+                let physics = physics_dt.value(0.0005);
+                let control = physics * f64::from((*substeps).max(1));
+                (control * f64::from((*ticks).max(1)), control, physics)
+            }
+            Timing::Free {
+                agent_dt,
+                control_dt,
+                physics_dt,
+            } => (
+                agent_dt.value(0.01),
+                control_dt.value(0.001),
+                physics_dt.value(0.0005),
+            ),
+        }
+    }
+}
+
+impl BatchInput {
+    /// The case to run, or `None` for refused waypoints and for inputs over the work budget.
+    pub fn case(&self) -> Option<BatchCase> {
+        let d = EnvConfig::default();
+        let (agent_dt, control_dt, physics_dt) = self.timing.periods();
+        let cfg = EnvConfig {
+            task: self.task.task()?,
+            plant: [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic]
+                [usize::from(self.plant % 3)],
+            base: [
+                BaseKind::Smc,
+                BaseKind::SmcSign,
+                BaseKind::Pid,
+                BaseKind::SmcIntegral,
+                BaseKind::None,
+            ][usize::from(self.base % 5)],
+            action: [
+                ActionMode::Residual,
+                ActionMode::ResidualTorque,
+                ActionMode::Torque,
+            ][usize::from(self.action % 3)],
+            agent_dt,
+            control_dt,
+            physics_dt,
+            episode_time: self.episode_time.value(d.episode_time),
+            residual_scale: vec3(&self.residual_scale, d.residual_scale),
+            residual_torque_scale: self.residual_torque_scale.value(d.residual_torque_scale),
+            torque_scale: self.torque_scale.value(d.torque_scale),
+            mass: range(&self.mass, &d.mass),
+            inertia: range(&self.inertia, &d.inertia),
+            viscous_friction: range(&self.viscous_friction, &d.viscous_friction),
+            init_pose_noise: vec3(&self.init_pose_noise, Vec3::repeat(0.05)),
+            pose_noise: vec3(&self.pose_noise, Vec3::repeat(0.001)),
+            tension_noise: self.tension_noise.value(0.5),
+            integral_time: self.integral_time.value(d.integral_time),
+            sigma_pos: pair(&self.sigma_pos, d.sigma_pos),
+            sigma_phi: pair(&self.sigma_phi, d.sigma_phi),
+            tension_weight: self.tension_weight.value(d.tension_weight),
+            smooth_weight: self.smooth_weight.value(d.smooth_weight),
+            terminate_on_slack: self.terminate_on_slack,
+            workspace: vec3(&self.workspace, d.workspace),
+            metrics_window_start: self.metrics_window_start.value(d.metrics_window_start),
+            cable_stiffness: range(&self.cable_stiffness, &d.cable_stiffness),
+            cable_damping: self.cable_damping.value(d.cable_damping),
+            coulomb_friction: range(&self.coulomb_friction, &Range::point(0.05)),
+            anchor_error: self.anchor_error.value(0.01),
+            measurement_delay: range(&self.measurement_delay, &Range::point(0.005)),
+            torque_limit: self.torque_limit.value(2.1),
+            torque_rate_limit: self.torque_rate_limit.value(100.0),
+            disturbance: [
+                DisturbanceKind::None,
+                DisturbanceKind::Step,
+                DisturbanceKind::Impulse,
+                DisturbanceKind::Sinusoid,
+            ][usize::from(self.disturbance % 4)],
+            disturbance_wrench: vec3(&self.disturbance_wrench, Vec3::new(2.0, 2.0, 0.2)),
+            disturbance_time: range(&self.disturbance_time, &Range::point(0.05)),
+            disturbance_duration: self.disturbance_duration.value(d.disturbance_duration),
+            disturbance_frequency: self.disturbance_frequency.value(d.disturbance_frequency),
+            payload_change: range(&self.payload_change, &Range::point(0.5)),
+            payload_time: range(&self.payload_time, &Range::point(0.05)),
+        };
+        let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
+        let dim = cfg.action.dim();
+        let ops: Vec<Op> = self.ops[..self.ops.len().min(MAX_OPS)]
+            .iter()
+            .map(|op| op.op(robots, dim, self.seed))
+            .collect();
+        if cfg.validate().is_ok() {
+            let steps = ops.iter().filter(|op| matches!(op, Op::Step(..))).count();
+            let work = robots
+                .saturating_mul(steps.max(1))
+                .saturating_mul(cfg.ticks_per_step())
+                .saturating_mul(cfg.substeps());
+            if work > MAX_RK4_STEPS {
+                return None;
+            }
+        }
+        Some(BatchCase {
+            cfg,
+            robots,
+            seed: self.seed,
+            ops,
+        })
+    }
+}
+
+impl OpInput {
+    fn op(&self, robots: usize, dim: usize, seed: u64) -> Op {
+        let fill = |values: &[ActionValue], len: usize| -> Vec<f32> {
+            if values.is_empty() {
+                return vec![0.0; len];
+            }
+            values.iter().cycle().take(len).map(|v| v.value()).collect()
+        };
+        match self {
+            OpInput::Step { actions, autoreset } => {
+                let mode = [Autoreset::Disabled, Autoreset::NextStep, Autoreset::SameStep]
+                    [usize::from(autoreset % 3)];
+                Op::Step(fill(actions, robots * dim), mode)
+            }
+            OpInput::Reset { seed: s, mask } => Op::Reset(
+                s.map(|s| (0..robots as u64).map(|i| s.wrapping_add(i)).collect()),
+                mask.map(|m| (0..robots).map(|i| m >> (i % 8) & 1 == 1).collect()),
+            ),
+            OpInput::MisshapenStep { too_long } => {
+                let len = if *too_long {
+                    robots * dim + 1
+                } else {
+                    robots * dim - 1
+                };
+                Op::MisshapenStep(vec![(seed % 3) as f32 - 1.0; len])
+            }
+        }
+    }
+}
+
+/// The output buffers of a batch, kept across calls (as the Python environments keep theirs).
+struct Buffers {
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    reward: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    info: Vec<f64>,
+}
+
+impl Buffers {
+    fn new(robots: usize, obs_dim: usize) -> Self {
+        Buffers {
+            obs: vec![0.0; robots * obs_dim],
+            final_obs: vec![0.0; robots * obs_dim],
+            reward: vec![0.0; robots],
+            terminated: vec![false; robots],
+            truncated: vec![false; robots],
+            info: vec![0.0; robots * INFO_DIM],
+        }
+    }
+}
+
+fn assert_observations(what: &str, obs: &[f32], case: &BatchCase) {
+    if let Some((k, v)) = obs
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && v.abs() <= OBS_BOUND))
+    {
+        let d = case.cfg.obs_dim();
+        panic!(
+            "{what}: observation entry {} of robot {} is {v} (not finite in ±{OBS_BOUND}) for {case:?}",
+            k % d,
+            k / d
+        );
+    }
+}
+
+fn assert_finite_info(what: &str, info: &[f64], case: &BatchCase) {
+    if let Some((k, v)) = info.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        panic!(
+            "{what}: info column {} of robot {} is {v} for {case:?}",
+            k % INFO_DIM,
+            k / INFO_DIM
+        );
+    }
+}
+
+/// The property of the module docs, for one case.
+pub fn check(case: &BatchCase) {
+    let Ok(mut batch) = Batch::new(case.cfg.clone(), case.robots, case.seed, 1) else {
+        return;
+    };
+    let mut out = Buffers::new(case.robots, case.cfg.obs_dim());
+    if let Err(e) = batch.reset(None, None, &mut out.obs, &mut out.info) {
+        panic!("first reset failed with well-sized buffers: {e} for {case:?}");
+    }
+    assert_observations("first reset", &out.obs, case);
+    assert_finite_info("first reset", &out.info, case);
+    for (k, op) in case.ops.iter().enumerate() {
+        match op {
+            Op::Step(actions, mode) => {
+                let result = batch.step(
+                    actions,
+                    *mode,
+                    &mut out.obs,
+                    &mut out.final_obs,
+                    &mut out.reward,
+                    &mut out.terminated,
+                    &mut out.truncated,
+                    &mut out.info,
+                );
+                if let Err(e) = result {
+                    panic!("op {k}: step failed with well-sized buffers: {e} for {case:?}");
+                }
+                let what = format!("op {k} (step, {mode:?})");
+                assert_observations(&what, &out.obs, case);
+                if let Some((i, r)) = out.reward.iter().enumerate().find(|(_, r)| !r.is_finite())
+                {
+                    panic!("{what}: reward of robot {i} is {r} for {case:?}");
+                }
+                assert_finite_info(&what, &out.info, case);
+                if *mode == Autoreset::SameStep {
+                    let d = case.cfg.obs_dim();
+                    for (i, done) in out.terminated.iter().zip(&out.truncated).enumerate() {
+                        if *done.0 || *done.1 {
+                            let what = format!("{what}, final observation of robot {i}");
+                            assert_observations(&what, &out.final_obs[i * d..(i + 1) * d], case);
+                        }
+                    }
+                }
+            }
+            Op::Reset(seeds, mask) => {
+                let result = batch.reset(
+                    seeds.as_deref(),
+                    mask.as_deref(),
+                    &mut out.obs,
+                    &mut out.info,
+                );
+                if let Err(e) = result {
+                    panic!("op {k}: reset failed with well-sized buffers: {e} for {case:?}");
+                }
+                let what = format!("op {k} (reset)");
+                assert_observations(&what, &out.obs, case);
+                assert_finite_info(&what, &out.info, case);
+            }
+            Op::MisshapenStep(actions) => {
+                let result = batch.step(
+                    actions,
+                    Autoreset::Disabled,
+                    &mut out.obs,
+                    &mut out.final_obs,
+                    &mut out.reward,
+                    &mut out.terminated,
+                    &mut out.truncated,
+                    &mut out.info,
+                );
+                assert!(
+                    result.is_err(),
+                    "op {k}: step accepted {} action values for {} robots",
+                    actions.len(),
+                    case.robots
+                );
+            }
+        }
+    }
+}

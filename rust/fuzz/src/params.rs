@@ -1,0 +1,123 @@
+//! `RobotParams::validate`: never panics, accepts exactly the parameters an independent reading of
+//! its documented rules accepts, and names an invalid field in its error.
+
+use crate::real::Real;
+use arbitrary::Arbitrary;
+use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
+use cablegym_core::plant::{Plant, PlantKind};
+use cablegym_core::{Error, Vec2};
+
+/// Every field of [`RobotParams`], each relative to its default.
+#[derive(Arbitrary, Debug, Clone)]
+pub struct ParamsInput {
+    mass: Real,
+    inertia: Real,
+    motor_inertia: Real,
+    drum_radius: Real,
+    viscous_friction: Real,
+    coulomb_friction: Real,
+    gravity: bool,
+    anchors: [[Real; 2]; 4],
+    attachments: [[Real; 2]; 4],
+    tau_min: Real,
+    tau_max: Real,
+    cable_stiffness: Real,
+    cable_damping: Real,
+}
+
+impl ParamsInput {
+    /// The parameters (not validated).
+    pub fn params(&self) -> RobotParams {
+        let d = RobotParams::default();
+        let points = |input: &[[Real; 2]; 4], nominal: &[[f64; 2]; 4]| {
+            [0, 1, 2, 3].map(|i| {
+                Vec2::new(
+                    input[i][0].value(nominal[i][0]),
+                    input[i][1].value(nominal[i][1]),
+                )
+            })
+        };
+        RobotParams {
+            mass: self.mass.value(d.mass),
+            inertia: self.inertia.value(d.inertia),
+            motor_inertia: self.motor_inertia.value(d.motor_inertia),
+            drum_radius: self.drum_radius.value(d.drum_radius),
+            viscous_friction: self.viscous_friction.value(d.viscous_friction),
+            coulomb_friction: self.coulomb_friction.value(d.coulomb_friction),
+            gravity: self.gravity,
+            anchors: points(&self.anchors, &KNTU_ANCHORS),
+            attachments: points(&self.attachments, &KNTU_ATTACHMENTS),
+            tau_min: self.tau_min.value(d.tau_min),
+            tau_max: self.tau_max.value(d.tau_max),
+            cable_stiffness: self.cable_stiffness.value(d.cable_stiffness),
+            cable_damping: self.cable_damping.value(d.cable_damping),
+        }
+    }
+}
+
+/// The fields of `p` that break a rule of the `RobotParams` docs, written out independently of
+/// `validate`: finite positive masses, inertias, radius, tension bounds and stiffness; finite
+/// non-negative frictions and damping; `tau_max > tau_min`; finite points, each attachment away
+/// (≥ 1 µm) from its anchor at the home pose.
+pub fn violations(p: &RobotParams) -> Vec<String> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+    let mut bad = Vec::new();
+    for (name, ok) in [
+        ("mass", positive(p.mass)),
+        ("inertia", positive(p.inertia)),
+        ("motor_inertia", positive(p.motor_inertia)),
+        ("drum_radius", positive(p.drum_radius)),
+        ("viscous_friction", non_negative(p.viscous_friction)),
+        ("coulomb_friction", non_negative(p.coulomb_friction)),
+        ("tau_min", positive(p.tau_min)),
+        ("tau_max", positive(p.tau_max) && p.tau_max > p.tau_min),
+        ("cable_stiffness", positive(p.cable_stiffness)),
+        ("cable_damping", non_negative(p.cable_damping)),
+    ] {
+        if !ok {
+            bad.push(name.to_string());
+        }
+    }
+    let finite = |v: &Vec2| v.x.is_finite() && v.y.is_finite();
+    for (i, (a, b)) in p.anchors.iter().zip(&p.attachments).enumerate() {
+        if !finite(a) {
+            bad.push(format!("anchors[{i}]"));
+        }
+        if !finite(b) || (finite(a) && (a - b).norm() < 1e-6) {
+            bad.push(format!("attachments[{i}]"));
+        }
+    }
+    bad
+}
+
+/// The property: `validate` is `Ok` exactly when [`violations`] finds nothing; an error is an
+/// `InvalidParameter` naming one of the violated fields, in its message too; valid parameters
+/// build every plant.
+pub fn check(p: &RobotParams) {
+    let bad = violations(p);
+    match p.validate() {
+        Ok(()) => {
+            assert!(bad.is_empty(), "validate accepted {p:?}, which breaks {bad:?}");
+            for kind in [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic] {
+                if let Err(e) = Plant::new(p.clone(), kind) {
+                    panic!("valid {p:?} but Plant::new({kind:?}) failed: {e}");
+                }
+            }
+        }
+        Err(e) => {
+            let Error::InvalidParameter { field, .. } = &e else {
+                panic!("validate of {p:?} returned {e:?}, not InvalidParameter");
+            };
+            assert!(
+                bad.contains(field),
+                "validate blamed {field:?} for {p:?}, but the broken fields are {bad:?}"
+            );
+            let message = e.to_string();
+            assert!(
+                message.contains(field.as_str()),
+                "message {message:?} does not name {field:?}"
+            );
+        }
+    }
+}
