@@ -8,6 +8,7 @@ and defaults.
 from __future__ import annotations
 
 import inspect
+import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -150,6 +151,16 @@ def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray
 
 def validate_action(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     """Actions as a C-contiguous float32 array of ``shape``, finite; ValueError otherwise."""
+    if (
+        type(actions) is np.ndarray
+        and actions.dtype == np.float32
+        and actions.shape == shape
+        and actions.flags.c_contiguous
+    ):
+        # The common case, checked without temporaries (this is on every step's path).
+        if not all(map(math.isfinite, actions.ravel().tolist())):
+            raise ValueError("action contains NaN or inf; every entry must be finite in [-1, 1]")
+        return actions
     arr = np.asarray(actions)
     if arr.dtype.kind not in "fiu":
         raise ValueError(f"action must be a float array of shape {shape}, got dtype {arr.dtype}")

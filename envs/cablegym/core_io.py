@@ -10,6 +10,7 @@ from gymnasium import spaces
 from cablegym import _core
 
 REASONS = np.array(_core.TERMINATION_REASONS)
+_REASON_NAMES = list(_core.TERMINATION_REASONS)
 
 
 def single_spaces(core: Any) -> tuple[spaces.Box, spaces.Box]:
@@ -43,10 +44,26 @@ def decode_info(rows: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def info_row(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
-    """Robot i's entries of a decoded info dict, as a single environment reports them."""
-    out: dict[str, Any] = {}
-    for key, value in info.items():
-        v = value[i]
-        out[key] = v.copy() if isinstance(v, np.ndarray) else v.item()
-    return out
+def single_info(row: np.ndarray) -> dict[str, Any]:
+    """One robot's info row as a single environment reports it: the entries of `decode_info`,
+    built straight from the row because this is on every step's path."""
+    v = row.tolist()
+    t, e, r, q = (
+        _core.INFO_TENSION,
+        _core.INFO_TRACKING_ERROR,
+        _core.INFO_REWARD_TERMS,
+        _core.INFO_TORQUE,
+    )
+    return {
+        "tension": np.array(v[t : t + 4]),
+        "tracking_error": np.array(v[e : e + 3]),
+        "reward_tracking": v[r],
+        "reward_tension": v[r + 1],
+        "reward_smooth": v[r + 2],
+        "termination_reason": _REASON_NAMES[int(v[_core.INFO_REASON])],
+        "slack_ticks": int(v[_core.INFO_SLACK_TICKS]),
+        "infeasible_ticks": int(v[_core.INFO_INFEASIBLE_TICKS]),
+        "time": v[_core.INFO_TIME],
+        "mass": v[_core.INFO_MASS],
+        "torque": np.array(v[q : q + 4]),
+    }

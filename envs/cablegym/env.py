@@ -10,7 +10,7 @@ from gymnasium.utils import EzPickle
 
 from cablegym import _core
 from cablegym.config import check_option_names, env_options, new_core, seed_array, validate_action
-from cablegym.core_io import decode_info, info_row, new_info_rows, single_spaces
+from cablegym.core_io import decode_info, new_info_rows, single_info, single_spaces
 from cablegym.rendering import CableRobotRenderer
 
 
@@ -152,6 +152,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.render_mode = render_mode
         self._renderer: CableRobotRenderer | None = None
         self._rows = new_info_rows(1)
+        # Scratch outputs of the core's step (final obs, reward, flags), read into fresh values.
+        self._out = (
+            np.empty((1, self._core.obs_dim), dtype=np.float32),
+            np.empty(1, dtype=np.float32),
+            np.empty(1, dtype=bool),
+            np.empty(1, dtype=bool),
+        )
         self._path: np.ndarray | None = None
         self._done = False
 
@@ -171,32 +178,20 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._done = False
         if self.render_mode == "human":
             self.render()
-        return obs[0], info_row(decode_info(self._rows), 0)
+        return obs[0], single_info(self._rows[0])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = validate_action(action, self.action_space.shape)[None, :]
-        d = self._core.obs_dim
-        obs = np.empty((1, d), dtype=np.float32)
-        reward = np.empty(1, dtype=np.float32)
-        terminated = np.empty(1, dtype=bool)
-        truncated = np.empty(1, dtype=bool)
-        self._rows = new_info_rows(1)
-        self._core.step(
-            a,
-            "disabled",
-            obs,
-            np.empty((1, d), dtype=np.float32),
-            reward,
-            terminated,
-            truncated,
-            self._rows,
-        )
-        info = info_row(decode_info(self._rows), 0)
-        if terminated[0] or truncated[0]:
+        obs = np.empty((1, self._core.obs_dim), dtype=np.float32)
+        out = self._out
+        self._core.step(a, "disabled", obs, out[0], out[1], out[2], out[3], self._rows)
+        info = single_info(self._rows[0])
+        terminated, truncated = bool(out[2][0]), bool(out[3][0])
+        if terminated or truncated:
             info["episode_metrics"] = self._core.episode_metrics(0)
         if self.render_mode == "human":
             self.render()
-        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+        return obs[0], float(out[1][0]), terminated, truncated, info
 
     def episode_metrics(self) -> dict[str, float] | None:
         """MODEL.md §10 metrics of the last finished episode (None before one ends)."""
