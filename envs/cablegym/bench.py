@@ -23,7 +23,6 @@ from types import ModuleType
 
 import numpy as np
 
-from cablegym import _core
 from cablegym.env import CableRobotEnv
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -49,20 +48,13 @@ def vector_rate(n: int, threads: int, seconds: float) -> float:
 
 
 def raw_core_rate(n: int, threads: int, seconds: float) -> float:
-    """The Rust step alone, into preallocated buffers: the floor under every wrapper."""
+    """The Rust step alone, timed inside Rust: the floor under every wrapper."""
     env = CableRobotVectorEnv(n, num_threads=threads, task="circle")
     env.reset(seed=0)
-    core, d = env.core, env.core.obs_dim
     actions = np.zeros((n, 3), dtype=np.float32)
-    bufs = (
-        np.empty((n, d), np.float32),
-        np.empty((n, d), np.float32),
-        np.empty(n, np.float32),
-        np.empty(n, bool),
-        np.empty(n, bool),
-        np.empty((n, _core.INFO_DIM), np.float64),
-    )
-    return rate(lambda: core.step(actions, "same_step", *bufs), n, seconds)
+    per_step = env.core.time_steps(actions, 1)  # warm-up, and a first estimate of the cost
+    steps = max(1, int(seconds / max(per_step, 1e-7)))
+    return n / env.core.time_steps(actions, steps)
 
 
 def sb3_rate(n: int, threads: int, seconds: float) -> float | None:

@@ -8,17 +8,6 @@ import numpy as np
 
 from cablegym import _core
 
-PARAM_KEYS = (
-    "mass",
-    "inertia",
-    "motor_inertia",
-    "drum_radius",
-    "viscous_friction",
-    "gravity",
-    "cable_stiffness",
-    "cable_damping",
-)
-
 
 def simulate(
     torques: np.ndarray,
@@ -52,10 +41,6 @@ def simulate(
     u = np.asarray(torques, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 4:
         raise ValueError(f"torques must have shape (T, 4), got {u.shape}")
-    if params is not None:
-        unknown = sorted(set(params) - set(PARAM_KEYS))
-        if unknown:
-            raise ValueError(f"unknown params {unknown}; valid keys are {', '.join(PARAM_KEYS)}")
     vec = [None if v is None else np.ascontiguousarray(v, dtype=np.float64) for v in (x0, v0)]
     return _core.simulate(
         np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps

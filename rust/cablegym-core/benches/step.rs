@@ -2,7 +2,7 @@
 //! agent step of the batched environment at the default configuration (circle, SMC at 1 kHz, RK4
 //! at 2 kHz, residual action, rigid plant) for several batch sizes and thread counts.
 
-use cablegym_core::batch::{Autoreset, Batch, INFO_DIM};
+use cablegym_core::batch::{Autoreset, Batch};
 use cablegym_core::env::EnvConfig;
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -14,16 +14,12 @@ fn circle_experiment(c: &mut Criterion) {
 }
 
 fn batch_step(c: &mut Criterion) {
-    let cfg = EnvConfig::default();
     let mut group = c.benchmark_group("batch_step");
     for &threads in &[1usize, 2] {
         for &n in &[1usize, 16, 256, 4096] {
-            let mut batch = Batch::new(cfg.clone(), n, 0, threads).unwrap();
-            let d = cfg.obs_dim();
+            let mut batch = Batch::new(EnvConfig::default(), n, 0, threads).unwrap();
+            let mut out = batch.buffers();
             let actions = vec![0.0f32; n * 3];
-            let (mut obs, mut fin) = (vec![0.0; n * d], vec![0.0; n * d]);
-            let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
-            let mut info = vec![0.0; n * INFO_DIM];
             group.throughput(Throughput::Elements(n as u64));
             group.bench_with_input(
                 BenchmarkId::new(format!("threads{threads}"), n),
@@ -31,16 +27,7 @@ fn batch_step(c: &mut Criterion) {
                 |b, _| {
                     b.iter(|| {
                         batch
-                            .step(
-                                &actions,
-                                Autoreset::SameStep,
-                                &mut obs,
-                                &mut fin,
-                                &mut r,
-                                &mut te,
-                                &mut tr,
-                                &mut info,
-                            )
+                            .step_into(&actions, Autoreset::SameStep, &mut out)
                             .unwrap()
                     })
                 },

@@ -93,6 +93,24 @@ struct Robot {
     needs_reset: bool,
 }
 
+/// Owned outputs of one [`Batch::step`] of N robots, for Rust callers (the bindings write into
+/// NumPy arrays instead). Row-major: robot i's observation is `obs[i*obs_dim..(i+1)*obs_dim]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepBuffers {
+    /// Observations, N × obs_dim.
+    pub obs: Vec<f32>,
+    /// Final observations of the episodes that ended (same-step autoreset), N × obs_dim.
+    pub final_obs: Vec<f32>,
+    /// Rewards, N.
+    pub reward: Vec<f32>,
+    /// Termination flags, N.
+    pub terminated: Vec<bool>,
+    /// Truncation flags, N.
+    pub truncated: Vec<bool>,
+    /// Info rows, N × [`INFO_DIM`].
+    pub info: Vec<f64>,
+}
+
 /// The output rows of one robot for one step.
 struct Row<'a> {
     obs: &'a mut [f32],
@@ -255,6 +273,50 @@ impl Batch {
                 .zip(info.chunks_mut(INFO_DIM))
                 .try_for_each(|(z, inf)| run(z, inf)),
         }
+    }
+
+    /// Steps `steps` times with `actions` (same-step autoreset) into buffers of its own and returns
+    /// the mean wall time per step, s: the cost of the kernel alone, for benchmarks that measure
+    /// what a wrapper adds to it.
+    pub fn time_steps(&mut self, actions: &[f32], steps: usize) -> Result<f64> {
+        let mut out = self.buffers();
+        let start = std::time::Instant::now();
+        for _ in 0..steps {
+            self.step_into(actions, Autoreset::SameStep, &mut out)?;
+        }
+        Ok(start.elapsed().as_secs_f64() / steps.max(1) as f64)
+    }
+
+    /// Output buffers sized for this batch.
+    pub fn buffers(&self) -> StepBuffers {
+        let (n, d) = (self.robots.len(), self.cfg.obs_dim());
+        StepBuffers {
+            obs: vec![0.0; n * d],
+            final_obs: vec![0.0; n * d],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            info: vec![0.0; n * INFO_DIM],
+        }
+    }
+
+    /// [`Batch::step`] into owned buffers (from [`Batch::buffers`]).
+    pub fn step_into(
+        &mut self,
+        actions: &[f32],
+        autoreset: Autoreset,
+        out: &mut StepBuffers,
+    ) -> Result<()> {
+        self.step(
+            actions,
+            autoreset,
+            &mut out.obs,
+            &mut out.final_obs,
+            &mut out.reward,
+            &mut out.terminated,
+            &mut out.truncated,
+            &mut out.info,
+        )
     }
 
     /// The §10 metrics of robot `i`'s last finished episode, if one has finished.

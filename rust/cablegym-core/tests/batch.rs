@@ -1,17 +1,9 @@
 //! The batched environment: determinism across thread counts and batch sizes, autoreset, and
 //! agreement with the seed's experiments.
 
-use cablegym_core::batch::{Autoreset, Batch, INFO_DIM, INFO_REASON, INFO_TIME};
+use cablegym_core::batch::{Autoreset, Batch, StepBuffers, INFO_REASON, INFO_TIME};
 use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
-
-struct Outputs {
-    obs: Vec<f32>,
-    reward: Vec<f32>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    info: Vec<f64>,
-}
 
 fn rollout(
     cfg: &EnvConfig,
@@ -19,35 +11,17 @@ fn rollout(
     threads: usize,
     steps: usize,
     mode: Autoreset,
-) -> Vec<Outputs> {
+) -> Vec<StepBuffers> {
     let mut batch = Batch::new(cfg.clone(), n, 7, threads).unwrap();
-    let (d, a) = (cfg.obs_dim(), cfg.action.dim());
+    let a = cfg.action.dim();
     let mut out = Vec::new();
     for k in 0..steps {
         // Deterministic, varied actions per robot and step.
         let actions: Vec<f32> = (0..n * a)
             .map(|j| (((j * 31 + k * 17) % 200) as f32 / 100.0 - 1.0) * 0.3)
             .collect();
-        let mut o = Outputs {
-            obs: vec![0.0; n * d],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            info: vec![0.0; n * INFO_DIM],
-        };
-        let mut final_obs = vec![0.0; n * d];
-        batch
-            .step(
-                &actions,
-                mode,
-                &mut o.obs,
-                &mut final_obs,
-                &mut o.reward,
-                &mut o.terminated,
-                &mut o.truncated,
-                &mut o.info,
-            )
-            .unwrap();
+        let mut o = batch.buffers();
+        batch.step_into(&actions, mode, &mut o).unwrap();
         out.push(o);
     }
     out
@@ -115,23 +89,12 @@ fn zero_residual_batch_reproduces_the_seed_experiment_metrics() {
                 ..Default::default()
             };
             let mut batch = Batch::new(cfg.clone(), 1, 0, 1).unwrap();
-            let d = cfg.obs_dim();
-            let (mut obs, mut fin, mut info) = (vec![0.0; d], vec![0.0; d], vec![0.0; INFO_DIM]);
-            let (mut r, mut te, mut tr) = ([0.0f32], [false], [false]);
-            while !tr[0] {
+            let mut out = batch.buffers();
+            while !out.truncated[0] {
                 batch
-                    .step(
-                        &[0.0; 3],
-                        Autoreset::Disabled,
-                        &mut obs,
-                        &mut fin,
-                        &mut r,
-                        &mut te,
-                        &mut tr,
-                        &mut info,
-                    )
+                    .step_into(&[0.0; 3], Autoreset::Disabled, &mut out)
                     .unwrap();
-                assert!(!te[0]);
+                assert!(!out.terminated[0]);
             }
             let mut ecfg = ExperimentConfig::new(e);
             ecfg.mass = mass;
@@ -153,50 +116,34 @@ fn full_torque_ends_the_episode_with_a_reason_and_finite_observations() {
         ..Default::default()
     };
     let mut batch = Batch::new(cfg.clone(), 1, 0, 1).unwrap();
-    let d = cfg.obs_dim();
-    let (mut obs, mut fin, mut info) = (vec![0.0; d], vec![0.0; d], vec![0.0; INFO_DIM]);
-    let (mut r, mut te, mut tr) = ([0.0f32], [false], [false]);
+    let mut out = batch.buffers();
     for _ in 0..1000 {
         batch
-            .step(
-                &[1.0, -1.0, -1.0, 1.0],
-                Autoreset::Disabled,
-                &mut obs,
-                &mut fin,
-                &mut r,
-                &mut te,
-                &mut tr,
-                &mut info,
-            )
+            .step_into(&[1.0, -1.0, -1.0, 1.0], Autoreset::Disabled, &mut out)
             .unwrap();
-        assert!(obs.iter().all(|v| v.is_finite()) && r[0].is_finite());
-        if te[0] {
+        assert!(out.obs.iter().all(|v| v.is_finite()) && out.reward[0].is_finite());
+        if out.terminated[0] {
             break;
         }
     }
-    assert!(te[0], "a full-torque command should leave the workspace");
-    assert!(info[INFO_REASON] > 0.0);
+    assert!(
+        out.terminated[0],
+        "a full-torque command should leave the workspace"
+    );
+    assert!(out.info[INFO_REASON] > 0.0);
 }
 
 #[test]
 fn wrong_buffer_lengths_are_errors_not_panics() {
-    let cfg = EnvConfig::default();
-    let mut batch = Batch::new(cfg.clone(), 2, 0, 1).unwrap();
-    let d = cfg.obs_dim();
-    let (mut obs, mut fin, mut info) =
-        (vec![0.0; 2 * d], vec![0.0; 2 * d], vec![0.0; 2 * INFO_DIM]);
-    let (mut r, mut te, mut tr) = ([0.0f32; 2], [false; 2], [false; 2]);
+    let mut batch = Batch::new(EnvConfig::default(), 2, 0, 1).unwrap();
+    let mut out = batch.buffers();
     let e = batch
-        .step(
-            &[0.0; 5],
-            Autoreset::Disabled,
-            &mut obs,
-            &mut fin,
-            &mut r,
-            &mut te,
-            &mut tr,
-            &mut info,
-        )
+        .step_into(&[0.0; 5], Autoreset::Disabled, &mut out)
         .unwrap_err();
     assert!(e.to_string().contains("actions"), "{e}");
+    out.info.pop();
+    let e = batch
+        .step_into(&[0.0; 6], Autoreset::Disabled, &mut out)
+        .unwrap_err();
+    assert!(e.to_string().contains("info"), "{e}");
 }

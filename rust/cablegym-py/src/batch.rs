@@ -176,6 +176,26 @@ impl BatchCore {
         .map_err(to_py)
     }
 
+    /// Mean wall time of `steps` steps with `actions` (N, action_dim) measured inside Rust, s.
+    fn time_steps(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        steps: usize,
+    ) -> PyResult<f64> {
+        shape_check(
+            "actions",
+            actions.shape(),
+            &[self.inner.len(), self.action_dim()],
+        )?;
+        let actions = actions
+            .as_slice()
+            .map_err(|_| InvalidShapeError::new_err("actions must be C-contiguous"))?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.time_steps(actions, steps))
+            .map_err(to_py)
+    }
+
     /// The MODEL.md §10 metrics of robot i's last finished episode (None before one finishes).
     fn episode_metrics<'py>(
         &self,
