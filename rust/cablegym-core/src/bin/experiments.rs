@@ -1,7 +1,7 @@
 //! Prints the MODEL.md §10 metrics of the seed's experiments (§9) for the boundary-layer SMC,
 //! the seed's pure-sign SMC and the robust PID at true masses 1.5, 2.5 and 3.5 kg.
 //!
-//! Usage: `experiments [--plant rigid|paper]`
+//! Usage: `experiments [--plant rigid|paper|elastic]`
 
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
 use cablegym_core::metrics::Metrics;
@@ -16,7 +16,7 @@ fn parse_plant() -> Result<PlantKind, String> {
     match args.as_slice() {
         [] => Ok(PlantKind::Rigid),
         [flag, name] if flag == "--plant" => PlantKind::parse(name).map_err(|e| e.to_string()),
-        _ => Err("usage: experiments [--plant rigid|paper]".to_string()),
+        _ => Err("usage: experiments [--plant rigid|paper|elastic]".to_string()),
     }
 }
 
@@ -64,12 +64,8 @@ fn main() -> ExitCode {
     println!();
     println!(
         "Tracking metrics cover t >= 1 s; the others the whole run (steps 5 s, circle 10 s). \
-         Control 1 kHz, RK4 at 2 kHz, {} plant; controllers assume 2.5 kg.",
-        if plant == PlantKind::Rigid {
-            "rigid"
-        } else {
-            "paper"
-        }
+         Control 1 kHz, RK4 at 2 kHz, {} plant; controllers assume 2.5 kg and rigid cables.",
+        PlantKind::NAMES[plant as usize]
     );
     ExitCode::SUCCESS
 }
