@@ -286,9 +286,9 @@ impl ClosedLoop {
             self.history[self.history_head] = self.state;
             self.history_head = (self.history_head + 1) % self.history.len();
         }
-        self.state = self
-            .plant
-            .advance(&self.state, &u, self.control_dt, self.substeps);
+        self.state =
+            self.plant
+                .advance_evaluated(&self.state, &u, self.control_dt, self.substeps, &eval);
         self.time += self.control_dt;
         tick
     }

@@ -61,12 +61,8 @@ pub struct State {
 impl State {
     /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.pose
-            .iter()
-            .chain(self.vel.iter())
-            .chain(self.drum.iter())
-            .chain(self.drum_vel.iter())
-            .all(|v| v.is_finite())
+        // A NaN or an infinity anywhere makes the sum non-finite (inf − inf is NaN).
+        (self.pose.sum() + self.vel.sum() + self.drum.sum() + self.drum_vel.sum()).is_finite()
     }
 
     /// A platform pose and velocity with the drums at rest at zero.
@@ -290,11 +286,18 @@ impl Plant {
                 }
             };
             ldot[i] = row.dot(vel);
-            drive[i] =
-                jdx * im_r2 + ldot[i] * d_r2 + (u[i] + p.coulomb_torque(ldot[i] * inv_r)) * inv_r;
+            drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
             jtj += row * row.transpose();
             jt_drive += row * drive[i];
             rows[i] = row;
+        }
+        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
+        if p.coulomb_friction > 0.0 {
+            for i in 0..4 {
+                let friction = p.coulomb_torque(ldot[i] * inv_r) * inv_r;
+                drive[i] += friction;
+                jt_drive += rows[i] * friction;
+            }
         }
         let m_eff = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia))
             + jtj * p.reflected_inertia();
@@ -324,7 +327,11 @@ impl Plant {
 
     /// One classic RK4 step of length `dt` with `u` held, returning the new state.
     pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
-        let k1 = self.derivative(state, u);
+        self.rk4_from(state, u, dt, self.derivative(state, u))
+    }
+
+    /// RK4 with the first stage `k1` (the derivative at `state`) already known.
+    fn rk4_from(&self, state: &State, u: &Vec4, dt: f64, k1: State) -> State {
         let k2 = self.derivative(&state.plus(&k1, dt / 2.0), u);
         let k3 = self.derivative(&state.plus(&k2, dt / 2.0), u);
         let k4 = self.derivative(&state.plus(&k3, dt), u);
@@ -339,6 +346,32 @@ impl Plant {
     pub fn advance(&self, state: &State, u: &Vec4, dt: f64, substeps: usize) -> State {
         let h = dt / substeps as f64;
         (0..substeps).fold(*state, |s, _| self.rk4_step(&s, u, h))
+    }
+
+    /// [`Plant::advance`] reusing `eval`, this plant's [`Plant::evaluate`] of `state` and `u`, as
+    /// the first RK4 stage (the closed loop evaluates the tick's start anyway, for its tensions).
+    pub fn advance_evaluated(
+        &self,
+        state: &State,
+        u: &Vec4,
+        dt: f64,
+        substeps: usize,
+        eval: &Evaluation,
+    ) -> State {
+        let h = dt / substeps as f64;
+        let drum = if self.kind == PlantKind::Elastic {
+            state.drum_vel
+        } else {
+            Vec4::zeros()
+        };
+        let k1 = State {
+            pose: state.vel,
+            vel: eval.acc,
+            drum,
+            drum_vel: eval.drum_acc,
+        };
+        let first = self.rk4_from(state, u, h, k1);
+        (1..substeps).fold(first, |s, _| self.rk4_step(&s, u, h))
     }
 
     /// Mechanical energy, J: kinetic (platform and drums) plus gravity, plus for the elastic plant
