@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 from typing import Any
 
 import yaml
+from gymnasium.vector import AutoresetMode
+
 from cablegym.sb3 import CableRobotVecEnv
 from cablegym.vector_env import CableRobotVectorEnv
-from gymnasium.vector import AutoresetMode
 
 AGENTS_DIR = Path(__file__).resolve().parent
 ZOO_DIR = AGENTS_DIR / "zoo"
@@ -46,11 +46,7 @@ POLICY_OPTION_KEYS = (
 
 def make_sb3_env(num_envs: int, **env_kwargs: Any) -> CableRobotVecEnv:
     """A `CableRobotVecEnv` with ``env_kwargs``, one Rust thread per core."""
-    with warnings.catch_warnings():
-        # SB3's VecEnv base class warns when a VecEnv defines no render_mode; this one renders
-        # nothing, so the warning says nothing useful.
-        warnings.filterwarnings("ignore", message="The `render_mode` attribute is not defined")
-        return CableRobotVecEnv(num_envs, **env_kwargs)
+    return CableRobotVecEnv(num_envs, **env_kwargs)
 
 
 def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:

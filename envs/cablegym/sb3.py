@@ -24,8 +24,9 @@ class CableRobotVecEnv(VecEnv):
 
     def __init__(self, num_envs: int = 1, *, num_threads: int = 0, **env_kwargs: Any) -> None:
         check_option_names(env_kwargs)
-        self._options = env_options(**env_kwargs)
-        self._core = new_core(num_envs, None, num_threads, self._options)
+        # Not `_options`: SB3's VecEnv keeps its per-env reset options there.
+        self._env_options = env_options(**env_kwargs)
+        self._core = new_core(num_envs, None, num_threads, self._env_options)
         obs_space, act_space = single_spaces(self._core)
         self.render_mode: str | None = None  # read by VecEnv.__init__ (which warns without it)
         super().__init__(int(num_envs), obs_space, act_space)

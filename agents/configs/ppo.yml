@@ -1,0 +1,46 @@
+# PPO residual over the boundary-layer SMC, trained on random references with the true mass
+# drawn from [1.5, 3.5] kg each episode (the controller assumes 2.5 kg).
+#
+# How these were found: SB3's PPO defaults for continuous control (rl-zoo3 style: tanh 64x64
+# networks, GAE 0.95, clip 0.2, 10 epochs), with a rollout of 16 envs x 256 steps and
+# minibatches of 1024, which keep 2 CPU cores busy (about 12k steps/s on an idle machine). Then
+# 5-minute runs (seed 0, evaluated on circle/random/custom at 1.5/2.5/3.5 kg) against the env's
+# default reward chose the env options below: with smooth_weight 0.01 the policy chattered at
+# the nominal mass (20x SMC's torque variation); smooth_weight 1.0 removed that; the narrower
+# reward widths (0.3/3 mm, 1/10 mrad) kept the off-nominal gain (rmse 2.7 mm -> 0.4-0.9 mm)
+# and improved the nominal circle; init_log_std -2.5 (std 0.08, 0.4 m/s² of residual) keeps
+# training rollouts close to the SMC. Not yet tuned: learning rate, network size, gamma.
+algo: ppo
+policy: MlpPolicy
+total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
+n_envs: 16
+torch_threads: 2
+init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
+checkpoint_every: 1000000
+env:
+  task: random
+  mass_range: [1.5, 3.5]
+  base: smc
+  action: residual
+  smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
+  sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
+  sigma_phi: [0.001, 0.01]    # narrow and wide orientation widths, rad
+vecnormalize:
+  norm_obs: true
+  norm_reward: true         # rewards are normalised (by a running std of the return)
+  clip_obs: 10.0
+  clip_reward: 10.0
+hyperparameters:
+  learning_rate: 3.0e-4
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh

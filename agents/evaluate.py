@@ -1,0 +1,268 @@
+"""Evaluate policies on the seed's experiments and the tracking tasks, at fixed true masses.
+
+    python -m agents.evaluate --policies smc,smc_sign,pid,smc_integral,zoo \\
+        --tasks step_x,step_phi,circle,random,custom --masses 1.5,2.5,3.5 --episodes 10 \\
+        --json results/metrics.json --out results/eval --seed 0
+
+For each (policy, task, mass) N episodes run batched on one `CableRobotVecEnv` (num_envs = N,
+sub-env i seeded seed + i, so every policy sees the same random references), each of the task's
+natural length (5 s for the steps, 10 s otherwise), and the §10 metrics of each episode are
+collected from ``info["episode_metrics"]``. Every policy is evaluated on the same plant: it
+brings only the options that define its observation and action (`POLICY_OPTION_KEYS`), never
+noise or randomisation. Writes the per-episode JSON, a markdown table of the means
+(``table.md``) and the figures (`agents.plots`) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from agents.baselines import BASELINES, Policy
+from agents.common import (
+    POLICY_OPTION_KEYS,
+    TASK_SECONDS,
+    TRACKING_TASKS,
+    make_sb3_env,
+    make_trace_env,
+    set_torch_threads,
+    task_kwargs,
+)
+from agents.plots import (
+    Trace,
+    plot_bars,
+    plot_error,
+    plot_path,
+    plot_phi,
+    plot_pose,
+    plot_tension,
+)
+from agents.policies import resolve_policies
+
+TABLE_METRICS = (
+    "rmse_pos_mm",
+    "rmse_phi_mrad",
+    "max_err_pos_mm",
+    "min_tension_n",
+    "slack_events",
+    "chattering",
+)
+NOMINAL_MASS = 2.5
+WINDOW_START = 1.0  # s, the env's default metrics_window_start, used by every evaluation
+
+
+def eval_env_kwargs(policy: Policy, task: str, mass: float, *, reference: Path | None = None,
+                    episode_time: float | None = None) -> dict[str, Any]:
+    """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg)."""
+    own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
+    return own | task_kwargs(task, mass, reference=reference, episode_time=episode_time)
+
+
+def run_episodes(policy: Policy, task: str, mass: float, episodes: int, seed: int, *,
+                 reference: Path | None = None, episode_time: float | None = None,
+                 progress: tqdm | None = None) -> list[dict[str, float]]:
+    """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
+    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, reference=reference,
+                                                   episode_time=episode_time))
+    env.seed(seed)
+    obs: Any = env.reset()
+    metrics: list[dict[str, float] | None] = [None] * episodes
+    while any(m is None for m in metrics):
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, _, dones, infos = env.step(actions)
+        for i in np.flatnonzero(dones):
+            if metrics[i] is None:
+                metrics[i] = infos[i]["episode_metrics"]
+        if progress is not None:
+            progress.update(1)
+    return [m for m in metrics if m is not None]
+
+
+def record_trace(policy: Policy, task: str, mass: float, seed: int, *,
+                 reference: Path | None = None, episode_time: float | None = None) -> Trace:
+    """One episode's pose, reference and tensions, at t = 0 and after every agent step.
+
+    The episode is sub-env 0 of `run_episodes` with the same ``seed``.
+    """
+    env = make_trace_env(**eval_env_kwargs(policy, task, mass, reference=reference,
+                                           episode_time=episode_time))
+    obs, info = env.reset(seed=seed)
+    pose, _, t = env.core.state(0)
+    times, poses, tensions = [t], [np.array(pose)], [np.array(info["tension"][0])]
+    done = False
+    while not done:
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(actions)
+        pose, _, t = env.core.state(0)
+        times.append(t)
+        poses.append(np.array(pose))
+        tensions.append(np.array(info["tension"][0]))
+        done = bool(terminated[0] or truncated[0])
+    time = np.array(times)
+    return Trace(time, np.array(poses), np.asarray(env.core.reference_poses(0, time)),
+                 np.array(tensions))
+
+
+def evaluate(policies: Sequence[Policy], tasks: Sequence[str], masses: Sequence[float],
+             episodes: int, seed: int, *, reference: Path | None = None,
+             episode_time: float | None = None, show_progress: bool = True
+             ) -> list[dict[str, Any]]:
+    """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics."""
+    total = len(masses) * sum(
+        round((TASK_SECONDS[t] if episode_time is None else episode_time)
+              / p.env_kwargs.get("agent_dt", 0.01))
+        for p in policies
+        for t in tasks
+    )
+    records: list[dict[str, Any]] = []
+    with tqdm(total=total, unit="step", desc="evaluate", disable=not show_progress) as bar:
+        for policy in policies:
+            for task in tasks:
+                for mass in masses:
+                    bar.set_postfix_str(f"{policy.name} {task} {mass:g} kg")
+                    metrics = run_episodes(policy, task, mass, episodes, seed,
+                                           reference=reference, episode_time=episode_time,
+                                           progress=bar)
+                    records += [
+                        {"policy": policy.name, "task": task, "mass": float(mass), "episode": i,
+                         **m}
+                        for i, m in enumerate(metrics)
+                    ]
+    return records
+
+
+def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Means over episodes per (policy, task, mass), in the records' order."""
+    groups: dict[tuple[str, str, float], list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["policy"], r["task"], r["mass"]), []).append(r)
+    metric_names = [k for k in records[0] if k not in ("policy", "task", "mass", "episode")]
+    return [
+        {"policy": p, "task": t, "mass": m, "episodes": len(rs),
+         **{k: float(np.mean([r[k] for r in rs])) for k in metric_names}}
+        for (p, t, m), rs in groups.items()
+    ]
+
+
+def markdown_table(summary: list[dict[str, Any]], metrics: Sequence[str] = TABLE_METRICS) -> str:
+    """A markdown table of the means, rows ordered by task, mass, then policy."""
+    tasks = list(dict.fromkeys(r["task"] for r in summary))
+    rows = sorted(summary, key=lambda r: (tasks.index(r["task"]), r["mass"]))
+    lines = [
+        "| task | mass (kg) | policy | " + " | ".join(metrics) + " |",
+        "|---|---|---|" + "---|" * len(metrics),
+    ]
+    for r in rows:
+        cells = [f"{r[m]:.4g}" for m in metrics]
+        lines.append(f"| {r['task']} | {r['mass']:g} | {r['policy']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def trace_mass(masses: Sequence[float]) -> float:
+    """The mass the time-series figures use: the nominal one if evaluated, else the first."""
+    return NOMINAL_MASS if NOMINAL_MASS in masses else masses[0]
+
+
+def make_figures(policies: Sequence[Policy], tasks: Sequence[str], masses: Sequence[float],
+                 seed: int, out: Path, summary: list[dict[str, Any]], *,
+                 reference: Path | None = None, episode_time: float | None = None,
+                 show_progress: bool = True) -> list[Path]:
+    """Per task: pose, tensions, error (and path and φ for tracking tasks); the bar chart."""
+    out.mkdir(parents=True, exist_ok=True)
+    mass = trace_mass(masses)
+    paths: list[Path] = []
+    for task in tqdm(tasks, desc="figures", disable=not show_progress):
+        traces = {
+            p.name: record_trace(p, task, mass, seed, reference=reference,
+                                 episode_time=episode_time)
+            for p in policies
+        }
+        paths.append(plot_pose(traces, task, mass, out / f"{task}_pose.png"))
+        paths.append(plot_tension(traces, task, mass, out / f"{task}_tension.png"))
+        paths.append(plot_error(traces, task, mass, WINDOW_START, out / f"{task}_error.png"))
+        if task in TRACKING_TASKS:
+            paths.append(plot_path(traces, task, mass, out / f"{task}_path.png"))
+            paths.append(plot_phi(traces, task, mass, out / f"{task}_phi.png"))
+    paths.append(plot_bars(summary, out / "bars.png"))
+    return paths
+
+
+def write_outputs(records: list[dict[str, Any]], json_path: Path, out: Path
+                  ) -> tuple[list[dict[str, Any]], str]:
+    """Write the per-episode JSON and ``out/table.md``; return the summary and the table."""
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    json_path.write_text(json.dumps(records, indent=1) + "\n")
+    summary = summarise(records)
+    table = markdown_table(summary)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table)
+    return summary, table
+
+
+def _csv(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.evaluate",
+        description="Evaluate policies (baselines, zoo, checkpoints) on cablegym tasks at fixed "
+                    "true masses; write per-episode metrics (JSON), a table and figures.",
+    )
+    parser.add_argument("--policies", type=_csv, default=list(BASELINES),
+                        help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
+                             "policy in agents/zoo/), zoo:NAME, or a policy directory's path "
+                             "(default: the four baselines)")
+    parser.add_argument("--tasks", type=_csv, default=["step_x", "step_phi", "circle"],
+                        help=f"comma-separated, from {', '.join(TASK_SECONDS)} "
+                             "(default: the seed's three experiments)")
+    parser.add_argument("--reference", type=Path, default=None,
+                        help="CSV (t,x,y,phi) for the custom task "
+                             "(default: agents/references/rounded_square.csv)")
+    parser.add_argument("--masses", type=lambda s: [float(m) for m in _csv(s)],
+                        default=[1.5, 2.5, 3.5], help="comma-separated true masses, kg")
+    parser.add_argument("--episodes", type=int, default=10,
+                        help="episodes per policy, task and mass (default: %(default)s)")
+    parser.add_argument("--episode-time", type=float, default=None,
+                        help="episode length, s, for every task (default: each task's own)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 (episode i: +i)")
+    parser.add_argument("--out", type=Path, default=Path("results/eval"),
+                        help="directory for table.md and the figures (default: %(default)s)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="per-episode metrics JSON (default: <out>/metrics.json)")
+    parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    args = parser.parse_args(argv)
+    unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
+    if unknown:
+        parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    set_torch_threads(1)
+    try:
+        policies = resolve_policies(args.policies)
+    except (ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"error: {err}") from None
+    records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed,
+                       reference=args.reference, episode_time=args.episode_time)
+    summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
+    if not args.no_figures:
+        make_figures(policies, args.tasks, args.masses, args.seed, args.out, summary,
+                     reference=args.reference, episode_time=args.episode_time)
+    print(table)
+    print(f"wrote {args.json or args.out / 'metrics.json'}, {args.out / 'table.md'}"
+          + ("" if args.no_figures else f" and figures in {args.out}"))
+
+
+if __name__ == "__main__":
+    main()

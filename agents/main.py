@@ -1,0 +1,166 @@
+"""Reproduce the seed's experiments and compare the residual policies with sliding mode.
+
+    python -m agents.main [--train] [--train-minutes 20] [--out results] [--episodes 10]
+
+1. The seed's three experiments (step_x, step_phi, circle) with smc, smc_sign, pid and
+   smc_integral at 1.5, 2.5 and 3.5 kg (the controllers assume 2.5 kg).
+2. The residual policies shipped in agents/zoo/ (and, with ``--train``, a PPO residual trained
+   first within ``--train-minutes``) against smc and smc_integral on circle, random and the
+   custom rounded square (agents/references/rounded_square.csv), with the project's target
+   checked for each: rmse_pos_mm ≤ 1/20 of smc's, rmse_phi_mrad no worse, chattering at most
+   5 % higher, no slack.
+
+Writes ``<out>/report.md`` (tables and figures), ``<out>/seed_experiments/`` and
+``<out>/residual/`` (per-episode JSON, table.md, PNGs), and prints the comparison tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from agents.baselines import BASELINES, Policy
+from agents.common import CONFIG_DIR, DEFAULT_REFERENCE, SEED_EXPERIMENTS, TRACKING_TASKS, load_yaml
+from agents.evaluate import evaluate, make_figures, write_outputs
+from agents.policies import load_policy_dir, zoo_dirs
+from agents.train import resolve_config, train
+
+TARGET_RATIO, CHATTER_MARGIN = 1 / 20, 1.05
+COMPARED_BASELINES = ("smc", "smc_integral")
+
+
+def target_rows(summary: list[dict[str, Any]], learned: list[str], baseline: str = "smc"
+                ) -> list[dict[str, Any]]:
+    """The target check of each learned policy against ``baseline`` per task and mass."""
+    base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == baseline}
+    rows = []
+    for r in summary:
+        b = base.get((r["task"], r["mass"]))
+        if r["policy"] not in learned or b is None:
+            continue
+        ratio = r["rmse_pos_mm"] / max(b["rmse_pos_mm"], 1e-12)
+        chatter = r["chattering"] / max(b["chattering"], 1e-12)
+        checks = {
+            "pos": ratio <= TARGET_RATIO,
+            "phi": r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
+            "chattering": chatter <= CHATTER_MARGIN,
+            "slack": r["slack_events"] == 0,
+        }
+        rows.append({"policy": r["policy"], "task": r["task"], "mass": r["mass"],
+                     "pos_ratio": ratio, "phi": r["rmse_phi_mrad"], "phi_base": b["rmse_phi_mrad"],
+                     "chatter_ratio": chatter, "slack_events": r["slack_events"],
+                     "failed": [k for k, ok in checks.items() if not ok]})
+    return rows
+
+
+def target_table(rows: list[dict[str, Any]]) -> str:
+    """The target check as a markdown table."""
+    lines = [
+        "| policy | task | mass (kg) | rmse_pos / smc (≤ 0.05) | rmse_phi_mrad (smc) | "
+        "chattering / smc (≤ 1.05) | slack_events | target |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
+        lines.append(
+            f"| {r['policy']} | {r['task']} | {r['mass']:g} | {r['pos_ratio']:.3g} | "
+            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | {r['chatter_ratio']:.3g} | "
+            f"{r['slack_events']:g} | {verdict} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def figure_links(paths: list[Path], root: Path) -> str:
+    """Markdown images of ``paths``, relative to ``root``."""
+    return "\n".join(f"![{p.stem}]({p.relative_to(root).as_posix()})" for p in paths) + "\n"
+
+
+def run_part(name: str, policies: list[Policy], tasks: tuple[str, ...], masses: list[float],
+             args: argparse.Namespace) -> tuple[list[dict[str, Any]], str, list[Path]]:
+    """Evaluate, write the part's JSON, table and figures under ``args.out/name``."""
+    part = args.out / name
+    records = evaluate(policies, tasks, masses, args.episodes, args.seed,
+                       episode_time=args.episode_time)
+    summary, table = write_outputs(records, part / "metrics.json", part)
+    figures = make_figures(policies, tasks, masses, args.seed, part, summary,
+                           episode_time=args.episode_time)
+    return summary, table, figures
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.main",
+        description="Reproduce the seed's experiments with the classical controllers and "
+                    "compare the residual policies (agents/zoo/, or one trained now) with SMC.",
+    )
+    parser.add_argument("--train", action="store_true",
+                        help="train a fresh PPO residual first (agents/configs/ppo.yml)")
+    parser.add_argument("--train-minutes", type=float, default=20.0,
+                        help="wall-time budget of --train, minutes (default: %(default)s)")
+    parser.add_argument("--out", type=Path, default=Path("results"),
+                        help="output directory (default: %(default)s)")
+    parser.add_argument("--episodes", type=int, default=10,
+                        help="episodes per policy, task and mass (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the evaluation episodes and of --train (default: 0)")
+    parser.add_argument("--episode-time", type=float, default=None,
+                        help="episode length, s, for every task, for a quick smoke run "
+                             "(default: each task's own, 5 s for steps, 10 s otherwise)")
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    masses = [1.5, 2.5, 3.5]
+    report = ["# cablegym: classical controllers and residual policies\n\n",
+              f"Command: `{shlex.join(['python', '-m', 'agents.main', *sys.argv[1:]])}`. "
+              f"Episodes per policy, task and mass: {args.episodes} (sub-env i seeded "
+              f"{args.seed} + i). Tracking metrics (MODEL.md §10) cover t ≥ 1 s; the "
+              "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n"]
+
+    learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
+    if not learned:
+        note = "agents/zoo/ holds no shipped policy (see agents/zoo/README.md)."
+        print(note)
+        report.append(f"\n{note}\n")
+    if args.train:
+        config = resolve_config(load_yaml(CONFIG_DIR / "ppo.yml"), "ppo", args.seed, "random", None)
+        run_dir = out / f"ppo_random_{args.seed}"
+        command = shlex.join(["python", "-m", "agents.main", *sys.argv[1:]])
+        print(f"training PPO for at most {args.train_minutes:g} min into {run_dir}")
+        result = train(config, run_dir, command, max_seconds=60.0 * args.train_minutes)
+        learned.append(load_policy_dir(run_dir))
+        report.append(
+            f"\n## Training\n\nPPO (agents/configs/ppo.yml, seed {args.seed}) on the random task "
+            f"with the mass drawn from [1.5, 3.5] kg: {result.timesteps} steps in "
+            f"{result.seconds / 60:.1f} min ({result.steps_per_s:.0f} steps/s), "
+            f"saved to `{run_dir}`.\n"
+        )
+
+    baselines: list[Policy] = list(BASELINES.values())
+    _, seed_table, seed_figs = run_part("seed_experiments", baselines, SEED_EXPERIMENTS, masses,
+                                        args)
+    print("\nThe seed's experiments\n\n" + seed_table)
+    report += ["\n## The seed's experiments\n\n", seed_table, "\n", figure_links(seed_figs, out)]
+
+    compared = [BASELINES[n] for n in COMPARED_BASELINES] + learned
+    summary, table, figs = run_part("residual", compared, TRACKING_TASKS, masses, args)
+    print("\nResidual policies against sliding mode\n\n" + table)
+    report += ["\n## Residual policies against sliding mode\n\n",
+               f"Tasks: circle, random, custom ({DEFAULT_REFERENCE.name}).\n\n", table]
+    if learned:
+        check = target_table(target_rows(summary, [p.name for p in learned]))
+        print("Target check against smc\n\n" + check)
+        report += ["\n### Target check against smc\n\n", check]
+    report += ["\n", figure_links(figs, out)]
+    (out / "report.md").write_text("".join(report))
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()

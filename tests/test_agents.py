@@ -1,0 +1,320 @@
+"""Tests of the agents package: baselines, training, policy directories, evaluation, main."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from agents import evaluate, main, policies, train
+from agents.baselines import BASELINES, get_policy
+from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
+from agents.policies import load_policy_dir, resolve_policies
+from agents.references.rounded_square import CSV, reference_rows
+from stable_baselines3.common.vec_env import VecNormalize
+
+import cablegym
+from cablegym import _core
+
+TINY_PPO = {
+    "total_timesteps": 256,
+    "n_envs": 2,
+    "checkpoint_every": 128,
+    "hyperparameters": {
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 2,
+        "policy_kwargs": {"net_arch": {"pi": [16], "vf": [16]}, "activation_fn": "tanh"},
+    },
+}
+
+
+def tiny_config(algo: str, seed: int = 3) -> dict:
+    """The shipped config of ``algo`` with a tiny budget and network."""
+    config = train.resolve_config(load_yaml(CONFIG_DIR / f"{algo}.yml"), algo, seed, "random", 256)
+    config["n_envs"] = 2
+    config["env"]["episode_time"] = 0.5
+    if algo == "ppo":
+        config.update({k: v for k, v in TINY_PPO.items() if k != "hyperparameters"})
+        config["hyperparameters"].update(TINY_PPO["hyperparameters"])
+    else:
+        config["hyperparameters"].update(
+            buffer_size=1000, batch_size=32, policy_kwargs={"net_arch": [16]}
+        )
+    return config
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A tiny PPO run through the CLI, and the in-memory result of the same config."""
+    out = tmp_path_factory.mktemp("run") / "ppo_tiny"
+    config_path = out.parent / "tiny.yml"
+    save_yaml({k: v for k, v in tiny_config("ppo").items() if k != "seed"}, config_path)
+    train.main(
+        [
+            "--algo",
+            "ppo",
+            "--task",
+            "random",
+            "--config",
+            str(config_path),
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--no-progress-bar",
+        ]
+    )
+    return out
+
+
+def sample_obs(n: int = 8) -> np.ndarray:
+    """Observations from a few steps of the random task with random residuals."""
+    env = make_sb3_env(n, task="random", mass_range=(1.5, 3.5))
+    env.seed(11)
+    obs = env.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        obs, *_ = env.step(rng.uniform(-0.5, 0.5, (n, 3)).astype(np.float32))
+    return obs
+
+
+def test_baselines_predict_zero_residuals_of_batch_shape():
+    obs = sample_obs(5)
+    for name, policy in BASELINES.items():
+        assert get_policy(name) is policy
+        assert policy.env_kwargs == {"base": name, "action": "residual"}
+        actions, state = policy.predict(obs, deterministic=True)
+        assert state is None
+        assert actions.shape == (5, 3) and actions.dtype == np.float32
+        assert not actions.any()
+        assert policy.predict(obs[0])[0].shape == (3,)
+    with pytest.raises(KeyError, match="no baseline"):
+        get_policy("lqr")
+
+
+@pytest.mark.parametrize("name", list(BASELINES))
+@pytest.mark.parametrize(
+    ("task", "mass"), [("step_x", 1.5), ("step_phi", 3.5), ("circle", 2.5), ("circle", 3.5)]
+)
+def test_baseline_episode_reproduces_run_experiment(name, task, mass):
+    metrics = evaluate.run_episodes(BASELINES[name], task, mass, episodes=2, seed=0)
+    expected = cablegym.run_experiment(task, name, mass)["metrics"]
+    assert len(metrics) == 2
+    for m in metrics:
+        assert set(m) == set(expected)
+        for key, value in expected.items():
+            assert m[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_zero_initialised_actor_starts_from_the_base_controller(algo, tmp_path):
+    config = tiny_config(algo)
+    venv = make_sb3_env(2, **config["env"])
+    model = train.build_model(config, VecNormalize(venv, **config["vecnormalize"]), None)
+    obs = np.random.default_rng(1).normal(size=(6, venv.observation_space.shape[0]))
+    actions, _ = model.predict(obs.astype(np.float32), deterministic=True)
+    np.testing.assert_array_equal(actions, np.zeros((6, 3)))
+
+
+def test_training_saves_a_policy_dir_that_reproduces_its_actions(trained, tmp_path):
+    for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt"):
+        assert (trained / f).is_file(), f
+    assert (trained / "tb").is_dir()
+    assert (trained / "checkpoints" / "step_128" / "model.zip").is_file()
+    config = load_yaml(trained / "config.yml")
+    assert config["algo"] == "ppo" and config["seed"] == 3
+    assert config["env"]["task"] == "random" and config["env"]["mass_range"] == [1.5, 3.5]
+    assert config["total_timesteps"] == 256
+    command = (trained / "command.txt").read_text()
+    assert "agents.train" in command and "--seed 3" in command and "seed: 3" in command
+
+    # The same config trained in memory gives the same model: the saved one acts identically.
+    result = train.train(tiny_config("ppo"), tmp_path / "again", "test", progress_bar=False)
+    obs = sample_obs()
+    expected, _ = result.model.predict(
+        result.model.get_env().normalize_obs(obs), deterministic=True
+    )
+    loaded = load_policy_dir(trained)
+    actions, _ = loaded.predict(obs)
+    assert loaded.name == "ppo_tiny"
+    assert np.abs(expected).max() > 0  # training moved the actor off zero
+    np.testing.assert_array_equal(actions, expected)
+    np.testing.assert_array_equal(load_policy_dir(tmp_path / "again").predict(obs)[0], expected)
+
+
+def test_evaluate_writes_json_table_and_figures(tmp_path):
+    out, json_path = tmp_path / "eval", tmp_path / "m.json"
+    tasks = ["step_x", "step_phi", "circle", "random", "custom"]
+    evaluate.main(
+        [
+            "--policies",
+            "smc,pid",
+            "--tasks",
+            ",".join(tasks),
+            "--masses",
+            "1.5,3.5",
+            "--episodes",
+            "1",
+            "--episode-time",
+            "0.3",
+            "--json",
+            str(json_path),
+            "--out",
+            str(out),
+            "--seed",
+            "4",
+        ]
+    )
+    records = json.loads(json_path.read_text())
+    assert len(records) == 2 * len(tasks) * 2
+    keys = {"policy", "task", "mass", "episode", *_core.METRIC_NAMES}
+    assert all(set(r) == keys for r in records)
+    assert {(r["policy"], r["task"], r["mass"]) for r in records} == {
+        (p, t, m) for p in ("smc", "pid") for t in tasks for m in (1.5, 3.5)
+    }
+    table = (out / "table.md").read_text().splitlines()
+    assert table[0].startswith("| task | mass (kg) | policy | rmse_pos_mm | rmse_phi_mrad")
+    assert len(table) == 2 + 2 * len(tasks) * 2
+    figures = {p.name for p in out.glob("*.png")}
+    expected = {f"{t}_{kind}.png" for t in tasks for kind in ("pose", "tension", "error")}
+    expected |= {f"{t}_{k}.png" for t in ("circle", "random", "custom") for k in ("path", "phi")}
+    assert figures == expected | {"bars.png"}
+    assert all((out / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_random_task_gives_every_policy_the_same_references():
+    a = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 7, episode_time=0.2)
+    b = evaluate.record_trace(BASELINES["pid"], "random", 2.5, 7, episode_time=0.2)
+    c = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 8, episode_time=0.2)
+    np.testing.assert_array_equal(a.reference, b.reference)
+    assert not np.array_equal(a.reference, c.reference)
+    assert a.time.shape == (21,) and a.pose.shape == (21, 3) and a.tension.shape == (21, 4)
+    assert not np.array_equal(a.pose, b.pose)
+
+
+def test_policy_dir_runs_through_policies_path(trained, tmp_path):
+    json_path = tmp_path / "m.json"
+    evaluate.main(
+        [
+            "--policies",
+            f"smc,{trained}",
+            "--tasks",
+            "circle",
+            "--masses",
+            "2.5",
+            "--episodes",
+            "2",
+            "--episode-time",
+            "0.5",
+            "--json",
+            str(json_path),
+            "--out",
+            str(tmp_path),
+            "--no-figures",
+        ]
+    )
+    records = json.loads(json_path.read_text())
+    assert [(r["policy"], r["episode"]) for r in records] == [
+        ("smc", 0),
+        ("smc", 1),
+        ("ppo_tiny", 0),
+        ("ppo_tiny", 1),
+    ]
+    learned = evaluate.run_episodes(load_policy_dir(trained), "circle", 2.5, 1, 0, episode_time=0.5)
+    assert records[2]["rmse_pos_mm"] == learned[0]["rmse_pos_mm"]
+    assert records[2]["chattering"] != records[0]["chattering"]
+
+
+def test_zoo_loading_and_the_empty_zoo(trained, tmp_path, monkeypatch):
+    zoo = tmp_path / "zoo"
+    zoo.mkdir()
+    (zoo / "README.md").write_text("empty")
+    with pytest.raises(ValueError, match="holds no policy"):
+        resolve_policies(["zoo"], zoo=zoo)
+    monkeypatch.setattr(policies, "ZOO_DIR", zoo)
+    with pytest.raises(SystemExit, match="holds no policy"):
+        evaluate.main(["--policies", "zoo", "--tasks", "circle"])
+    shutil.copytree(trained, zoo / "shipped", ignore=shutil.ignore_patterns("tb", "checkpoints"))
+    (zoo / "incomplete").mkdir()
+    (zoo / "incomplete" / "model.zip").write_text("")
+    found = resolve_policies(["smc", "zoo"], zoo=zoo)
+    assert [p.name for p in found] == ["smc", "shipped"]
+    assert [p.name for p in resolve_policies(["zoo:shipped"], zoo=zoo)] == ["shipped"]
+    with pytest.raises(FileNotFoundError, match="missing"):
+        resolve_policies(["zoo:incomplete"], zoo=zoo)
+    with pytest.raises(ValueError, match="unknown policy"):
+        resolve_policies(["lqr"], zoo=zoo)
+    with pytest.raises(ValueError, match="repeated"):
+        resolve_policies(["smc", "smc"], zoo=zoo)
+
+
+def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch, capsys):
+    zoo = tmp_path / "zoo"
+    shutil.copytree(trained, zoo / "shipped", ignore=shutil.ignore_patterns("tb", "checkpoints"))
+    monkeypatch.setattr(policies, "ZOO_DIR", zoo)
+    out = tmp_path / "results"
+    main.main(["--out", str(out), "--episodes", "1", "--episode-time", "0.3"])
+    report = (out / "report.md").read_text()
+    for section in (
+        "## The seed's experiments",
+        "## Residual policies against sliding mode",
+        "### Target check against smc",
+    ):
+        assert section in report
+    for fig in (
+        "seed_experiments/step_x_pose.png",
+        "seed_experiments/circle_path.png",
+        "residual/custom_tension.png",
+        "residual/bars.png",
+    ):
+        assert f"]({fig})" in report and (out / fig).is_file()
+    records = json.loads((out / "residual" / "metrics.json").read_text())
+    assert {r["policy"] for r in records} == {"smc", "smc_integral", "shipped"}
+    seed = json.loads((out / "seed_experiments" / "metrics.json").read_text())
+    assert {r["policy"] for r in seed} == set(BASELINES)
+    assert "Target check against smc" in capsys.readouterr().out
+
+
+def test_target_rows_flag_each_criterion():
+    summary = [
+        {
+            "policy": "smc",
+            "task": "circle",
+            "mass": 1.5,
+            "rmse_pos_mm": 2.0,
+            "rmse_phi_mrad": 1.0,
+            "chattering": 1e-3,
+            "slack_events": 0,
+        },
+        {
+            "policy": "good",
+            "task": "circle",
+            "mass": 1.5,
+            "rmse_pos_mm": 0.1,
+            "rmse_phi_mrad": 1.0,
+            "chattering": 1.05e-3,
+            "slack_events": 0,
+        },
+        {
+            "policy": "bad",
+            "task": "circle",
+            "mass": 1.5,
+            "rmse_pos_mm": 0.11,
+            "rmse_phi_mrad": 1.1,
+            "chattering": 1.1e-3,
+            "slack_events": 2,
+        },
+    ]
+    rows = main.target_rows(summary, ["good", "bad"])
+    assert [r["failed"] for r in rows] == [[], ["pos", "phi", "chattering", "slack"]]
+    table = main.target_table(rows)
+    assert "| good | circle | 1.5 | 0.05 |" in table and "missed: pos, phi" in table
+
+
+def test_shipped_reference_is_the_generators_and_loads():
+    rows = np.loadtxt(CSV, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows, reference_rows(), atol=1e-9)
+    assert CSV.read_text().splitlines()[0] == "t,x,y,phi"
+    assert rows[0, 1:].tolist() == [0.0, 0.0, 0.0] and rows[-1, 0] == 10.0
+    metrics = evaluate.run_episodes(BASELINES["smc"], "custom", 2.5, 1, 0)[0]
+    assert metrics["rmse_pos_mm"] < 0.01 and metrics["slack_events"] == 0
