@@ -51,12 +51,14 @@ def make_sb3_env(num_envs: int, **env_kwargs: Any) -> CableRobotVecEnv:
 
 def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:
     """A one-robot `CableRobotVectorEnv` that stops at the episode's end (for time series)."""
-    return CableRobotVectorEnv(1, autoreset_mode=AutoresetMode.DISABLED, num_threads=1,
-                               **env_kwargs)
+    return CableRobotVectorEnv(
+        1, autoreset_mode=AutoresetMode.DISABLED, num_threads=1, **env_kwargs
+    )
 
 
-def task_kwargs(task: str, mass: float, *, reference: Path | None = None,
-                episode_time: float | None = None) -> dict[str, Any]:
+def task_kwargs(
+    task: str, mass: float, *, reference: Path | None = None, episode_time: float | None = None
+) -> dict[str, Any]:
     """Env options for evaluating ``task`` at a fixed true ``mass`` (kg).
 
     ``episode_time`` defaults to the task's natural length; ``reference`` (a CSV) is used by the

@@ -57,19 +57,35 @@ NOMINAL_MASS = 2.5
 WINDOW_START = 1.0  # s, the env's default metrics_window_start, used by every evaluation
 
 
-def eval_env_kwargs(policy: Policy, task: str, mass: float, *, reference: Path | None = None,
-                    episode_time: float | None = None) -> dict[str, Any]:
+def eval_env_kwargs(
+    policy: Policy,
+    task: str,
+    mass: float,
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+) -> dict[str, Any]:
     """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg)."""
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
     return own | task_kwargs(task, mass, reference=reference, episode_time=episode_time)
 
 
-def run_episodes(policy: Policy, task: str, mass: float, episodes: int, seed: int, *,
-                 reference: Path | None = None, episode_time: float | None = None,
-                 progress: tqdm | None = None) -> list[dict[str, float]]:
+def run_episodes(
+    policy: Policy,
+    task: str,
+    mass: float,
+    episodes: int,
+    seed: int,
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+    progress: tqdm | None = None,
+) -> list[dict[str, float]]:
     """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
-    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, reference=reference,
-                                                   episode_time=episode_time))
+    env = make_sb3_env(
+        episodes,
+        **eval_env_kwargs(policy, task, mass, reference=reference, episode_time=episode_time),
+    )
     env.seed(seed)
     obs: Any = env.reset()
     metrics: list[dict[str, float] | None] = [None] * episodes
@@ -84,14 +100,22 @@ def run_episodes(policy: Policy, task: str, mass: float, episodes: int, seed: in
     return [m for m in metrics if m is not None]
 
 
-def record_trace(policy: Policy, task: str, mass: float, seed: int, *,
-                 reference: Path | None = None, episode_time: float | None = None) -> Trace:
+def record_trace(
+    policy: Policy,
+    task: str,
+    mass: float,
+    seed: int,
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+) -> Trace:
     """One episode's pose, reference and tensions, at t = 0 and after every agent step.
 
     The episode is sub-env 0 of `run_episodes` with the same ``seed``.
     """
-    env = make_trace_env(**eval_env_kwargs(policy, task, mass, reference=reference,
-                                           episode_time=episode_time))
+    env = make_trace_env(
+        **eval_env_kwargs(policy, task, mass, reference=reference, episode_time=episode_time)
+    )
     obs, info = env.reset(seed=seed)
     pose, _, t = env.core.state(0)
     times, poses, tensions = [t], [np.array(pose)], [np.array(info["tension"][0])]
@@ -105,18 +129,28 @@ def record_trace(policy: Policy, task: str, mass: float, seed: int, *,
         tensions.append(np.array(info["tension"][0]))
         done = bool(terminated[0] or truncated[0])
     time = np.array(times)
-    return Trace(time, np.array(poses), np.asarray(env.core.reference_poses(0, time)),
-                 np.array(tensions))
+    return Trace(
+        time, np.array(poses), np.asarray(env.core.reference_poses(0, time)), np.array(tensions)
+    )
 
 
-def evaluate(policies: Sequence[Policy], tasks: Sequence[str], masses: Sequence[float],
-             episodes: int, seed: int, *, reference: Path | None = None,
-             episode_time: float | None = None, show_progress: bool = True
-             ) -> list[dict[str, Any]]:
+def evaluate(
+    policies: Sequence[Policy],
+    tasks: Sequence[str],
+    masses: Sequence[float],
+    episodes: int,
+    seed: int,
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+    show_progress: bool = True,
+) -> list[dict[str, Any]]:
     """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics."""
     total = len(masses) * sum(
-        round((TASK_SECONDS[t] if episode_time is None else episode_time)
-              / p.env_kwargs.get("agent_dt", 0.01))
+        round(
+            (TASK_SECONDS[t] if episode_time is None else episode_time)
+            / p.env_kwargs.get("agent_dt", 0.01)
+        )
         for p in policies
         for t in tasks
     )
@@ -126,12 +160,24 @@ def evaluate(policies: Sequence[Policy], tasks: Sequence[str], masses: Sequence[
             for task in tasks:
                 for mass in masses:
                     bar.set_postfix_str(f"{policy.name} {task} {mass:g} kg")
-                    metrics = run_episodes(policy, task, mass, episodes, seed,
-                                           reference=reference, episode_time=episode_time,
-                                           progress=bar)
+                    metrics = run_episodes(
+                        policy,
+                        task,
+                        mass,
+                        episodes,
+                        seed,
+                        reference=reference,
+                        episode_time=episode_time,
+                        progress=bar,
+                    )
                     records += [
-                        {"policy": policy.name, "task": task, "mass": float(mass), "episode": i,
-                         **m}
+                        {
+                            "policy": policy.name,
+                            "task": task,
+                            "mass": float(mass),
+                            "episode": i,
+                            **m,
+                        }
                         for i, m in enumerate(metrics)
                     ]
     return records
@@ -144,8 +190,13 @@ def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         groups.setdefault((r["policy"], r["task"], r["mass"]), []).append(r)
     metric_names = [k for k in records[0] if k not in ("policy", "task", "mass", "episode")]
     return [
-        {"policy": p, "task": t, "mass": m, "episodes": len(rs),
-         **{k: float(np.mean([r[k] for r in rs])) for k in metric_names}}
+        {
+            "policy": p,
+            "task": t,
+            "mass": m,
+            "episodes": len(rs),
+            **{k: float(np.mean([r[k] for r in rs])) for k in metric_names},
+        }
         for (p, t, m), rs in groups.items()
     ]
 
@@ -169,18 +220,27 @@ def trace_mass(masses: Sequence[float]) -> float:
     return NOMINAL_MASS if NOMINAL_MASS in masses else masses[0]
 
 
-def make_figures(policies: Sequence[Policy], tasks: Sequence[str], masses: Sequence[float],
-                 seed: int, out: Path, summary: list[dict[str, Any]], *,
-                 reference: Path | None = None, episode_time: float | None = None,
-                 show_progress: bool = True) -> list[Path]:
+def make_figures(
+    policies: Sequence[Policy],
+    tasks: Sequence[str],
+    masses: Sequence[float],
+    seed: int,
+    out: Path,
+    summary: list[dict[str, Any]],
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+    show_progress: bool = True,
+) -> list[Path]:
     """Per task: pose, tensions, error (and path and φ for tracking tasks); the bar chart."""
     out.mkdir(parents=True, exist_ok=True)
     mass = trace_mass(masses)
     paths: list[Path] = []
     for task in tqdm(tasks, desc="figures", disable=not show_progress):
         traces = {
-            p.name: record_trace(p, task, mass, seed, reference=reference,
-                                 episode_time=episode_time)
+            p.name: record_trace(
+                p, task, mass, seed, reference=reference, episode_time=episode_time
+            )
             for p in policies
         }
         paths.append(plot_pose(traces, task, mass, out / f"{task}_pose.png"))
@@ -193,8 +253,9 @@ def make_figures(policies: Sequence[Policy], tasks: Sequence[str], masses: Seque
     return paths
 
 
-def write_outputs(records: list[dict[str, Any]], json_path: Path, out: Path
-                  ) -> tuple[list[dict[str, Any]], str]:
+def write_outputs(
+    records: list[dict[str, Any]], json_path: Path, out: Path
+) -> tuple[list[dict[str, Any]], str]:
     """Write the per-episode JSON and ``out/table.md``; return the summary and the table."""
     json_path.parent.mkdir(parents=True, exist_ok=True)
     json_path.write_text(json.dumps(records, indent=1) + "\n")
@@ -213,29 +274,60 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.evaluate",
         description="Evaluate policies (baselines, zoo, checkpoints) on cablegym tasks at fixed "
-                    "true masses; write per-episode metrics (JSON), a table and figures.",
+        "true masses; write per-episode metrics (JSON), a table and figures.",
     )
-    parser.add_argument("--policies", type=_csv, default=list(BASELINES),
-                        help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
-                             "policy in agents/zoo/), zoo:NAME, or a policy directory's path "
-                             "(default: the four baselines)")
-    parser.add_argument("--tasks", type=_csv, default=["step_x", "step_phi", "circle"],
-                        help=f"comma-separated, from {', '.join(TASK_SECONDS)} "
-                             "(default: the seed's three experiments)")
-    parser.add_argument("--reference", type=Path, default=None,
-                        help="CSV (t,x,y,phi) for the custom task "
-                             "(default: agents/references/rounded_square.csv)")
-    parser.add_argument("--masses", type=lambda s: [float(m) for m in _csv(s)],
-                        default=[1.5, 2.5, 3.5], help="comma-separated true masses, kg")
-    parser.add_argument("--episodes", type=int, default=10,
-                        help="episodes per policy, task and mass (default: %(default)s)")
-    parser.add_argument("--episode-time", type=float, default=None,
-                        help="episode length, s, for every task (default: each task's own)")
+    parser.add_argument(
+        "--policies",
+        type=_csv,
+        default=list(BASELINES),
+        help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
+        "policy in agents/zoo/), zoo:NAME, or a policy directory's path "
+        "(default: the four baselines)",
+    )
+    parser.add_argument(
+        "--tasks",
+        type=_csv,
+        default=["step_x", "step_phi", "circle"],
+        help=f"comma-separated, from {', '.join(TASK_SECONDS)} "
+        "(default: the seed's three experiments)",
+    )
+    parser.add_argument(
+        "--reference",
+        type=Path,
+        default=None,
+        help="CSV (t,x,y,phi) for the custom task (default: agents/references/rounded_square.csv)",
+    )
+    parser.add_argument(
+        "--masses",
+        type=lambda s: [float(m) for m in _csv(s)],
+        default=[1.5, 2.5, 3.5],
+        help="comma-separated true masses, kg",
+    )
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=10,
+        help="episodes per policy, task and mass (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episode-time",
+        type=float,
+        default=None,
+        help="episode length, s, for every task (default: each task's own)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 (episode i: +i)")
-    parser.add_argument("--out", type=Path, default=Path("results/eval"),
-                        help="directory for table.md and the figures (default: %(default)s)")
-    parser.add_argument("--json", type=Path, default=None,
-                        help="per-episode metrics JSON (default: <out>/metrics.json)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results/eval"),
+        help="directory for table.md and the figures (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        help="per-episode metrics JSON (default: <out>/metrics.json)",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
@@ -253,15 +345,32 @@ def main(argv: list[str] | None = None) -> None:
         policies = resolve_policies(args.policies)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
-    records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed,
-                       reference=args.reference, episode_time=args.episode_time)
+    records = evaluate(
+        policies,
+        args.tasks,
+        args.masses,
+        args.episodes,
+        args.seed,
+        reference=args.reference,
+        episode_time=args.episode_time,
+    )
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
     if not args.no_figures:
-        make_figures(policies, args.tasks, args.masses, args.seed, args.out, summary,
-                     reference=args.reference, episode_time=args.episode_time)
+        make_figures(
+            policies,
+            args.tasks,
+            args.masses,
+            args.seed,
+            args.out,
+            summary,
+            reference=args.reference,
+            episode_time=args.episode_time,
+        )
     print(table)
-    print(f"wrote {args.json or args.out / 'metrics.json'}, {args.out / 'table.md'}"
-          + ("" if args.no_figures else f" and figures in {args.out}"))
+    print(
+        f"wrote {args.json or args.out / 'metrics.json'}, {args.out / 'table.md'}"
+        + ("" if args.no_figures else f" and figures in {args.out}")
+    )
 
 
 if __name__ == "__main__":

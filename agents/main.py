@@ -32,8 +32,9 @@ TARGET_RATIO, CHATTER_MARGIN = 1 / 20, 1.05
 COMPARED_BASELINES = ("smc", "smc_integral")
 
 
-def target_rows(summary: list[dict[str, Any]], learned: list[str], baseline: str = "smc"
-                ) -> list[dict[str, Any]]:
+def target_rows(
+    summary: list[dict[str, Any]], learned: list[str], baseline: str = "smc"
+) -> list[dict[str, Any]]:
     """The target check of each learned policy against ``baseline`` per task and mass."""
     base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == baseline}
     rows = []
@@ -49,10 +50,19 @@ def target_rows(summary: list[dict[str, Any]], learned: list[str], baseline: str
             "chattering": chatter <= CHATTER_MARGIN,
             "slack": r["slack_events"] == 0,
         }
-        rows.append({"policy": r["policy"], "task": r["task"], "mass": r["mass"],
-                     "pos_ratio": ratio, "phi": r["rmse_phi_mrad"], "phi_base": b["rmse_phi_mrad"],
-                     "chatter_ratio": chatter, "slack_events": r["slack_events"],
-                     "failed": [k for k, ok in checks.items() if not ok]})
+        rows.append(
+            {
+                "policy": r["policy"],
+                "task": r["task"],
+                "mass": r["mass"],
+                "pos_ratio": ratio,
+                "phi": r["rmse_phi_mrad"],
+                "phi_base": b["rmse_phi_mrad"],
+                "chatter_ratio": chatter,
+                "slack_events": r["slack_events"],
+                "failed": [k for k, ok in checks.items() if not ok],
+            }
+        )
     return rows
 
 
@@ -78,15 +88,22 @@ def figure_links(paths: list[Path], root: Path) -> str:
     return "\n".join(f"![{p.stem}]({p.relative_to(root).as_posix()})" for p in paths) + "\n"
 
 
-def run_part(name: str, policies: list[Policy], tasks: tuple[str, ...], masses: list[float],
-             args: argparse.Namespace) -> tuple[list[dict[str, Any]], str, list[Path]]:
+def run_part(
+    name: str,
+    policies: list[Policy],
+    tasks: tuple[str, ...],
+    masses: list[float],
+    args: argparse.Namespace,
+) -> tuple[list[dict[str, Any]], str, list[Path]]:
     """Evaluate, write the part's JSON, table and figures under ``args.out/name``."""
     part = args.out / name
-    records = evaluate(policies, tasks, masses, args.episodes, args.seed,
-                       episode_time=args.episode_time)
+    records = evaluate(
+        policies, tasks, masses, args.episodes, args.seed, episode_time=args.episode_time
+    )
     summary, table = write_outputs(records, part / "metrics.json", part)
-    figures = make_figures(policies, tasks, masses, args.seed, part, summary,
-                           episode_time=args.episode_time)
+    figures = make_figures(
+        policies, tasks, masses, args.seed, part, summary, episode_time=args.episode_time
+    )
     return summary, table, figures
 
 
@@ -94,21 +111,41 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.main",
         description="Reproduce the seed's experiments with the classical controllers and "
-                    "compare the residual policies (agents/zoo/, or one trained now) with SMC.",
+        "compare the residual policies (agents/zoo/, or one trained now) with SMC.",
     )
-    parser.add_argument("--train", action="store_true",
-                        help="train a fresh PPO residual first (agents/configs/ppo.yml)")
-    parser.add_argument("--train-minutes", type=float, default=20.0,
-                        help="wall-time budget of --train, minutes (default: %(default)s)")
-    parser.add_argument("--out", type=Path, default=Path("results"),
-                        help="output directory (default: %(default)s)")
-    parser.add_argument("--episodes", type=int, default=10,
-                        help="episodes per policy, task and mass (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the evaluation episodes and of --train (default: 0)")
-    parser.add_argument("--episode-time", type=float, default=None,
-                        help="episode length, s, for every task, for a quick smoke run "
-                             "(default: each task's own, 5 s for steps, 10 s otherwise)")
+    parser.add_argument(
+        "--train",
+        action="store_true",
+        help="train a fresh PPO residual first (agents/configs/ppo.yml)",
+    )
+    parser.add_argument(
+        "--train-minutes",
+        type=float,
+        default=20.0,
+        help="wall-time budget of --train, minutes (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=Path("results"), help="output directory (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=10,
+        help="episodes per policy, task and mass (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the evaluation episodes and of --train (default: 0)",
+    )
+    parser.add_argument(
+        "--episode-time",
+        type=float,
+        default=None,
+        help="episode length, s, for every task, for a quick smoke run "
+        "(default: each task's own, 5 s for steps, 10 s otherwise)",
+    )
     return parser.parse_args(argv)
 
 
@@ -117,11 +154,13 @@ def main(argv: list[str] | None = None) -> None:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     masses = [1.5, 2.5, 3.5]
-    report = ["# cablegym: classical controllers and residual policies\n\n",
-              f"Command: `{shlex.join(['python', '-m', 'agents.main', *sys.argv[1:]])}`. "
-              f"Episodes per policy, task and mass: {args.episodes} (sub-env i seeded "
-              f"{args.seed} + i). Tracking metrics (MODEL.md §10) cover t ≥ 1 s; the "
-              "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n"]
+    report = [
+        "# cablegym: classical controllers and residual policies\n\n",
+        f"Command: `{shlex.join(['python', '-m', 'agents.main', *sys.argv[1:]])}`. "
+        f"Episodes per policy, task and mass: {args.episodes} (sub-env i seeded "
+        f"{args.seed} + i). Tracking metrics (MODEL.md §10) cover t ≥ 1 s; the "
+        "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n",
+    ]
 
     learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
     if not learned:
@@ -143,16 +182,20 @@ def main(argv: list[str] | None = None) -> None:
         )
 
     baselines: list[Policy] = list(BASELINES.values())
-    _, seed_table, seed_figs = run_part("seed_experiments", baselines, SEED_EXPERIMENTS, masses,
-                                        args)
+    _, seed_table, seed_figs = run_part(
+        "seed_experiments", baselines, SEED_EXPERIMENTS, masses, args
+    )
     print("\nThe seed's experiments\n\n" + seed_table)
     report += ["\n## The seed's experiments\n\n", seed_table, "\n", figure_links(seed_figs, out)]
 
     compared = [BASELINES[n] for n in COMPARED_BASELINES] + learned
     summary, table, figs = run_part("residual", compared, TRACKING_TASKS, masses, args)
     print("\nResidual policies against sliding mode\n\n" + table)
-    report += ["\n## Residual policies against sliding mode\n\n",
-               f"Tasks: circle, random, custom ({DEFAULT_REFERENCE.name}).\n\n", table]
+    report += [
+        "\n## Residual policies against sliding mode\n\n",
+        f"Tasks: circle, random, custom ({DEFAULT_REFERENCE.name}).\n\n",
+        table,
+    ]
     if learned:
         check = target_table(target_rows(summary, [p.name for p in learned]))
         print("Target check against smc\n\n" + check)

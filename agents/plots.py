@@ -36,8 +36,9 @@ class Trace:
     tension: np.ndarray
 
 
-def _figure(nrows: int, ncols: int, figsize: tuple[float, float], **kwargs: Any
-            ) -> tuple[Figure, Any]:
+def _figure(
+    nrows: int, ncols: int, figsize: tuple[float, float], **kwargs: Any
+) -> tuple[Figure, Any]:
     """A figure on its own Agg canvas (no pyplot state) and its axes."""
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
@@ -128,8 +129,9 @@ def plot_phi(traces: dict[str, Trace], task: str, mass: float, path: Path) -> Pa
     return _save(fig, path)
 
 
-def plot_error(traces: dict[str, Trace], task: str, mass: float, window_start: float,
-               path: Path) -> Path:
+def plot_error(
+    traces: dict[str, Trace], task: str, mass: float, window_start: float, path: Path
+) -> Path:
     """The position error |e_xy| in mm against time (log scale), metrics window marked."""
     fig, ax = _figure(1, 1, figsize=(8, 3.5))
     colors = _colors(list(traces))
@@ -145,15 +147,19 @@ def plot_error(traces: dict[str, Trace], task: str, mass: float, window_start: f
     return _save(fig, path)
 
 
-def plot_bars(summary: list[dict[str, object]], path: Path,
-              metrics: tuple[str, ...] = ("rmse_pos_mm", "chattering")) -> Path:
+def plot_bars(
+    summary: list[dict[str, object]],
+    path: Path,
+    metrics: tuple[str, ...] = ("rmse_pos_mm", "chattering"),
+) -> Path:
     """Mean ``metrics`` per policy (bars) and mass (groups), one column per task, log scale."""
     tasks = list(dict.fromkeys(str(r["task"]) for r in summary))
     policies = list(dict.fromkeys(str(r["policy"]) for r in summary))
     masses = sorted({float(r["mass"]) for r in summary})  # type: ignore[arg-type]
     colors = _colors(policies)
-    fig, axes = _figure(len(metrics), len(tasks),
-                        figsize=(3.6 * len(tasks), 3.2 * len(metrics)), squeeze=False)
+    fig, axes = _figure(
+        len(metrics), len(tasks), figsize=(3.6 * len(tasks), 3.2 * len(metrics)), squeeze=False
+    )
     width = 0.8 / len(policies)
     value = {(r["policy"], r["task"], r["mass"], m): r[m] for r in summary for m in metrics}
     for row, metric in enumerate(metrics):

@@ -30,8 +30,13 @@ class LearnedPolicy:
     ``norm_reward=False``) and calls the model; ``env_kwargs`` are the training env's options.
     """
 
-    def __init__(self, name: str, model: BaseAlgorithm, vecnormalize: VecNormalize,
-                 env_kwargs: dict[str, Any]) -> None:
+    def __init__(
+        self,
+        name: str,
+        model: BaseAlgorithm,
+        vecnormalize: VecNormalize,
+        env_kwargs: dict[str, Any],
+    ) -> None:
         self.name = name
         self.model = model
         self.vecnormalize = vecnormalize

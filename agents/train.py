@@ -78,14 +78,19 @@ class Checkpoints(BaseCallback):
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self.next:
-            save_policy_dir(self.out / "checkpoints" / f"step_{self.num_timesteps}", self.model,
-                            self.config, self.command)
+            save_policy_dir(
+                self.out / "checkpoints" / f"step_{self.num_timesteps}",
+                self.model,
+                self.config,
+                self.command,
+            )
             self.next += self.every
         return True
 
 
-def resolve_config(config: dict[str, Any], algo: str, seed: int, task: str | None,
-                   total_timesteps: int | None) -> dict[str, Any]:
+def resolve_config(
+    config: dict[str, Any], algo: str, seed: int, task: str | None, total_timesteps: int | None
+) -> dict[str, Any]:
     """The configuration with the command line's choices filled in (what config.yml records)."""
     if str(config.get("algo", algo)).lower() != algo:
         raise ValueError(f"the config is for algo {config['algo']!r}, not {algo!r}")
@@ -104,8 +109,9 @@ def resolve_config(config: dict[str, Any], algo: str, seed: int, task: str | Non
     return resolved
 
 
-def build_model(config: dict[str, Any], env: VecNormalize, tensorboard_log: Path | None
-                ) -> BaseAlgorithm:
+def build_model(
+    config: dict[str, Any], env: VecNormalize, tensorboard_log: Path | None
+) -> BaseAlgorithm:
     """The SB3 model of ``config`` on ``env``, its actor's last layer zeroed."""
     algo = config["algo"]
     hyper = copy.deepcopy(config["hyperparameters"])
@@ -177,8 +183,14 @@ class TrainResult:
         return self.timesteps / max(self.seconds, 1e-9)
 
 
-def train(config: dict[str, Any], out: Path, command: str, *, progress_bar: bool = True,
-          max_seconds: float | None = None) -> TrainResult:
+def train(
+    config: dict[str, Any],
+    out: Path,
+    command: str,
+    *,
+    progress_bar: bool = True,
+    max_seconds: float | None = None,
+) -> TrainResult:
     """Train the resolved ``config`` and save it under ``out``.
 
     Training ends after ``total_timesteps`` or ``max_seconds`` of wall time, whichever comes
@@ -197,8 +209,12 @@ def train(config: dict[str, Any], out: Path, command: str, *, progress_bar: bool
     if max_seconds is not None:
         callbacks.append(TimeBudget(max_seconds))
     start = time.perf_counter()
-    model.learn(int(config["total_timesteps"]), callback=CallbackList(callbacks),
-                progress_bar=progress_bar, tb_log_name=config["algo"])
+    model.learn(
+        int(config["total_timesteps"]),
+        callback=CallbackList(callbacks),
+        progress_bar=progress_bar,
+        tb_log_name=config["algo"],
+    )
     seconds = time.perf_counter() - start
     save_policy_dir(out, model, config, command)
     return TrainResult(model, int(model.num_timesteps), seconds)
@@ -210,17 +226,31 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         description="Train a residual policy over the base controller (SB3, CPU).",
     )
     parser.add_argument("--algo", choices=sorted(ALGOS), required=True, help="SB3 algorithm")
-    parser.add_argument("--task", default=None,
-                        help="training task, overriding the config's env.task (e.g. random)")
-    parser.add_argument("--config", type=Path, default=None,
-                        help="YAML config (default: agents/configs/<algo>.yml)")
+    parser.add_argument(
+        "--task", default=None, help="training task, overriding the config's env.task (e.g. random)"
+    )
+    parser.add_argument(
+        "--config", type=Path, default=None, help="YAML config (default: agents/configs/<algo>.yml)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the model and the envs")
-    parser.add_argument("--total-timesteps", type=int, default=None,
-                        help="agent steps to train, overriding the config's total_timesteps")
-    parser.add_argument("--max-minutes", type=float, default=None,
-                        help="stop after this much wall time even if steps remain")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output directory (default: runs/<algo>_<task>_<seed>)")
+    parser.add_argument(
+        "--total-timesteps",
+        type=int,
+        default=None,
+        help="agent steps to train, overriding the config's total_timesteps",
+    )
+    parser.add_argument(
+        "--max-minutes",
+        type=float,
+        default=None,
+        help="stop after this much wall time even if steps remain",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output directory (default: runs/<algo>_<task>_<seed>)",
+    )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
     return parser.parse_args(argv)
 
@@ -228,16 +258,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
-    config = resolve_config(load_yaml(config_path), args.algo, args.seed, args.task,
-                            args.total_timesteps)
+    config = resolve_config(
+        load_yaml(config_path), args.algo, args.seed, args.task, args.total_timesteps
+    )
     out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{args.seed}"
     argv_used = sys.argv[1:] if argv is None else argv
     command = shlex.join(["python", "-m", "agents.train", *argv_used])
     max_seconds = None if args.max_minutes is None else 60.0 * args.max_minutes
-    result = train(config, out, command, progress_bar=not args.no_progress_bar,
-                   max_seconds=max_seconds)
-    print(f"trained {result.timesteps} steps in {result.seconds:.1f} s "
-          f"({result.steps_per_s:.0f} steps/s); saved to {out}")
+    result = train(
+        config, out, command, progress_bar=not args.no_progress_bar, max_seconds=max_seconds
+    )
+    print(
+        f"trained {result.timesteps} steps in {result.seconds:.1f} s "
+        f"({result.steps_per_s:.0f} steps/s); saved to {out}"
+    )
 
 
 if __name__ == "__main__":

@@ -70,8 +70,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=CSV, help="CSV to write (default: %(default)s)")
     args = parser.parse_args()
-    np.savetxt(args.out, reference_rows(), delimiter=",", header="t,x,y,phi", comments="",
-               fmt="%.9f")
+    np.savetxt(
+        args.out, reference_rows(), delimiter=",", header="t,x,y,phi", comments="", fmt="%.9f"
+    )
     print(f"wrote {args.out}")
 
 
