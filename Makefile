@@ -5,7 +5,9 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.cablegym-installed
-RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml) Cargo.toml Cargo.lock
+# The fuzz crate (its own workspace) is not part of the extension: editing it rebuilds nothing.
+RUST_SOURCES := $(shell find rust -path rust/fuzz -prune -o \( -name '*.rs' -o -name Cargo.toml \) -print) \
+	Cargo.toml Cargo.lock
 
 .DEFAULT_GOAL := help
 
@@ -42,10 +44,11 @@ test-python: setup ## pytest (warnings are errors)
 	$(PY) -m pytest tests -q
 
 .PHONY: lint
-lint: setup ## rustfmt, clippy -D warnings, ruff, and the .pyi stubs against the compiled module
+lint: setup ## rustfmt, clippy -D warnings, ruff (lint and format), the .pyi stubs against the compiled module
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --release -- -D warnings
 	$(VENV)/bin/ruff check envs agents tests
+	$(VENV)/bin/ruff format --check envs agents tests
 	$(PY) -m mypy.stubtest cablegym._core
 
 .PHONY: fmt
@@ -57,6 +60,48 @@ fmt: ## Format Rust and Python sources
 bench: setup ## Criterion benchmarks of the core and the Python throughput benchmark
 	cargo bench -p cablegym-core
 	$(PY) -m cablegym.bench
+
+.PHONY: soak
+soak: setup ## Soak test: 1e8 robot-steps of 1024 robots; fails on RSS growth or non-finite values (SOAK_ARGS=...)
+	$(PY) -m cablegym.soak $(SOAK_ARGS)
+
+# cargo fuzz (libFuzzer) on the stable toolchain: RUSTC_BOOTSTRAP=1 lets it pass its nightly-only
+# flags; no sanitizer (the core has no unsafe code), so crashes are panics and failed properties.
+FUZZ_DIR := rust/fuzz
+FUZZ_TARGETS := params batch_step simulate
+FUZZ_SHORT_S ?= 20
+FUZZ_LONG_S ?= 600
+FUZZ := RUSTC_BOOTSTRAP=1 cargo fuzz
+FUZZ_MANIFEST := --manifest-path $(FUZZ_DIR)/Cargo.toml
+
+.PHONY: fuzz-test
+fuzz-test: ## Fuzz crate on stable: fmt, clippy, replay the seed corpora and the findings' tests
+	cargo fmt $(FUZZ_MANIFEST) -- --check
+	cargo clippy $(FUZZ_MANIFEST) --all-targets --release -- -D warnings
+	cargo test $(FUZZ_MANIFEST) --release
+
+.PHONY: fuzz-short
+fuzz-short: ## Replay the seed corpora, then run each fuzz target for FUZZ_SHORT_S (20) s: for CI
+	cargo test $(FUZZ_MANIFEST) --release --test replay
+	$(MAKE) --no-print-directory fuzz-run FUZZ_SECONDS=$(FUZZ_SHORT_S)
+
+.PHONY: fuzz
+fuzz: ## Run each fuzz target for FUZZ_LONG_S (600) s
+	$(MAKE) --no-print-directory fuzz-run FUZZ_SECONDS=$(FUZZ_LONG_S)
+
+# New inputs go to $(FUZZ_DIR)/target/corpus/<target> (ignored); the committed seeds are read only.
+# Crashes land in $(FUZZ_DIR)/artifacts/<target>/ (ignored); `cargo fuzz fmt` prints one.
+.PHONY: fuzz-run
+fuzz-run:
+	@command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
+	@failed=; for t in $(FUZZ_TARGETS); do \
+		mkdir -p $(FUZZ_DIR)/target/corpus/$$t; \
+		echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+		$(FUZZ) run --fuzz-dir $(FUZZ_DIR) --sanitizer none $$t \
+			$(FUZZ_DIR)/target/corpus/$$t $(FUZZ_DIR)/corpus/$$t -- \
+			-max_total_time=$(FUZZ_SECONDS) -timeout=10 -print_final_stats=1 || failed="$$failed $$t"; \
+	done; \
+	if [ -n "$$failed" ]; then echo "fuzz targets that crashed:$$failed (see $(FUZZ_DIR)/artifacts/)"; exit 1; fi
 
 .PHONY: clean
 clean: ## Remove build outputs, the virtual environment and results

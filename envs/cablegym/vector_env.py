@@ -27,6 +27,10 @@ _MODES = {
 }
 
 
+# Gymnasium's "_key" masks, one per entry of the decoded info.
+_MASK_KEYS = tuple(f"_{k}" for k in decode_info(new_info_rows(1)))
+
+
 class CableRobotVectorEnv(VectorEnv):
     """``num_envs`` cable robots stepped together in Rust (GIL released, split across threads).
 
@@ -184,7 +188,7 @@ class CableRobotVectorEnv(VectorEnv):
             self._renderer = None
 
     def _masks(self, mask: np.ndarray) -> dict[str, np.ndarray]:
-        return {f"_{k}": mask for k in decode_info(new_info_rows(1))}
+        return {key: mask for key in _MASK_KEYS}
 
     def _metrics(self, done: np.ndarray) -> dict[str, Any]:
         """``episode_metrics`` of the finished episodes, batched as Gymnasium batches a dict."""
