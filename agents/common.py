@@ -56,20 +56,39 @@ def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:
     )
 
 
+# Benchmark conditions: the seed's rigid plant, elastic cables, and elastic cables with every
+# imperfection drawn per episode (`randomize="full"`; the true mass stays the evaluated one).
+CONDITIONS: dict[str, dict[str, Any]] = {
+    "nominal": {},
+    "elastic": {"plant": "elastic"},
+    "full": {"plant": "elastic", "randomize": "full"},
+}
+
+
 def task_kwargs(
-    task: str, mass: float, *, reference: Path | None = None, episode_time: float | None = None
+    task: str,
+    mass: float,
+    *,
+    reference: Path | None = None,
+    episode_time: float | None = None,
+    condition: str = "nominal",
 ) -> dict[str, Any]:
-    """Env options for evaluating ``task`` at a fixed true ``mass`` (kg).
+    """Env options for evaluating ``task`` at a fixed true ``mass`` (kg) under ``condition``.
 
     ``episode_time`` defaults to the task's natural length; ``reference`` (a CSV) is used by the
     custom task only and defaults to the shipped rounded square.
     """
     if task not in TASK_SECONDS:
         raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
+    if condition not in CONDITIONS:
+        raise ValueError(f"unknown condition {condition!r}; choose from {', '.join(CONDITIONS)}")
     kwargs: dict[str, Any] = {
         "task": task,
         "mass": float(mass),
+        # An explicit point range, so that a randomization preset cannot redraw the mass.
+        "mass_range": (float(mass), float(mass)),
         "episode_time": TASK_SECONDS[task] if episode_time is None else float(episode_time),
+        **CONDITIONS[condition],
     }
     if task == "custom":
         kwargs["reference"] = str(DEFAULT_REFERENCE if reference is None else reference)

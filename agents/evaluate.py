@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from agents.baselines import BASELINES, Policy
 from agents.common import (
+    CONDITIONS,
     POLICY_OPTION_KEYS,
     TASK_SECONDS,
     TRACKING_TASKS,
@@ -64,10 +65,14 @@ def eval_env_kwargs(
     *,
     reference: Path | None = None,
     episode_time: float | None = None,
+    condition: str = "nominal",
 ) -> dict[str, Any]:
-    """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg)."""
+    """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) under ``condition``
+    (which wins over the policy's own plant: the benchmark sets the plant for every policy)."""
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
-    return own | task_kwargs(task, mass, reference=reference, episode_time=episode_time)
+    return own | task_kwargs(
+        task, mass, reference=reference, episode_time=episode_time, condition=condition
+    )
 
 
 def run_episodes(
@@ -79,13 +84,14 @@ def run_episodes(
     *,
     reference: Path | None = None,
     episode_time: float | None = None,
+    condition: str = "nominal",
     progress: tqdm | None = None,
 ) -> list[dict[str, float]]:
     """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
-    env = make_sb3_env(
-        episodes,
-        **eval_env_kwargs(policy, task, mass, reference=reference, episode_time=episode_time),
+    kwargs = eval_env_kwargs(
+        policy, task, mass, reference=reference, episode_time=episode_time, condition=condition
     )
+    env = make_sb3_env(episodes, **kwargs)
     env.seed(seed)
     obs: Any = env.reset()
     metrics: list[dict[str, float] | None] = [None] * episodes
@@ -108,13 +114,16 @@ def record_trace(
     *,
     reference: Path | None = None,
     episode_time: float | None = None,
+    condition: str = "nominal",
 ) -> Trace:
     """One episode's pose, reference and tensions, at t = 0 and after every agent step.
 
     The episode is sub-env 0 of `run_episodes` with the same ``seed``.
     """
     env = make_trace_env(
-        **eval_env_kwargs(policy, task, mass, reference=reference, episode_time=episode_time)
+        **eval_env_kwargs(
+            policy, task, mass, reference=reference, episode_time=episode_time, condition=condition
+        )
     )
     obs, info = env.reset(seed=seed)
     pose, _, t = env.core.state(0)
@@ -143,6 +152,7 @@ def evaluate(
     *,
     reference: Path | None = None,
     episode_time: float | None = None,
+    condition: str = "nominal",
     show_progress: bool = True,
 ) -> list[dict[str, Any]]:
     """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics."""
@@ -168,6 +178,7 @@ def evaluate(
                         seed,
                         reference=reference,
                         episode_time=episode_time,
+                        condition=condition,
                         progress=bar,
                     )
                     records += [
@@ -175,6 +186,7 @@ def evaluate(
                             "policy": policy.name,
                             "task": task,
                             "mass": float(mass),
+                            "condition": condition,
                             "episode": i,
                             **m,
                         }
@@ -230,6 +242,7 @@ def make_figures(
     *,
     reference: Path | None = None,
     episode_time: float | None = None,
+    condition: str = "nominal",
     show_progress: bool = True,
 ) -> list[Path]:
     """Per task: pose, tensions, error (and path and φ for tracking tasks); the bar chart."""
@@ -239,7 +252,13 @@ def make_figures(
     for task in tqdm(tasks, desc="figures", disable=not show_progress):
         traces = {
             p.name: record_trace(
-                p, task, mass, seed, reference=reference, episode_time=episode_time
+                p,
+                task,
+                mass,
+                seed,
+                reference=reference,
+                episode_time=episode_time,
+                condition=condition,
             )
             for p in policies
         }
@@ -328,6 +347,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="per-episode metrics JSON (default: <out>/metrics.json)",
     )
+    parser.add_argument(
+        "--condition",
+        choices=list(CONDITIONS),
+        default="nominal",
+        help="benchmark condition: the seed's rigid plant, elastic cables, or elastic cables with "
+        "every imperfection drawn per episode (default: %(default)s)",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
@@ -353,6 +379,7 @@ def main(argv: list[str] | None = None) -> None:
         args.seed,
         reference=args.reference,
         episode_time=args.episode_time,
+        condition=args.condition,
     )
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
     if not args.no_figures:
@@ -365,6 +392,7 @@ def main(argv: list[str] | None = None) -> None:
             summary,
             reference=args.reference,
             episode_time=args.episode_time,
+            condition=args.condition,
         )
     print(table)
     print(

@@ -14,6 +14,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym
 from cablegym import _core
+from cablegym.config import env_options
 
 TINY_PPO = {
     "total_timesteps": 256,
@@ -318,3 +319,19 @@ def test_shipped_reference_is_the_generators_and_loads():
     assert rows[0, 1:].tolist() == [0.0, 0.0, 0.0] and rows[-1, 0] == 10.0
     metrics = evaluate.run_episodes(BASELINES["smc"], "custom", 2.5, 1, 0)[0]
     assert metrics["rmse_pos_mm"] < 0.01 and metrics["slack_events"] == 0
+
+
+def test_benchmark_conditions_change_the_plant_but_never_the_evaluated_mass():
+    options = env_options(
+        **evaluate.eval_env_kwargs(BASELINES["smc"], "circle", 3.0, condition="full")
+    )
+    assert options["plant"] == "elastic" and options["mass_range"] == (3.0, 3.0)
+    assert options["disturbance"] == "step"  # the full preset's imperfections are on
+    results = {
+        c: evaluate.run_episodes(
+            BASELINES["smc"], "circle", 3.0, 1, 0, episode_time=1.5, condition=c
+        )
+        for c in ("nominal", "elastic", "full")
+    }
+    rmse = {c: m[0]["rmse_pos_mm"] for c, m in results.items()}
+    assert len(set(rmse.values())) == 3, rmse
