@@ -195,12 +195,16 @@ def evaluate(
     return records
 
 
+# What identifies an episode's record; every other entry is a §10 metric.
+RECORD_KEYS = ("policy", "task", "mass", "condition", "episode")
+
+
 def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Means over episodes per (policy, task, mass), in the records' order."""
     groups: dict[tuple[str, str, float], list[dict[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["policy"], r["task"], r["mass"]), []).append(r)
-    metric_names = [k for k in records[0] if k not in ("policy", "task", "mass", "episode")]
+    metric_names = [k for k in records[0] if k not in RECORD_KEYS]
     return [
         {
             "policy": p,

@@ -168,7 +168,7 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     )
     records = json.loads(json_path.read_text())
     assert len(records) == 2 * len(tasks) * 2
-    keys = {"policy", "task", "mass", "episode", *_core.METRIC_NAMES}
+    keys = {"policy", "task", "mass", "condition", "episode", *_core.METRIC_NAMES}
     assert all(set(r) == keys for r in records)
     assert {(r["policy"], r["task"], r["mass"]) for r in records} == {
         (p, t, m) for p in ("smc", "pid") for t in tasks for m in (1.5, 3.5)
