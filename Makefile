@@ -33,7 +33,7 @@ experiments: ## Print the seed's experiments table (Rust only)
 	cargo run --release --quiet -p cablegym-core --bin experiments
 
 .PHONY: test
-test: setup lint test-rust test-python ## Set up, then run every check: lints, cargo test, pytest
+test: setup lint test-rust test-python fuzz-test fuzz-ci ## Set up, then run every check: lints, cargo test, pytest, the fuzz crate's tests and a short fuzz pass
 
 .PHONY: test-rust
 test-rust: ## cargo test for the whole workspace (release: the physics tests simulate seconds)
@@ -65,29 +65,35 @@ bench: setup ## Criterion benchmarks of the core and the Python throughput bench
 soak: setup ## Soak test: 1e8 robot-steps of 1024 robots; fails on RSS growth or non-finite values (SOAK_ARGS=...)
 	$(PY) -m cablegym.soak $(SOAK_ARGS)
 
-# cargo fuzz (libFuzzer) on the stable toolchain: RUSTC_BOOTSTRAP=1 lets it pass its nightly-only
-# flags; no sanitizer (the core has no unsafe code), so crashes are panics and failed properties.
+# cargo fuzz (libFuzzer) on the stable toolchain. The targets run without a sanitizer (the core
+# has no unsafe code: a crash is a panic or a failed property), which stable builds as is.
+# AddressSanitizer needs the nightly-only -Zsanitizer, which stable takes with RUSTC_BOOTSTRAP=1:
+#   RUSTC_BOOTSTRAP=1 cargo fuzz run --fuzz-dir rust/fuzz batch_step
 FUZZ_DIR := rust/fuzz
 FUZZ_TARGETS := params batch_step simulate
 FUZZ_SHORT_S ?= 20
 FUZZ_LONG_S ?= 600
-FUZZ := RUSTC_BOOTSTRAP=1 cargo fuzz
+FUZZ_CI_RUNS ?= 3000
 FUZZ_MANIFEST := --manifest-path $(FUZZ_DIR)/Cargo.toml
 
 .PHONY: fuzz-test
 fuzz-test: ## Fuzz crate on stable: fmt, clippy, replay the seed corpora and the findings' tests
 	cargo fmt $(FUZZ_MANIFEST) -- --check
 	cargo clippy $(FUZZ_MANIFEST) --all-targets --release -- -D warnings
-	cargo test $(FUZZ_MANIFEST) --release
+	cargo test $(FUZZ_MANIFEST) --release --no-fail-fast
 
 .PHONY: fuzz-short
 fuzz-short: ## Replay the seed corpora, then run each fuzz target for FUZZ_SHORT_S (20) s: for CI
 	cargo test $(FUZZ_MANIFEST) --release --test replay
-	$(MAKE) --no-print-directory fuzz-run FUZZ_SECONDS=$(FUZZ_SHORT_S)
+	$(MAKE) --no-print-directory fuzz-run FUZZ_LIMIT=-max_total_time=$(FUZZ_SHORT_S)
+
+.PHONY: fuzz-ci
+fuzz-ci: ## A short, reproducible fuzz pass for CI: FUZZ_CI_RUNS (3000) inputs per target, seed 1
+	$(MAKE) --no-print-directory fuzz-run FUZZ_LIMIT="-runs=$(FUZZ_CI_RUNS) -seed=1"
 
 .PHONY: fuzz
 fuzz: ## Run each fuzz target for FUZZ_LONG_S (600) s
-	$(MAKE) --no-print-directory fuzz-run FUZZ_SECONDS=$(FUZZ_LONG_S)
+	$(MAKE) --no-print-directory fuzz-run FUZZ_LIMIT=-max_total_time=$(FUZZ_LONG_S)
 
 # New inputs go to $(FUZZ_DIR)/target/corpus/<target> (ignored); the committed seeds are read only.
 # Crashes land in $(FUZZ_DIR)/artifacts/<target>/ (ignored); `cargo fuzz fmt` prints one.
@@ -96,10 +102,10 @@ fuzz-run:
 	@command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 	@failed=; for t in $(FUZZ_TARGETS); do \
 		mkdir -p $(FUZZ_DIR)/target/corpus/$$t; \
-		echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
-		$(FUZZ) run --fuzz-dir $(FUZZ_DIR) --sanitizer none $$t \
+		echo "== fuzz $$t ($(FUZZ_LIMIT))"; \
+		cargo fuzz run --fuzz-dir $(FUZZ_DIR) --sanitizer none $$t \
 			$(FUZZ_DIR)/target/corpus/$$t $(FUZZ_DIR)/corpus/$$t -- \
-			-max_total_time=$(FUZZ_SECONDS) -timeout=10 -print_final_stats=1 || failed="$$failed $$t"; \
+			$(FUZZ_LIMIT) -timeout=10 -print_final_stats=1 || failed="$$failed $$t"; \
 	done; \
 	if [ -n "$$failed" ]; then echo "fuzz targets that crashed:$$failed (see $(FUZZ_DIR)/artifacts/)"; exit 1; fi
 

@@ -98,7 +98,9 @@ def test_observation_blocks_hold_what_the_table_says():
         action = rng.uniform(-1.2, 1.2, 4).astype(np.float32)  # beyond ±1 to see the clipping
         obs, _, _, _, info = env.step(action)
         error = info["tracking_error"]
-        integral += (error - integral / integral_time) * 0.01  # ż = e − z/T at every agent step
+        # ż = e − z/T with e held over each 10 ms agent step, integrated exactly.
+        decay = np.exp(-0.01 / integral_time)
+        integral = integral * decay + error * integral_time * (1 - decay)
     pose, velocity, t = env.core.state(0)
     w = 2 * np.pi / 10.0
     ref_velocity = 0.2 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])

@@ -75,6 +75,8 @@ def env_options(
     ``randomize`` applies a preset of `RANDOMIZE_PRESETS` to every option left at its default.
     """
     options = dict(locals())
+    if not isinstance(randomize, str):
+        raise TypeError(f"randomize must be a str, got {type(randomize).__name__}")
     if randomize not in RANDOMIZE_PRESETS:
         raise _core.UnknownChoiceError(
             f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
@@ -141,7 +143,10 @@ def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray
             raise ValueError(f"reference CSV {path} must start with the header t,x,y,phi")
         rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     else:
-        rows = np.asarray(reference, dtype=np.float64)
+        try:
+            rows = np.asarray(reference, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"reference must be rows [t, x, y, phi] of numbers: {err}") from None
     if rows.ndim != 2 or rows.shape[1] != 4 or rows.shape[0] == 0:
         raise ValueError(
             f"reference must have shape (K, 4) with rows [t, x, y, phi], got {rows.shape}"
@@ -186,8 +191,8 @@ def draw_seed(seed: int | None) -> int:
     """``seed`` checked to be a non-negative int, or a fresh one from the OS's entropy."""
     if seed is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
-    if not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+    if not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64) or None, got {seed!r}")
     return int(seed)
 
 
@@ -196,7 +201,12 @@ def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | 
     if seed is None:
         return None
     if isinstance(seed, int | np.integer):
-        return np.arange(n, dtype=np.uint64) + np.uint64(draw_seed(int(seed)))
+        base = draw_seed(int(seed))
+        if base + n - 1 >= 2**64:
+            raise ValueError(
+                f"seed + num_envs - 1 must be < 2**64 (sub-env i gets seed + i), got {seed}"
+            )
+        return np.arange(n, dtype=np.uint64) + np.uint64(base)
     seeds = list(seed)
     if len(seeds) != n:
         raise ValueError(f"seed list must have length num_envs={n}, got {len(seeds)}")

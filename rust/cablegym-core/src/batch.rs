@@ -515,7 +515,9 @@ fn step_robot(
     }
     let r = robot.reference.sample(robot.lp.time);
     let e = r.pose - robot.lp.state.pose;
-    robot.integral += (e - robot.integral / cfg.integral_time) * cfg.agent_dt;
+    // ż = e − z/T held over the step, integrated exactly (stable for any T, unlike Euler).
+    let decay = (-cfg.agent_dt / cfg.integral_time).exp();
+    robot.integral = robot.integral * decay + e * (cfg.integral_time * (1.0 - decay));
     let smooth: f64 = action
         .iter()
         .zip(&robot.prev_action)
@@ -532,7 +534,8 @@ fn step_robot(
     } else {
         penalty / ticks as f64
     };
-    *row.reward = (tracking - cfg.tension_weight * penalty - cfg.smooth_weight * smooth) as f32;
+    let reward = tracking - cfg.tension_weight * penalty - cfg.smooth_weight * smooth;
+    *row.reward = reward.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
     let pose = robot.lp.state.pose;
     let w = cfg.workspace;
     let reason = if diverged {
@@ -624,7 +627,12 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, obs: &mut [f32]) {
     let edot = r.vel - s.vel;
     let mut k = 0;
     let mut put = |v: f64| {
-        obs[k] = (v as f32).clamp(-OBS_BOUND, OBS_BOUND);
+        // NaN cannot reach the observation: it would poison a learner's statistics for good.
+        obs[k] = if v.is_nan() {
+            0.0
+        } else {
+            (v as f32).clamp(-OBS_BOUND, OBS_BOUND)
+        };
         k += 1;
     };
     e.iter().for_each(|v| put(v / ERROR_SCALE));

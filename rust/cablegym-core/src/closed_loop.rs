@@ -267,10 +267,11 @@ impl ClosedLoop {
             }
             None => (command.torque, true),
         };
-        u = u.map(|v| v.clamp(-imp.torque_limit, imp.torque_limit));
+        u = u.map(|v| v.max(-imp.torque_limit).min(imp.torque_limit));
         if let Some(prev) = self.previous_u {
             let step = imp.torque_rate_limit * self.control_dt;
-            u = u.zip_map(&prev, |v, p| v.clamp(p - step, p + step));
+            // max/min, not clamp: a NaN bound (torques of a diverged tick) must not panic.
+            u = u.zip_map(&prev, |v, p| v.max(p - step).min(p + step));
         }
         self.previous_u = Some(u);
         let eval = self.plant.evaluate(&self.state, &u);

@@ -2,10 +2,10 @@
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
 use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
-use crate::error::{finite, non_negative, positive, Error, Result};
+use crate::error::{finite, non_negative, positive, positive_at_most, within, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
-use crate::params::RobotParams;
+use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::Vec3;
@@ -358,16 +358,11 @@ fn ratio(big: f64, small: f64) -> Option<usize> {
 impl EnvConfig {
     /// Checks every field; the error names the first invalid one.
     pub fn validate(&self) -> Result<()> {
-        positive("agent_dt", self.agent_dt)?;
-        positive("control_dt", self.control_dt)?;
-        positive("physics_dt", self.physics_dt)?;
-        if self.physics_dt > 0.005 {
-            return Err(Error::invalid(
-                "physics_dt",
-                self.physics_dt,
-                "a step <= 0.005 s",
-            ));
-        }
+        // Bounds far beyond any use, which keep buffers (the delay line) and every product in
+        // the dynamics finite; the fuzzers found overflows and huge allocations past them.
+        within("agent_dt", self.agent_dt, 1e-4, 1.0)?;
+        within("control_dt", self.control_dt, 1e-5, 0.1)?;
+        within("physics_dt", self.physics_dt, 1e-6, 0.005)?;
         if ratio(self.agent_dt, self.control_dt).is_none() {
             return Err(Error::invalid(
                 "control_dt",
@@ -382,7 +377,7 @@ impl EnvConfig {
                 "a divisor of control_dt",
             ));
         }
-        positive("episode_time", self.episode_time)?;
+        positive_at_most("episode_time", self.episode_time, 1e6)?;
         if self.episode_time < self.agent_dt {
             return Err(Error::invalid(
                 "episode_time",
@@ -395,10 +390,12 @@ impl EnvConfig {
         }
         non_negative("residual_torque_scale", self.residual_torque_scale)?;
         non_negative("torque_scale", self.torque_scale)?;
-        self.mass.validate("mass_range", positive)?;
-        self.inertia.validate("inertia_range", positive)?;
+        self.mass
+            .validate("mass_range", |f, v| positive_at_most(f, v, MAX_MASS))?;
+        self.inertia
+            .validate("inertia_range", |f, v| positive_at_most(f, v, 100.0))?;
         self.viscous_friction
-            .validate("friction_range", non_negative)?;
+            .validate("friction_range", |f, v| within(f, v, 0.0, 10.0))?;
         for v in self.init_pose_noise.iter() {
             non_negative("init_pose_noise", *v)?;
         }
@@ -413,24 +410,25 @@ impl EnvConfig {
             ));
         }
         for v in self.pose_noise.iter() {
-            non_negative("pose_noise", *v)?;
+            within("pose_noise", *v, 0.0, 1.0)?;
         }
-        non_negative("tension_noise", self.tension_noise)?;
-        positive("integral_time", self.integral_time)?;
+        within("tension_noise", self.tension_noise, 0.0, 1e3)?;
+        within("integral_time", self.integral_time, 1e-3, 1e3)?;
         for (name, (a, b)) in [("sigma_pos", self.sigma_pos), ("sigma_phi", self.sigma_phi)] {
-            positive(name, a)?;
-            positive(name, b)?;
+            positive_at_most(name, a, 10.0)?;
+            positive_at_most(name, b, 10.0)?;
         }
-        non_negative("tension_weight", self.tension_weight)?;
-        non_negative("smooth_weight", self.smooth_weight)?;
+        within("tension_weight", self.tension_weight, 0.0, 1e6)?;
+        within("smooth_weight", self.smooth_weight, 0.0, 1e6)?;
         for v in self.workspace.iter() {
             positive("workspace", *v)?;
         }
         finite("metrics_window_start", self.metrics_window_start)?;
-        self.cable_stiffness.validate("cable_stiffness", positive)?;
-        non_negative("cable_damping", self.cable_damping)?;
+        self.cable_stiffness
+            .validate("cable_stiffness", |f, v| within(f, v, 1e2, 1e10))?;
+        within("cable_damping", self.cable_damping, 0.0, 1e6)?;
         self.coulomb_friction
-            .validate("coulomb_friction", non_negative)?;
+            .validate("coulomb_friction", |f, v| within(f, v, 0.0, 10.0))?;
         non_negative("anchor_error", self.anchor_error)?;
         if self.anchor_error > 0.05 {
             return Err(Error::invalid(
@@ -457,14 +455,23 @@ impl EnvConfig {
             }
         }
         for v in self.disturbance_wrench.iter() {
-            finite("disturbance_wrench", *v)?;
+            within("disturbance_wrench", *v, -1e4, 1e4)?;
         }
         self.disturbance_time
-            .validate("disturbance_time", non_negative)?;
-        positive("disturbance_duration", self.disturbance_duration)?;
-        positive("disturbance_frequency", self.disturbance_frequency)?;
-        self.payload_change.validate("payload_change", finite)?;
-        self.payload_time.validate("payload_time", non_negative)?;
+            .validate("disturbance_time", |f, v| within(f, v, 0.0, 1e6))?;
+        positive_at_most("disturbance_duration", self.disturbance_duration, 1e6)?;
+        positive_at_most("disturbance_frequency", self.disturbance_frequency, 1e3)?;
+        self.payload_change
+            .validate("payload_change", |f, v| within(f, v, -MAX_MASS, MAX_MASS))?;
+        self.payload_time
+            .validate("payload_time", |f, v| within(f, v, 0.0, 1e6))?;
+        if self.mass.hi + self.payload_change.hi > MAX_MASS {
+            return Err(Error::invalid(
+                "payload_change",
+                self.payload_change.hi,
+                &format!("a change that leaves the heaviest mass_range at most {MAX_MASS} kg"),
+            ));
+        }
         if self.mass.lo + self.payload_change.lo < MIN_MASS {
             return Err(Error::invalid(
                 "payload_change",

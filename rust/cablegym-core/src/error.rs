@@ -125,3 +125,29 @@ pub fn finite(field: &str, value: f64) -> Result<f64> {
         Err(Error::invalid(field, value, "a finite number"))
     }
 }
+
+/// `Ok(value)` when `lo <= value <= hi` (finite), else an error naming `field` and the range.
+pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            field,
+            value,
+            &format!("a number in [{lo:e}, {hi:e}]"),
+        ))
+    }
+}
+
+/// `Ok(value)` when `0 < value <= hi`, else an error naming `field` and the range.
+pub fn positive_at_most(field: &str, value: f64, hi: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 && value <= hi {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            field,
+            value,
+            &format!("a number in (0, {hi:e}]"),
+        ))
+    }
+}

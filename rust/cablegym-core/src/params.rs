@@ -1,10 +1,13 @@
 //! The robot's parameters (MODEL.md §2–§3), validated on construction.
 
-use crate::error::{non_negative, positive, Error, Result};
+use crate::error::{positive, positive_at_most, within, Error, Result};
 use crate::Vec2;
 
 /// Standard gravity used throughout, m/s² (MODEL.md §1).
 pub const STANDARD_GRAVITY: f64 = 9.8;
+
+/// The largest platform mass any parameter set may have, kg.
+pub const MAX_MASS: f64 = 1000.0;
 
 /// Drum speed over which the Coulomb friction's sign is smoothed, rad/s.
 pub const COULOMB_SMOOTHING: f64 = 0.01;
@@ -88,16 +91,18 @@ impl RobotParams {
 
     /// Checks every field; the error names the first invalid one.
     pub fn validate(&self) -> Result<()> {
-        positive("mass", self.mass)?;
-        positive("inertia", self.inertia)?;
-        positive("motor_inertia", self.motor_inertia)?;
-        positive("drum_radius", self.drum_radius)?;
-        non_negative("viscous_friction", self.viscous_friction)?;
-        non_negative("coulomb_friction", self.coulomb_friction)?;
+        // The upper bounds are far beyond any cable robot; they keep every product in the
+        // dynamics finite (the fuzzers found overflows to NaN past them).
+        positive_at_most("mass", self.mass, MAX_MASS)?;
+        positive_at_most("inertia", self.inertia, 100.0)?;
+        positive_at_most("motor_inertia", self.motor_inertia, 1.0)?;
+        within("drum_radius", self.drum_radius, 1e-3, 1.0)?;
+        within("viscous_friction", self.viscous_friction, 0.0, 10.0)?;
+        within("coulomb_friction", self.coulomb_friction, 0.0, 10.0)?;
         positive("tau_min", self.tau_min)?;
         positive("tau_max", self.tau_max)?;
-        positive("cable_stiffness", self.cable_stiffness)?;
-        non_negative("cable_damping", self.cable_damping)?;
+        within("cable_stiffness", self.cable_stiffness, 1e2, 1e10)?;
+        within("cable_damping", self.cable_damping, 0.0, 1e6)?;
         if self.tau_max <= self.tau_min {
             return Err(Error::invalid("tau_max", self.tau_max, "a value > tau_min"));
         }

@@ -401,6 +401,9 @@ impl Plant {
     }
 }
 
+/// The most RK4 steps [`simulate`] takes per interval (a bound on its run time).
+pub const MAX_SUBSTEPS: usize = 1_000_000;
+
 /// The largest RK4 step [`simulate`] takes when the caller does not choose, s.
 pub const DEFAULT_MAX_SUBSTEP: f64 = 5e-4;
 
@@ -464,6 +467,13 @@ pub fn simulate(
         Some(n) => n,
         None => (dt / DEFAULT_MAX_SUBSTEP.min(0.12 * limit)).ceil().max(1.0) as usize,
     };
+    if substeps > MAX_SUBSTEPS {
+        return Err(Error::invalid(
+            "dt",
+            dt,
+            &format!("an interval of at most {MAX_SUBSTEPS} RK4 steps (here {substeps})"),
+        ));
+    }
     if dt / substeps as f64 > limit {
         return Err(Error::invalid(
             "substeps",

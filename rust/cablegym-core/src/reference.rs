@@ -117,11 +117,14 @@ impl Waypoints {
             ));
         }
         for (i, (t, p)) in times.iter().zip(&poses).enumerate() {
-            if !t.is_finite() || !p.iter().all(|v| v.is_finite()) {
+            // Bounds far beyond any workspace keep the quintic segments' arithmetic finite.
+            let in_range =
+                t.abs() <= 1e6 && p.x.abs() <= 10.0 && p.y.abs() <= 10.0 && p.z.abs() <= 100.0;
+            if !in_range {
                 return Err(Error::invalid(
                     &format!("reference[{i}]"),
-                    t,
-                    "finite values",
+                    format!("[{t}, {}, {}, {}]", p.x, p.y, p.z),
+                    "|t| <= 1e6 s, |x|, |y| <= 10 m, |phi| <= 100 rad",
                 ));
             }
             if i > 0 && *t <= times[i - 1] {

@@ -7,6 +7,7 @@ use cablegym_core::plant::PlantKind;
 use cablegym_core::reference::Waypoints;
 use cablegym_core::Vec3;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -53,6 +54,14 @@ pub const KEYS: [&str; 40] = [
     "payload_change",
     "payload_time",
 ];
+
+/// `v` converted to `T`, or a TypeError that names the option `key`.
+fn get<'a, 'py, T: FromPyObject<'a, 'py>>(key: &str, v: &'a Bound<'py, PyAny>) -> PyResult<T> {
+    v.extract::<T>().map_err(|e| {
+        let e: PyErr = e.into();
+        PyTypeError::new_err(format!("option {key}: {e}"))
+    })
+}
 
 fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
     if let Ok(x) = v.extract::<f64>() {
@@ -116,52 +125,52 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
         match key.as_str() {
-            "task" => task_name = v.extract()?,
+            "task" => task_name = get(&key, &v)?,
             "reference" => {
                 if !v.is_none() {
-                    reference = Some(waypoints(v.extract()?)?);
+                    reference = Some(waypoints(get(&key, &v)?)?);
                 }
             }
-            "plant" => c.plant = PlantKind::parse(&v.extract::<String>()?).map_err(to_py)?,
-            "base" => c.base = BaseKind::parse(&v.extract::<String>()?).map_err(to_py)?,
-            "action" => c.action = ActionMode::parse(&v.extract::<String>()?).map_err(to_py)?,
-            "agent_dt" => c.agent_dt = v.extract()?,
-            "control_dt" => c.control_dt = v.extract()?,
-            "physics_dt" => c.physics_dt = v.extract()?,
-            "episode_time" => c.episode_time = v.extract()?,
+            "plant" => c.plant = PlantKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
+            "base" => c.base = BaseKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
+            "action" => c.action = ActionMode::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
+            "agent_dt" => c.agent_dt = get(&key, &v)?,
+            "control_dt" => c.control_dt = get(&key, &v)?,
+            "physics_dt" => c.physics_dt = get(&key, &v)?,
+            "episode_time" => c.episode_time = get(&key, &v)?,
             "residual_scale" => c.residual_scale = vec3(&key, &v)?,
-            "residual_torque_scale" => c.residual_torque_scale = v.extract()?,
-            "torque_scale" => c.torque_scale = v.extract()?,
+            "residual_torque_scale" => c.residual_torque_scale = get(&key, &v)?,
+            "torque_scale" => c.torque_scale = get(&key, &v)?,
             "mass_range" => c.mass = range(&key, &v)?,
             "inertia_range" => c.inertia = range(&key, &v)?,
             "friction_range" => c.viscous_friction = range(&key, &v)?,
             "init_pose_noise" => c.init_pose_noise = vec3(&key, &v)?,
             "pose_noise" => c.pose_noise = vec3(&key, &v)?,
-            "tension_noise" => c.tension_noise = v.extract()?,
-            "integral_time" => c.integral_time = v.extract()?,
+            "tension_noise" => c.tension_noise = get(&key, &v)?,
+            "integral_time" => c.integral_time = get(&key, &v)?,
             "sigma_pos" => c.sigma_pos = pair(&key, &v)?,
             "sigma_phi" => c.sigma_phi = pair(&key, &v)?,
-            "tension_weight" => c.tension_weight = v.extract()?,
-            "smooth_weight" => c.smooth_weight = v.extract()?,
-            "terminate_on_slack" => c.terminate_on_slack = v.extract()?,
+            "tension_weight" => c.tension_weight = get(&key, &v)?,
+            "smooth_weight" => c.smooth_weight = get(&key, &v)?,
+            "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
             "workspace" => c.workspace = vec3(&key, &v)?,
-            "metrics_window_start" => c.metrics_window_start = v.extract()?,
+            "metrics_window_start" => c.metrics_window_start = get(&key, &v)?,
             "cable_stiffness" => c.cable_stiffness = range(&key, &v)?,
             "coulomb_friction" => c.coulomb_friction = range(&key, &v)?,
-            "anchor_error" => c.anchor_error = v.extract()?,
+            "anchor_error" => c.anchor_error = get(&key, &v)?,
             "measurement_delay" => c.measurement_delay = range(&key, &v)?,
-            "torque_limit" => c.torque_limit = v.extract()?,
-            "torque_rate_limit" => c.torque_rate_limit = v.extract()?,
+            "torque_limit" => c.torque_limit = get(&key, &v)?,
+            "torque_rate_limit" => c.torque_rate_limit = get(&key, &v)?,
             "disturbance" => {
-                c.disturbance = DisturbanceKind::parse(&v.extract::<String>()?).map_err(to_py)?
+                c.disturbance = DisturbanceKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?
             }
             "disturbance_wrench" => c.disturbance_wrench = vec3(&key, &v)?,
             "disturbance_time" => c.disturbance_time = range(&key, &v)?,
-            "disturbance_duration" => c.disturbance_duration = v.extract()?,
-            "disturbance_frequency" => c.disturbance_frequency = v.extract()?,
+            "disturbance_duration" => c.disturbance_duration = get(&key, &v)?,
+            "disturbance_frequency" => c.disturbance_frequency = get(&key, &v)?,
             "payload_change" => c.payload_change = range(&key, &v)?,
             "payload_time" => c.payload_time = range(&key, &v)?,
-            "cable_damping" => c.cable_damping = v.extract()?,
+            "cable_damping" => c.cable_damping = get(&key, &v)?,
             _ => {
                 return Err(UnknownChoiceError::new_err(format!(
                     "unknown option {key:?}: valid options are {}",

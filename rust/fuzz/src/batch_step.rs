@@ -155,7 +155,11 @@ pub struct BatchCase {
 }
 
 fn vec3(v: &[Real; 3], nominal: Vec3) -> Vec3 {
-    Vec3::new(v[0].value(nominal.x), v[1].value(nominal.y), v[2].value(nominal.z))
+    Vec3::new(
+        v[0].value(nominal.x),
+        v[1].value(nominal.y),
+        v[2].value(nominal.z),
+    )
 }
 
 fn range(v: &[Real; 2], nominal: &Range) -> Range {
@@ -316,8 +320,11 @@ impl OpInput {
         };
         match self {
             OpInput::Step { actions, autoreset } => {
-                let mode = [Autoreset::Disabled, Autoreset::NextStep, Autoreset::SameStep]
-                    [usize::from(autoreset % 3)];
+                let mode = [
+                    Autoreset::Disabled,
+                    Autoreset::NextStep,
+                    Autoreset::SameStep,
+                ][usize::from(autoreset % 3)];
                 Op::Step(fill(actions, robots * dim), mode)
             }
             OpInput::Reset { seed: s, mask } => Op::Reset(
@@ -413,8 +420,7 @@ pub fn check(case: &BatchCase) {
                 }
                 let what = format!("op {k} (step, {mode:?})");
                 assert_observations(&what, &out.obs, case);
-                if let Some((i, r)) = out.reward.iter().enumerate().find(|(_, r)| !r.is_finite())
-                {
+                if let Some((i, r)) = out.reward.iter().enumerate().find(|(_, r)| !r.is_finite()) {
                     panic!("{what}: reward of robot {i} is {r} for {case:?}");
                 }
                 assert_finite_info(&what, &out.info, case);

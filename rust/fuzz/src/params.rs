@@ -56,24 +56,27 @@ impl ParamsInput {
 }
 
 /// The fields of `p` that break a rule of the `RobotParams` docs, written out independently of
-/// `validate`: finite positive masses, inertias, radius, tension bounds and stiffness; finite
-/// non-negative frictions and damping; `tau_max > tau_min`; finite points, each attachment away
-/// (≥ 1 µm) from its anchor at the home pose.
+/// `validate`: masses, inertias, radius, frictions, stiffness and damping within their documented
+/// bounds (mass (0, 1000] kg, inertia (0, 100] kg·m², motor inertia (0, 1] kg·m², drum radius
+/// [1 mm, 1 m], frictions [0, 10], EA [1e2, 1e10] N, damping [0, 1e6] N·s/m); positive tension
+/// bounds with `tau_max > tau_min`; finite points, each attachment away (≥ 1 µm) from its anchor
+/// at the home pose.
 pub fn violations(p: &RobotParams) -> Vec<String> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
-    let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+    let between = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
+    let up_to = |v: f64, hi: f64| positive(v) && v <= hi;
     let mut bad = Vec::new();
     for (name, ok) in [
-        ("mass", positive(p.mass)),
-        ("inertia", positive(p.inertia)),
-        ("motor_inertia", positive(p.motor_inertia)),
-        ("drum_radius", positive(p.drum_radius)),
-        ("viscous_friction", non_negative(p.viscous_friction)),
-        ("coulomb_friction", non_negative(p.coulomb_friction)),
+        ("mass", up_to(p.mass, 1000.0)),
+        ("inertia", up_to(p.inertia, 100.0)),
+        ("motor_inertia", up_to(p.motor_inertia, 1.0)),
+        ("drum_radius", between(p.drum_radius, 1e-3, 1.0)),
+        ("viscous_friction", between(p.viscous_friction, 0.0, 10.0)),
+        ("coulomb_friction", between(p.coulomb_friction, 0.0, 10.0)),
         ("tau_min", positive(p.tau_min)),
         ("tau_max", positive(p.tau_max) && p.tau_max > p.tau_min),
-        ("cable_stiffness", positive(p.cable_stiffness)),
-        ("cable_damping", non_negative(p.cable_damping)),
+        ("cable_stiffness", between(p.cable_stiffness, 1e2, 1e10)),
+        ("cable_damping", between(p.cable_damping, 0.0, 1e6)),
     ] {
         if !ok {
             bad.push(name.to_string());
@@ -98,7 +101,10 @@ pub fn check(p: &RobotParams) {
     let bad = violations(p);
     match p.validate() {
         Ok(()) => {
-            assert!(bad.is_empty(), "validate accepted {p:?}, which breaks {bad:?}");
+            assert!(
+                bad.is_empty(),
+                "validate accepted {p:?}, which breaks {bad:?}"
+            );
             for kind in [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic] {
                 if let Err(e) = Plant::new(p.clone(), kind) {
                     panic!("valid {p:?} but Plant::new({kind:?}) failed: {e}");

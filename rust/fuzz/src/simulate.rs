@@ -58,11 +58,15 @@ impl SimulateInput {
             ParamsChoice::Default => RobotParams::default(),
             ParamsChoice::Fuzzed(p) => p.params(),
         };
-        let kind = [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic]
-            [usize::from(self.plant % 3)];
+        let kind =
+            [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic][usize::from(self.plant % 3)];
         let plant = Plant::new(params, kind).ok()?;
         let v3 = |v: &[Real; 3], nominal: f64| {
-            Vec3::new(v[0].value(nominal), v[1].value(nominal), v[2].value(nominal))
+            Vec3::new(
+                v[0].value(nominal),
+                v[1].value(nominal),
+                v[2].value(nominal),
+            )
         };
         // Nominal torques hold the platform up (about r·τ for τ ≈ 15 N per cable).
         let torques: Vec<Vec4> = self.torques[..self.torques.len().min(MAX_ROWS)]
@@ -117,7 +121,11 @@ pub fn check(case: &SimulateCase) {
     };
     let rows = out.tension.len();
     assert_eq!(out.pose.len(), rows + 1, "poses vs tensions for {case:?}");
-    assert_eq!(out.velocity.len(), rows + 1, "velocities vs tensions for {case:?}");
+    assert_eq!(
+        out.velocity.len(),
+        rows + 1,
+        "velocities vs tensions for {case:?}"
+    );
     assert!(
         out.diverged || rows == case.torques.len(),
         "{rows} tension rows for {} torque rows without divergence, {case:?}",
