@@ -31,4 +31,4 @@ hyperparameters:
       pi: [64, 64]
       vf: [64, 64]
     activation_fn: tanh
-seed: 0
+seed: 1
