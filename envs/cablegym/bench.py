@@ -6,6 +6,7 @@ at 2 kHz, residual action, rigid plant; one agent step = 10 SMC ticks and 20 RK4
 * agent-steps/s of `CableRobotVectorEnv` for batch 1, 16, 256, 4096 on 1 and 2 threads;
 * the stable-baselines3 VecEnv's overhead over the raw vector env;
 * the single env's per-step overhead over the Rust step of one robot;
+* the elastic plant's cost per simulated second against the rigid plant's;
 * the same workload on the tests' independent NumPy implementation (``tests/reference_model.py``,
   batched), and the ratio.
 
@@ -55,6 +56,15 @@ def raw_core_rate(n: int, threads: int, seconds: float) -> float:
     per_step = env.core.time_steps(actions, 1)  # warm-up, and a first estimate of the cost
     steps = max(1, int(seconds / max(per_step, 1e-7)))
     return n / env.core.time_steps(actions, steps)
+
+
+def plant_rate(plant: str, seconds: float) -> float:
+    """The Rust step of 256 robots on one thread with ``plant``, agent-steps/s."""
+    env = CableRobotVectorEnv(256, num_threads=1, task="circle", plant=plant)
+    env.reset(seed=0)
+    actions = np.zeros((256, 3), dtype=np.float32)
+    per_step = env.core.time_steps(actions, 1)
+    return 256 / env.core.time_steps(actions, max(1, int(seconds / per_step)))
 
 
 def sb3_rate(n: int, threads: int, seconds: float) -> float | None:
@@ -128,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
             raw = raw_core_rate(n, threads, secs)
             sb3 = sb3_rate(n, threads, secs)
             results[threads].append(vec)
-            sb3_cell = "—" if sb3 is None else f"{sb3:,.0f} ({vec / sb3:.2f}× slower)"
+            sb3_cell = "—" if sb3 is None else f"{sb3:,.0f} ({sb3 / vec:.2f}× the vector env)"
             print(f"| {n} | {threads} | {vec:,.0f} | {raw:,.0f} | {sb3_cell} |")
 
     single = single_env_rate(secs)
@@ -136,6 +146,12 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"\nsingle env: {1e6 / single:.1f} µs per step; the Rust step of one robot "
         f"{1e6 / one:.1f} µs; overhead {1e6 / single - 1e6 / one:.1f} µs per step"
+    )
+
+    rigid, elastic = plant_rate("rigid", secs), plant_rate("elastic", secs)
+    print(
+        f"elastic plant: {elastic:,.0f} agent-steps/s against the rigid plant's {rigid:,.0f} "
+        f"(batch 256, 1 thread): {rigid / elastic:.2f}× the rigid plant's cost per simulated second"
     )
 
     model = load_numpy_model()
