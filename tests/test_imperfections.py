@@ -168,3 +168,19 @@ def test_full_randomization_draws_each_episode_from_the_robot_stream():
     for _ in range(100):
         obs, *_ = env.step(np.zeros((8, 3), np.float32))
         assert np.all(np.isfinite(obs))
+
+
+def test_simulate_starts_the_elastic_plant_in_static_balance_with_the_first_torque():
+    # The distribution's holding torques at home, held: the elastic plant stays put.
+    hold = np.array([20.68082411, 20.68082411, 5.0, 5.0]) * 0.035
+    out = cablegym.simulate(np.tile(hold, (50, 1)), dt=0.01, plant="elastic")
+    assert np.abs(out["pose"]).max() < 1e-3
+    np.testing.assert_allclose(out["tension"][0], hold / 0.035, rtol=1e-3)
+    # A cable given no torque starts slack: exactly zero tension.
+    slack = cablegym.simulate(np.array([[0.7, 0.7, 0.0, 0.2]]), dt=0.001, plant="elastic")
+    assert slack["tension"][0][2] == 0.0
+
+
+def test_simulate_refuses_an_elastic_step_too_coarse_to_be_stable():
+    with pytest.raises(cablegym.InvalidParameterError, match="substeps"):
+        cablegym.simulate(np.zeros((2, 4)), dt=0.05, plant="elastic", substeps=1)
