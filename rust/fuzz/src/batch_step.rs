@@ -343,29 +343,6 @@ impl OpInput {
     }
 }
 
-/// The output buffers of a batch, kept across calls (as the Python environments keep theirs).
-struct Buffers {
-    obs: Vec<f32>,
-    final_obs: Vec<f32>,
-    reward: Vec<f32>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    info: Vec<f64>,
-}
-
-impl Buffers {
-    fn new(robots: usize, obs_dim: usize) -> Self {
-        Buffers {
-            obs: vec![0.0; robots * obs_dim],
-            final_obs: vec![0.0; robots * obs_dim],
-            reward: vec![0.0; robots],
-            terminated: vec![false; robots],
-            truncated: vec![false; robots],
-            info: vec![0.0; robots * INFO_DIM],
-        }
-    }
-}
-
 fn assert_observations(what: &str, obs: &[f32], case: &BatchCase) {
     if let Some((k, v)) = obs
         .iter()
@@ -396,7 +373,8 @@ pub fn check(case: &BatchCase) {
     let Ok(mut batch) = Batch::new(case.cfg.clone(), case.robots, case.seed, 1) else {
         return;
     };
-    let mut out = Buffers::new(case.robots, case.cfg.obs_dim());
+    // Kept across calls, as the Python environments keep theirs.
+    let mut out = batch.buffers();
     if let Err(e) = batch.reset(None, None, &mut out.obs, &mut out.info) {
         panic!("first reset failed with well-sized buffers: {e} for {case:?}");
     }
