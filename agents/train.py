@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import shlex
 import sys
 import time
@@ -159,15 +160,27 @@ def _zero(layer: torch.nn.Module) -> None:
 
 
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
-    """Write a policy directory: model.zip, vecnormalize.pkl, config.yml, command.txt."""
-    path.mkdir(parents=True, exist_ok=True)
-    model.save(path / "model.zip")
+    """Write a policy directory: model.zip, vecnormalize.pkl, config.yml, command.txt.
+
+    Each file is written under a temporary name and renamed into place, so an interrupted run
+    leaves every file either complete or absent (never truncated).
+    """
     env = model.get_env()
     if not isinstance(env, VecNormalize):
         raise TypeError("the model's env must be a VecNormalize to save its statistics")
-    env.save(str(path / "vecnormalize.pkl"))
-    save_yaml(config, path / "config.yml")
-    (path / "command.txt").write_text(f"{command}\nseed: {config['seed']}\n")
+    path.mkdir(parents=True, exist_ok=True)
+    writers: dict[str, Any] = {
+        "model.zip": model.save,
+        "vecnormalize.pkl": lambda p: env.save(str(p)),
+        "config.yml": lambda p: save_yaml(config, p),
+        "command.txt": lambda p: p.write_text(f"{command}\nseed: {config['seed']}\n"),
+    }
+    for name, write in writers.items():
+        temporary = path / f".{name}.partial"
+        write(temporary)
+        # SB3 appends ".zip" to a model path without it.
+        written = temporary if temporary.exists() else temporary.with_name(temporary.name + ".zip")
+        os.replace(written, path / name)
 
 
 @dataclass
