@@ -383,16 +383,7 @@ pub fn check(case: &BatchCase) {
     for (k, op) in case.ops.iter().enumerate() {
         match op {
             Op::Step(actions, mode) => {
-                let result = batch.step(
-                    actions,
-                    *mode,
-                    &mut out.obs,
-                    &mut out.final_obs,
-                    &mut out.reward,
-                    &mut out.terminated,
-                    &mut out.truncated,
-                    &mut out.info,
-                );
+                let result = batch.step_into(actions, *mode, &mut out);
                 if let Err(e) = result {
                     panic!("op {k}: step failed with well-sized buffers: {e} for {case:?}");
                 }
@@ -427,16 +418,7 @@ pub fn check(case: &BatchCase) {
                 assert_finite_info(&what, &out.info, case);
             }
             Op::MisshapenStep(actions) => {
-                let result = batch.step(
-                    actions,
-                    Autoreset::Disabled,
-                    &mut out.obs,
-                    &mut out.final_obs,
-                    &mut out.reward,
-                    &mut out.terminated,
-                    &mut out.truncated,
-                    &mut out.info,
-                );
+                let result = batch.step_into(actions, Autoreset::Disabled, &mut out);
                 assert!(
                     result.is_err(),
                     "op {k}: step accepted {} action values for {} robots",
