@@ -15,7 +15,11 @@ from __future__ import annotations
 import argparse
 import copy
 import os
+import pickle
+import random
+import re
 import shlex
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -28,11 +32,13 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml, set_torch_threads
 from agents.policies import ALGOS
+from cablegym.sb3 import CableRobotVecEnv
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "tanh": torch.nn.Tanh,
@@ -70,23 +76,39 @@ class TimeBudget(BaseCallback):
 
 
 class Checkpoints(BaseCallback):
-    """Saves a policy directory under ``out/checkpoints/step_<N>/`` every ``every`` steps."""
+    """Saves a resumable checkpoint under ``out/checkpoints/step_<N>/`` every ``every`` steps.
 
-    def __init__(self, every: int, out: Path, config: dict[str, Any], command: str) -> None:
+    It saves as a rollout starts, when the model, its envs and every random stream sit between
+    two iterations, so that `train` resumed from it continues exactly as this run would have.
+    """
+
+    def __init__(
+        self,
+        every: int,
+        out: Path,
+        config: dict[str, Any],
+        command: str,
+        next_step: int | None = None,
+    ) -> None:
         super().__init__()
         self.every, self.out, self.config, self.command = every, out, config, command
-        self.next = every
+        self.next = every if next_step is None else next_step
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self.next:
-            save_policy_dir(
-                self.out / "checkpoints" / f"step_{self.num_timesteps}",
-                self.model,
-                self.config,
-                self.command,
-            )
-            self.next += self.every
         return True
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps < self.next:
+            return
+        while self.next <= self.num_timesteps:
+            self.next += self.every
+        save_checkpoint(
+            self.out / "checkpoints" / f"step_{self.num_timesteps}",
+            self.model,
+            self.config,
+            self.command,
+            next_checkpoint=self.next,
+        )
 
 
 def resolve_config(
@@ -159,19 +181,22 @@ def _zero(layer: torch.nn.Module) -> None:
         torch.nn.init.zeros_(parameter)
 
 
+POLICY_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt")
+RESUME_FILE = "resume.pkl"
+REPLAY_BUFFER_FILE = "replay_buffer.pkl"
+
+
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
     """Write a policy directory: model.zip, vecnormalize.pkl, config.yml, command.txt.
 
     Each file is written under a temporary name and renamed into place, so an interrupted run
     leaves every file either complete or absent (never truncated).
     """
-    env = model.get_env()
-    if not isinstance(env, VecNormalize):
-        raise TypeError("the model's env must be a VecNormalize to save its statistics")
+    vecnormalize, _, _ = env_stack(model)
     path.mkdir(parents=True, exist_ok=True)
     writers: dict[str, Any] = {
         "model.zip": model.save,
-        "vecnormalize.pkl": lambda p: env.save(str(p)),
+        "vecnormalize.pkl": lambda p: vecnormalize.save(str(p)),
         "config.yml": lambda p: save_yaml(config, p),
         "command.txt": lambda p: p.write_text(f"{command}\nseed: {config['seed']}\n"),
     }
@@ -181,6 +206,113 @@ def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], co
         # SB3 appends ".zip" to a model path without it.
         written = temporary if temporary.exists() else temporary.with_name(temporary.name + ".zip")
         os.replace(written, path / name)
+
+
+def save_checkpoint(
+    path: Path,
+    model: BaseAlgorithm,
+    config: dict[str, Any],
+    command: str,
+    *,
+    next_checkpoint: int,
+) -> None:
+    """Write a resumable checkpoint: a policy directory plus resume.pkl (the envs' full state,
+    VecNormalize's running returns, VecMonitor's counters, every random generator's state, the
+    step of the next checkpoint) and, for SAC/TD3, the replay buffer.
+
+    The directory is written as ``.step_<N>.partial`` and renamed into place, so a checkpoint
+    either exists complete or not at all. Older checkpoints keep their policy files (for
+    evaluation) but lose their replay buffer, which only the latest one needs.
+    """
+    partial = path.with_name(f".{path.name}.partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    save_policy_dir(partial, model, config, command)
+    if isinstance(model, OffPolicyAlgorithm):
+        model.save_replay_buffer(partial / REPLAY_BUFFER_FILE)
+    with open(partial / RESUME_FILE, "wb") as f:
+        pickle.dump(resume_state(model, next_checkpoint, command), f)
+    shutil.rmtree(path, ignore_errors=True)
+    os.replace(partial, path)
+    for older in path.parent.glob("step_*"):
+        if older != path:
+            (older / REPLAY_BUFFER_FILE).unlink(missing_ok=True)
+            (older / RESUME_FILE).unlink(missing_ok=True)
+
+
+def env_stack(model: BaseAlgorithm) -> tuple[VecNormalize, VecMonitor, CableRobotVecEnv]:
+    """The VecNormalize, VecMonitor and CableRobotVecEnv that `train` stacks under a model."""
+    vecnormalize = model.get_env()
+    monitor = getattr(vecnormalize, "venv", None)
+    base = getattr(monitor, "venv", None)
+    if not (
+        isinstance(vecnormalize, VecNormalize)
+        and isinstance(monitor, VecMonitor)
+        and isinstance(base, CableRobotVecEnv)
+    ):
+        raise TypeError(
+            "the model's env must be VecNormalize(VecMonitor(CableRobotVecEnv)), as train builds"
+        )
+    return vecnormalize, monitor, base
+
+
+def resume_state(model: BaseAlgorithm, next_checkpoint: int, command: str) -> dict[str, Any]:
+    """What a checkpoint needs beyond SB3's files to continue exactly (see `restore_state`)."""
+    vecnormalize, monitor, base = env_stack(model)
+    return {
+        "num_timesteps": int(model.num_timesteps),
+        "next_checkpoint": int(next_checkpoint),
+        "command": command,
+        "env": base.snapshot(),
+        "vecnormalize_returns": vecnormalize.returns.copy(),
+        "monitor": {
+            "episode_returns": monitor.episode_returns.copy(),
+            "episode_lengths": monitor.episode_lengths.copy(),
+            "episode_count": monitor.episode_count,
+        },
+        "rng": {
+            "python": random.getstate(),
+            # SB3 draws minibatches and action noise from NumPy's legacy global generator.
+            "numpy": np.random.get_state(),  # noqa: NPY002
+            "torch": torch.get_rng_state(),
+            "action_space": model.action_space.np_random.bit_generator.state,
+        },
+    }
+
+
+def restore_state(model: BaseAlgorithm, state: dict[str, Any]) -> None:
+    """Put back what `resume_state` saved, after SB3 has loaded the model (which reseeds)."""
+    vecnormalize, monitor, base = env_stack(model)
+    if int(model.num_timesteps) != state["num_timesteps"]:
+        raise ValueError(
+            f"the checkpoint's model is at step {model.num_timesteps}, its resume state at "
+            f"{state['num_timesteps']}: the checkpoint is inconsistent"
+        )
+    base.restore(state["env"])
+    vecnormalize.returns = state["vecnormalize_returns"].copy()
+    monitor.episode_returns = state["monitor"]["episode_returns"].copy()
+    monitor.episode_lengths = state["monitor"]["episode_lengths"].copy()
+    monitor.episode_count = state["monitor"]["episode_count"]
+    rng = state["rng"]
+    random.setstate(rng["python"])
+    np.random.set_state(rng["numpy"])  # noqa: NPY002 (SB3's global generator)
+    torch.set_rng_state(rng["torch"])
+    model.action_space.np_random.bit_generator.state = rng["action_space"]
+
+
+def latest_checkpoint(out: Path) -> Path:
+    """The resumable checkpoint of ``out`` with the most steps (partial ones are ignored)."""
+    found = []
+    for path in (out / "checkpoints").glob("step_*"):
+        match = re.fullmatch(r"step_(\d+)", path.name)
+        files = (RESUME_FILE, *POLICY_FILES)
+        if match and all((path / name).is_file() for name in files):
+            found.append((int(match.group(1)), path))
+    if not found:
+        raise FileNotFoundError(
+            f"no resumable checkpoint under {out / 'checkpoints'} (a run saves one every "
+            "checkpoint_every steps; the first may not have been reached)"
+        )
+    return max(found)[1]
 
 
 @dataclass
@@ -203,49 +335,72 @@ def train(
     *,
     progress_bar: bool = True,
     max_seconds: float | None = None,
+    resume_from: Path | None = None,
 ) -> TrainResult:
     """Train the resolved ``config`` and save it under ``out``.
 
     Training ends after ``total_timesteps`` or ``max_seconds`` of wall time, whichever comes
-    first; ``seconds`` is the wall time of learning.
+    first; ``seconds`` is the wall time of learning. With ``resume_from`` (a checkpoint written
+    by a run of the same ``config``), it continues from there with the checkpoint's step count,
+    envs and random state, as the interrupted run would have.
     """
     set_torch_threads(config.get("torch_threads", 1))
     out.mkdir(parents=True, exist_ok=True)
-    save_yaml(config, out / "config.yml")
     venv = make_sb3_env(int(config["n_envs"]), **config["env"])
-    venv.seed(config["seed"])
-    env = VecNormalize(VecMonitor(venv), **config["vecnormalize"])
-    model = build_model(config, env, out / "tb")
+    monitor = VecMonitor(venv)
+    next_checkpoint = None
+    if resume_from is None:
+        save_yaml(config, out / "config.yml")
+        venv.seed(config["seed"])
+        env = VecNormalize(monitor, **config["vecnormalize"])
+        model = build_model(config, env, out / "tb")
+    else:
+        with open(resume_from / RESUME_FILE, "rb") as f:
+            state = pickle.load(f)
+        env = VecNormalize.load(str(resume_from / "vecnormalize.pkl"), monitor)
+        # force_reset=False keeps the saved last observations: no reset, no new episode.
+        model = ALGOS[config["algo"]].load(
+            resume_from / "model.zip", env=env, device="cpu", force_reset=False
+        )
+        if isinstance(model, OffPolicyAlgorithm):
+            model.load_replay_buffer(resume_from / REPLAY_BUFFER_FILE)
+        restore_state(model, state)
+        next_checkpoint = state["next_checkpoint"]
     callbacks: list[BaseCallback] = [EpisodeMetrics()]
     if config.get("checkpoint_every"):
-        callbacks.append(Checkpoints(int(config["checkpoint_every"]), out, config, command))
+        every = int(config["checkpoint_every"])
+        callbacks.append(Checkpoints(every, out, config, command, next_checkpoint))
     if max_seconds is not None:
         callbacks.append(TimeBudget(max_seconds))
+    start_step = int(model.num_timesteps)
     start = time.perf_counter()
     model.learn(
-        int(config["total_timesteps"]),
+        # Without a reset, SB3 counts total_timesteps from the current step.
+        int(config["total_timesteps"]) - start_step,
         callback=CallbackList(callbacks),
         progress_bar=progress_bar,
         tb_log_name=config["algo"],
+        reset_num_timesteps=resume_from is None,
     )
     seconds = time.perf_counter() - start
     save_policy_dir(out, model, config, command)
-    return TrainResult(model, int(model.num_timesteps), seconds)
+    return TrainResult(model, int(model.num_timesteps) - start_step, seconds)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.train",
         description="Train a residual policy over the base controller (SB3, CPU).",
+        epilog="Resume an interrupted run with: python -m agents.train --resume runs/<run>",
     )
-    parser.add_argument("--algo", choices=sorted(ALGOS), required=True, help="SB3 algorithm")
+    parser.add_argument("--algo", choices=sorted(ALGOS), default=None, help="SB3 algorithm")
     parser.add_argument(
         "--task", default=None, help="training task, overriding the config's env.task (e.g. random)"
     )
     parser.add_argument(
         "--config", type=Path, default=None, help="YAML config (default: agents/configs/<algo>.yml)"
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the model and the envs")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the model and the envs")
     parser.add_argument(
         "--total-timesteps",
         type=int,
@@ -256,7 +411,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--max-minutes",
         type=float,
         default=None,
-        help="stop after this much wall time even if steps remain",
+        help="stop after this much wall time (of this invocation) even if steps remain",
     )
     parser.add_argument(
         "--out",
@@ -264,22 +419,65 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="output directory (default: runs/<algo>_<task>_<seed>)",
     )
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="continue the run in DIR (its config.yml) from its latest checkpoint",
+    )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.resume is not None:
+        clashing = [
+            flag
+            for flag, value in (
+                ("--algo", args.algo),
+                ("--task", args.task),
+                ("--config", args.config),
+                ("--seed", args.seed),
+                ("--total-timesteps", args.total_timesteps),
+                ("--out", args.out),
+            )
+            if value is not None
+        ]
+        if clashing:
+            parser.error(
+                f"{', '.join(clashing)}: --resume continues the run's own config.yml and directory"
+            )
+    elif args.algo is None:
+        parser.error("--algo is required (unless --resume DIR)")
+    return args
 
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
-    config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
-    config = resolve_config(
-        load_yaml(config_path), args.algo, args.seed, args.task, args.total_timesteps
-    )
-    out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{args.seed}"
     argv_used = sys.argv[1:] if argv is None else argv
     command = shlex.join(["python", "-m", "agents.train", *argv_used])
     max_seconds = None if args.max_minutes is None else 60.0 * args.max_minutes
+    resume_from = None
+    if args.resume is not None:
+        out = args.resume
+        config = load_yaml(out / "config.yml")
+        resume_from = latest_checkpoint(out)
+        with open(resume_from / RESUME_FILE, "rb") as f:
+            first_command = pickle.load(f)["command"].splitlines()[0]
+        command = f"{first_command}\n{command}  # from {resume_from.name}"
+        print(f"resuming {out} from {resume_from.name}")
+    else:
+        config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
+        seed = 0 if args.seed is None else args.seed
+        config = resolve_config(
+            load_yaml(config_path), args.algo, seed, args.task, args.total_timesteps
+        )
+        out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{seed}"
     result = train(
-        config, out, command, progress_bar=not args.no_progress_bar, max_seconds=max_seconds
+        config,
+        out,
+        command,
+        progress_bar=not args.no_progress_bar,
+        max_seconds=max_seconds,
+        resume_from=resume_from,
     )
     print(
         f"trained {result.timesteps} steps in {result.seconds:.1f} s "

@@ -1,6 +1,8 @@
-"""Action sequences shared by the vector-env and SB3 tests."""
+"""Action sequences and tiny training configs shared by the tests."""
 
 import numpy as np
+from agents import train
+from agents.common import CONFIG_DIR, load_yaml
 
 
 def biased_actions(rng: np.random.Generator, n: int, steps: int) -> np.ndarray:
@@ -13,3 +15,31 @@ def biased_actions(rng: np.random.Generator, n: int, steps: int) -> np.ndarray:
     bias = np.linspace(-2.0, 2.0, n)[:, None] * np.array([1.0, 0.5, 0.2])
     noise = 0.3 * rng.standard_normal((steps, n, 3))
     return np.clip(bias + noise, -1.0, 1.0).astype(np.float32)
+
+
+TINY_PPO = {
+    "total_timesteps": 256,
+    "n_envs": 2,
+    "checkpoint_every": 128,
+    "hyperparameters": {
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 2,
+        "policy_kwargs": {"net_arch": {"pi": [16], "vf": [16]}, "activation_fn": "tanh"},
+    },
+}
+
+
+def tiny_config(algo: str, seed: int = 3) -> dict:
+    """The shipped config of ``algo`` with a tiny budget and network."""
+    config = train.resolve_config(load_yaml(CONFIG_DIR / f"{algo}.yml"), algo, seed, "random", 256)
+    config["n_envs"] = 2
+    config["env"]["episode_time"] = 0.5
+    if algo == "ppo":
+        config.update({k: v for k, v in TINY_PPO.items() if k != "hyperparameters"})
+        config["hyperparameters"].update(TINY_PPO["hyperparameters"])
+    else:
+        config["hyperparameters"].update(
+            buffer_size=1000, batch_size=32, policy_kwargs={"net_arch": [16]}
+        )
+    return config

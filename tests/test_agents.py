@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from agents import evaluate, main, policies, train
 from agents.baselines import BASELINES, get_policy
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
+from agents.common import load_yaml, make_sb3_env, save_yaml
 from agents.policies import load_policy_dir, resolve_policies
 from agents.references.rounded_square import CSV, reference_rows
 from stable_baselines3.common.vec_env import VecNormalize
@@ -15,33 +15,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 import cablegym
 from cablegym import _core
 from cablegym.config import env_options
-
-TINY_PPO = {
-    "total_timesteps": 256,
-    "n_envs": 2,
-    "checkpoint_every": 128,
-    "hyperparameters": {
-        "n_steps": 64,
-        "batch_size": 64,
-        "n_epochs": 2,
-        "policy_kwargs": {"net_arch": {"pi": [16], "vf": [16]}, "activation_fn": "tanh"},
-    },
-}
-
-
-def tiny_config(algo: str, seed: int = 3) -> dict:
-    """The shipped config of ``algo`` with a tiny budget and network."""
-    config = train.resolve_config(load_yaml(CONFIG_DIR / f"{algo}.yml"), algo, seed, "random", 256)
-    config["n_envs"] = 2
-    config["env"]["episode_time"] = 0.5
-    if algo == "ppo":
-        config.update({k: v for k, v in TINY_PPO.items() if k != "hyperparameters"})
-        config["hyperparameters"].update(TINY_PPO["hyperparameters"])
-    else:
-        config["hyperparameters"].update(
-            buffer_size=1000, batch_size=32, policy_kwargs={"net_arch": [16]}
-        )
-    return config
+from helpers import tiny_config
 
 
 @pytest.fixture(scope="module")

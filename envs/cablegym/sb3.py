@@ -109,6 +109,27 @@ class CableRobotVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None for _ in range(self.num_envs)]
 
+    def snapshot(self) -> bytes:
+        """Every robot's state, episode draws, clock, random streams and metrics, as bytes.
+
+        With `restore`, a training resumed from a checkpoint steps exactly as the interrupted one
+        would have. Take it between steps (not between ``step_async`` and ``step_wait``).
+        """
+        if self._actions is not None:
+            raise RuntimeError("snapshot() between step_async() and step_wait()")
+        return bytes(self._core.snapshot())
+
+    def restore(self, state: bytes) -> None:
+        """Continue from a `snapshot` of a CableRobotVecEnv with the same options and
+        ``num_envs`` (``num_threads`` may differ); pending seeds are dropped.
+
+        Raises `cablegym.InvalidParameterError` or `cablegym.InvalidShapeError` for anything
+        else, leaving the env as it was.
+        """
+        self._core.restore(state)
+        self._actions = None
+        self._reset_seeds()
+
     def episode_metrics(self, i: int) -> dict[str, float] | None:
         """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
         return self._core.episode_metrics(i)

@@ -165,6 +165,30 @@ class CableRobotVectorEnv(VectorEnv):
         self._last_info = rows
         return obs, reward, terminated, truncated, info
 
+    def snapshot(self) -> dict[str, Any]:
+        """The full state (picklable): every robot's state, draws, clock, random streams and
+        metrics, and which sub-envs await a reset. `restore` continues from it exactly."""
+        return {
+            "core": bytes(self._core.snapshot()),
+            "needs_reset": self._needs_reset.copy(),
+            "obs": self._obs.copy(),
+            "info": self._last_info.copy(),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Continue from a `snapshot` of a CableRobotVectorEnv with the same options and
+        ``num_envs`` (``num_threads`` and ``autoreset_mode`` may differ).
+
+        Raises `cablegym.InvalidParameterError` or `cablegym.InvalidShapeError` for anything
+        else, leaving the env as it was.
+        """
+        if not isinstance(state, dict) or set(state) != {"core", "needs_reset", "obs", "info"}:
+            raise TypeError("state must be a dict returned by CableRobotVectorEnv.snapshot()")
+        self._core.restore(state["core"])
+        self._needs_reset = np.array(state["needs_reset"], dtype=bool)
+        self._obs = np.array(state["obs"], dtype=np.float32)
+        self._last_info = np.array(state["info"], dtype=np.float64)
+
     def episode_metrics(self, i: int) -> dict[str, float] | None:
         """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
         return self._core.episode_metrics(i)

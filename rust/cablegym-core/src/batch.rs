@@ -15,6 +15,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// What to do with a robot whose episode ended (Gymnasium's autoreset modes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,7 +80,7 @@ const TENSION_OFFSET: f64 = 30.0;
 /// Batches smaller than this step on the calling thread: splitting them costs more than it saves.
 const MIN_PARALLEL: usize = 32;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct Robot {
     lp: ClosedLoop,
     reference: Reference,
@@ -338,6 +339,72 @@ impl Batch {
     pub fn reference_pose(&self, i: usize, t: f64) -> Option<Vec3> {
         self.robots.get(i).map(|r| r.reference.sample(t).pose)
     }
+
+    /// Everything that the batch's future depends on — each robot's state, episode draws, clock,
+    /// random streams and metrics, and the configuration — as bytes (a versioned header, then
+    /// postcard with a CRC-32). [`Batch::restore`] on a batch of the same configuration and size
+    /// continues exactly as this one would; the thread count is not part of the state.
+    pub fn snapshot(&self) -> Vec<u8> {
+        let body = postcard::to_allocvec_crc32(
+            &SnapshotRef {
+                cfg: &self.cfg,
+                robots: &self.robots,
+            },
+            CRC.digest(),
+        )
+        .expect("serialising plain data into a Vec cannot fail");
+        [SNAPSHOT_HEADER, &body].concat()
+    }
+
+    /// Replaces every robot's state with a [`Batch::snapshot`]'s. The batch is unchanged when
+    /// `state` is not a snapshot (`InvalidParameter` on `"state"`), was taken of a batch with
+    /// another configuration (`InvalidParameter`) or of another number of robots
+    /// (`InvalidShape`).
+    pub fn restore(&mut self, state: &[u8]) -> Result<()> {
+        let not_snapshot = |why: &str| {
+            Error::invalid(
+                "state",
+                format!("{} bytes ({why})", state.len()),
+                "bytes from Batch::snapshot of this cablegym version",
+            )
+        };
+        let body = state
+            .strip_prefix(SNAPSHOT_HEADER)
+            .ok_or_else(|| not_snapshot("no cablegym batch-state header"))?;
+        let snapshot: Snapshot = postcard::from_bytes_crc32(body, CRC.digest())
+            .map_err(|e| not_snapshot(&e.to_string()))?;
+        if snapshot.cfg != self.cfg {
+            return Err(Error::invalid(
+                "state",
+                "a snapshot of a batch with another configuration",
+                "a snapshot of a batch with the same options",
+            ));
+        }
+        check_len("state", snapshot.robots.len(), self.robots.len())?;
+        if !snapshot.robots.iter().all(|r| r.lp.is_consistent()) {
+            return Err(not_snapshot("inconsistent delay history"));
+        }
+        self.robots = snapshot.robots;
+        Ok(())
+    }
+}
+
+/// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
+/// serialised type changes, so that an old snapshot is refused rather than misread.
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/1\n";
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+#[derive(Serialize)]
+struct SnapshotRef<'a> {
+    cfg: &'a EnvConfig,
+    robots: &'a [Robot],
+}
+
+#[derive(Deserialize)]
+struct Snapshot {
+    cfg: EnvConfig,
+    robots: Vec<Robot>,
 }
 
 type RowZip<'a> = (

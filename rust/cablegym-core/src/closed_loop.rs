@@ -11,6 +11,7 @@ use crate::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
 
 /// What is added to (or replaces) the base controller's output during a tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -39,7 +40,7 @@ pub struct Tick {
 }
 
 /// How an external disturbance wrench varies in time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DisturbanceKind {
     /// No disturbance.
     None,
@@ -68,7 +69,7 @@ impl DisturbanceKind {
 }
 
 /// An external wrench on the platform.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Disturbance {
     /// Its time profile.
     pub kind: DisturbanceKind,
@@ -113,7 +114,7 @@ impl Disturbance {
 
 /// What separates a real robot from the model: sensing, actuation and disturbances. The default
 /// has none of them (the seed's experiments).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Imperfections {
     /// Largest motor torque magnitude, N·m (`f64::INFINITY`: unlimited).
     pub torque_limit: f64,
@@ -143,7 +144,7 @@ impl Default for Imperfections {
 }
 
 /// A robot under control: true plant, optional base controller, state, clock and imperfections.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ClosedLoop {
     /// The plant with the true parameters.
     pub plant: Plant,
@@ -208,6 +209,13 @@ impl ClosedLoop {
     /// The imperfections in force.
     pub fn imperfections(&self) -> &Imperfections {
         &self.imperfections
+    }
+
+    /// Whether the delay history matches the imperfections (always, except in a corrupted
+    /// snapshot).
+    pub(crate) fn is_consistent(&self) -> bool {
+        self.history.len() == self.imperfections.delay_ticks
+            && (self.history.is_empty() || self.history_head < self.history.len())
     }
 
     /// The state as the (delayed) sensors see it now, before noise.

@@ -8,10 +8,11 @@ use crate::plant::{Plant, State};
 use crate::reference::RefSample;
 use crate::tension::{distribute, Distribution};
 use crate::Vec3;
+use serde::{Deserialize, Serialize};
 
 /// Gains of the sliding mode controller: `S = ė + Λ e`,
 /// `Ẍ_cmd = Ẍ_d + Λ ė + K ⊙ sat(S/Φ)` (`sign(S)` where `Φ = 0`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SmcGains {
     /// Sliding-surface slope `Λ`, 1/s per axis. Default 5 (error time constant 0.2 s on the
     /// surface; larger values ask for decelerations the 60 N tension limit cannot give on the
@@ -59,7 +60,7 @@ impl SmcGains {
 
 /// Gains of the robust PID: `Ẍ_cmd = K_p e + K_i ∫e + K_d ė`, with nominal gravity compensation
 /// in the tension distribution (Khosravi & Taghirad's internal-force term).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PidGains {
     /// Proportional gain, 1/s². Default 75 (with `K_d` and `K_i`: a triple pole at −5 rad/s).
     pub kp: Vec3,
@@ -97,7 +98,7 @@ impl PidGains {
 
 /// Integral action for the sliding surface of [`Law::SmcIntegral`]:
 /// `S = ė + Λ e + Λ_I ∫e`, `Ẍ_cmd = Ẍ_d + Λ ė + Λ_I e + K ⊙ sat(S/Φ)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IntegralGains {
     /// Integral gain `Λ_I`, 1/s². Default 16 with `Λ = 8` (the `"smc_integral"` law), so that on
     /// the surface the error obeys `ë + Λ ė + Λ_I e = 0` with a double pole at −4 rad/s.
@@ -130,7 +131,7 @@ fn switching(s: f64, boundary: f64) -> f64 {
 }
 
 /// A feedback law producing a task-space acceleration command.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Law {
     /// Sliding mode control.
     Smc(SmcGains),
@@ -228,7 +229,7 @@ impl Law {
 }
 
 /// A base controller: a feedback law on the nominal model, followed by tension distribution.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BaseController {
     /// The feedback law.
     pub law: Law,

@@ -10,10 +10,11 @@ use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::Vec3;
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// What the agent's action means.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ActionMode {
     /// 3 values scaled by `residual_scale` to a task-space acceleration added to the base
     /// controller's command before tension distribution.
@@ -48,7 +49,7 @@ impl ActionMode {
 }
 
 /// The reference a robot tracks during an episode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Task {
     /// One of the seed's experiments.
     Seed(Experiment),
@@ -137,7 +138,7 @@ fn random_reference(rng: &mut impl Rng) -> Reference {
 }
 
 /// The base controller under the agent's action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BaseKind {
     /// Boundary-layer SMC (the default).
     Smc,
@@ -180,7 +181,7 @@ impl BaseKind {
 }
 
 /// A closed interval `[lo, hi]` sampled uniformly (a point when `lo == hi`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Range {
     /// Lower end.
     pub lo: f64,
@@ -216,7 +217,7 @@ impl Range {
 }
 
 /// Every setting of the environment. Field docs give meaning, unit and default.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EnvConfig {
     /// The reference to track. Default the seed's circle.
     pub task: Task,

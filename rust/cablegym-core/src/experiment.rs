@@ -9,10 +9,11 @@ use crate::params::RobotParams;
 use crate::plant::{check_step, Plant, PlantKind};
 use crate::reference::{Circle, Reference};
 use crate::{Vec3, Vec4};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// One of the seed's experiments.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Experiment {
     /// A 20 cm step in x from home (seed Figs. 3–4).
     StepX,

@@ -1,13 +1,14 @@
 //! The evaluation metrics of MODEL.md §10, accumulated tick by tick.
 
 use crate::{Vec3, Vec4};
+use serde::{Deserialize, Serialize};
 
 /// Tolerance on the tension floor, N: see [`Metrics::slack_fraction`].
 pub const FLOOR_TOLERANCE: f64 = 1e-6;
 
 /// The §10 metrics of one run. Tracking figures (`rmse_*`, `max_err_pos_mm`) cover the window
 /// `t ≥ window_start`; the others cover the whole run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// RMS of `|e_xy|` over the window, mm.
     pub rmse_pos_mm: f64,
@@ -66,7 +67,7 @@ impl Metrics {
 
 /// Which error must settle, and its band: the run is settled while `|e_xy| ≤ pos_band` and
 /// `|e_φ| ≤ phi_band`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SettleBand {
     /// Position band, m (`f64::INFINITY` to ignore position).
     pub pos_band: f64,
@@ -75,7 +76,7 @@ pub struct SettleBand {
 }
 
 /// Accumulates [`Metrics`] over control ticks.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MetricsRecorder {
     window_start: f64,
     band: SettleBand,

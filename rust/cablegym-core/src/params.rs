@@ -2,6 +2,7 @@
 
 use crate::error::{positive, positive_at_most, within, Error, Result};
 use crate::Vec2;
+use serde::{Deserialize, Serialize};
 
 /// Standard gravity used throughout, m/s² (MODEL.md §1).
 pub const STANDARD_GRAVITY: f64 = 9.8;
@@ -22,7 +23,7 @@ pub const KNTU_ATTACHMENTS: [[f64; 2]; 4] =
 
 /// Physical parameters of one robot. Build with [`RobotParams::default`] and change fields, then
 /// call [`RobotParams::validate`] (every constructor in this crate that takes parameters does).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotParams {
     /// Platform (end-effector plus load) mass `m`, kg. Default 2.5 (the seed's nominal mass).
     pub mass: f64,

@@ -7,9 +7,10 @@ use crate::kinematics::{Cable, Kinematics};
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec3, Vec4};
 use nalgebra::Matrix3;
+use serde::{Deserialize, Serialize};
 
 /// Which cable model the plant uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PlantKind {
     /// Rigid cables with the exact pose-dependent `J(X)` and `J̇Ẋ` (the default).
     Rigid,
@@ -46,7 +47,7 @@ impl PlantKind {
 
 /// The mechanical state. The drum states are used by the elastic plant only (the rigid plants
 /// tie the drums to the cables).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct State {
     /// Pose `X = [x, y, φ]`, m, m, rad.
     pub pose: Vec3,
@@ -99,7 +100,7 @@ pub struct Evaluation {
 }
 
 /// A plant: the true parameters of one robot and its cable model.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Plant {
     params: RobotParams,
     kind: PlantKind,

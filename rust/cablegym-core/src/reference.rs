@@ -3,6 +3,7 @@
 
 use crate::error::{finite, positive, Error, Result};
 use crate::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// The reference at one instant.
@@ -18,7 +19,7 @@ pub struct RefSample {
 
 /// A circle in the plane at constant orientation:
 /// `x = c_x + R cos(2πt/T + θ₀)`, `y = c_y + R sin(2πt/T + θ₀)`, `φ = φ_d`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Circle {
     /// Centre `(c_x, c_y)`, m. The seed's: the origin.
     pub centre: Vec2,
@@ -71,7 +72,7 @@ impl Circle {
 /// acceleration are continuous. The velocity at an interior waypoint is the slope between its
 /// neighbours, the acceleration the divided second difference; both are zero at the first and last
 /// waypoints. Before the first time the reference holds the first pose, after the last the last.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Waypoints {
     times: Vec<f64>,
     poses: Vec<Vec3>,
@@ -191,7 +192,7 @@ impl Waypoints {
 
 /// A sum of sinusoids per axis, `X_d(t) = c + Σ_k a_k sin(ω_k t + p_k)`: smooth, with exact
 /// derivatives; the `"random"` training task draws one per episode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sinusoids {
     /// Offset `c`, m, m, rad.
     pub offset: Vec3,
@@ -218,7 +219,7 @@ impl Sinusoids {
 }
 
 /// A reference trajectory.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Reference {
     /// Jump to a constant pose at t = 0 (zero desired velocity and acceleration).
     Step(Vec3),

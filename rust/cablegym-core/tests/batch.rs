@@ -147,3 +147,95 @@ fn wrong_buffer_lengths_are_errors_not_panics() {
         .unwrap_err();
     assert!(e.to_string().contains("info"), "{e}");
 }
+
+/// Every per-episode draw and stream in play: random references and masses, pose and tension
+/// noise, a measurement delay, a disturbance and a payload change, with episodes short enough to
+/// reset during the test.
+fn imperfect_config() -> EnvConfig {
+    use cablegym_core::closed_loop::DisturbanceKind;
+    EnvConfig {
+        pose_noise: cablegym_core::Vec3::new(1e-4, 1e-4, 1e-4),
+        tension_noise: 0.2,
+        measurement_delay: Range { lo: 0.0, hi: 0.003 },
+        disturbance: DisturbanceKind::Impulse,
+        disturbance_wrench: cablegym_core::Vec3::new(1.0, -1.0, 0.05),
+        disturbance_time: Range { lo: 0.05, hi: 0.2 },
+        payload_change: Range { lo: -0.3, hi: 0.3 },
+        payload_time: Range { lo: 0.05, hi: 0.25 },
+        ..training_config()
+    }
+}
+
+fn step_with(batch: &mut Batch, k: usize) -> StepBuffers {
+    let n = batch.len();
+    let actions: Vec<f32> = (0..n * 3)
+        .map(|j| (((j * 13 + k * 7) % 100) as f32 / 50.0 - 1.0) * 0.5)
+        .collect();
+    let mut out = batch.buffers();
+    batch
+        .step_into(&actions, Autoreset::SameStep, &mut out)
+        .unwrap();
+    out
+}
+
+#[test]
+fn a_restored_snapshot_continues_bit_identically() {
+    let cfg = imperfect_config();
+    let mut original = Batch::new(cfg.clone(), 6, 3, 1).unwrap();
+    for k in 0..23 {
+        step_with(&mut original, k);
+    }
+    let snapshot = original.snapshot();
+    // Another seed and thread count: the snapshot must override everything that matters.
+    let mut restored = Batch::new(cfg, 6, 999, 2).unwrap();
+    restored.restore(&snapshot).unwrap();
+    assert_eq!(restored.snapshot(), snapshot);
+    let mut ended = 0;
+    for k in 23..80 {
+        let (a, b) = (step_with(&mut original, k), step_with(&mut restored, k));
+        assert_eq!(a, b, "step {k}");
+        ended += a
+            .terminated
+            .iter()
+            .chain(&a.truncated)
+            .filter(|&&d| d)
+            .count();
+    }
+    assert!(
+        ended >= 6,
+        "the test should cross episode resets, saw {ended} ends"
+    );
+    for i in 0..6 {
+        assert_eq!(original.episode_metrics(i), restored.episode_metrics(i));
+    }
+}
+
+#[test]
+fn restore_refuses_what_is_not_a_snapshot_of_this_batch_and_leaves_it_unchanged() {
+    use cablegym_core::error::Error;
+    let cfg = imperfect_config();
+    let mut batch = Batch::new(cfg.clone(), 4, 3, 1).unwrap();
+    step_with(&mut batch, 0);
+    let before = batch.snapshot();
+    let mut flipped = before.clone();
+    let middle = flipped.len() / 2;
+    flipped[middle] ^= 0x10;
+    let other_config = Batch::new(training_config(), 4, 3, 1).unwrap().snapshot();
+    let other_size = Batch::new(cfg, 5, 3, 1).unwrap().snapshot();
+    let cases: [(&str, &[u8]); 5] = [
+        ("empty", &[]),
+        ("truncated", &before[..before.len() - 3]),
+        ("corrupted", &flipped),
+        ("other configuration", &other_config),
+        ("other size", &other_size),
+    ];
+    for (what, state) in cases {
+        let err = batch.restore(state).unwrap_err();
+        let field = match &err {
+            Error::InvalidParameter { field, .. } | Error::InvalidShape { field, .. } => field,
+            other => panic!("{what}: unexpected error {other}"),
+        };
+        assert_eq!(field, "state", "{what}: {err}");
+        assert_eq!(batch.snapshot(), before, "{what} changed the batch");
+    }
+}

@@ -11,7 +11,7 @@ use numpy::{
 };
 use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 
 /// (pose, velocity, time) of one robot.
 type StateTuple<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64);
@@ -254,6 +254,18 @@ impl BatchCore {
             }
         }
         Ok(out)
+    }
+
+    /// Every robot's state, draws, clock, streams and metrics as bytes, for `restore`.
+    fn snapshot<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.inner.snapshot())
+    }
+
+    /// Continues from a `snapshot` of a batch with the same options and size (the thread count
+    /// may differ). Raises InvalidParameterError or InvalidShapeError, leaving the batch as it
+    /// was, for anything else.
+    fn restore(&mut self, state: &[u8]) -> PyResult<()> {
+        self.inner.restore(state).map_err(to_py)
     }
 }
 

@@ -1,0 +1,86 @@
+"""snapshot()/restore() of the SB3 VecEnv and the Gymnasium vector env: a restored env continues
+bit for bit, and anything that is not a snapshot of an env like it is refused."""
+
+import pickle
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import cablegym
+from cablegym.sb3 import CableRobotVecEnv
+from helpers import biased_actions
+
+# Short episodes with every per-episode draw in play, so resets happen after the snapshot.
+KWARGS = {
+    "task": "random",
+    "randomize": "full",
+    "episode_time": 0.3,
+    "pose_noise": 1e-3,
+}
+
+
+ACTIONS = {n: biased_actions(np.random.default_rng(n), n, 70) for n in (3, 4)}
+
+
+def sb3_steps(env, steps, start):
+    out = []
+    for k in range(start, start + steps):
+        obs, reward, done, infos = env.step(ACTIONS[env.num_envs][k])
+        metrics = [i.get("episode_metrics") for i in infos]
+        out.append((obs, reward, done, metrics))
+    return out
+
+
+def test_sb3_env_restored_from_a_pickled_snapshot_continues_bit_identically():
+    env = CableRobotVecEnv(4, num_threads=1, **KWARGS)
+    env.seed(11)
+    env.reset()
+    sb3_steps(env, 17, 0)
+    state = pickle.loads(pickle.dumps(env.snapshot()))
+    other = CableRobotVecEnv(4, num_threads=2, **KWARGS)
+    other.seed(99)
+    other.reset()
+    other.restore(state)
+    a, b = sb3_steps(env, 40, 17), sb3_steps(other, 40, 17)
+    assert sum(step[2].sum() for step in a) >= 4, "the test should cross episode ends"
+    for (obs_a, rew_a, done_a, met_a), (obs_b, rew_b, done_b, met_b) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(obs_a, obs_b)
+        np.testing.assert_array_equal(rew_a, rew_b)
+        np.testing.assert_array_equal(done_a, done_b)
+        assert met_a == met_b
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_vector_env_restored_from_a_snapshot_continues_bit_identically(mode):
+    env = cablegym.CableRobotVectorEnv(3, autoreset_mode=mode, **KWARGS)
+    env.reset(seed=4)
+    for k in range(29):  # ends the first episodes (30 steps) on the next step
+        env.step(ACTIONS[3][k])
+    state = env.snapshot()
+    other = cablegym.CableRobotVectorEnv(3, autoreset_mode=mode, num_threads=2, **KWARGS)
+    other.reset(seed=123)
+    other.restore(state)
+    for k in range(29, 70):
+        a, b = env.step(ACTIONS[3][k]), other.step(ACTIONS[3][k])
+        for x, y in zip(a[:4], b[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(a[4]["tension"], b[4]["tension"])
+
+
+def test_restore_refuses_other_envs_and_garbage_and_changes_nothing():
+    env = CableRobotVecEnv(2, **KWARGS)
+    env.reset()
+    before = env.snapshot()
+    with pytest.raises(cablegym.InvalidParameterError, match="state"):
+        env.restore(b"not a snapshot")
+    with pytest.raises(cablegym.InvalidParameterError, match="same options"):
+        env.restore(CableRobotVecEnv(2, task="circle").snapshot())
+    with pytest.raises(cablegym.InvalidShapeError, match="state"):
+        env.restore(CableRobotVecEnv(3, **KWARGS).snapshot())
+    with pytest.raises(cablegym.InvalidParameterError, match="state"):
+        env.restore(before[:-1])
+    assert env.snapshot() == before
+    vector = cablegym.CableRobotVectorEnv(2, **KWARGS)
+    with pytest.raises(TypeError, match="snapshot"):
+        vector.restore(before)
