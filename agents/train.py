@@ -6,8 +6,13 @@ The env is `cablegym.sb3.CableRobotVecEnv` (options from the config's ``env``) u
 and VecNormalize. The actor's last layer starts at zero, so training starts from the base
 controller (PPO also starts with a small ``init_log_std``). The output directory (default
 ``runs/<algo>_<task>_<seed>/``) gets a policy directory (model.zip, vecnormalize.pkl, config.yml
-with the full resolved configuration, command.txt), ``checkpoints/step_<N>/`` policy directories
-every ``checkpoint_every`` steps, and TensorBoard logs in ``tb/``.
+with the full resolved configuration, command.txt), ``checkpoints/step_<N>/`` every
+``checkpoint_every`` steps (policy directories that also hold what resuming needs), and
+TensorBoard logs in ``tb/``.
+
+    python -m agents.train --resume runs/ppo_random_0
+
+continues an interrupted run from its latest complete checkpoint, exactly as it would have gone.
 """
 
 from __future__ import annotations
