@@ -383,3 +383,28 @@ def test_stepping_on_after_a_non_finite_end_does_not_panic():
         assert str(refused)
         return
     assert_sane(obs, reward, "step after the end")
+
+
+SNAPSHOT_ENV = CableRobotVecEnv(2, task="random", randomize="full")
+
+
+@PROPERTY_SETTINGS
+@given(
+    flips=st.lists(st.tuples(st.integers(0, 2**20), st.integers(1, 255)), max_size=4),
+    keep=st.integers(0, 2**20),
+    junk=st.binary(max_size=64),
+)
+def test_restoring_a_damaged_snapshot_refuses_clearly_and_changes_nothing(flips, keep, junk):
+    """Bit flips, truncation or trailing bytes in a snapshot: a clear error, the env untouched."""
+    good = SNAPSHOT_ENV.snapshot()
+    damaged = bytearray(good[: max(len(good) - keep, 0)] if keep % 2 else good)
+    for position, mask in flips:
+        if damaged:
+            damaged[position % len(damaged)] ^= mask
+    damaged += junk
+    if bytes(damaged) == good:
+        return
+    with pytest.raises(CLEAR_ERRORS) as error:
+        SNAPSHOT_ENV.restore(bytes(damaged))
+    assert_clear(error.value)
+    assert SNAPSHOT_ENV.snapshot() == good

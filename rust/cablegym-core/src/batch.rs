@@ -371,8 +371,11 @@ impl Batch {
         let body = state
             .strip_prefix(SNAPSHOT_HEADER)
             .ok_or_else(|| not_snapshot("no cablegym batch-state header"))?;
-        let snapshot: Snapshot = postcard::from_bytes_crc32(body, CRC.digest())
+        let (snapshot, rest): (Snapshot, _) = postcard::take_from_bytes_crc32(body, CRC.digest())
             .map_err(|e| not_snapshot(&e.to_string()))?;
+        if !rest.is_empty() {
+            return Err(not_snapshot(&format!("{} bytes after its end", rest.len())));
+        }
         if snapshot.cfg != self.cfg {
             return Err(Error::invalid(
                 "state",

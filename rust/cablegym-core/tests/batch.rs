@@ -222,8 +222,11 @@ fn restore_refuses_what_is_not_a_snapshot_of_this_batch_and_leaves_it_unchanged(
     flipped[middle] ^= 0x10;
     let other_config = Batch::new(training_config(), 4, 3, 1).unwrap().snapshot();
     let other_size = Batch::new(cfg, 5, 3, 1).unwrap().snapshot();
-    let cases: [(&str, &[u8]); 5] = [
+    let longer = [before.as_slice(), &[0]].concat();
+    let cases: [(&str, &[u8]); 6] = [
         ("empty", &[]),
+        // Found by tests/test_properties.py: postcard ignores what follows the CRC.
+        ("trailing bytes", &longer),
         ("truncated", &before[..before.len() - 3]),
         ("corrupted", &flipped),
         ("other configuration", &other_config),
