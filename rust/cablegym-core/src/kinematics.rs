@@ -3,7 +3,7 @@
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec2, Vec3, Vec4};
 
-/// One cable's geometry at one pose: the only place the kinematics formulas live.
+/// One cable's geometry at one pose.
 #[derive(Debug, Clone, Copy)]
 pub struct Cable {
     /// Length `L_i = |A_i − p − R B_i|`, m.
@@ -18,32 +18,124 @@ pub struct Cable {
 
 impl Cable {
     /// Cable `i` of `params` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
-    #[inline]
     pub fn at(params: &RobotParams, i: usize, x: f64, y: f64, s: f64, c: f64) -> Self {
-        let b = params.attachments[i];
-        let rb = Vec2::new(c * b.x - s * b.y, s * b.x + c * b.y);
-        let d = params.anchors[i] - Vec2::new(x, y) - rb;
-        let length = d.norm();
-        let unit = d * (1.0 / length);
-        let row = Vec3::new(-unit.x, -unit.y, -(rb.x * unit.y - rb.y * unit.x));
-        Cable {
-            length,
-            unit,
-            rotated_attachment: rb,
-            row,
-        }
+        Cables::at(params, x, y, s, c).cable(i)
     }
 
-    /// This cable's entry of `J̇(X, Ẋ) Ẋ`, m/s²:
+    /// This cable's entry of `J̇(X, Ẋ) Ẋ`, m/s² (see [`Cables::jdot_xdot`]).
+    pub fn jdot_xdot(&self, vel: &Vec3) -> f64 {
+        jdot_xdot(
+            self.length,
+            self.unit.x,
+            self.unit.y,
+            self.rotated_attachment.x,
+            self.rotated_attachment.y,
+            vel,
+        )
+    }
+}
+
+/// The geometry of all four cables at one pose, one array per quantity (index i is cable i): the
+/// layout in which the per-cable arithmetic vectorizes across cables. The kinematics formulas
+/// live here; [`Cable`] and [`Kinematics`] are views of it.
+#[derive(Debug, Clone, Copy)]
+pub struct Cables {
+    /// Lengths `L_i`, m.
+    pub length: [f64; 4],
+    /// x components of the unit vectors `û_i` towards the anchors.
+    pub unit_x: [f64; 4],
+    /// y components of `û_i`.
+    pub unit_y: [f64; 4],
+    /// x components of the rotated attachments `R(φ) B_i`, m.
+    pub rb_x: [f64; 4],
+    /// y components of `R(φ) B_i`, m.
+    pub rb_y: [f64; 4],
+}
+
+impl Cables {
+    /// The cables of `params` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
+    #[inline]
+    pub fn at(params: &RobotParams, x: f64, y: f64, s: f64, c: f64) -> Self {
+        let mut k = Cables {
+            length: [0.0; 4],
+            unit_x: [0.0; 4],
+            unit_y: [0.0; 4],
+            rb_x: [0.0; 4],
+            rb_y: [0.0; 4],
+        };
+        for i in 0..4 {
+            let (a, b) = (params.anchors[i], params.attachments[i]);
+            let (rbx, rby) = (c * b.x - s * b.y, s * b.x + c * b.y);
+            let (dx, dy) = (a.x - x - rbx, a.y - y - rby);
+            let length = (dx * dx + dy * dy).sqrt();
+            let inv = 1.0 / length;
+            k.length[i] = length;
+            k.unit_x[i] = dx * inv;
+            k.unit_y[i] = dy * inv;
+            k.rb_x[i] = rbx;
+            k.rb_y[i] = rby;
+        }
+        k
+    }
+
+    /// The Jacobian `J` (`L̇ = J Ẋ`) by columns: row i is `−[û_iᵀ, (R B_i) × û_i]`.
+    #[inline]
+    pub fn jacobian_columns(&self) -> [[f64; 4]; 3] {
+        let (ux, uy) = (&self.unit_x, &self.unit_y);
+        let mut arm = [0.0; 4];
+        for (i, a) in arm.iter_mut().enumerate() {
+            *a = -(self.rb_x[i] * uy[i] - self.rb_y[i] * ux[i]);
+        }
+        // Written out: `array::map` is not inlined on this hot path.
+        [
+            [-ux[0], -ux[1], -ux[2], -ux[3]],
+            [-uy[0], -uy[1], -uy[2], -uy[3]],
+            arm,
+        ]
+    }
+
+    /// The velocity product `J̇(X, Ẋ) Ẋ`, m/s²:
     /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
     #[inline]
-    pub fn jdot_xdot(&self, vel: &Vec3) -> f64 {
-        let rb = self.rotated_attachment;
-        let w = vel.z;
-        let ldot = self.row.dot(vel);
-        let ddot = -(Vec2::new(vel.x, vel.y) + w * Vec2::new(-rb.y, rb.x));
-        (ddot.norm_squared() - ldot * ldot) / self.length + w * w * self.unit.dot(&rb)
+    pub fn jdot_xdot(&self, vel: &Vec3) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = jdot_xdot(
+                self.length[i],
+                self.unit_x[i],
+                self.unit_y[i],
+                self.rb_x[i],
+                self.rb_y[i],
+                vel,
+            );
+        }
+        out
     }
+
+    /// Cable `i` on its own.
+    pub fn cable(&self, i: usize) -> Cable {
+        self.view(i, &self.jacobian_columns())
+    }
+
+    fn view(&self, i: usize, j: &[[f64; 4]; 3]) -> Cable {
+        Cable {
+            length: self.length[i],
+            unit: Vec2::new(self.unit_x[i], self.unit_y[i]),
+            rotated_attachment: Vec2::new(self.rb_x[i], self.rb_y[i]),
+            row: Vec3::new(j[0][i], j[1][i], j[2][i]),
+        }
+    }
+}
+
+/// One cable's `J̇Ẋ` entry (see [`Cables::jdot_xdot`]). `L̇_i = û_i·ḋ_i`, so
+/// `|ḋ_i|² − L̇_i² = (û_i × ḋ_i)²`: the cross product is cheaper and has no cancellation when the
+/// cable moves mostly along itself.
+#[inline]
+fn jdot_xdot(length: f64, ux: f64, uy: f64, rbx: f64, rby: f64, vel: &Vec3) -> f64 {
+    let w = vel.z;
+    let (ddx, ddy) = (w * rby - vel.x, -(vel.y + w * rbx));
+    let cross = ux * ddy - uy * ddx;
+    cross * cross / length + w * w * (ux * rbx + uy * rby)
 }
 
 /// The geometry of all four cables at one pose.
@@ -61,8 +153,15 @@ impl Kinematics {
     /// The cable geometry of `params` at `pose = [x, y, φ]`.
     pub fn at(params: &RobotParams, pose: &Vec3) -> Self {
         let (s, c) = pose.z.sin_cos();
-        let cables = [0, 1, 2, 3].map(|i| Cable::at(params, i, pose.x, pose.y, s, c));
-        let lengths = Vec4::from_fn(|i, _| cables[i].length);
+        let set = Cables::at(params, pose.x, pose.y, s, c);
+        let j = set.jacobian_columns();
+        let cables = [
+            set.view(0, &j),
+            set.view(1, &j),
+            set.view(2, &j),
+            set.view(3, &j),
+        ];
+        let lengths = Vec4::from(set.length);
         let jacobian = Jacobian::from_fn(|i, k| cables[i].row[k]);
         Kinematics {
             cables,

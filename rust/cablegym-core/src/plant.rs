@@ -3,10 +3,9 @@
 //! fixed-step RK4.
 
 use crate::error::{positive, Error, Result};
-use crate::kinematics::{Cable, Kinematics};
+use crate::kinematics::{Cables, Kinematics};
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec3, Vec4};
-use nalgebra::Matrix3;
 
 /// Which cable model the plant uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -219,15 +218,17 @@ impl Plant {
         let p = &self.params;
         let r = p.drum_radius;
         let (s, c) = state.pose.z.sin_cos();
+        let cables = Cables::at(p, state.pose.x, state.pose.y, s, c);
+        let j = cables.jacobian_columns();
         let mut tension = Vec4::zeros();
         let mut drum_pull = Vec4::zeros();
         let mut jt_tau = Vec3::zeros();
         for i in 0..4 {
-            let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
+            let row = Vec3::new(j[0][i], j[1][i], j[2][i]);
             let free = self.rest_lengths[i] + r * state.drum[i];
-            let stretch = cable.length - free;
+            let stretch = cables.length[i] - free;
             if stretch > 0.0 {
-                let rate = cable.row.dot(&state.vel) - r * state.drum_vel[i];
+                let rate = row.dot(&state.vel) - r * state.drum_vel[i];
                 let elastic = p.cable_stiffness / free * stretch;
                 tension[i] = (elastic + p.cable_damping * rate).max(0.0);
                 if tension[i] > 0.0 {
@@ -235,7 +236,7 @@ impl Plant {
                     drum_pull[i] = tension[i] + 0.5 * elastic * stretch / free;
                 }
             }
-            jt_tau += cable.row * tension[i];
+            jt_tau += row * tension[i];
         }
         let force = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_tau;
         let acc = Vec3::new(force.x / p.mass, force.y / p.mass, force.z / p.inertia);
@@ -257,8 +258,8 @@ impl Plant {
     }
 
     /// Rigid forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
-    /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. One pass over the cables accumulates JᵀJ and
-    /// Jᵀ·drive without forming J.
+    /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. The cables' arithmetic runs on arrays (one entry per
+    /// cable), and only the six distinct entries of the symmetric JᵀJ are formed.
     #[inline]
     fn solve(&self, state: &State, u: &Vec4) -> (Vec3, [Vec3; 4], Vec4, Vec4) {
         let p = &self.params;
@@ -268,41 +269,50 @@ impl Plant {
             p.motor_inertia * inv_r * inv_r,
             p.viscous_friction * inv_r * inv_r,
         );
-        let (s, c) = match self.kind {
-            PlantKind::Paper => (0.0, 1.0),
-            _ => state.pose.z.sin_cos(),
+        let ([j0, j1, j2], jdx) = match self.kind {
+            PlantKind::Paper => {
+                let j = &self.home_jacobian;
+                (
+                    [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
+                    [0.0; 4],
+                )
+            }
+            _ => {
+                let (s, c) = state.pose.z.sin_cos();
+                let cables = Cables::at(p, state.pose.x, state.pose.y, s, c);
+                (cables.jacobian_columns(), cables.jdot_xdot(vel))
+            }
         };
-        let mut rows = [Vec3::zeros(); 4];
-        let mut drive = Vec4::zeros();
-        let mut ldot = Vec4::zeros();
-        let mut jtj = Matrix3::zeros();
-        let mut jt_drive = Vec3::zeros();
+        let mut drive = [0.0; 4];
+        let mut ldot = [0.0; 4];
         for i in 0..4 {
-            let (row, jdx) = match self.kind {
-                PlantKind::Paper => (self.home_jacobian.row(i).transpose(), 0.0),
-                _ => {
-                    let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
-                    (cable.row, cable.jdot_xdot(vel))
-                }
-            };
-            ldot[i] = row.dot(vel);
-            drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
-            jtj += row * row.transpose();
-            jt_drive += row * drive[i];
-            rows[i] = row;
+            ldot[i] = j0[i] * vel.x + j1[i] * vel.y + j2[i] * vel.z;
+            drive[i] = jdx[i] * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
         }
         // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
         if p.coulomb_friction > 0.0 {
             for i in 0..4 {
-                let friction = p.coulomb_torque(ldot[i] * inv_r) * inv_r;
-                drive[i] += friction;
-                jt_drive += rows[i] * friction;
+                drive[i] += p.coulomb_torque(ldot[i] * inv_r) * inv_r;
             }
         }
-        let m_eff = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia))
-            + jtj * p.reflected_inertia();
-        let rhs = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_drive;
-        (solve_spd3(&m_eff, &rhs), rows, drive, ldot)
+        let k = p.reflected_inertia();
+        let m_eff = Sym3 {
+            a00: p.mass + k * dot4(&j0, &j0),
+            a01: k * dot4(&j0, &j1),
+            a02: k * dot4(&j0, &j2),
+            a11: p.mass + k * dot4(&j1, &j1),
+            a12: k * dot4(&j1, &j2),
+            a22: p.inertia + k * dot4(&j2, &j2),
+        };
+        let w = &self.external_wrench;
+        let rhs = Vec3::new(
+            w.x - dot4(&j0, &drive),
+            w.y - p.mass * p.g() - dot4(&j1, &drive),
+            w.z - dot4(&j2, &drive),
+        );
+        let row = |i: usize| Vec3::new(j0[i], j1[i], j2[i]);
+        let rows = [row(0), row(1), row(2), row(3)];
+        (m_eff.solve(&rhs), rows, Vec4::from(drive), Vec4::from(ldot))
     }
 
     /// The time derivative of `state` (the rigid plants leave the drum states still).
@@ -502,24 +512,48 @@ pub fn simulate(
     Ok(out)
 }
 
-/// Solves `m x = b` for a symmetric 3×3 `m` by its adjugate: `M_eff` is symmetric positive
-/// definite for any `J`, so the determinant is positive on finite input; a non-finite state gives
-/// NaN, which the callers detect and report.
-fn solve_spd3(m: &Matrix3<f64>, b: &Vec3) -> Vec3 {
-    let (a, d, e) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
-    let (bb, f, c) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
-    let c00 = bb * c - f * f;
-    let c01 = e * f - d * c;
-    let c02 = d * f - bb * e;
-    let c11 = a * c - e * e;
-    let c12 = d * e - a * f;
-    let c22 = a * bb - d * d;
-    let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
-    Vec3::new(
-        (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
-        (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
-        (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
-    )
+#[inline]
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// The upper triangle of a symmetric 3×3 matrix (`M_eff`, which is symmetric positive definite
+/// for any `J`).
+struct Sym3 {
+    a00: f64,
+    a01: f64,
+    a02: f64,
+    a11: f64,
+    a12: f64,
+    a22: f64,
+}
+
+impl Sym3 {
+    /// Solves `m x = b` by the adjugate: the determinant is positive on finite input; a non-finite
+    /// state gives NaN, which the callers detect and report.
+    #[inline]
+    fn solve(&self, b: &Vec3) -> Vec3 {
+        let Sym3 {
+            a00: a,
+            a01: d,
+            a02: e,
+            a11: bb,
+            a12: f,
+            a22: c,
+        } = *self;
+        let c00 = bb * c - f * f;
+        let c01 = e * f - d * c;
+        let c02 = d * f - bb * e;
+        let c11 = a * c - e * e;
+        let c12 = d * e - a * f;
+        let c22 = a * bb - d * d;
+        let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
+        Vec3::new(
+            (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
+            (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
+            (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
+        )
+    }
 }
 
 /// Checks an integration step: finite, `> 0`, and at most `max`, naming `field`.
