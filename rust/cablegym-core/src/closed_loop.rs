@@ -274,7 +274,9 @@ impl ClosedLoop {
             u = u.zip_map(&prev, |v, p| v.max(p - step).min(p + step));
         }
         self.previous_u = Some(u);
-        let eval = self.plant.evaluate(&self.state, &u);
+        let (eval, next) =
+            self.plant
+                .evaluate_and_advance(&self.state, &u, self.control_dt, self.substeps);
         let tick = Tick {
             reference: r,
             error: r.pose - self.state.pose,
@@ -287,9 +289,7 @@ impl ClosedLoop {
             self.history[self.history_head] = self.state;
             self.history_head = (self.history_head + 1) % self.history.len();
         }
-        self.state =
-            self.plant
-                .advance_evaluated(&self.state, &u, self.control_dt, self.substeps, &eval);
+        self.state = next;
         self.time += self.control_dt;
         tick
     }

@@ -203,15 +203,9 @@ impl Plant {
         if self.kind == PlantKind::Elastic {
             return self.elastic(state, u);
         }
-        let (acc, rows, drive, ldot) = self.solve(state, u);
-        let k = self.params.motor_inertia / self.params.drum_radius.powi(2);
-        let tension = Vec4::from_fn(|i, _| rows[i].dot(&acc) * k + drive[i]);
-        Evaluation {
-            acc,
-            tension,
-            drum_speed: ldot / self.params.drum_radius,
-            drum_acc: Vec4::zeros(),
-        }
+        let rigid = Rigid::new(self);
+        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
+        rigid.evaluation(&terms, &state.vel, u)
     }
 
     fn elastic(&self, state: &State, u: &Vec4) -> Evaluation {
@@ -254,97 +248,27 @@ impl Plant {
 
     /// The platform acceleration alone (what the rigid plants' integrator needs).
     pub fn acceleration(&self, state: &State, u: &Vec4) -> Vec3 {
-        self.solve(state, u).0
+        let rigid = Rigid::new(self);
+        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
+        rigid.dynamics(&terms, &state.vel, u).0
     }
 
-    /// Rigid forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
-    /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. The cables' arithmetic runs on arrays (one entry per
-    /// cable), and only the six distinct entries of the symmetric JᵀJ are formed.
-    #[inline]
-    fn solve(&self, state: &State, u: &Vec4) -> (Vec3, [Vec3; 4], Vec4, Vec4) {
-        let p = &self.params;
-        let vel = &state.vel;
-        let inv_r = 1.0 / p.drum_radius;
-        let (im_r2, d_r2) = (
-            p.motor_inertia * inv_r * inv_r,
-            p.viscous_friction * inv_r * inv_r,
-        );
-        let ([j0, j1, j2], jdx) = match self.kind {
-            PlantKind::Paper => {
-                let j = &self.home_jacobian;
-                (
-                    [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
-                    [0.0; 4],
-                )
-            }
-            _ => {
-                let (s, c) = state.pose.z.sin_cos();
-                let cables = Cables::at(p, state.pose.x, state.pose.y, s, c);
-                (cables.jacobian_columns(), cables.jdot_xdot(vel))
-            }
-        };
-        let mut drive = [0.0; 4];
-        let mut ldot = [0.0; 4];
-        for i in 0..4 {
-            ldot[i] = j0[i] * vel.x + j1[i] * vel.y + j2[i] * vel.z;
-            drive[i] = jdx[i] * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
-        }
-        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
-        if p.coulomb_friction > 0.0 {
-            for i in 0..4 {
-                drive[i] += p.coulomb_torque(ldot[i] * inv_r) * inv_r;
-            }
-        }
-        let k = p.reflected_inertia();
-        let m_eff = Sym3 {
-            a00: p.mass + k * dot4(&j0, &j0),
-            a01: k * dot4(&j0, &j1),
-            a02: k * dot4(&j0, &j2),
-            a11: p.mass + k * dot4(&j1, &j1),
-            a12: k * dot4(&j1, &j2),
-            a22: p.inertia + k * dot4(&j2, &j2),
-        };
-        let w = &self.external_wrench;
-        let rhs = Vec3::new(
-            w.x - dot4(&j0, &drive),
-            w.y - p.mass * p.g() - dot4(&j1, &drive),
-            w.z - dot4(&j2, &drive),
-        );
-        let row = |i: usize| Vec3::new(j0[i], j1[i], j2[i]);
-        let rows = [row(0), row(1), row(2), row(3)];
-        (m_eff.solve(&rhs), rows, Vec4::from(drive), Vec4::from(ldot))
-    }
-
-    /// The time derivative of `state` (the rigid plants leave the drum states still).
-    fn derivative(&self, state: &State, u: &Vec4) -> State {
-        match self.kind {
-            PlantKind::Elastic => {
-                let e = self.elastic(state, u);
-                State {
-                    pose: state.vel,
-                    vel: e.acc,
-                    drum: state.drum_vel,
-                    drum_vel: e.drum_acc,
-                }
-            }
-            _ => State {
-                pose: state.vel,
-                vel: self.acceleration(state, u),
-                ..Default::default()
-            },
+    /// The elastic plant's time derivative of `state`.
+    fn elastic_derivative(&self, state: &State, u: &Vec4) -> State {
+        let e = self.elastic(state, u);
+        State {
+            pose: state.vel,
+            vel: e.acc,
+            drum: state.drum_vel,
+            drum_vel: e.drum_acc,
         }
     }
 
-    /// One classic RK4 step of length `dt` with `u` held, returning the new state.
-    pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
-        self.rk4_from(state, u, dt, self.derivative(state, u))
-    }
-
-    /// RK4 with the first stage `k1` (the derivative at `state`) already known.
-    fn rk4_from(&self, state: &State, u: &Vec4, dt: f64, k1: State) -> State {
-        let k2 = self.derivative(&state.plus(&k1, dt / 2.0), u);
-        let k3 = self.derivative(&state.plus(&k2, dt / 2.0), u);
-        let k4 = self.derivative(&state.plus(&k3, dt), u);
+    /// The elastic plant's RK4 step with its first stage `k1` (the derivative at `state`) known.
+    fn elastic_rk4(&self, state: &State, u: &Vec4, dt: f64, k1: State) -> State {
+        let k2 = self.elastic_derivative(&state.plus(&k1, dt / 2.0), u);
+        let k3 = self.elastic_derivative(&state.plus(&k2, dt / 2.0), u);
+        let k4 = self.elastic_derivative(&state.plus(&k3, dt), u);
         state
             .plus(&k1, dt / 6.0)
             .plus(&k2, dt / 3.0)
@@ -352,36 +276,60 @@ impl Plant {
             .plus(&k4, dt / 6.0)
     }
 
+    /// One classic RK4 step of length `dt` with `u` held, returning the new state. The rigid
+    /// plants tie the drums to the cables, so their drum states stay as they are.
+    pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
+        match self.kind {
+            PlantKind::Elastic => self.elastic_rk4(state, u, dt, self.elastic_derivative(state, u)),
+            _ => Rigid::new(self).step(state, u, dt),
+        }
+    }
+
     /// Integrates over `dt` in `substeps` equal RK4 steps with `u` held.
     pub fn advance(&self, state: &State, u: &Vec4, dt: f64, substeps: usize) -> State {
         let h = dt / substeps as f64;
-        (0..substeps).fold(*state, |s, _| self.rk4_step(&s, u, h))
+        match self.kind {
+            PlantKind::Elastic => (0..substeps).fold(*state, |s, _| {
+                self.elastic_rk4(&s, u, h, self.elastic_derivative(&s, u))
+            }),
+            _ => {
+                let rigid = Rigid::new(self);
+                (0..substeps).fold(*state, |s, _| rigid.step(&s, u, h))
+            }
+        }
     }
 
-    /// [`Plant::advance`] reusing `eval`, this plant's [`Plant::evaluate`] of `state` and `u`, as
-    /// the first RK4 stage (the closed loop evaluates the tick's start anyway, for its tensions).
-    pub fn advance_evaluated(
+    /// [`Plant::evaluate`] of `state` and `u`, and [`Plant::advance`] from it, which reuses the
+    /// evaluation as its first RK4 stage (the closed loop needs both at every tick).
+    pub fn evaluate_and_advance(
         &self,
         state: &State,
         u: &Vec4,
         dt: f64,
         substeps: usize,
-        eval: &Evaluation,
-    ) -> State {
+    ) -> (Evaluation, State) {
         let h = dt / substeps as f64;
-        let drum = if self.kind == PlantKind::Elastic {
-            state.drum_vel
-        } else {
-            Vec4::zeros()
-        };
-        let k1 = State {
-            pose: state.vel,
-            vel: eval.acc,
-            drum,
-            drum_vel: eval.drum_acc,
-        };
-        let first = self.rk4_from(state, u, h, k1);
-        (1..substeps).fold(first, |s, _| self.rk4_step(&s, u, h))
+        if self.kind == PlantKind::Elastic {
+            let eval = self.elastic(state, u);
+            let k1 = State {
+                pose: state.vel,
+                vel: eval.acc,
+                drum: state.drum_vel,
+                drum_vel: eval.drum_acc,
+            };
+            let first = self.elastic_rk4(state, u, h, k1);
+            let next = (1..substeps).fold(first, |s, _| {
+                self.elastic_rk4(&s, u, h, self.elastic_derivative(&s, u))
+            });
+            return (eval, next);
+        }
+        let rigid = Rigid::new(self);
+        let trig = rigid.trig(state.pose.z);
+        let terms = rigid.terms(&state.pose, &state.vel, trig);
+        let eval = rigid.evaluation(&terms, &state.vel, u);
+        let first = rigid.step_from(state, u, h, eval.acc);
+        let next = (1..substeps).fold(first, |s, _| rigid.step(&s, u, h));
+        (eval, next)
     }
 
     /// Mechanical energy, J: kinetic (platform and drums) plus gravity, plus for the elastic plant
@@ -512,9 +460,152 @@ pub fn simulate(
     Ok(out)
 }
 
+/// A rigid plant's dynamics with the constants of its parameters derived once: a tick's eight
+/// force evaluations share them.
+struct Rigid<'a> {
+    plant: &'a Plant,
+    inv_r: f64,
+    /// `I_m/r²` and `D/r²`, which scale `J̇Ẋ` and `J Ẋ` into the cable drive terms.
+    im_r2: f64,
+    d_r2: f64,
+    reflected: f64,
+    weight: f64,
+}
+
+/// A rigid plant's cable terms at one state: `J` by columns and `J̇Ẋ`.
+struct Terms {
+    j: [[f64; 4]; 3],
+    jdx: [f64; 4],
+}
+
 #[inline]
 fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+impl<'a> Rigid<'a> {
+    fn new(plant: &'a Plant) -> Self {
+        let p = &plant.params;
+        let inv_r = 1.0 / p.drum_radius;
+        Rigid {
+            plant,
+            inv_r,
+            im_r2: p.motor_inertia * inv_r * inv_r,
+            d_r2: p.viscous_friction * inv_r * inv_r,
+            reflected: p.reflected_inertia(),
+            weight: p.mass * p.g(),
+        }
+    }
+
+    /// `(sin φ, cos φ)`, which the paper plant's constant Jacobian never needs.
+    #[inline]
+    fn trig(&self, phi: f64) -> (f64, f64) {
+        match self.plant.kind {
+            PlantKind::Paper => (0.0, 1.0),
+            _ => phi.sin_cos(),
+        }
+    }
+
+    #[inline(always)]
+    fn terms(&self, pose: &Vec3, vel: &Vec3, (s, c): (f64, f64)) -> Terms {
+        match self.plant.kind {
+            PlantKind::Paper => {
+                let j = &self.plant.home_jacobian;
+                Terms {
+                    j: [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
+                    jdx: [0.0; 4],
+                }
+            }
+            _ => {
+                let cables = Cables::at(&self.plant.params, pose.x, pose.y, s, c);
+                Terms {
+                    j: cables.jacobian_columns(),
+                    jdx: cables.jdot_xdot(vel),
+                }
+            }
+        }
+    }
+
+    /// The forward dynamics of seed eq. (10) (see [`Plant::evaluate`]): the acceleration, the
+    /// cable drive terms `(I_m J̇Ẋ + D J Ẋ)/r² + (u + C s(q̇))/r` and `L̇`.
+    #[inline(always)]
+    fn dynamics(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> (Vec3, [f64; 4], [f64; 4]) {
+        let p = &self.plant.params;
+        let [j0, j1, j2] = &t.j;
+        let mut drive = [0.0; 4];
+        let mut ldot = [0.0; 4];
+        for i in 0..4 {
+            ldot[i] = j0[i] * vel.x + j1[i] * vel.y + j2[i] * vel.z;
+            drive[i] = t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r;
+        }
+        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
+        if p.coulomb_friction > 0.0 {
+            for i in 0..4 {
+                drive[i] += p.coulomb_torque(ldot[i] * self.inv_r) * self.inv_r;
+            }
+        }
+        let k = self.reflected;
+        let m_eff = Sym3 {
+            a00: p.mass + k * dot4(j0, j0),
+            a01: k * dot4(j0, j1),
+            a02: k * dot4(j0, j2),
+            a11: p.mass + k * dot4(j1, j1),
+            a12: k * dot4(j1, j2),
+            a22: p.inertia + k * dot4(j2, j2),
+        };
+        let w = &self.plant.external_wrench;
+        let rhs = Vec3::new(
+            w.x - dot4(j0, &drive),
+            w.y - self.weight - dot4(j1, &drive),
+            w.z - dot4(j2, &drive),
+        );
+        (m_eff.solve(&rhs), drive, ldot)
+    }
+
+    fn evaluation(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> Evaluation {
+        let (acc, drive, ldot) = self.dynamics(t, vel, u);
+        let [j0, j1, j2] = &t.j;
+        let tension = Vec4::from_fn(|i, _| {
+            (j0[i] * acc.x + j1[i] * acc.y + j2[i] * acc.z) * self.reflected + drive[i]
+        });
+        Evaluation {
+            acc,
+            tension,
+            drum_speed: Vec4::from(ldot) / self.plant.params.drum_radius,
+            drum_acc: Vec4::zeros(),
+        }
+    }
+
+    #[inline(always)]
+    fn acceleration(&self, pose: &Vec3, vel: &Vec3, trig: (f64, f64), u: &Vec4) -> Vec3 {
+        self.dynamics(&self.terms(pose, vel, trig), vel, u).0
+    }
+
+    /// One RK4 step of length `h` from `state`.
+    fn step(&self, state: &State, u: &Vec4, h: f64) -> State {
+        let trig = self.trig(state.pose.z);
+        let acc = self.acceleration(&state.pose, &state.vel, trig, u);
+        self.step_from(state, u, h, acc)
+    }
+
+    /// One RK4 step of length `h` from `state`, whose acceleration is `a1`.
+    fn step_from(&self, state: &State, u: &Vec4, h: f64, a1: Vec3) -> State {
+        let (p0, v0) = (&state.pose, &state.vel);
+        let stage = |v: &Vec3, a: &Vec3, dt: f64| {
+            let (pose, vel) = (p0 + v * dt, v0 + a * dt);
+            let trig = self.trig(pose.z);
+            (vel, self.acceleration(&pose, &vel, trig, u))
+        };
+        let (v2, a2) = stage(v0, &a1, h / 2.0);
+        let (v3, a3) = stage(&v2, &a2, h / 2.0);
+        let (v4, a4) = stage(&v3, &a3, h);
+        let (h6, h3) = (h / 6.0, h / 3.0);
+        State {
+            pose: p0 + v0 * h6 + v2 * h3 + v3 * h3 + v4 * h6,
+            vel: v0 + a1 * h6 + a2 * h3 + a3 * h3 + a4 * h6,
+            ..*state
+        }
+    }
 }
 
 /// The upper triangle of a symmetric 3×3 matrix (`M_eff`, which is symmetric positive definite
