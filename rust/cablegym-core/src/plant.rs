@@ -327,7 +327,7 @@ impl Plant {
         let trig = rigid.trig(state.pose.z);
         let terms = rigid.terms(&state.pose, &state.vel, trig);
         let eval = rigid.evaluation(&terms, &state.vel, u);
-        let first = rigid.step_from(state, u, h, eval.acc);
+        let first = rigid.step_from(state, u, h, trig, eval.acc);
         let next = (1..substeps).fold(first, |s, _| rigid.step(&s, u, h));
         (eval, next)
     }
@@ -506,6 +506,16 @@ impl<'a> Rigid<'a> {
         }
     }
 
+    /// [`Rigid::trig`] at an RK4 stage that moved the orientation from φ (with `trig` its sine
+    /// and cosine) by `delta` to `phi`.
+    #[inline]
+    fn stage_trig(&self, trig: (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
+        match self.plant.kind {
+            PlantKind::Paper => trig,
+            _ => rotated(trig, delta, phi),
+        }
+    }
+
     #[inline(always)]
     fn terms(&self, pose: &Vec3, vel: &Vec3, (s, c): (f64, f64)) -> Terms {
         match self.plant.kind {
@@ -585,15 +595,16 @@ impl<'a> Rigid<'a> {
     fn step(&self, state: &State, u: &Vec4, h: f64) -> State {
         let trig = self.trig(state.pose.z);
         let acc = self.acceleration(&state.pose, &state.vel, trig, u);
-        self.step_from(state, u, h, acc)
+        self.step_from(state, u, h, trig, acc)
     }
 
-    /// One RK4 step of length `h` from `state`, whose acceleration is `a1`.
-    fn step_from(&self, state: &State, u: &Vec4, h: f64, a1: Vec3) -> State {
+    /// One RK4 step of length `h` from `state`, whose `(sin φ, cos φ)` and acceleration are
+    /// `trig` and `a1`. The stages' orientations are reached from `trig` by [`rotated`].
+    fn step_from(&self, state: &State, u: &Vec4, h: f64, trig: (f64, f64), a1: Vec3) -> State {
         let (p0, v0) = (&state.pose, &state.vel);
         let stage = |v: &Vec3, a: &Vec3, dt: f64| {
             let (pose, vel) = (p0 + v * dt, v0 + a * dt);
-            let trig = self.trig(pose.z);
+            let trig = self.stage_trig(trig, v.z * dt, pose.z);
             (vel, self.acceleration(&pose, &vel, trig, u))
         };
         let (v2, a2) = stage(v0, &a1, h / 2.0);
@@ -605,6 +616,32 @@ impl<'a> Rigid<'a> {
             vel: v0 + a1 * h6 + a2 * h3 + a3 * h3 + a4 * h6,
             ..*state
         }
+    }
+}
+
+/// `(sin, cos)` of `φ + δ` from `(sin φ, cos φ)`, for the small δ by which an RK4 stage turns the
+/// platform: Taylor series of `sin δ` and `cos δ − 1` (truncation below 1e-19 for |δ| < 1/16,
+/// that is up to 125 rad/s at the default 0.5 ms step) replace a libm call, and the sums agree
+/// with `sin_cos(φ + δ)` to rounding. Larger turns take `phi`, the stage's `φ + δ`, to
+/// `sin_cos`; so do non-finite ones.
+#[inline]
+fn rotated((s, c): (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
+    if delta.abs() < 0.0625 {
+        let d2 = delta * delta;
+        let sin_d = delta
+            + delta
+                * d2
+                * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0))));
+        let cos_d_m1 = -d2
+            * (0.5
+                - d2 * (1.0 / 24.0
+                    - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0 - d2 * (1.0 / 3628800.0)))));
+        (
+            s + (s * cos_d_m1 + c * sin_d),
+            c + (c * cos_d_m1 - s * sin_d),
+        )
+    } else {
+        phi.sin_cos()
     }
 }
 
@@ -664,6 +701,24 @@ mod tests {
     fn unknown_plant_lists_valid_names() {
         let e = PlantKind::parse("flexible").unwrap_err();
         assert!(e.to_string().contains("rigid, paper, elastic"), "{e}");
+    }
+
+    #[test]
+    fn rotated_matches_sin_cos_to_rounding() {
+        for k in 0..=200 {
+            let phi = -1.5 + 0.015 * f64::from(k);
+            for m in -40..=40 {
+                // Past ±1/16 the libm fallback takes over.
+                let delta = 0.07 * f64::from(m) / 40.0;
+                let (s, c) = rotated(phi.sin_cos(), delta, phi + delta);
+                let (s_ref, c_ref) = (phi + delta).sin_cos();
+                assert!(
+                    (s - s_ref).abs() < 4e-16 && (c - c_ref).abs() < 4e-16,
+                    "φ = {phi}, δ = {delta}: ({s}, {c}) vs ({s_ref}, {c_ref})"
+                );
+            }
+        }
+        assert!(rotated((0.0, 1.0), f64::NAN, f64::NAN).0.is_nan());
     }
 
     #[test]
