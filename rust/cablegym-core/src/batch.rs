@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::params::RobotParams;
 use crate::plant::{Plant, State};
-use crate::reference::Reference;
+use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
@@ -205,8 +205,9 @@ impl Batch {
                     robot.rng = ChaCha8Rng::seed_from_u64(s[i]);
                 }
                 reset_robot(robot, &self.cfg, &self.nominal)?;
-                write_obs(robot, &self.cfg, o);
-                write_reset_info(robot, inf);
+                let now = Snapshot::of(robot);
+                write_obs(robot, &self.cfg, &now, o);
+                write_reset_info(robot, &now, inf);
             }
         }
         Ok(())
@@ -464,8 +465,9 @@ fn step_robot(
 ) -> Result<()> {
     if autoreset == Autoreset::NextStep && robot.needs_reset {
         reset_robot(robot, cfg, nominal)?;
-        write_obs(robot, cfg, row.obs);
-        write_reset_info(robot, row.info);
+        let now = Snapshot::of(robot);
+        write_obs(robot, cfg, &now, row.obs);
+        write_reset_info(robot, &now, row.info);
         *row.reward = 0.0;
         *row.terminated = false;
         *row.truncated = false;
@@ -513,8 +515,8 @@ fn step_robot(
         robot.last_u = before_u;
         robot.lp.time = before_time;
     }
-    let r = robot.reference.sample(robot.lp.time);
-    let e = r.pose - robot.lp.state.pose;
+    let now = Snapshot::of(robot);
+    let e = now.reference.pose - robot.lp.state.pose;
     // ż = e − z/T held over the step, integrated exactly (stable for any T, unlike Euler).
     let decay = (-cfg.agent_dt / cfg.integral_time).exp();
     robot.integral = robot.integral * decay + e * (cfg.integral_time * (1.0 - decay));
@@ -549,9 +551,9 @@ fn step_robot(
     };
     *row.terminated = reason != Reason::None;
     *row.truncated = !*row.terminated && robot.steps >= cfg.max_steps();
-    write_obs(robot, cfg, row.obs);
+    write_obs(robot, cfg, &now, row.obs);
     let info = row.info;
-    write_tension_and_error(robot, info);
+    write_tension_and_error(robot, &now, info);
     info[INFO_REWARD_TERMS] = tracking;
     info[INFO_REWARD_TERMS + 1] = penalty;
     info[INFO_REWARD_TERMS + 2] = smooth;
@@ -564,7 +566,7 @@ fn step_robot(
             Autoreset::SameStep => {
                 row.final_obs.copy_from_slice(row.obs);
                 reset_robot(robot, cfg, nominal)?;
-                write_obs(robot, cfg, row.obs);
+                write_obs(robot, cfg, &Snapshot::of(robot), row.obs);
             }
             Autoreset::NextStep => robot.needs_reset = true,
             Autoreset::Disabled => {}
@@ -581,37 +583,49 @@ fn tracking_reward(cfg: &EnvConfig, e: &Vec3) -> f64 {
     0.5 * (narrow + wide)
 }
 
-fn true_tension(robot: &Robot) -> Vec4 {
-    robot
-        .lp
-        .plant
-        .evaluate(&robot.lp.state, &robot.last_u)
-        .tension
+/// What the observation and the info row both report about a robot's current state, computed
+/// once for both.
+struct Snapshot {
+    /// The reference at the robot's time.
+    reference: RefSample,
+    /// The true tensions under the last torques.
+    tension: Vec4,
 }
 
-fn write_tension_and_error(robot: &Robot, info: &mut [f64]) {
-    let tension = true_tension(robot);
-    let e = robot.reference.sample(robot.lp.time).pose - robot.lp.state.pose;
-    info[INFO_TENSION..INFO_TENSION + 4].copy_from_slice(tension.as_slice());
+impl Snapshot {
+    fn of(robot: &Robot) -> Self {
+        Snapshot {
+            reference: robot.reference.sample(robot.lp.time),
+            tension: robot
+                .lp
+                .plant
+                .evaluate(&robot.lp.state, &robot.last_u)
+                .tension,
+        }
+    }
+}
+
+fn write_tension_and_error(robot: &Robot, now: &Snapshot, info: &mut [f64]) {
+    let e = now.reference.pose - robot.lp.state.pose;
+    info[INFO_TENSION..INFO_TENSION + 4].copy_from_slice(now.tension.as_slice());
     info[INFO_TRACKING_ERROR..INFO_TRACKING_ERROR + 3].copy_from_slice(e.as_slice());
     info[INFO_TIME] = robot.lp.time;
     info[INFO_MASS] = robot.lp.plant.params().mass;
     info[INFO_TORQUE..INFO_TORQUE + 4].copy_from_slice(robot.last_u.as_slice());
 }
 
-fn write_reset_info(robot: &Robot, info: &mut [f64]) {
+fn write_reset_info(robot: &Robot, now: &Snapshot, info: &mut [f64]) {
     info.fill(0.0);
-    write_tension_and_error(robot, info);
+    write_tension_and_error(robot, now, info);
 }
 
 /// Observation layout (each block divided by its scale, then clipped to ±[`OBS_BOUND`]):
 /// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
 /// tensions (τ̃ − 30)/30, previous action.
-fn write_obs(robot: &mut Robot, cfg: &EnvConfig, obs: &mut [f32]) {
+fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Snapshot, obs: &mut [f32]) {
     let s = robot.lp.delayed_state();
-    let r = robot.reference.sample(robot.lp.time);
-    let tension = true_tension(robot);
+    let (r, tension) = (&now.reference, now.tension);
     let rng = &mut robot.rng;
     // Noise-free configurations draw nothing, which keeps the hot path free of sampling.
     let mut noisy = |std: f64| {
