@@ -3,10 +3,9 @@
 //! fixed-step RK4.
 
 use crate::error::{positive, Error, Result};
-use crate::kinematics::{Cable, Kinematics};
+use crate::kinematics::{Cables, Kinematics};
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec3, Vec4};
-use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
 /// Which cable model the plant uses.
@@ -205,30 +204,26 @@ impl Plant {
         if self.kind == PlantKind::Elastic {
             return self.elastic(state, u);
         }
-        let (acc, rows, drive, ldot) = self.solve(state, u);
-        let k = self.params.motor_inertia / self.params.drum_radius.powi(2);
-        let tension = Vec4::from_fn(|i, _| rows[i].dot(&acc) * k + drive[i]);
-        Evaluation {
-            acc,
-            tension,
-            drum_speed: ldot / self.params.drum_radius,
-            drum_acc: Vec4::zeros(),
-        }
+        let rigid = Rigid::new(self);
+        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
+        rigid.evaluation(&terms, &state.vel, u)
     }
 
     fn elastic(&self, state: &State, u: &Vec4) -> Evaluation {
         let p = &self.params;
         let r = p.drum_radius;
         let (s, c) = state.pose.z.sin_cos();
+        let cables = Cables::at(p, state.pose.x, state.pose.y, s, c);
+        let j = cables.jacobian_columns();
         let mut tension = Vec4::zeros();
         let mut drum_pull = Vec4::zeros();
         let mut jt_tau = Vec3::zeros();
         for i in 0..4 {
-            let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
+            let row = Vec3::new(j[0][i], j[1][i], j[2][i]);
             let free = self.rest_lengths[i] + r * state.drum[i];
-            let stretch = cable.length - free;
+            let stretch = cables.length[i] - free;
             if stretch > 0.0 {
-                let rate = cable.row.dot(&state.vel) - r * state.drum_vel[i];
+                let rate = row.dot(&state.vel) - r * state.drum_vel[i];
                 let elastic = p.cable_stiffness / free * stretch;
                 tension[i] = (elastic + p.cable_damping * rate).max(0.0);
                 if tension[i] > 0.0 {
@@ -236,7 +231,7 @@ impl Plant {
                     drum_pull[i] = tension[i] + 0.5 * elastic * stretch / free;
                 }
             }
-            jt_tau += cable.row * tension[i];
+            jt_tau += row * tension[i];
         }
         let force = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_tau;
         let acc = Vec3::new(force.x / p.mass, force.y / p.mass, force.z / p.inertia);
@@ -254,88 +249,27 @@ impl Plant {
 
     /// The platform acceleration alone (what the rigid plants' integrator needs).
     pub fn acceleration(&self, state: &State, u: &Vec4) -> Vec3 {
-        self.solve(state, u).0
+        let rigid = Rigid::new(self);
+        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
+        rigid.dynamics(&terms, &state.vel, u).0
     }
 
-    /// Rigid forward dynamics: the acceleration, the Jacobian rows, the cable drive terms
-    /// `(I_m J̇Ẋ + D J Ẋ)/r² + u/r` and `L̇`. One pass over the cables accumulates JᵀJ and
-    /// Jᵀ·drive without forming J.
-    #[inline]
-    fn solve(&self, state: &State, u: &Vec4) -> (Vec3, [Vec3; 4], Vec4, Vec4) {
-        let p = &self.params;
-        let vel = &state.vel;
-        let inv_r = 1.0 / p.drum_radius;
-        let (im_r2, d_r2) = (
-            p.motor_inertia * inv_r * inv_r,
-            p.viscous_friction * inv_r * inv_r,
-        );
-        let (s, c) = match self.kind {
-            PlantKind::Paper => (0.0, 1.0),
-            _ => state.pose.z.sin_cos(),
-        };
-        let mut rows = [Vec3::zeros(); 4];
-        let mut drive = Vec4::zeros();
-        let mut ldot = Vec4::zeros();
-        let mut jtj = Matrix3::zeros();
-        let mut jt_drive = Vec3::zeros();
-        for i in 0..4 {
-            let (row, jdx) = match self.kind {
-                PlantKind::Paper => (self.home_jacobian.row(i).transpose(), 0.0),
-                _ => {
-                    let cable = Cable::at(p, i, state.pose.x, state.pose.y, s, c);
-                    (cable.row, cable.jdot_xdot(vel))
-                }
-            };
-            ldot[i] = row.dot(vel);
-            drive[i] = jdx * im_r2 + ldot[i] * d_r2 + u[i] * inv_r;
-            jtj += row * row.transpose();
-            jt_drive += row * drive[i];
-            rows[i] = row;
-        }
-        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
-        if p.coulomb_friction > 0.0 {
-            for i in 0..4 {
-                let friction = p.coulomb_torque(ldot[i] * inv_r) * inv_r;
-                drive[i] += friction;
-                jt_drive += rows[i] * friction;
-            }
-        }
-        let m_eff = Matrix3::from_diagonal(&Vec3::new(p.mass, p.mass, p.inertia))
-            + jtj * p.reflected_inertia();
-        let rhs = self.external_wrench - Vec3::new(0.0, p.mass * p.g(), 0.0) - jt_drive;
-        (solve_spd3(&m_eff, &rhs), rows, drive, ldot)
-    }
-
-    /// The time derivative of `state` (the rigid plants leave the drum states still).
-    fn derivative(&self, state: &State, u: &Vec4) -> State {
-        match self.kind {
-            PlantKind::Elastic => {
-                let e = self.elastic(state, u);
-                State {
-                    pose: state.vel,
-                    vel: e.acc,
-                    drum: state.drum_vel,
-                    drum_vel: e.drum_acc,
-                }
-            }
-            _ => State {
-                pose: state.vel,
-                vel: self.acceleration(state, u),
-                ..Default::default()
-            },
+    /// The elastic plant's time derivative of `state`.
+    fn elastic_derivative(&self, state: &State, u: &Vec4) -> State {
+        let e = self.elastic(state, u);
+        State {
+            pose: state.vel,
+            vel: e.acc,
+            drum: state.drum_vel,
+            drum_vel: e.drum_acc,
         }
     }
 
-    /// One classic RK4 step of length `dt` with `u` held, returning the new state.
-    pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
-        self.rk4_from(state, u, dt, self.derivative(state, u))
-    }
-
-    /// RK4 with the first stage `k1` (the derivative at `state`) already known.
-    fn rk4_from(&self, state: &State, u: &Vec4, dt: f64, k1: State) -> State {
-        let k2 = self.derivative(&state.plus(&k1, dt / 2.0), u);
-        let k3 = self.derivative(&state.plus(&k2, dt / 2.0), u);
-        let k4 = self.derivative(&state.plus(&k3, dt), u);
+    /// The elastic plant's RK4 step with its first stage `k1` (the derivative at `state`) known.
+    fn elastic_rk4(&self, state: &State, u: &Vec4, dt: f64, k1: State) -> State {
+        let k2 = self.elastic_derivative(&state.plus(&k1, dt / 2.0), u);
+        let k3 = self.elastic_derivative(&state.plus(&k2, dt / 2.0), u);
+        let k4 = self.elastic_derivative(&state.plus(&k3, dt), u);
         state
             .plus(&k1, dt / 6.0)
             .plus(&k2, dt / 3.0)
@@ -343,36 +277,60 @@ impl Plant {
             .plus(&k4, dt / 6.0)
     }
 
+    /// One classic RK4 step of length `dt` with `u` held, returning the new state. The rigid
+    /// plants tie the drums to the cables, so their drum states stay as they are.
+    pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
+        match self.kind {
+            PlantKind::Elastic => self.elastic_rk4(state, u, dt, self.elastic_derivative(state, u)),
+            _ => Rigid::new(self).step(state, u, dt),
+        }
+    }
+
     /// Integrates over `dt` in `substeps` equal RK4 steps with `u` held.
     pub fn advance(&self, state: &State, u: &Vec4, dt: f64, substeps: usize) -> State {
         let h = dt / substeps as f64;
-        (0..substeps).fold(*state, |s, _| self.rk4_step(&s, u, h))
+        match self.kind {
+            PlantKind::Elastic => (0..substeps).fold(*state, |s, _| {
+                self.elastic_rk4(&s, u, h, self.elastic_derivative(&s, u))
+            }),
+            _ => {
+                let rigid = Rigid::new(self);
+                (0..substeps).fold(*state, |s, _| rigid.step(&s, u, h))
+            }
+        }
     }
 
-    /// [`Plant::advance`] reusing `eval`, this plant's [`Plant::evaluate`] of `state` and `u`, as
-    /// the first RK4 stage (the closed loop evaluates the tick's start anyway, for its tensions).
-    pub fn advance_evaluated(
+    /// [`Plant::evaluate`] of `state` and `u`, and [`Plant::advance`] from it, which reuses the
+    /// evaluation as its first RK4 stage (the closed loop needs both at every tick).
+    pub fn evaluate_and_advance(
         &self,
         state: &State,
         u: &Vec4,
         dt: f64,
         substeps: usize,
-        eval: &Evaluation,
-    ) -> State {
+    ) -> (Evaluation, State) {
         let h = dt / substeps as f64;
-        let drum = if self.kind == PlantKind::Elastic {
-            state.drum_vel
-        } else {
-            Vec4::zeros()
-        };
-        let k1 = State {
-            pose: state.vel,
-            vel: eval.acc,
-            drum,
-            drum_vel: eval.drum_acc,
-        };
-        let first = self.rk4_from(state, u, h, k1);
-        (1..substeps).fold(first, |s, _| self.rk4_step(&s, u, h))
+        if self.kind == PlantKind::Elastic {
+            let eval = self.elastic(state, u);
+            let k1 = State {
+                pose: state.vel,
+                vel: eval.acc,
+                drum: state.drum_vel,
+                drum_vel: eval.drum_acc,
+            };
+            let first = self.elastic_rk4(state, u, h, k1);
+            let next = (1..substeps).fold(first, |s, _| {
+                self.elastic_rk4(&s, u, h, self.elastic_derivative(&s, u))
+            });
+            return (eval, next);
+        }
+        let rigid = Rigid::new(self);
+        let trig = rigid.trig(state.pose.z);
+        let terms = rigid.terms(&state.pose, &state.vel, trig);
+        let eval = rigid.evaluation(&terms, &state.vel, u);
+        let first = rigid.step_from(state, u, h, trig, eval.acc);
+        let next = (1..substeps).fold(first, |s, _| rigid.step(&s, u, h));
+        (eval, next)
     }
 
     /// Mechanical energy, J: kinetic (platform and drums) plus gravity, plus for the elastic plant
@@ -503,24 +461,228 @@ pub fn simulate(
     Ok(out)
 }
 
-/// Solves `m x = b` for a symmetric 3×3 `m` by its adjugate: `M_eff` is symmetric positive
-/// definite for any `J`, so the determinant is positive on finite input; a non-finite state gives
-/// NaN, which the callers detect and report.
-fn solve_spd3(m: &Matrix3<f64>, b: &Vec3) -> Vec3 {
-    let (a, d, e) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
-    let (bb, f, c) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
-    let c00 = bb * c - f * f;
-    let c01 = e * f - d * c;
-    let c02 = d * f - bb * e;
-    let c11 = a * c - e * e;
-    let c12 = d * e - a * f;
-    let c22 = a * bb - d * d;
-    let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
-    Vec3::new(
-        (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
-        (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
-        (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
-    )
+/// A rigid plant's dynamics with the constants of its parameters derived once: a tick's eight
+/// force evaluations share them.
+struct Rigid<'a> {
+    plant: &'a Plant,
+    inv_r: f64,
+    /// `I_m/r²` and `D/r²`, which scale `J̇Ẋ` and `J Ẋ` into the cable drive terms.
+    im_r2: f64,
+    d_r2: f64,
+    reflected: f64,
+    weight: f64,
+}
+
+/// A rigid plant's cable terms at one state: `J` by columns and `J̇Ẋ`.
+struct Terms {
+    j: [[f64; 4]; 3],
+    jdx: [f64; 4],
+}
+
+#[inline]
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+impl<'a> Rigid<'a> {
+    fn new(plant: &'a Plant) -> Self {
+        let p = &plant.params;
+        let inv_r = 1.0 / p.drum_radius;
+        Rigid {
+            plant,
+            inv_r,
+            im_r2: p.motor_inertia * inv_r * inv_r,
+            d_r2: p.viscous_friction * inv_r * inv_r,
+            reflected: p.reflected_inertia(),
+            weight: p.mass * p.g(),
+        }
+    }
+
+    /// `(sin φ, cos φ)`, which the paper plant's constant Jacobian never needs.
+    #[inline]
+    fn trig(&self, phi: f64) -> (f64, f64) {
+        match self.plant.kind {
+            PlantKind::Paper => (0.0, 1.0),
+            _ => phi.sin_cos(),
+        }
+    }
+
+    /// [`Rigid::trig`] at an RK4 stage that moved the orientation from φ (with `trig` its sine
+    /// and cosine) by `delta` to `phi`.
+    #[inline]
+    fn stage_trig(&self, trig: (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
+        match self.plant.kind {
+            PlantKind::Paper => trig,
+            _ => rotated(trig, delta, phi),
+        }
+    }
+
+    #[inline(always)]
+    fn terms(&self, pose: &Vec3, vel: &Vec3, (s, c): (f64, f64)) -> Terms {
+        match self.plant.kind {
+            PlantKind::Paper => {
+                let j = &self.plant.home_jacobian;
+                Terms {
+                    j: [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
+                    jdx: [0.0; 4],
+                }
+            }
+            _ => {
+                let cables = Cables::at(&self.plant.params, pose.x, pose.y, s, c);
+                Terms {
+                    j: cables.jacobian_columns(),
+                    jdx: cables.jdot_xdot(vel),
+                }
+            }
+        }
+    }
+
+    /// The forward dynamics of seed eq. (10) (see [`Plant::evaluate`]): the acceleration, the
+    /// cable drive terms `(I_m J̇Ẋ + D J Ẋ)/r² + (u + C s(q̇))/r` and `L̇`.
+    #[inline(always)]
+    fn dynamics(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> (Vec3, [f64; 4], [f64; 4]) {
+        let p = &self.plant.params;
+        let [j0, j1, j2] = &t.j;
+        let mut drive = [0.0; 4];
+        let mut ldot = [0.0; 4];
+        for i in 0..4 {
+            ldot[i] = j0[i] * vel.x + j1[i] * vel.y + j2[i] * vel.z;
+            drive[i] = t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r;
+        }
+        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
+        if p.coulomb_friction > 0.0 {
+            for i in 0..4 {
+                drive[i] += p.coulomb_torque(ldot[i] * self.inv_r) * self.inv_r;
+            }
+        }
+        let k = self.reflected;
+        let m_eff = Sym3 {
+            a00: p.mass + k * dot4(j0, j0),
+            a01: k * dot4(j0, j1),
+            a02: k * dot4(j0, j2),
+            a11: p.mass + k * dot4(j1, j1),
+            a12: k * dot4(j1, j2),
+            a22: p.inertia + k * dot4(j2, j2),
+        };
+        let w = &self.plant.external_wrench;
+        let rhs = Vec3::new(
+            w.x - dot4(j0, &drive),
+            w.y - self.weight - dot4(j1, &drive),
+            w.z - dot4(j2, &drive),
+        );
+        (m_eff.solve(&rhs), drive, ldot)
+    }
+
+    fn evaluation(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> Evaluation {
+        let (acc, drive, ldot) = self.dynamics(t, vel, u);
+        let [j0, j1, j2] = &t.j;
+        let tension = Vec4::from_fn(|i, _| {
+            (j0[i] * acc.x + j1[i] * acc.y + j2[i] * acc.z) * self.reflected + drive[i]
+        });
+        Evaluation {
+            acc,
+            tension,
+            drum_speed: Vec4::from(ldot) / self.plant.params.drum_radius,
+            drum_acc: Vec4::zeros(),
+        }
+    }
+
+    #[inline(always)]
+    fn acceleration(&self, pose: &Vec3, vel: &Vec3, trig: (f64, f64), u: &Vec4) -> Vec3 {
+        self.dynamics(&self.terms(pose, vel, trig), vel, u).0
+    }
+
+    /// One RK4 step of length `h` from `state`.
+    fn step(&self, state: &State, u: &Vec4, h: f64) -> State {
+        let trig = self.trig(state.pose.z);
+        let acc = self.acceleration(&state.pose, &state.vel, trig, u);
+        self.step_from(state, u, h, trig, acc)
+    }
+
+    /// One RK4 step of length `h` from `state`, whose `(sin φ, cos φ)` and acceleration are
+    /// `trig` and `a1`. The stages' orientations are reached from `trig` by [`rotated`].
+    fn step_from(&self, state: &State, u: &Vec4, h: f64, trig: (f64, f64), a1: Vec3) -> State {
+        let (p0, v0) = (&state.pose, &state.vel);
+        let stage = |v: &Vec3, a: &Vec3, dt: f64| {
+            let (pose, vel) = (p0 + v * dt, v0 + a * dt);
+            let trig = self.stage_trig(trig, v.z * dt, pose.z);
+            (vel, self.acceleration(&pose, &vel, trig, u))
+        };
+        let (v2, a2) = stage(v0, &a1, h / 2.0);
+        let (v3, a3) = stage(&v2, &a2, h / 2.0);
+        let (v4, a4) = stage(&v3, &a3, h);
+        let (h6, h3) = (h / 6.0, h / 3.0);
+        State {
+            pose: p0 + v0 * h6 + v2 * h3 + v3 * h3 + v4 * h6,
+            vel: v0 + a1 * h6 + a2 * h3 + a3 * h3 + a4 * h6,
+            ..*state
+        }
+    }
+}
+
+/// `(sin, cos)` of `φ + δ` from `(sin φ, cos φ)`, for the small δ by which an RK4 stage turns the
+/// platform: Taylor series of `sin δ` and `cos δ − 1` (truncation below 1e-19 for |δ| < 1/16,
+/// that is up to 125 rad/s at the default 0.5 ms step) replace a libm call, and the sums agree
+/// with `sin_cos(φ + δ)` to rounding. Larger turns take `phi`, the stage's `φ + δ`, to
+/// `sin_cos`; so do non-finite ones.
+#[inline]
+fn rotated((s, c): (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
+    if delta.abs() < 0.0625 {
+        let d2 = delta * delta;
+        let sin_d = delta
+            + delta
+                * d2
+                * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0))));
+        let cos_d_m1 = -d2
+            * (0.5
+                - d2 * (1.0 / 24.0
+                    - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0 - d2 * (1.0 / 3628800.0)))));
+        (
+            s + (s * cos_d_m1 + c * sin_d),
+            c + (c * cos_d_m1 - s * sin_d),
+        )
+    } else {
+        phi.sin_cos()
+    }
+}
+
+/// The upper triangle of a symmetric 3×3 matrix (`M_eff`, which is symmetric positive definite
+/// for any `J`).
+struct Sym3 {
+    a00: f64,
+    a01: f64,
+    a02: f64,
+    a11: f64,
+    a12: f64,
+    a22: f64,
+}
+
+impl Sym3 {
+    /// Solves `m x = b` by the adjugate: the determinant is positive on finite input; a non-finite
+    /// state gives NaN, which the callers detect and report.
+    #[inline]
+    fn solve(&self, b: &Vec3) -> Vec3 {
+        let Sym3 {
+            a00: a,
+            a01: d,
+            a02: e,
+            a11: bb,
+            a12: f,
+            a22: c,
+        } = *self;
+        let c00 = bb * c - f * f;
+        let c01 = e * f - d * c;
+        let c02 = d * f - bb * e;
+        let c11 = a * c - e * e;
+        let c12 = d * e - a * f;
+        let c22 = a * bb - d * d;
+        let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
+        Vec3::new(
+            (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
+            (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
+            (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
+        )
+    }
 }
 
 /// Checks an integration step: finite, `> 0`, and at most `max`, naming `field`.
@@ -540,6 +702,24 @@ mod tests {
     fn unknown_plant_lists_valid_names() {
         let e = PlantKind::parse("flexible").unwrap_err();
         assert!(e.to_string().contains("rigid, paper, elastic"), "{e}");
+    }
+
+    #[test]
+    fn rotated_matches_sin_cos_to_rounding() {
+        for k in 0..=200 {
+            let phi = -1.5 + 0.015 * f64::from(k);
+            for m in -40..=40 {
+                // Past ±1/16 the libm fallback takes over.
+                let delta = 0.07 * f64::from(m) / 40.0;
+                let (s, c) = rotated(phi.sin_cos(), delta, phi + delta);
+                let (s_ref, c_ref) = (phi + delta).sin_cos();
+                assert!(
+                    (s - s_ref).abs() < 4e-16 && (c - c_ref).abs() < 4e-16,
+                    "φ = {phi}, δ = {delta}: ({s}, {c}) vs ({s_ref}, {c_ref})"
+                );
+            }
+        }
+        assert!(rotated((0.0, 1.0), f64::NAN, f64::NAN).0.is_nan());
     }
 
     #[test]
