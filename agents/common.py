@@ -38,6 +38,7 @@ POLICY_OPTION_KEYS = (
     "control_dt",
     "physics_dt",
     "residual_scale",
+    "residual_rate",
     "residual_torque_scale",
     "torque_scale",
     "integral_time",

@@ -39,7 +39,7 @@ CHOICES: dict[str, list[str]] = {
     "task": ["step_x", "step_phi", "circle", "random", "custom"],
     "plant": ["rigid", "paper", "elastic"],
     "base": ["smc", "smc_sign", "pid", "smc_integral", "none"],
-    "action": ["residual", "residual_torque", "torque"],
+    "action": ["residual", "residual_torque", "torque", "residual_rate"],
     "disturbance": ["none", "step", "impulse", "sinusoid"],
     "randomize": list(RANDOMIZE_PRESETS),
 }
@@ -62,6 +62,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "physics_dt": [0.0005, 0.00025, 0.001, 0.0002, 0.0004],
     "episode_time": [10.0, 0.05, 0.01, 0.2, 1e6],
     "residual_scale": [5.0, (5.0, 5.0, 5.0), (0.0, 50.0, 1.0), 500.0],
+    "residual_rate": [5.0, 0.0, 1.0, 50.0],
     "residual_torque_scale": [0.2, 0.0, 2.0, 20.0],
     "torque_scale": [2.1, 0.0, 5.0, 50.0],
     "mass": [2.5, 1.5, 3.5, 0.2, 20.0],

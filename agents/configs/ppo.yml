@@ -10,19 +10,26 @@
 # reward widths (0.3/3 mm, 1/10 mrad) kept the off-nominal gain (rmse 2.7 mm -> 0.4-0.9 mm)
 # and improved the nominal circle; init_log_std -2.5 (std 0.08, 0.4 m/s² of residual) keeps
 # training rollouts close to the SMC. Not yet tuned: learning rate, network size, gamma.
+# Then the action: with action "residual" the network must output the load-error compensation
+# exactly, and at 2.5 kg it added ~0.1 mm of its own error. action "residual_rate" (the network
+# sets the residual's rate; the env integrates it) halved the error at 1.5/3.5 kg in 8-minute
+# pilots (random 0.34 -> 0.19 mm, custom 0.48 -> 0.16 mm, same seed and budget), and
+# smooth_weight 0.1 on the rate cut the extra chattering from +40-60 % to +20-35 % at equal
+# error (rates of 0.02 and 0.05 per step and init_log_std -1.5 and -2.5 did about as well).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
 n_envs: 16
 torch_threads: 2
-init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
+init_log_std: -2.5          # initial exploration std 0.08 of the rate (0.02 m/s² per step)
 checkpoint_every: 1000000
 env:
   task: random
   mass_range: [1.5, 3.5]
   base: smc
-  action: residual
-  smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
+  action: residual_rate     # the action moves the residual; the env integrates it
+  residual_rate: 5.0        # full scales per second at |a| = 1 (0.05 per 10 ms step)
+  smooth_weight: 0.1        # weight of |a|² (the residual's rate) in the reward
   sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
   sigma_phi: [0.001, 0.01]    # narrow and wide orientation widths, rad
 vecnormalize:

@@ -34,6 +34,7 @@ def env_options(
     physics_dt: float = 0.0005,
     episode_time: float = 10.0,
     residual_scale: Triple = (5.0, 5.0, 5.0),
+    residual_rate: float = 5.0,
     residual_torque_scale: float = 0.2,
     torque_scale: float = 2.1,
     mass: float = 2.5,

@@ -39,6 +39,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `"residual"`        | 3    | task-space acceleration added to the base command before tension distribution: (ẍ, ÿ, φ̈) | `residual_scale` m/s², m/s², rad/s² (5, 5, 5) |
     | `"residual_torque"` | 4    | motor torques added after tension distribution, cables 1–4 | `residual_torque_scale` N·m (0.2) |
     | `"torque"`          | 4    | motor torques, no base controller (`base="none"`); positive winds in | `torque_scale` N·m (2.1) |
+    | `"residual_rate"`   | 3    | rate of change of the `"residual"` above: the residual r (±1 full scale, 0 at each reset) moves by `residual_rate·agent_dt·a` per step, so a constant load error is cancelled by integration and the residual stays smooth | `residual_rate` full scales/s (5) |
 
     ## Observation Space
     `Box(-50, 50, (25 + action size,), float32)`; each block is divided by its scale and clipped
@@ -54,7 +55,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | 15–17 | reference velocity Ẋ_d | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
     | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − 30)/30 | N | 30 |
-    | 25–   | previous action | — | 1 |
+    | 25–   | previous action (`"residual_rate"`: the residual r in force) | — | 1 |
 
     ## Rewards
     Per step, with e the tracking error after the step:
@@ -62,7 +63,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     where (σ₁, σ₂) = `sigma_pos`, (ς₁, ς₂) = `sigma_phi` (a narrow and a wide width, so the reward
     has a gradient far from and close to the reference), P is the mean over the step's control
     ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
-    w_s = `smooth_weight`. The components are in `info` (`reward_tracking`, `reward_tension`,
+    w_s = `smooth_weight` (with `action="residual_rate"` the penalty is w_s·|a|², the residual's
+    change per unit of `residual_rate`). The components are in `info` (`reward_tracking`, `reward_tension`,
     `reward_smooth`). A diverged step scores P = 4 and no tracking reward.
 
     ## Starting State
@@ -99,6 +101,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `physics_dt` | float | `0.0005` | RK4 step, s (divides `control_dt`). |
     | `episode_time` | float | `10.0` | episode length before truncation, s. |
     | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action, m/s², m/s², rad/s². |
+    | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, full scales (`residual_scale`) per s, in [0, 1e4]. |
     | `residual_torque_scale` | float | `0.2` | residual torque per unit action, N·m. |
     | `torque_scale` | float | `2.1` | torque per unit action in `"torque"` mode, N·m. |
     | `mass` | float | `2.5` | true platform mass, kg (when `mass_range` is None). |

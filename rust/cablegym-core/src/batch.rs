@@ -86,7 +86,9 @@ struct Robot {
     reference: Reference,
     rng: ChaCha8Rng,
     integral: Vec3,
-    prev_action: [f64; 4],
+    /// What the last step's command was made of: its action, or in `residual_rate` mode the
+    /// residual that the rates have integrated to (the observation's last block).
+    held: [f64; 4],
     last_u: Vec4,
     steps: usize,
     recorder: MetricsRecorder,
@@ -441,7 +443,7 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         reference: Reference::Step(Vec3::zeros()),
         rng: ChaCha8Rng::seed_from_u64(seed),
         integral: Vec3::zeros(),
-        prev_action: [0.0; 4],
+        held: [0.0; 4],
         last_u: Vec4::zeros(),
         steps: 0,
         recorder: MetricsRecorder::new(0.0, cfg.task.settle_band(), nominal.tau_min),
@@ -488,7 +490,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     );
     robot.lp.hold_in_equilibrium();
     robot.integral = Vec3::zeros();
-    robot.prev_action = [0.0; 4];
+    robot.held = [0.0; 4];
     robot.steps = 0;
     robot.recorder = MetricsRecorder::new(
         cfg.metrics_window_start,
@@ -509,7 +511,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
 
 fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
     match cfg.action {
-        ActionMode::Residual => Command {
+        ActionMode::Residual | ActionMode::ResidualRate => Command {
             residual_acc: Vec3::new(action[0], action[1], action[2])
                 .component_mul(&cfg.residual_scale),
             torque: Vec4::zeros(),
@@ -552,7 +554,18 @@ fn step_robot(
             f64::from(*v).clamp(-1.0, 1.0)
         };
     }
-    let cmd = command(cfg, &action);
+    let held = match cfg.action {
+        ActionMode::ResidualRate => {
+            let step = cfg.residual_rate * cfg.agent_dt;
+            let mut r = robot.held;
+            for (r, a) in r.iter_mut().zip(&action) {
+                *r = (*r + step * a).clamp(-1.0, 1.0);
+            }
+            r
+        }
+        _ => action,
+    };
+    let cmd = command(cfg, &held);
     let (before, before_u, before_time) = (robot.lp.state, robot.last_u, robot.lp.time);
     let (mut penalty, mut slack_ticks, mut infeasible) = (0.0, 0u32, 0u32);
     let ticks = cfg.ticks_per_step();
@@ -590,12 +603,16 @@ fn step_robot(
     // ż = e − z/T held over the step, integrated exactly (stable for any T, unlike Euler).
     let decay = (-cfg.agent_dt / cfg.integral_time).exp();
     robot.integral = robot.integral * decay + e * (cfg.integral_time * (1.0 - decay));
-    let smooth: f64 = action
-        .iter()
-        .zip(&robot.prev_action)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum();
-    robot.prev_action = action;
+    // In residual_rate mode the action already is the change (per unit of residual_rate).
+    let smooth: f64 = match cfg.action {
+        ActionMode::ResidualRate => action.iter().map(|a| a * a).sum(),
+        _ => action
+            .iter()
+            .zip(&robot.held)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum(),
+    };
+    robot.held = held;
     let tracking = if diverged {
         0.0
     } else {
@@ -729,7 +746,5 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
     tension
         .iter()
         .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
-    robot.prev_action[..cfg.action.dim()]
-        .iter()
-        .for_each(|a| put(*a));
+    robot.held[..cfg.action.dim()].iter().for_each(|a| put(*a));
 }

@@ -23,11 +23,16 @@ pub enum ActionMode {
     ResidualTorque,
     /// 4 values scaled by `torque_scale` to motor torques; no base controller.
     Torque,
+    /// 3 values: the rate at which the residual of [`ActionMode::Residual`] changes. The residual
+    /// r (in units of `residual_scale`, within ±1) starts each episode at 0 and moves by
+    /// `residual_rate · agent_dt · a` per step, so a constant load error is cancelled by an
+    /// integrator rather than by an exact output of the network, and the residual is smooth.
+    ResidualRate,
 }
 
 impl ActionMode {
     /// The names users pass.
-    pub const NAMES: [&'static str; 3] = ["residual", "residual_torque", "torque"];
+    pub const NAMES: [&'static str; 4] = ["residual", "residual_torque", "torque", "residual_rate"];
 
     /// Parses an action mode.
     pub fn parse(name: &str) -> Result<Self> {
@@ -35,6 +40,7 @@ impl ActionMode {
             "residual" => Ok(ActionMode::Residual),
             "residual_torque" => Ok(ActionMode::ResidualTorque),
             "torque" => Ok(ActionMode::Torque),
+            "residual_rate" => Ok(ActionMode::ResidualRate),
             _ => Err(Error::unknown("action", name, &Self::NAMES)),
         }
     }
@@ -42,8 +48,8 @@ impl ActionMode {
     /// The action's length.
     pub fn dim(&self) -> usize {
         match self {
-            ActionMode::Residual => 3,
-            _ => 4,
+            ActionMode::Residual | ActionMode::ResidualRate => 3,
+            ActionMode::ResidualTorque | ActionMode::Torque => 4,
         }
     }
 }
@@ -238,6 +244,9 @@ pub struct EnvConfig {
     /// Residual acceleration per unit action, m/s², m/s², rad/s². Default `[5, 5, 5]`: cancelling
     /// the ±1 kg load error needs `Δm g / M̂_eff ≈ 3.3 m/s²` in y.
     pub residual_scale: Vec3,
+    /// `residual_rate` mode: how fast the residual may move, in full scales (`residual_scale`)
+    /// per second at |a| = 1, 1/s. Default 5 (full scale in 0.2 s).
+    pub residual_rate: f64,
     /// Residual motor torque per unit action, N·m. Default 0.2.
     pub residual_torque_scale: f64,
     /// Motor torque per unit action in torque mode, N·m. Default 2.1 (`r τ_max`).
@@ -316,6 +325,7 @@ impl Default for EnvConfig {
             physics_dt: 0.0005,
             episode_time: 10.0,
             residual_scale: Vec3::repeat(5.0),
+            residual_rate: 5.0,
             residual_torque_scale: 0.2,
             torque_scale: 2.1,
             mass: Range::point(2.5),
@@ -389,6 +399,7 @@ impl EnvConfig {
         for v in self.residual_scale.iter() {
             non_negative("residual_scale", *v)?;
         }
+        within("residual_rate", self.residual_rate, 0.0, 1e4)?;
         non_negative("residual_torque_scale", self.residual_torque_scale)?;
         non_negative("torque_scale", self.torque_scale)?;
         self.mass
@@ -491,10 +502,10 @@ impl EnvConfig {
             }
         }
         match (self.base, self.action) {
-            (BaseKind::None, ActionMode::Residual) => Err(Error::invalid(
+            (BaseKind::None, ActionMode::Residual | ActionMode::ResidualRate) => Err(Error::invalid(
                 "base",
                 "\"none\"",
-                "a controller (\"smc\", \"smc_sign\", \"pid\", \"smc_integral\") for action=\"residual\"",
+                "a controller (\"smc\", \"smc_sign\", \"pid\", \"smc_integral\") for a residual action",
             )),
             (b, ActionMode::Torque) if b != BaseKind::None => Err(Error::invalid(
                 "base",

@@ -242,3 +242,77 @@ fn restore_refuses_what_is_not_a_snapshot_of_this_batch_and_leaves_it_unchanged(
         assert_eq!(batch.snapshot(), before, "{what} changed the batch");
     }
 }
+
+#[test]
+fn residual_rate_mode_is_the_residual_mode_driven_by_the_integrated_rates() {
+    use cablegym_core::batch::{INFO_DIM, INFO_REWARD_TERMS};
+    let base = EnvConfig {
+        smooth_weight: 0.0,
+        ..training_config()
+    };
+    // 25 /s × 10 ms = 0.25 per step and actions in halves: every residual is exact in f32, so
+    // the residual mode can be handed the same residuals bit for bit.
+    let rate_cfg = EnvConfig {
+        action: ActionMode::ResidualRate,
+        residual_rate: 25.0,
+        ..base.clone()
+    };
+    let mut rates = Batch::new(rate_cfg.clone(), 2, 5, 1).unwrap();
+    let mut direct = Batch::new(base, 2, 5, 1).unwrap();
+    let d = rate_cfg.obs_dim();
+    let step = 25.0 * rate_cfg.agent_dt;
+    let mut residual = [0.0f64; 6];
+    let (mut resetting, mut resets, mut saturated) = (false, 0, false);
+    // Long enough to saturate the residual at +1 and to cross an episode end (30 steps).
+    for k in 0..45 {
+        let a: Vec<f32> = (0..6)
+            .map(|j| {
+                if j % 3 == 1 {
+                    1.0
+                } else {
+                    ((k + j) % 5) as f32 / 2.0 - 1.0
+                }
+            })
+            .collect();
+        // The step after an episode's end is its reset: the action is ignored, the residual 0.
+        if !resetting {
+            for (r, a) in residual.iter_mut().zip(&a) {
+                *r = (*r + step * f64::from(*a)).clamp(-1.0, 1.0);
+            }
+        }
+        let r: Vec<f32> = residual.iter().map(|&v| v as f32).collect();
+        let (mut out_rate, mut out_direct) = (rates.buffers(), direct.buffers());
+        rates
+            .step_into(&a, Autoreset::NextStep, &mut out_rate)
+            .unwrap();
+        direct
+            .step_into(&r, Autoreset::NextStep, &mut out_direct)
+            .unwrap();
+        assert_eq!(out_rate.obs, out_direct.obs, "step {k}");
+        assert_eq!(out_rate.reward, out_direct.reward, "step {k}");
+        for i in 0..2 {
+            let (row_rate, row_direct) = (
+                &out_rate.info[i * INFO_DIM..(i + 1) * INFO_DIM],
+                &out_direct.info[i * INFO_DIM..(i + 1) * INFO_DIM],
+            );
+            // Everything but the smoothness term, which is |a|² here and |Δr|² there.
+            let smooth = INFO_REWARD_TERMS + 2;
+            assert_eq!(row_rate[..smooth], row_direct[..smooth], "step {k}");
+            assert_eq!(row_rate[smooth + 1..], row_direct[smooth + 1..], "step {k}");
+            let rate_penalty: f64 = a[i * 3..i * 3 + 3].iter().map(|v| f64::from(v * v)).sum();
+            if !resetting {
+                assert_eq!(row_rate[smooth], rate_penalty, "step {k}");
+            }
+        }
+        resetting = out_rate.truncated[0];
+        if resetting {
+            resets += 1;
+            residual = [0.0; 6];
+        }
+        saturated |= residual[1] == 1.0;
+    }
+    assert!(
+        saturated && resets == 1,
+        "saturated {saturated}, {resets} resets"
+    );
+}
