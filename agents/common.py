@@ -60,7 +60,7 @@ def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:
 # Benchmark conditions: the seed's rigid plant, elastic cables, and elastic cables with every
 # imperfection drawn per episode (`randomize="full"`; the true mass stays the evaluated one).
 CONDITIONS: dict[str, dict[str, Any]] = {
-    "nominal": {},
+    "nominal": {"plant": "rigid"},
     "elastic": {"plant": "elastic"},
     "full": {"plant": "elastic", "randomize": "full"},
 }

@@ -309,3 +309,12 @@ def test_benchmark_conditions_change_the_plant_but_never_the_evaluated_mass():
     }
     rmse = {c: m[0]["rmse_pos_mm"] for c, m in results.items()}
     assert len(set(rmse.values())) == 3, rmse
+
+
+def test_the_nominal_condition_runs_a_policy_trained_on_elastic_cables_on_the_rigid_plant(trained):
+    policy = load_policy_dir(trained)
+    policy.env_kwargs = {**policy.env_kwargs, "plant": "elastic"}
+    nominal = evaluate.eval_env_kwargs(policy, "random", 2.0, condition="nominal")
+    assert nominal["plant"] == "rigid"
+    elastic = evaluate.eval_env_kwargs(policy, "random", 2.0, condition="elastic")
+    assert elastic["plant"] == "elastic"
