@@ -259,7 +259,6 @@ fn residual_rate_mode_is_the_residual_mode_driven_by_the_integrated_rates() {
     };
     let mut rates = Batch::new(rate_cfg.clone(), 2, 5, 1).unwrap();
     let mut direct = Batch::new(base, 2, 5, 1).unwrap();
-    let d = rate_cfg.obs_dim();
     let step = 25.0 * rate_cfg.agent_dt;
     let mut residual = [0.0f64; 6];
     let (mut resetting, mut resets, mut saturated) = (false, 0, false);
