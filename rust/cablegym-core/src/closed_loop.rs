@@ -4,7 +4,7 @@
 
 use crate::controller::BaseController;
 use crate::error::{Error, Result};
-use crate::plant::{Plant, State};
+use crate::plant::{Plant, PlantKind, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
@@ -265,9 +265,33 @@ impl ClosedLoop {
                 Vec3::from_fn(|i, _| imp.pose_noise[i] * noise.sample::<f64, _>(StandardNormal));
         }
         let r = reference.sample(t);
+        // The controller measures the true state and models the true geometry: it shares the
+        // plant's cable terms at this state instead of computing them again.
+        let shared = match &self.controller {
+            Some(c)
+                if self.history.is_empty()
+                    && imp.pose_noise == Vec3::zeros()
+                    && c.model.kind() == PlantKind::Rigid
+                    && c.model.params().anchors == self.plant.params().anchors
+                    && c.model.params().attachments == self.plant.params().attachments =>
+            {
+                self.plant.rigid_geometry(&self.state)
+            }
+            _ => None,
+        };
         let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = c.compute(&measured, &r, &command.residual_acc, self.control_dt);
+                let out = match &shared {
+                    Some(g) => c.compute_with(
+                        &measured,
+                        &r,
+                        &command.residual_acc,
+                        self.control_dt,
+                        &g.jacobian(),
+                        &g.jdot_xdot(),
+                    ),
+                    None => c.compute(&measured, &r, &command.residual_acc, self.control_dt),
+                };
                 (
                     out.distribution.u + command.torque,
                     out.distribution.feasible,
@@ -282,9 +306,19 @@ impl ClosedLoop {
             u = u.zip_map(&prev, |v, p| v.max(p - step).min(p + step));
         }
         self.previous_u = Some(u);
-        let (eval, next) =
-            self.plant
-                .evaluate_and_advance(&self.state, &u, self.control_dt, self.substeps);
+        let (eval, next) = match &shared {
+            Some(g) => self.plant.evaluate_and_advance_at(
+                &self.state,
+                &u,
+                self.control_dt,
+                self.substeps,
+                g,
+            ),
+            None => {
+                self.plant
+                    .evaluate_and_advance(&self.state, &u, self.control_dt, self.substeps)
+            }
+        };
         let tick = Tick {
             reference: r,
             error: r.pose - self.state.pose,

@@ -7,7 +7,7 @@ use crate::params::RobotParams;
 use crate::plant::{Plant, State};
 use crate::reference::RefSample;
 use crate::tension::{distribute, Distribution};
-use crate::Vec3;
+use crate::{Jacobian, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
 /// Gains of the sliding mode controller: `S = ė + Λ e`,
@@ -261,11 +261,24 @@ impl BaseController {
         residual: &Vec3,
         dt: f64,
     ) -> ControlOutput {
+        let (j, jdx) = self.model.jacobian_terms(state);
+        self.compute_with(state, r, residual, dt, &j, &jdx)
+    }
+
+    /// [`BaseController::compute`] with the model's `J` and `J̇Ẋ` at `state` already known.
+    pub(crate) fn compute_with(
+        &mut self,
+        state: &State,
+        r: &RefSample,
+        residual: &Vec3,
+        dt: f64,
+        j: &Jacobian,
+        jdx: &Vec4,
+    ) -> ControlOutput {
         let e = r.pose - state.pose;
         let edot = r.vel - state.vel;
         let acc_cmd = self.law.command(&e, &edot, &r.acc, dt) + residual;
-        let (j, jdx) = self.model.jacobian_terms(state);
-        let distribution = distribute(self.model.params(), &j, &jdx, &state.vel, &acc_cmd);
+        let distribution = distribute(self.model.params(), j, jdx, &state.vel, &acc_cmd);
         ControlOutput {
             acc_cmd,
             distribution,

@@ -327,8 +327,47 @@ impl Plant {
         let rigid = Rigid::new(self);
         let trig = rigid.trig(state.pose.z);
         let terms = rigid.terms(&state.pose, &state.vel, trig);
-        let eval = rigid.evaluation(&terms, &state.vel, u);
-        let first = rigid.step_from(state, u, h, trig, eval.acc);
+        self.rigid_evaluate_and_advance(&rigid, state, u, h, substeps, &Geometry { trig, terms })
+    }
+
+    /// The exact rigid plant's cable geometry at `state` (`None` for the other plants), which
+    /// [`Plant::evaluate_and_advance_at`] takes and a controller on the same geometry can share.
+    pub(crate) fn rigid_geometry(&self, state: &State) -> Option<Geometry> {
+        if self.kind != PlantKind::Rigid {
+            return None;
+        }
+        let rigid = Rigid::new(self);
+        let trig = rigid.trig(state.pose.z);
+        let terms = rigid.terms(&state.pose, &state.vel, trig);
+        Some(Geometry { trig, terms })
+    }
+
+    /// [`Plant::evaluate_and_advance`] for the exact rigid plant with its geometry at `state`
+    /// already computed by [`Plant::rigid_geometry`].
+    pub(crate) fn evaluate_and_advance_at(
+        &self,
+        state: &State,
+        u: &Vec4,
+        dt: f64,
+        substeps: usize,
+        geometry: &Geometry,
+    ) -> (Evaluation, State) {
+        let rigid = Rigid::new(self);
+        self.rigid_evaluate_and_advance(&rigid, state, u, dt / substeps as f64, substeps, geometry)
+    }
+
+    #[inline(always)]
+    fn rigid_evaluate_and_advance(
+        &self,
+        rigid: &Rigid,
+        state: &State,
+        u: &Vec4,
+        h: f64,
+        substeps: usize,
+        geometry: &Geometry,
+    ) -> (Evaluation, State) {
+        let eval = rigid.evaluation(&geometry.terms, &state.vel, u);
+        let first = rigid.step_from(state, u, h, geometry.trig, eval.acc);
         let next = (1..substeps).fold(first, |s, _| rigid.step(&s, u, h));
         (eval, next)
     }
@@ -477,6 +516,25 @@ struct Rigid<'a> {
 struct Terms {
     j: [[f64; 4]; 3],
     jdx: [f64; 4],
+}
+
+/// A rigid plant's geometry at one state: `(sin φ, cos φ)` and the cable terms.
+pub(crate) struct Geometry {
+    trig: (f64, f64),
+    terms: Terms,
+}
+
+impl Geometry {
+    /// The Jacobian `J`, as [`Plant::jacobian_terms`] gives it.
+    pub(crate) fn jacobian(&self) -> Jacobian {
+        let j = &self.terms.j;
+        Jacobian::from_fn(|i, k| j[k][i])
+    }
+
+    /// `J̇Ẋ`, as [`Plant::jacobian_terms`] gives it.
+    pub(crate) fn jdot_xdot(&self) -> Vec4 {
+        Vec4::from(self.terms.jdx)
+    }
 }
 
 #[inline]
