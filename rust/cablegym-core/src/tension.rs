@@ -11,6 +11,18 @@ use nalgebra::Matrix3;
 /// Component i is `(−1)^i` times the 3×3 minor of `Jᵀ` without column i (a generalized cross
 /// product), which is exact and needs no decomposition.
 pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
+    let n = positive_null_direction(j)?;
+    let norm = n.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    Some(n / norm)
+}
+
+/// A null vector of `Jᵀ` with positive components, not normalized (its scale cancels in the
+/// distribution); `None` when none exists.
+#[inline]
+fn positive_null_direction(j: &Jacobian) -> Option<Vec4> {
     let minor = |skip: usize| {
         let rows = match skip {
             0 => [1, 2, 3],
@@ -21,11 +33,9 @@ pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
         Matrix3::from_fn(|a, b| j[(rows[a], b)]).determinant()
     };
     let n = Vec4::new(minor(0), -minor(1), minor(2), -minor(3));
-    let norm = n.norm();
-    if !(norm.is_finite() && norm > 0.0) {
+    if !n.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let n = n / norm;
     if n.iter().all(|&v| v > 0.0) {
         Some(n)
     } else if n.iter().all(|&v| v < 0.0) {
@@ -75,16 +85,14 @@ pub fn distribute(
     let jtj_inv = (jt * j).try_inverse().unwrap_or_else(Matrix3::zeros);
     let tau_p = -(j * (jtj_inv * wrench));
     let (lo, hi) = (model.tau_min, model.tau_max);
-    let (tension, feasible) = match null_vector(j) {
+    let (tension, feasible) = match positive_null_direction(j) {
         Some(n) => {
             let lambda_lo = (0..4)
                 .map(|i| (lo - tau_p[i]) / n[i])
                 .fold(f64::MIN, f64::max);
-            let lambda_hi = (0..4)
-                .map(|i| (hi - tau_p[i]) / n[i])
-                .fold(f64::MAX, f64::min);
             let tau = tau_p + n * lambda_lo;
-            if lambda_lo <= lambda_hi {
+            // λ ≤ minᵢ (τ_max − τ_p,i)/n_i, with every n_i > 0, is τ ≤ τ_max.
+            if tau.iter().all(|&t| t <= hi) {
                 (tau, true)
             } else {
                 (tau.map(|t| t.min(hi)), false)
