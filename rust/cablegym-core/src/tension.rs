@@ -78,12 +78,13 @@ pub fn distribute(
     vel: &Vec3,
     acc_cmd: &Vec3,
 ) -> Distribution {
-    let jt = j.transpose();
-    let m = Matrix3::from_diagonal(&Vec3::new(model.mass, model.mass, model.inertia));
-    let wrench = m * acc_cmd + Vec3::new(0.0, model.mass * model.g(), 0.0);
+    let wrench = Vec3::new(
+        model.mass * acc_cmd.x,
+        model.mass * acc_cmd.y + model.mass * model.g(),
+        model.inertia * acc_cmd.z,
+    );
     // (Jᵀ)⁺ = J (JᵀJ)⁻¹; JᵀJ is invertible wherever the cables span the plane's wrenches.
-    let jtj_inv = (jt * j).try_inverse().unwrap_or_else(Matrix3::zeros);
-    let tau_p = -(j * (jtj_inv * wrench));
+    let tau_p = -(j * solve_normal(j, &wrench));
     let (lo, hi) = (model.tau_min, model.tau_max);
     let (tension, feasible) = match positive_null_direction(j) {
         Some(n) => {
@@ -107,4 +108,29 @@ pub fn distribute(
         tension,
         feasible,
     }
+}
+
+/// `(JᵀJ)⁻¹ w` by the adjugate of the symmetric `JᵀJ`; zero where `JᵀJ` is singular.
+#[inline]
+fn solve_normal(j: &Jacobian, w: &Vec3) -> Vec3 {
+    let col = |k: usize| j.column(k);
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let (a, d, e) = (c0.dot(&c0), c0.dot(&c1), c0.dot(&c2));
+    let (b, f, c) = (c1.dot(&c1), c1.dot(&c2), c2.dot(&c2));
+    let m00 = b * c - f * f;
+    let m01 = e * f - d * c;
+    let m02 = d * f - b * e;
+    let det = a * m00 + d * m01 + e * m02;
+    if det == 0.0 {
+        return Vec3::zeros();
+    }
+    let m11 = a * c - e * e;
+    let m12 = d * e - a * f;
+    let m22 = a * b - d * d;
+    let inv_det = 1.0 / det;
+    Vec3::new(
+        (m00 * w.x + m01 * w.y + m02 * w.z) * inv_det,
+        (m01 * w.x + m11 * w.y + m12 * w.z) * inv_det,
+        (m02 * w.x + m12 * w.y + m22 * w.z) * inv_det,
+    )
 }
