@@ -4,6 +4,7 @@
 
 use crate::controller::BaseController;
 use crate::error::{Error, Result};
+use crate::params::RobotParams;
 use crate::plant::{Plant, PlantKind, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
@@ -272,8 +273,7 @@ impl ClosedLoop {
                 if self.history.is_empty()
                     && imp.pose_noise == Vec3::zeros()
                     && c.model.kind() == PlantKind::Rigid
-                    && c.model.params().anchors == self.plant.params().anchors
-                    && c.model.params().attachments == self.plant.params().attachments =>
+                    && same_geometry(c.model.params(), self.plant.params()) =>
             {
                 self.plant.rigid_geometry(&self.state)
             }
@@ -335,6 +335,19 @@ impl ClosedLoop {
         self.time += self.control_dt;
         tick
     }
+}
+
+/// Whether two robots have the same anchors and attachments, hence the same cable geometry at
+/// every pose.
+#[inline]
+fn same_geometry(a: &RobotParams, b: &RobotParams) -> bool {
+    // `&`, not `&&`: sixteen comparisons without a branch each.
+    (0..4).fold(true, |same, i| {
+        same & (a.anchors[i].x == b.anchors[i].x)
+            & (a.anchors[i].y == b.anchors[i].y)
+            & (a.attachments[i].x == b.attachments[i].x)
+            & (a.attachments[i].y == b.attachments[i].y)
+    })
 }
 
 /// The smallest true mass a payload change can leave, kg.
