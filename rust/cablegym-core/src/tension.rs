@@ -11,6 +11,18 @@ use nalgebra::Matrix3;
 /// Component i is `(−1)^i` times the 3×3 minor of `Jᵀ` without column i (a generalized cross
 /// product), which is exact and needs no decomposition.
 pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
+    let n = positive_null_direction(j)?;
+    let norm = n.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    Some(n / norm)
+}
+
+/// A null vector of `Jᵀ` with positive components, not normalized (its scale cancels in the
+/// distribution); `None` when none exists.
+#[inline]
+fn positive_null_direction(j: &Jacobian) -> Option<Vec4> {
     let minor = |skip: usize| {
         let rows = match skip {
             0 => [1, 2, 3],
@@ -21,11 +33,9 @@ pub fn null_vector(j: &Jacobian) -> Option<Vec4> {
         Matrix3::from_fn(|a, b| j[(rows[a], b)]).determinant()
     };
     let n = Vec4::new(minor(0), -minor(1), minor(2), -minor(3));
-    let norm = n.norm();
-    if !(norm.is_finite() && norm > 0.0) {
+    if !n.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let n = n / norm;
     if n.iter().all(|&v| v > 0.0) {
         Some(n)
     } else if n.iter().all(|&v| v < 0.0) {
@@ -68,23 +78,22 @@ pub fn distribute(
     vel: &Vec3,
     acc_cmd: &Vec3,
 ) -> Distribution {
-    let jt = j.transpose();
-    let m = Matrix3::from_diagonal(&Vec3::new(model.mass, model.mass, model.inertia));
-    let wrench = m * acc_cmd + Vec3::new(0.0, model.mass * model.g(), 0.0);
+    let wrench = Vec3::new(
+        model.mass * acc_cmd.x,
+        model.mass * acc_cmd.y + model.mass * model.g(),
+        model.inertia * acc_cmd.z,
+    );
     // (Jᵀ)⁺ = J (JᵀJ)⁻¹; JᵀJ is invertible wherever the cables span the plane's wrenches.
-    let jtj_inv = (jt * j).try_inverse().unwrap_or_else(Matrix3::zeros);
-    let tau_p = -(j * (jtj_inv * wrench));
+    let tau_p = -(j * solve_normal(j, &wrench));
     let (lo, hi) = (model.tau_min, model.tau_max);
-    let (tension, feasible) = match null_vector(j) {
+    let (tension, feasible) = match positive_null_direction(j) {
         Some(n) => {
             let lambda_lo = (0..4)
                 .map(|i| (lo - tau_p[i]) / n[i])
                 .fold(f64::MIN, f64::max);
-            let lambda_hi = (0..4)
-                .map(|i| (hi - tau_p[i]) / n[i])
-                .fold(f64::MAX, f64::min);
             let tau = tau_p + n * lambda_lo;
-            if lambda_lo <= lambda_hi {
+            // λ ≤ minᵢ (τ_max − τ_p,i)/n_i, with every n_i > 0, is τ ≤ τ_max.
+            if tau.iter().all(|&t| t <= hi) {
                 (tau, true)
             } else {
                 (tau.map(|t| t.min(hi)), false)
@@ -99,4 +108,29 @@ pub fn distribute(
         tension,
         feasible,
     }
+}
+
+/// `(JᵀJ)⁻¹ w` by the adjugate of the symmetric `JᵀJ`; zero where `JᵀJ` is singular.
+#[inline]
+fn solve_normal(j: &Jacobian, w: &Vec3) -> Vec3 {
+    let col = |k: usize| j.column(k);
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let (a, d, e) = (c0.dot(&c0), c0.dot(&c1), c0.dot(&c2));
+    let (b, f, c) = (c1.dot(&c1), c1.dot(&c2), c2.dot(&c2));
+    let m00 = b * c - f * f;
+    let m01 = e * f - d * c;
+    let m02 = d * f - b * e;
+    let det = a * m00 + d * m01 + e * m02;
+    if det == 0.0 {
+        return Vec3::zeros();
+    }
+    let m11 = a * c - e * e;
+    let m12 = d * e - a * f;
+    let m22 = a * b - d * d;
+    let inv_det = 1.0 / det;
+    Vec3::new(
+        (m00 * w.x + m01 * w.y + m02 * w.z) * inv_det,
+        (m01 * w.x + m11 * w.y + m12 * w.z) * inv_det,
+        (m02 * w.x + m12 * w.y + m22 * w.z) * inv_det,
+    )
 }
