@@ -235,7 +235,7 @@ def save_checkpoint(
     if isinstance(model, OffPolicyAlgorithm):
         model.save_replay_buffer(partial / REPLAY_BUFFER_FILE)
     with open(partial / RESUME_FILE, "wb") as f:
-        pickle.dump(resume_state(model, next_checkpoint, command), f)
+        pickle.dump(resume_state(model, next_checkpoint), f)
     shutil.rmtree(path, ignore_errors=True)
     os.replace(partial, path)
     for older in path.parent.glob("step_*"):
@@ -260,13 +260,12 @@ def env_stack(model: BaseAlgorithm) -> tuple[VecNormalize, VecMonitor, CableRobo
     return vecnormalize, monitor, base
 
 
-def resume_state(model: BaseAlgorithm, next_checkpoint: int, command: str) -> dict[str, Any]:
+def resume_state(model: BaseAlgorithm, next_checkpoint: int) -> dict[str, Any]:
     """What a checkpoint needs beyond SB3's files to continue exactly (see `restore_state`)."""
     vecnormalize, monitor, base = env_stack(model)
     return {
         "num_timesteps": int(model.num_timesteps),
         "next_checkpoint": int(next_checkpoint),
-        "command": command,
         "env": base.snapshot(),
         "vecnormalize_returns": vecnormalize.returns.copy(),
         "monitor": {
@@ -465,8 +464,8 @@ def main(argv: list[str] | None = None) -> None:
         out = args.resume
         config = load_yaml(out / "config.yml")
         resume_from = latest_checkpoint(out)
-        with open(resume_from / RESUME_FILE, "rb") as f:
-            first_command = pickle.load(f)["command"].splitlines()[0]
+        # command.txt starts with the command that began the run (later lines: resumptions).
+        first_command = (resume_from / "command.txt").read_text().splitlines()[0]
         command = f"{first_command}\n{command}  # from {resume_from.name}"
         print(f"resuming {out} from {resume_from.name}")
     else:

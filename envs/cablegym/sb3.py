@@ -117,7 +117,7 @@ class CableRobotVecEnv(VecEnv):
         """
         if self._actions is not None:
             raise RuntimeError("snapshot() between step_async() and step_wait()")
-        return bytes(self._core.snapshot())
+        return self._core.snapshot()
 
     def restore(self, state: bytes) -> None:
         """Continue from a `snapshot` of a CableRobotVecEnv with the same options and

@@ -169,7 +169,7 @@ class CableRobotVectorEnv(VectorEnv):
         """The full state (picklable): every robot's state, draws, clock, random streams and
         metrics, and which sub-envs await a reset. `restore` continues from it exactly."""
         return {
-            "core": bytes(self._core.snapshot()),
+            "core": self._core.snapshot(),
             "needs_reset": self._needs_reset.copy(),
             "obs": self._obs.copy(),
             "info": self._last_info.copy(),
