@@ -59,6 +59,21 @@ def test_pose_noise_reaches_the_observation_and_the_controller():
     )
 
 
+def test_the_error_integral_observes_the_measured_error_not_the_true_one():
+    # Regression: the integral block once integrated the true error, handing the policy a
+    # noise-free signal under pose_noise that no sensor provides.
+    integral_time = 0.5
+    r = run(task="circle", pose_noise=(0.002, 0.002, 0.004), integral_time=integral_time)
+    decay = np.exp(-0.01 / integral_time)
+    gain = integral_time * (1 - decay)
+    measured_error = r["obs"][:, 0:3] * 0.01
+    z = r["obs"][:, 6:9] * 0.01
+    from_measured = z[:-1] * decay + measured_error[1:] * gain
+    from_true = z[:-1] * decay + r["error"][1:] * gain
+    np.testing.assert_allclose(z[1:], from_measured, rtol=1e-4, atol=1e-8)
+    assert np.abs(z[1:] - from_true).max() > 100 * np.abs(z[1:] - from_measured).max()
+
+
 def test_tension_noise_reaches_only_the_observation():
     clean, noisy = run(task="circle"), run(task="circle", tension_noise=1.0)
     measured = noisy["obs"][:, 21:25] * 30 + 30

@@ -208,7 +208,7 @@ impl Batch {
                     robot.rng = ChaCha8Rng::seed_from_u64(s[i]);
                 }
                 reset_robot(robot, &self.cfg, &self.nominal)?;
-                let now = Readout::of(robot);
+                let now = Readout::of(robot, &self.cfg);
                 write_obs(robot, &self.cfg, &now, o);
                 write_reset_info(robot, &now, inf);
             }
@@ -537,7 +537,7 @@ fn step_robot(
 ) -> Result<()> {
     if autoreset == Autoreset::NextStep && robot.needs_reset {
         reset_robot(robot, cfg, nominal)?;
-        let now = Readout::of(robot);
+        let now = Readout::of(robot, cfg);
         write_obs(robot, cfg, &now, row.obs);
         write_reset_info(robot, &now, row.info);
         *row.reward = 0.0;
@@ -598,11 +598,13 @@ fn step_robot(
         robot.last_u = before_u;
         robot.lp.time = before_time;
     }
-    let now = Readout::of(robot);
+    let now = Readout::of(robot, cfg);
     let e = now.reference.pose - robot.lp.state.pose;
-    // ż = e − z/T held over the step, integrated exactly (stable for any T, unlike Euler).
+    // ż = ẽ − z/T held over the step, integrated exactly (stable for any T, unlike Euler). The
+    // integral is an observation, so it integrates the measured error ẽ, not the true one.
     let decay = (-cfg.agent_dt / cfg.integral_time).exp();
-    robot.integral = robot.integral * decay + e * (cfg.integral_time * (1.0 - decay));
+    robot.integral =
+        robot.integral * decay + now.measured_error() * (cfg.integral_time * (1.0 - decay));
     // In residual_rate mode the action already is the change (per unit of residual_rate).
     let smooth: f64 = match cfg.action {
         ActionMode::ResidualRate => action.iter().map(|a| a * a).sum(),
@@ -653,7 +655,8 @@ fn step_robot(
             Autoreset::SameStep => {
                 row.final_obs.copy_from_slice(row.obs);
                 reset_robot(robot, cfg, nominal)?;
-                write_obs(robot, cfg, &Readout::of(robot), row.obs);
+                let now = Readout::of(robot, cfg);
+                write_obs(robot, cfg, &now, row.obs);
             }
             Autoreset::NextStep => robot.needs_reset = true,
             Autoreset::Disabled => {}
@@ -671,24 +674,50 @@ fn tracking_reward(cfg: &EnvConfig, e: &Vec3) -> f64 {
 }
 
 /// What the observation and the info row both report about a robot's current state, computed
-/// once for both.
+/// once for both: the truth (for info and reward) and the sensors' view of it (for the
+/// observation and the error integral).
 struct Readout {
     /// The reference at the robot's time.
     reference: RefSample,
     /// The true tensions under the last torques.
     tension: Vec4,
+    /// The measured state: delayed by `measurement_delay`, its pose with `pose_noise`.
+    measured: State,
+    /// The measured tensions, with `tension_noise`.
+    measured_tension: Vec4,
 }
 
 impl Readout {
-    fn of(robot: &Robot) -> Self {
+    /// Reads `robot`, drawing its sensor noise (none is drawn where `cfg` has none, which keeps
+    /// the hot path free of sampling).
+    fn of(robot: &mut Robot, cfg: &EnvConfig) -> Self {
+        let tension = robot
+            .lp
+            .plant
+            .evaluate(&robot.lp.state, &robot.last_u)
+            .tension;
+        let rng = &mut robot.rng;
+        let mut noisy = |std: f64| {
+            if std > 0.0 {
+                std * rng.sample::<f64, _>(StandardNormal)
+            } else {
+                0.0
+            }
+        };
+        let mut measured = robot.lp.delayed_state();
+        measured.pose += Vec3::from_fn(|i, _| noisy(cfg.pose_noise[i]));
+        let measured_tension = tension.map(|t| t + noisy(cfg.tension_noise));
         Readout {
             reference: robot.reference.sample(robot.lp.time),
-            tension: robot
-                .lp
-                .plant
-                .evaluate(&robot.lp.state, &robot.last_u)
-                .tension,
+            tension,
+            measured,
+            measured_tension,
         }
+    }
+
+    /// The tracking error the sensors see, `X_d − X̃`.
+    fn measured_error(&self) -> Vec3 {
+        self.reference.pose - self.measured.pose
     }
 }
 
@@ -710,21 +739,9 @@ fn write_reset_info(robot: &Robot, now: &Readout, info: &mut [f64]) {
 /// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
 /// tensions (τ̃ − 30)/30, previous action.
-fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
-    let s = robot.lp.delayed_state();
-    let (r, tension) = (&now.reference, now.tension);
-    let rng = &mut robot.rng;
-    // Noise-free configurations draw nothing, which keeps the hot path free of sampling.
-    let mut noisy = |std: f64| {
-        if std > 0.0 {
-            std * rng.sample::<f64, _>(StandardNormal)
-        } else {
-            0.0
-        }
-    };
-    let pose = s.pose + Vec3::from_fn(|i, _| noisy(cfg.pose_noise[i]));
-    let tension = tension.map(|t| t + noisy(cfg.tension_noise));
-    let e = r.pose - pose;
+fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
+    let (r, s) = (&now.reference, &now.measured);
+    let e = now.measured_error();
     let edot = r.vel - s.vel;
     let mut k = 0;
     let mut put = |v: f64| {
@@ -739,11 +756,11 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
     e.iter().for_each(|v| put(v / ERROR_SCALE));
     edot.iter().for_each(|v| put(v / RATE_SCALE));
     robot.integral.iter().for_each(|v| put(v / INTEGRAL_SCALE));
-    pose.iter().for_each(|v| put(v / POSE_SCALE));
+    s.pose.iter().for_each(|v| put(v / POSE_SCALE));
     (0..3).for_each(|i| put(s.vel[i] / VEL_SCALE[i]));
     (0..3).for_each(|i| put(r.vel[i] / VEL_SCALE[i]));
     r.acc.iter().for_each(|v| put(v / ACC_SCALE));
-    tension
+    now.measured_tension
         .iter()
         .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
     robot.held[..cfg.action.dim()].iter().for_each(|a| put(*a));
