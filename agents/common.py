@@ -73,11 +73,13 @@ def task_kwargs(
     reference: Path | None = None,
     episode_time: float | None = None,
     condition: str = "nominal",
+    window_start: float = 1.0,
 ) -> dict[str, Any]:
     """Env options for evaluating ``task`` at a fixed true ``mass`` (kg) under ``condition``.
 
     ``episode_time`` defaults to the task's natural length; ``reference`` (a CSV) is used by the
-    custom task only and defaults to the shipped rounded square.
+    custom task only and defaults to the shipped rounded square; the tracking metrics cover
+    t >= ``window_start`` (s).
     """
     if task not in TASK_SECONDS:
         raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
@@ -89,6 +91,7 @@ def task_kwargs(
         # An explicit point range, so that a randomization preset cannot redraw the mass.
         "mass_range": (float(mass), float(mass)),
         "episode_time": TASK_SECONDS[task] if episode_time is None else float(episode_time),
+        "metrics_window_start": float(window_start),
         **CONDITIONS[condition],
     }
     if task == "custom":

@@ -55,7 +55,7 @@ TABLE_METRICS = (
     "chattering",
 )
 NOMINAL_MASS = 2.5
-WINDOW_START = 1.0  # s, the env's default metrics_window_start, used by every evaluation
+WINDOW_START = 1.0  # s, the env's default metrics_window_start (MODEL.md §10's "after 1 s")
 
 
 def eval_env_kwargs(
@@ -66,12 +66,19 @@ def eval_env_kwargs(
     reference: Path | None = None,
     episode_time: float | None = None,
     condition: str = "nominal",
+    window_start: float = WINDOW_START,
 ) -> dict[str, Any]:
     """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) under ``condition``
-    (which wins over the policy's own plant: the benchmark sets the plant for every policy)."""
+    (which wins over the policy's own plant: the benchmark sets the plant for every policy),
+    tracking metrics over t >= ``window_start`` (s)."""
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
     return own | task_kwargs(
-        task, mass, reference=reference, episode_time=episode_time, condition=condition
+        task,
+        mass,
+        reference=reference,
+        episode_time=episode_time,
+        condition=condition,
+        window_start=window_start,
     )
 
 
@@ -85,11 +92,18 @@ def run_episodes(
     reference: Path | None = None,
     episode_time: float | None = None,
     condition: str = "nominal",
+    window_start: float = WINDOW_START,
     progress: tqdm | None = None,
 ) -> list[dict[str, float]]:
     """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
     kwargs = eval_env_kwargs(
-        policy, task, mass, reference=reference, episode_time=episode_time, condition=condition
+        policy,
+        task,
+        mass,
+        reference=reference,
+        episode_time=episode_time,
+        condition=condition,
+        window_start=window_start,
     )
     env = make_sb3_env(episodes, **kwargs)
     env.seed(seed)
@@ -153,9 +167,11 @@ def evaluate(
     reference: Path | None = None,
     episode_time: float | None = None,
     condition: str = "nominal",
+    window_start: float = WINDOW_START,
     show_progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics."""
+    """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics
+    (tracking metrics over t >= ``window_start``, s)."""
     total = len(masses) * sum(
         round(
             (TASK_SECONDS[t] if episode_time is None else episode_time)
@@ -179,6 +195,7 @@ def evaluate(
                         reference=reference,
                         episode_time=episode_time,
                         condition=condition,
+                        window_start=window_start,
                         progress=bar,
                     )
                     records += [
@@ -247,6 +264,7 @@ def make_figures(
     reference: Path | None = None,
     episode_time: float | None = None,
     condition: str = "nominal",
+    window_start: float = WINDOW_START,
     show_progress: bool = True,
 ) -> list[Path]:
     """Per task: pose, tensions, error (and path and φ for tracking tasks); the bar chart."""
@@ -268,7 +286,7 @@ def make_figures(
         }
         paths.append(plot_pose(traces, task, mass, out / f"{task}_pose.png"))
         paths.append(plot_tension(traces, task, mass, out / f"{task}_tension.png"))
-        paths.append(plot_error(traces, task, mass, WINDOW_START, out / f"{task}_error.png"))
+        paths.append(plot_error(traces, task, mass, window_start, out / f"{task}_error.png"))
         if task in TRACKING_TASKS:
             paths.append(plot_path(traces, task, mass, out / f"{task}_path.png"))
             paths.append(plot_phi(traces, task, mass, out / f"{task}_phi.png"))
@@ -358,6 +376,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="benchmark condition: the seed's rigid plant, elastic cables, or elastic cables with "
         "every imperfection drawn per episode (default: %(default)s)",
     )
+    parser.add_argument(
+        "--window-start",
+        type=float,
+        default=WINDOW_START,
+        help="start of the tracking metrics' window, s (default: %(default)s, MODEL.md §10)",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
@@ -365,6 +389,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    lengths = [
+        TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
+    ]
+    if not 0.0 <= args.window_start < min(lengths):
+        parser.error("--window-start must be at least 0 s and shorter than every episode")
     return args
 
 
@@ -384,6 +413,7 @@ def main(argv: list[str] | None = None) -> None:
         reference=args.reference,
         episode_time=args.episode_time,
         condition=args.condition,
+        window_start=args.window_start,
     )
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
     if not args.no_figures:
@@ -397,6 +427,7 @@ def main(argv: list[str] | None = None) -> None:
             reference=args.reference,
             episode_time=args.episode_time,
             condition=args.condition,
+            window_start=args.window_start,
         )
     print(table)
     print(

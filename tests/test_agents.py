@@ -318,3 +318,22 @@ def test_the_nominal_condition_runs_a_policy_trained_on_elastic_cables_on_the_ri
     assert nominal["plant"] == "rigid"
     elastic = evaluate.eval_env_kwargs(policy, "random", 2.0, condition="elastic")
     assert elastic["plant"] == "elastic"
+
+
+def test_window_start_moves_only_the_tracking_metrics_window():
+    # On the circle the boundary-layer SMC's error after 1 s is the tail of its approach from
+    # 0.2 m away; from 2 s on it tracks to micrometres. Whole-run metrics do not move.
+    smc = BASELINES["smc"]
+    early = evaluate.run_episodes(smc, "circle", 2.5, 1, 0, episode_time=3.0)[0]
+    late = evaluate.run_episodes(smc, "circle", 2.5, 1, 0, episode_time=3.0, window_start=2.0)[0]
+    assert late["rmse_pos_mm"] < 0.05 * early["rmse_pos_mm"]
+    assert late["max_err_pos_mm"] < early["max_err_pos_mm"]
+    assert late["energy_j"] == early["energy_j"]
+    assert late["chattering"] == early["chattering"]
+
+
+@pytest.mark.parametrize("window", ["-0.5", "5"])
+def test_evaluate_refuses_a_window_outside_every_episode(window, capsys):
+    with pytest.raises(SystemExit):
+        evaluate.parse_args(["--tasks", "step_x,circle", "--window-start", window])
+    assert "--window-start" in capsys.readouterr().err

@@ -1,0 +1,50 @@
+# PPO residual over the boundary-layer SMC for the realistic plant: elastic cables and every
+# imperfection of randomize="full" (noise, delay, friction, anchor errors, a step wrench, a
+# payload change) drawn per episode, with the true mass in [1.5, 3.5] kg.
+#
+# How this was chosen: agents/configs/ppo.yml's action "residual_rate" collapses here (episode
+# return 155 -> 55). 1.5M-step pilots (seed 0, torch_threads 1, rigid plant, one imperfection
+# at a time on top of the mass range; TensorBoard rollout/ep_rew_mean) isolated the pose noise:
+# with it the return fell 330 -> 160 and the policy wound the integrated residual up to its
+# bound until the platform left the workspace; tension noise (332 -> 586), delay (325 -> 730),
+# the step wrench (339 -> 567), the payload change (317 -> 730) and the parameter errors
+# (322 -> 565) all trained. A lower learning rate (1e-4), smooth_weight 1.0 or 64 envs did not
+# cure it; action "residual" (the network outputs the residual itself, so sensor noise is not
+# integrated) trained under pose noise (327 -> 429) and on this full plant (175 -> 211). So this
+# config is session 1's residual config (agents/zoo/ppo_residual_random) on the realistic plant.
+algo: ppo
+policy: MlpPolicy
+total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
+n_envs: 16
+torch_threads: 2
+init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
+checkpoint_every: 1000000
+env:
+  task: random
+  mass_range: [1.5, 3.5]
+  plant: elastic
+  randomize: full
+  base: smc
+  action: residual
+  smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
+  sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
+  sigma_phi: [0.001, 0.01]    # narrow and wide orientation widths, rad
+vecnormalize:
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+  clip_reward: 10.0
+hyperparameters:
+  learning_rate: 3.0e-4
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
