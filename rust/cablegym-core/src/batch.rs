@@ -1,13 +1,15 @@
 //! N robots stepped together, split across threads. Each robot owns its random stream, seeded
 //! from (seed, index), so results never depend on the batch size or the thread count.
 
-use crate::closed_loop::{ClosedLoop, Command};
+use crate::closed_loop::{ClosedLoop, Command, Control, Tick};
 use crate::controller::{BaseController, Law};
 use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
 use crate::error::{Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::params::RobotParams;
-use crate::plant::{Plant, State};
+use crate::plant::{
+    evaluate_and_advance_lanes, Evaluation, Geometry, LaneInput, Plant, PlantKind, State,
+};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
@@ -80,6 +82,10 @@ const TENSION_OFFSET: f64 = 30.0;
 /// Batches smaller than this step on the calling thread: splitting them costs more than it saves.
 const MIN_PARALLEL: usize = 32;
 
+/// Robots per group: a batch steps its robots in groups whose exact rigid plants advance
+/// together, one robot per lane of an [`F64x4`](crate::lanes::F64x4).
+const LANES: usize = 4;
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Robot {
     lp: ClosedLoop,
@@ -112,6 +118,32 @@ pub struct StepBuffers {
     pub truncated: Vec<bool>,
     /// Info rows, N × [`INFO_DIM`].
     pub info: Vec<f64>,
+}
+
+/// The output rows of a group of robots for one step.
+struct Rows<'a> {
+    obs_dim: usize,
+    obs: &'a mut [f32],
+    final_obs: &'a mut [f32],
+    reward: &'a mut [f32],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    info: &'a mut [f64],
+}
+
+impl Rows<'_> {
+    /// The rows of the group's robot `k`.
+    fn row(&mut self, k: usize) -> Row<'_> {
+        let d = self.obs_dim;
+        Row {
+            obs: &mut self.obs[k * d..(k + 1) * d],
+            final_obs: &mut self.final_obs[k * d..(k + 1) * d],
+            reward: &mut self.reward[k],
+            terminated: &mut self.terminated[k],
+            truncated: &mut self.truncated[k],
+            info: &mut self.info[k * INFO_DIM..(k + 1) * INFO_DIM],
+        }
+    }
 }
 
 /// The output rows of one robot for one step.
@@ -240,8 +272,9 @@ impl Batch {
         check_len("truncated buffer", truncated.len(), n)?;
         check_len("info buffer", info.len(), n * INFO_DIM)?;
         let (cfg, nominal) = (&self.cfg, &self.nominal);
-        let run = |((((((robot, act), o), f), r), te), tr): RowZip<'_>, info: &mut [f64]| {
-            let row = Row {
+        let run = |((((((robots, act), o), f), r), te), tr): GroupZip<'_>, info: &mut [f64]| {
+            let rows = Rows {
+                obs_dim: d,
                 obs: o,
                 final_obs: f,
                 reward: r,
@@ -249,32 +282,32 @@ impl Batch {
                 truncated: tr,
                 info,
             };
-            step_robot(robot, cfg, nominal, act, autoreset, row)
+            step_group(robots, cfg, nominal, act, autoreset, rows)
         };
         match &self.pool {
             Some(pool) if n >= MIN_PARALLEL => pool.install(|| {
                 self.robots
-                    .par_iter_mut()
-                    .zip(actions.par_chunks(a))
-                    .zip(obs.par_chunks_mut(d))
-                    .zip(final_obs.par_chunks_mut(d))
-                    .zip(reward.par_iter_mut())
-                    .zip(terminated.par_iter_mut())
-                    .zip(truncated.par_iter_mut())
-                    .zip(info.par_chunks_mut(INFO_DIM))
-                    .with_min_len(8)
+                    .par_chunks_mut(LANES)
+                    .zip(actions.par_chunks(LANES * a))
+                    .zip(obs.par_chunks_mut(LANES * d))
+                    .zip(final_obs.par_chunks_mut(LANES * d))
+                    .zip(reward.par_chunks_mut(LANES))
+                    .zip(terminated.par_chunks_mut(LANES))
+                    .zip(truncated.par_chunks_mut(LANES))
+                    .zip(info.par_chunks_mut(LANES * INFO_DIM))
+                    .with_min_len(2)
                     .try_for_each(|(z, inf)| run(z, inf))
             }),
             _ => self
                 .robots
-                .iter_mut()
-                .zip(actions.chunks(a))
-                .zip(obs.chunks_mut(d))
-                .zip(final_obs.chunks_mut(d))
-                .zip(reward.iter_mut())
-                .zip(terminated.iter_mut())
-                .zip(truncated.iter_mut())
-                .zip(info.chunks_mut(INFO_DIM))
+                .chunks_mut(LANES)
+                .zip(actions.chunks(LANES * a))
+                .zip(obs.chunks_mut(LANES * d))
+                .zip(final_obs.chunks_mut(LANES * d))
+                .zip(reward.chunks_mut(LANES))
+                .zip(terminated.chunks_mut(LANES))
+                .zip(truncated.chunks_mut(LANES))
+                .zip(info.chunks_mut(LANES * INFO_DIM))
                 .try_for_each(|(z, inf)| run(z, inf)),
         }
     }
@@ -413,15 +446,16 @@ struct Snapshot {
     robots: Vec<Robot>,
 }
 
-type RowZip<'a> = (
+/// A group's robots, actions and output rows but the info rows (see [`Batch::step`]).
+type GroupZip<'a> = (
     (
         (
-            (((&'a mut Robot, &'a [f32]), &'a mut [f32]), &'a mut [f32]),
-            &'a mut f32,
+            (((&'a mut [Robot], &'a [f32]), &'a mut [f32]), &'a mut [f32]),
+            &'a mut [f32],
         ),
-        &'a mut bool,
+        &'a mut [bool],
     ),
-    &'a mut bool,
+    &'a mut [bool],
 );
 
 fn check_len(field: &str, got: usize, want: usize) -> Result<()> {
@@ -527,14 +561,137 @@ fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
     }
 }
 
-fn step_robot(
+/// A robot's agent step between its command and its readout.
+struct Pending {
+    /// The clipped action, and what the command is made of (see [`Robot::held`]).
+    action: [f64; 4],
+    held: [f64; 4],
+    cmd: Command,
+    /// The state, torques and time before the step, which stand in if the step diverges.
+    before: State,
+    before_u: Vec4,
+    before_time: f64,
+    /// The tension penalty summed over the ticks so far.
+    penalty: f64,
+    slack_ticks: u32,
+    infeasible: u32,
+    /// Whether the robot still ticks: it stops when its state becomes non-finite.
+    ticking: bool,
+}
+
+/// Steps a group of at most [`LANES`] robots by one agent step. Their ticks interleave, which
+/// changes nothing (a robot's step depends on its own data alone), so that the exact rigid
+/// plants of the robots still ticking can advance together.
+fn step_group(
+    robots: &mut [Robot],
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    actions: &[f32],
+    autoreset: Autoreset,
+    mut rows: Rows<'_>,
+) -> Result<()> {
+    let a = cfg.action.dim();
+    let mut pending: [Option<Pending>; LANES] = [const { None }; LANES];
+    for (k, (robot, act)) in robots.iter_mut().zip(actions.chunks(a)).enumerate() {
+        pending[k] = begin_step(robot, cfg, nominal, act, autoreset, rows.row(k))?;
+    }
+    let tau_min = nominal.tau_min;
+    for _ in 0..cfg.ticks_per_step() {
+        let mut active = [0; LANES];
+        let mut m = 0;
+        for (k, p) in pending.iter().enumerate() {
+            if p.as_ref().is_some_and(|p| p.ticking) {
+                active[m] = k;
+                m += 1;
+            }
+        }
+        let active = &active[..m];
+        if active.is_empty() {
+            break;
+        }
+        let mut controls: [Option<Control>; LANES] = [const { None }; LANES];
+        let mut times = [0.0; LANES];
+        for &k in active {
+            let (robot, p) = (&mut robots[k], pending[k].as_ref());
+            times[k] = robot.lp.time;
+            controls[k] = p.map(|p| robot.lp.control(&robot.reference, &p.cmd));
+        }
+        if active.len() > 1 && robots[active[0]].lp.plant.kind() == PlantKind::Rigid {
+            let outcomes = advance_lanes(robots, &controls, active);
+            for (&k, (eval, next)) in active.iter().zip(&outcomes) {
+                let (robot, p) = (&mut robots[k], pending[k].as_mut());
+                if let (Some(p), Some(c)) = (p, &controls[k]) {
+                    let tick = robot.lp.finish_tick(c, eval, *next);
+                    record_tick(robot, p, cfg, tau_min, times[k], &tick);
+                }
+            }
+        } else {
+            for &k in active {
+                let (robot, p) = (&mut robots[k], pending[k].as_mut());
+                if let (Some(p), Some(c)) = (p, &controls[k]) {
+                    let (eval, next) = robot.lp.advance(c);
+                    let tick = robot.lp.finish_tick(c, &eval, next);
+                    record_tick(robot, p, cfg, tau_min, times[k], &tick);
+                }
+            }
+        }
+    }
+    for (k, robot) in robots.iter_mut().enumerate() {
+        if let Some(p) = pending[k].take() {
+            end_step(robot, cfg, nominal, p, autoreset, rows.row(k))?;
+        }
+    }
+    Ok(())
+}
+
+/// The plant advances of the `active` robots of a group (at least two, with exact rigid plants)
+/// under their `controls`, in the order of `active`, computed together in lanes.
+fn advance_lanes(
+    robots: &[Robot],
+    controls: &[Option<Control>; LANES],
+    active: &[usize],
+) -> [(Evaluation, State); LANES] {
+    let control = |k: usize| controls[k].as_ref().expect("an active robot has a control");
+    // The plant's own geometry at the state where the controller did not share its.
+    let mut own: [Option<Geometry>; LANES] = [const { None }; LANES];
+    for &k in active {
+        if control(k).geometry.is_none() {
+            own[k] = robots[k].lp.plant.rigid_geometry(&robots[k].lp.state);
+        }
+    }
+    // Spare lanes repeat the last robot; their results are dropped.
+    let lane = |i: usize| {
+        let k = active[i.min(active.len() - 1)];
+        let c = control(k);
+        LaneInput {
+            plant: &robots[k].lp.plant,
+            state: &robots[k].lp.state,
+            u: &c.u,
+            geometry: c
+                .geometry
+                .as_ref()
+                .or(own[k].as_ref())
+                .expect("an exact rigid plant has a geometry"),
+        }
+    };
+    let lp = &robots[active[0]].lp;
+    evaluate_and_advance_lanes(
+        &[lane(0), lane(1), lane(2), lane(3)],
+        lp.control_dt,
+        lp.substeps,
+    )
+}
+
+/// The start of a robot's agent step: with [`Autoreset::NextStep`] a robot whose episode ended
+/// is reset and its row written (`None`: it does not tick); otherwise its command.
+fn begin_step(
     robot: &mut Robot,
     cfg: &EnvConfig,
     nominal: &RobotParams,
     act: &[f32],
     autoreset: Autoreset,
     row: Row<'_>,
-) -> Result<()> {
+) -> Result<Option<Pending>> {
     if autoreset == Autoreset::NextStep && robot.needs_reset {
         reset_robot(robot, cfg, nominal)?;
         let now = Readout::of(robot);
@@ -543,7 +700,7 @@ fn step_robot(
         *row.reward = 0.0;
         *row.terminated = false;
         *row.truncated = false;
-        return Ok(());
+        return Ok(None);
     }
     let mut action = [0.0; 4];
     for (a, v) in action.iter_mut().zip(act) {
@@ -565,30 +722,66 @@ fn step_robot(
         }
         _ => action,
     };
-    let cmd = command(cfg, &held);
-    let (before, before_u, before_time) = (robot.lp.state, robot.last_u, robot.lp.time);
-    let (mut penalty, mut slack_ticks, mut infeasible) = (0.0, 0u32, 0u32);
+    Ok(Some(Pending {
+        action,
+        held,
+        cmd: command(cfg, &held),
+        before: robot.lp.state,
+        before_u: robot.last_u,
+        before_time: robot.lp.time,
+        penalty: 0.0,
+        slack_ticks: 0,
+        infeasible: 0,
+        ticking: true,
+    }))
+}
+
+/// Adds a tick that started at time `t` to the robot's metrics and step.
+fn record_tick(
+    robot: &mut Robot,
+    p: &mut Pending,
+    cfg: &EnvConfig,
+    tau_min: f64,
+    t: f64,
+    tick: &Tick,
+) {
+    robot.recorder.record(
+        t,
+        cfg.control_dt,
+        &tick.error,
+        &tick.tension,
+        &tick.u,
+        &tick.drum_speed,
+    );
+    robot.last_u = tick.u;
+    p.penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
+    p.slack_ticks += u32::from(tick.tension.min() < 0.0);
+    p.infeasible += u32::from(!tick.feasible);
+    p.ticking = robot.lp.state.is_finite();
+}
+
+/// The end of a robot's agent step: reward, flags, observation and info row, and the
+/// autoreset.
+fn end_step(
+    robot: &mut Robot,
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    p: Pending,
+    autoreset: Autoreset,
+    row: Row<'_>,
+) -> Result<()> {
+    let Pending {
+        action,
+        held,
+        before,
+        before_u,
+        before_time,
+        penalty,
+        slack_ticks,
+        infeasible,
+        ..
+    } = p;
     let ticks = cfg.ticks_per_step();
-    let tau_min = nominal.tau_min;
-    for _ in 0..ticks {
-        let t = robot.lp.time;
-        let tick = robot.lp.tick(&robot.reference, &cmd);
-        robot.recorder.record(
-            t,
-            cfg.control_dt,
-            &tick.error,
-            &tick.tension,
-            &tick.u,
-            &tick.drum_speed,
-        );
-        robot.last_u = tick.u;
-        penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
-        slack_ticks += u32::from(tick.tension.min() < 0.0);
-        infeasible += u32::from(!tick.feasible);
-        if !robot.lp.state.is_finite() {
-            break;
-        }
-    }
     robot.steps += 1;
     let diverged = !robot.lp.state.is_finite();
     if diverged {

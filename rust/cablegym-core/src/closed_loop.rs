@@ -5,7 +5,7 @@
 use crate::controller::BaseController;
 use crate::error::{Error, Result};
 use crate::params::RobotParams;
-use crate::plant::{Plant, PlantKind, State};
+use crate::plant::{Evaluation, Geometry, Plant, PlantKind, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
@@ -246,6 +246,36 @@ impl ClosedLoop {
 
     /// Runs one control period with `command` and advances the plant.
     pub fn tick(&mut self, reference: &Reference, command: &Command) -> Tick {
+        let control = self.control(reference, command);
+        let (eval, next) = self.advance(&control);
+        self.finish_tick(&control, &eval, next)
+    }
+
+    /// The plant's part of [`ClosedLoop::tick`]: its evaluation at the current state under
+    /// `control.u` and its state one control period later.
+    pub(crate) fn advance(&self, control: &Control) -> (Evaluation, State) {
+        match &control.geometry {
+            Some(g) => self.plant.evaluate_and_advance_at(
+                &self.state,
+                &control.u,
+                self.control_dt,
+                self.substeps,
+                g,
+            ),
+            None => self.plant.evaluate_and_advance(
+                &self.state,
+                &control.u,
+                self.control_dt,
+                self.substeps,
+            ),
+        }
+    }
+
+    /// The first half of [`ClosedLoop::tick`], up to the plant: the imperfections in force now,
+    /// the measurement, the reference and the controller's torques. [`ClosedLoop::advance`] and
+    /// [`ClosedLoop::finish_tick`] complete the tick; the split lets a batch advance several
+    /// robots' plants together in between.
+    pub(crate) fn control(&mut self, reference: &Reference, command: &Command) -> Control {
         let t = self.time;
         let imp = &self.imperfections;
         if let Some((when, delta)) = imp.payload_change {
@@ -268,7 +298,7 @@ impl ClosedLoop {
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
-        let shared = match &self.controller {
+        let geometry = match &self.controller {
             Some(c)
                 if self.history.is_empty()
                     && imp.pose_noise == Vec3::zeros()
@@ -281,7 +311,7 @@ impl ClosedLoop {
         };
         let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = match &shared {
+                let out = match &geometry {
                     Some(g) => c.compute_with(
                         &measured,
                         &r,
@@ -306,26 +336,24 @@ impl ClosedLoop {
             u = u.zip_map(&prev, |v, p| v.max(p - step).min(p + step));
         }
         self.previous_u = Some(u);
-        let (eval, next) = match &shared {
-            Some(g) => self.plant.evaluate_and_advance_at(
-                &self.state,
-                &u,
-                self.control_dt,
-                self.substeps,
-                g,
-            ),
-            None => {
-                self.plant
-                    .evaluate_and_advance(&self.state, &u, self.control_dt, self.substeps)
-            }
-        };
-        let tick = Tick {
+        Control {
             reference: r,
-            error: r.pose - self.state.pose,
             u,
+            feasible,
+            geometry,
+        }
+    }
+
+    /// The second half of [`ClosedLoop::tick`]: `eval` and `next` are the plant's evaluation at
+    /// the current state under `control.u` and its state one control period later.
+    pub(crate) fn finish_tick(&mut self, control: &Control, eval: &Evaluation, next: State) -> Tick {
+        let tick = Tick {
+            reference: control.reference,
+            error: control.reference.pose - self.state.pose,
+            u: control.u,
             tension: eval.tension,
             drum_speed: eval.drum_speed,
-            feasible,
+            feasible: control.feasible,
         };
         if !self.history.is_empty() {
             self.history[self.history_head] = self.state;
@@ -335,6 +363,16 @@ impl ClosedLoop {
         self.time += self.control_dt;
         tick
     }
+}
+
+/// What [`ClosedLoop::control`] decided for a tick, which the plant then carries out.
+pub(crate) struct Control {
+    reference: RefSample,
+    /// The motor torques to hold over the tick, N·m.
+    pub(crate) u: Vec4,
+    feasible: bool,
+    /// The exact rigid plant's geometry at the current state when the controller shared it.
+    pub(crate) geometry: Option<Geometry>,
 }
 
 /// Whether two robots have the same anchors and attachments, hence the same cable geometry at

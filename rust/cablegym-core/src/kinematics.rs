@@ -1,5 +1,6 @@
 //! Exact planar kinematics of the four cables (MODEL.md §4).
 
+use crate::lanes::{four, Lane};
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec2, Vec3, Vec4};
 
@@ -30,86 +31,62 @@ impl Cable {
             self.unit.y,
             self.rotated_attachment.x,
             self.rotated_attachment.y,
-            vel,
+            &[vel.x, vel.y, vel.z],
         )
     }
 }
 
-/// The geometry of all four cables at one pose, one array per quantity (index i is cable i): the
-/// layout in which the per-cable arithmetic vectorizes across cables. The kinematics formulas
-/// live here; [`Cable`] and [`Kinematics`] are views of it.
+/// The anchors `A_i` and attachments `B_i` of one robot (or, with [`F64x4`](crate::lanes::F64x4),
+/// of four robots), one array per coordinate.
 #[derive(Debug, Clone, Copy)]
-pub struct Cables {
+pub struct Points<T = f64> {
+    /// x coordinates of the anchors, m.
+    pub anchor_x: [T; 4],
+    /// y coordinates of the anchors, m.
+    pub anchor_y: [T; 4],
+    /// x coordinates of the attachments in the platform frame, m.
+    pub attachment_x: [T; 4],
+    /// y coordinates of the attachments, m.
+    pub attachment_y: [T; 4],
+}
+
+impl Points {
+    /// The points of `params`.
+    #[inline]
+    pub fn of(params: &RobotParams) -> Self {
+        let (a, b) = (&params.anchors, &params.attachments);
+        Points {
+            anchor_x: [a[0].x, a[1].x, a[2].x, a[3].x],
+            anchor_y: [a[0].y, a[1].y, a[2].y, a[3].y],
+            attachment_x: [b[0].x, b[1].x, b[2].x, b[3].x],
+            attachment_y: [b[0].y, b[1].y, b[2].y, b[3].y],
+        }
+    }
+}
+
+/// The geometry of all four cables at one pose, one array per quantity (index i is cable i): the
+/// layout in which the per-cable arithmetic vectorizes across cables, or with `T` =
+/// [`F64x4`](crate::lanes::F64x4) across four robots. The kinematics formulas live here;
+/// [`Cable`] and [`Kinematics`] are views of it.
+#[derive(Debug, Clone, Copy)]
+pub struct Cables<T = f64> {
     /// Lengths `L_i`, m.
-    pub length: [f64; 4],
+    pub length: [T; 4],
     /// x components of the unit vectors `û_i` towards the anchors.
-    pub unit_x: [f64; 4],
+    pub unit_x: [T; 4],
     /// y components of `û_i`.
-    pub unit_y: [f64; 4],
+    pub unit_y: [T; 4],
     /// x components of the rotated attachments `R(φ) B_i`, m.
-    pub rb_x: [f64; 4],
+    pub rb_x: [T; 4],
     /// y components of `R(φ) B_i`, m.
-    pub rb_y: [f64; 4],
+    pub rb_y: [T; 4],
 }
 
 impl Cables {
     /// The cables of `params` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
     #[inline]
     pub fn at(params: &RobotParams, x: f64, y: f64, s: f64, c: f64) -> Self {
-        let mut k = Cables {
-            length: [0.0; 4],
-            unit_x: [0.0; 4],
-            unit_y: [0.0; 4],
-            rb_x: [0.0; 4],
-            rb_y: [0.0; 4],
-        };
-        for i in 0..4 {
-            let (a, b) = (params.anchors[i], params.attachments[i]);
-            let (rbx, rby) = (c * b.x - s * b.y, s * b.x + c * b.y);
-            let (dx, dy) = (a.x - x - rbx, a.y - y - rby);
-            let length = (dx * dx + dy * dy).sqrt();
-            let inv = 1.0 / length;
-            k.length[i] = length;
-            k.unit_x[i] = dx * inv;
-            k.unit_y[i] = dy * inv;
-            k.rb_x[i] = rbx;
-            k.rb_y[i] = rby;
-        }
-        k
-    }
-
-    /// The Jacobian `J` (`L̇ = J Ẋ`) by columns: row i is `−[û_iᵀ, (R B_i) × û_i]`.
-    #[inline]
-    pub fn jacobian_columns(&self) -> [[f64; 4]; 3] {
-        let (ux, uy) = (&self.unit_x, &self.unit_y);
-        let mut arm = [0.0; 4];
-        for (i, a) in arm.iter_mut().enumerate() {
-            *a = -(self.rb_x[i] * uy[i] - self.rb_y[i] * ux[i]);
-        }
-        // Written out: `array::map` is not inlined on this hot path.
-        [
-            [-ux[0], -ux[1], -ux[2], -ux[3]],
-            [-uy[0], -uy[1], -uy[2], -uy[3]],
-            arm,
-        ]
-    }
-
-    /// The velocity product `J̇(X, Ẋ) Ẋ`, m/s²:
-    /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
-    #[inline]
-    pub fn jdot_xdot(&self, vel: &Vec3) -> [f64; 4] {
-        let mut out = [0.0; 4];
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = jdot_xdot(
-                self.length[i],
-                self.unit_x[i],
-                self.unit_y[i],
-                self.rb_x[i],
-                self.rb_y[i],
-                vel,
-            );
-        }
-        out
+        Cables::between(&Points::of(params), x, y, s, c)
     }
 
     /// Cable `i` on its own.
@@ -127,13 +104,66 @@ impl Cables {
     }
 }
 
+impl<T: Lane> Cables<T> {
+    /// The cables between `points` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
+    #[inline(always)]
+    pub fn between(points: &Points<T>, x: T, y: T, s: T, c: T) -> Self {
+        let cable = |i: usize| {
+            let (bx, by) = (points.attachment_x[i], points.attachment_y[i]);
+            let (rbx, rby) = (c * bx - s * by, s * bx + c * by);
+            let (dx, dy) = (points.anchor_x[i] - x - rbx, points.anchor_y[i] - y - rby);
+            let length = (dx * dx + dy * dy).sqrt();
+            let inv = T::splat(1.0) / length;
+            [length, dx * inv, dy * inv, rbx, rby]
+        };
+        let k = four(cable);
+        let field = |f: usize| [k[0][f], k[1][f], k[2][f], k[3][f]];
+        Cables {
+            length: field(0),
+            unit_x: field(1),
+            unit_y: field(2),
+            rb_x: field(3),
+            rb_y: field(4),
+        }
+    }
+
+    /// The Jacobian `J` (`L̇ = J Ẋ`) by columns: row i is `−[û_iᵀ, (R B_i) × û_i]`.
+    #[inline(always)]
+    pub fn jacobian_columns(&self) -> [[T; 4]; 3] {
+        let (ux, uy) = (&self.unit_x, &self.unit_y);
+        let arm = four(|i| -(self.rb_x[i] * uy[i] - self.rb_y[i] * ux[i]));
+        // Written out: `array::map` is not inlined on this hot path.
+        [
+            [-ux[0], -ux[1], -ux[2], -ux[3]],
+            [-uy[0], -uy[1], -uy[2], -uy[3]],
+            arm,
+        ]
+    }
+
+    /// The velocity product `J̇(X, Ẋ) Ẋ`, m/s², for `vel = [ẋ, ẏ, φ̇]`:
+    /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
+    #[inline(always)]
+    pub fn jdot_xdot(&self, vel: &[T; 3]) -> [T; 4] {
+        four(|i| {
+            jdot_xdot(
+                self.length[i],
+                self.unit_x[i],
+                self.unit_y[i],
+                self.rb_x[i],
+                self.rb_y[i],
+                vel,
+            )
+        })
+    }
+}
+
 /// One cable's `J̇Ẋ` entry (see [`Cables::jdot_xdot`]). `L̇_i = û_i·ḋ_i`, so
 /// `|ḋ_i|² − L̇_i² = (û_i × ḋ_i)²`: the cross product is cheaper and has no cancellation when the
 /// cable moves mostly along itself.
-#[inline]
-fn jdot_xdot(length: f64, ux: f64, uy: f64, rbx: f64, rby: f64, vel: &Vec3) -> f64 {
-    let w = vel.z;
-    let (ddx, ddy) = (w * rby - vel.x, -(vel.y + w * rbx));
+#[inline(always)]
+fn jdot_xdot<T: Lane>(length: T, ux: T, uy: T, rbx: T, rby: T, vel: &[T; 3]) -> T {
+    let [vx, vy, w] = *vel;
+    let (ddx, ddy) = (w * rby - vx, -(vy + w * rbx));
     let cross = ux * ddy - uy * ddx;
     cross * cross / length + w * w * (ux * rbx + uy * rby)
 }

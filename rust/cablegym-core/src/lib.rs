@@ -15,6 +15,7 @@ pub mod env;
 pub mod error;
 pub mod experiment;
 pub mod kinematics;
+pub mod lanes;
 pub mod metrics;
 pub mod params;
 pub mod plant;

@@ -147,16 +147,23 @@ impl RobotParams {
     /// The Coulomb friction torque on a drum turning at `q̇` rad/s, N·m (smoothed sign).
     #[inline]
     pub fn coulomb_torque(&self, drum_speed: f64) -> f64 {
-        if self.coulomb_friction > 0.0 {
-            self.coulomb_friction * (drum_speed / COULOMB_SMOOTHING).tanh()
-        } else {
-            0.0
-        }
+        coulomb_torque(self.coulomb_friction, drum_speed)
     }
 
     /// The drum inertia reflected to one cable, `I_m / r²`, kg.
     pub fn reflected_inertia(&self) -> f64 {
         self.motor_inertia / (self.drum_radius * self.drum_radius)
+    }
+}
+
+/// The smoothed Coulomb friction torque `C tanh(q̇/ε)` of a drum with friction `friction` N·m
+/// turning at `drum_speed` rad/s, N·m (exactly 0 without friction).
+#[inline]
+pub fn coulomb_torque(friction: f64, drum_speed: f64) -> f64 {
+    if friction > 0.0 {
+        friction * (drum_speed / COULOMB_SMOOTHING).tanh()
+    } else {
+        0.0
     }
 }
 

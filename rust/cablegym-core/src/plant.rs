@@ -3,8 +3,9 @@
 //! fixed-step RK4.
 
 use crate::error::{positive, Error, Result};
-use crate::kinematics::{Cables, Kinematics};
-use crate::params::RobotParams;
+use crate::kinematics::{Cables, Kinematics, Points};
+use crate::lanes::{four, Lane, F64x4};
+use crate::params::{coulomb_torque, RobotParams};
 use crate::{Jacobian, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
@@ -205,8 +206,7 @@ impl Plant {
             return self.elastic(state, u);
         }
         let rigid = Rigid::new(self);
-        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
-        rigid.evaluation(&terms, &state.vel, u)
+        rigid.evaluate(&rigid.geometry(state).terms, &state.vel, u)
     }
 
     fn elastic(&self, state: &State, u: &Vec4) -> Evaluation {
@@ -250,8 +250,9 @@ impl Plant {
     /// The platform acceleration alone (what the rigid plants' integrator needs).
     pub fn acceleration(&self, state: &State, u: &Vec4) -> Vec3 {
         let rigid = Rigid::new(self);
-        let terms = rigid.terms(&state.pose, &state.vel, rigid.trig(state.pose.z));
-        rigid.dynamics(&terms, &state.vel, u).0
+        let (pose, vel) = (array3(&state.pose), array3(&state.vel));
+        let acc = rigid.acceleration(&pose, &vel, rigid.trig(pose[2]), &array4(u));
+        Vec3::from(acc)
     }
 
     /// The elastic plant's time derivative of `state`.
@@ -282,7 +283,7 @@ impl Plant {
     pub fn rk4_step(&self, state: &State, u: &Vec4, dt: f64) -> State {
         match self.kind {
             PlantKind::Elastic => self.elastic_rk4(state, u, dt, self.elastic_derivative(state, u)),
-            _ => Rigid::new(self).step(state, u, dt),
+            _ => Rigid::new(self).step_state(state, u, dt),
         }
     }
 
@@ -295,7 +296,7 @@ impl Plant {
             }),
             _ => {
                 let rigid = Rigid::new(self);
-                (0..substeps).fold(*state, |s, _| rigid.step(&s, u, h))
+                (0..substeps).fold(*state, |s, _| rigid.step_state(&s, u, h))
             }
         }
     }
@@ -325,9 +326,7 @@ impl Plant {
             return (eval, next);
         }
         let rigid = Rigid::new(self);
-        let trig = rigid.trig(state.pose.z);
-        let terms = rigid.terms(&state.pose, &state.vel, trig);
-        self.rigid_evaluate_and_advance(&rigid, state, u, h, substeps, &Geometry { trig, terms })
+        rigid.evaluate_and_advance(state, u, h, substeps, &rigid.geometry(state))
     }
 
     /// The exact rigid plant's cable geometry at `state` (`None` for the other plants), which
@@ -336,10 +335,7 @@ impl Plant {
         if self.kind != PlantKind::Rigid {
             return None;
         }
-        let rigid = Rigid::new(self);
-        let trig = rigid.trig(state.pose.z);
-        let terms = rigid.terms(&state.pose, &state.vel, trig);
-        Some(Geometry { trig, terms })
+        Some(Rigid::new(self).geometry(state))
     }
 
     /// [`Plant::evaluate_and_advance`] for the exact rigid plant with its geometry at `state`
@@ -352,24 +348,7 @@ impl Plant {
         substeps: usize,
         geometry: &Geometry,
     ) -> (Evaluation, State) {
-        let rigid = Rigid::new(self);
-        self.rigid_evaluate_and_advance(&rigid, state, u, dt / substeps as f64, substeps, geometry)
-    }
-
-    #[inline(always)]
-    fn rigid_evaluate_and_advance(
-        &self,
-        rigid: &Rigid,
-        state: &State,
-        u: &Vec4,
-        h: f64,
-        substeps: usize,
-        geometry: &Geometry,
-    ) -> (Evaluation, State) {
-        let eval = rigid.evaluation(&geometry.terms, &state.vel, u);
-        let first = rigid.step_from(state, u, h, geometry.trig, eval.acc);
-        let next = (1..substeps).fold(first, |s, _| rigid.step(&s, u, h));
-        (eval, next)
+        Rigid::new(self).evaluate_and_advance(state, u, dt / substeps as f64, substeps, geometry)
     }
 
     /// Mechanical energy, J: kinetic (platform and drums) plus gravity, plus for the elastic plant
@@ -500,28 +479,150 @@ pub fn simulate(
     Ok(out)
 }
 
-/// A rigid plant's dynamics with the constants of its parameters derived once: a tick's eight
-/// force evaluations share them.
-struct Rigid<'a> {
-    plant: &'a Plant,
-    inv_r: f64,
+/// Four exact rigid plants' [`Plant::evaluate_and_advance_at`] side by side, one robot per lane
+/// of [`F64x4`]: each result is bit-identical to that robot's own call. A group of fewer robots
+/// fills its spare lanes with copies of one of them and ignores their results.
+pub(crate) fn evaluate_and_advance_lanes(
+    lanes: &[LaneInput<'_>; 4],
+    dt: f64,
+    substeps: usize,
+) -> [(Evaluation, State); 4] {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has just been found to support AVX2, the one feature the function
+        // enables.
+        return unsafe { lanes_avx2(lanes, dt, substeps) };
+    }
+    lanes_evaluate_and_advance(lanes, dt, substeps)
+}
+
+/// One lane's robot for [`evaluate_and_advance_lanes`]: an exact rigid plant, its state, the
+/// torques held over the tick and the plant's geometry at the state.
+pub(crate) struct LaneInput<'a> {
+    pub(crate) plant: &'a Plant,
+    pub(crate) state: &'a State,
+    pub(crate) u: &'a Vec4,
+    pub(crate) geometry: &'a Geometry,
+}
+
+/// [`lanes_evaluate_and_advance`] compiled for AVX2, whose 256-bit registers hold an [`F64x4`].
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+fn lanes_avx2(lanes: &[LaneInput<'_>; 4], dt: f64, substeps: usize) -> [(Evaluation, State); 4] {
+    lanes_evaluate_and_advance(lanes, dt, substeps)
+}
+
+#[inline(always)]
+fn gather<S>(items: &[S; 4], f: impl Fn(&S) -> f64) -> F64x4 {
+    F64x4([f(&items[0]), f(&items[1]), f(&items[2]), f(&items[3])])
+}
+
+/// [`gather`] of three quantities (`array::map` is not inlined on this hot path).
+#[inline(always)]
+fn gather3<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 3] {
+    [
+        gather(items, |s| f(s, 0)),
+        gather(items, |s| f(s, 1)),
+        gather(items, |s| f(s, 2)),
+    ]
+}
+
+/// [`gather`] of four quantities.
+#[inline(always)]
+fn gather4<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 4] {
+    [
+        gather(items, |s| f(s, 0)),
+        gather(items, |s| f(s, 1)),
+        gather(items, |s| f(s, 2)),
+        gather(items, |s| f(s, 3)),
+    ]
+}
+
+#[inline(always)]
+fn lanes_evaluate_and_advance(
+    lanes: &[LaneInput<'_>; 4],
+    dt: f64,
+    substeps: usize,
+) -> [(Evaluation, State); 4] {
+    let h = dt / substeps as f64;
+    let rigid = Rigid::gather(&[
+        Rigid::new(lanes[0].plant),
+        Rigid::new(lanes[1].plant),
+        Rigid::new(lanes[2].plant),
+        Rigid::new(lanes[3].plant),
+    ]);
+    let pose = gather3(lanes, |l, i| l.state.pose[i]);
+    let vel = gather3(lanes, |l, i| l.state.vel[i]);
+    let u = gather4(lanes, |l, i| l.u[i]);
+    let trig = (
+        gather(lanes, |l| l.geometry.trig.0),
+        gather(lanes, |l| l.geometry.trig.1),
+    );
+    let terms = Terms {
+        j: [
+            gather4(lanes, |l, i| l.geometry.terms.j[0][i]),
+            gather4(lanes, |l, i| l.geometry.terms.j[1][i]),
+            gather4(lanes, |l, i| l.geometry.terms.j[2][i]),
+        ],
+        jdx: gather4(lanes, |l, i| l.geometry.terms.jdx[i]),
+    };
+    let (acc, tension, drum_speed) = rigid.evaluation(&terms, &vel, &u);
+    let (mut p, mut v) = rigid.step_from(&pose, &vel, &u, h, trig, acc);
+    for _ in 1..substeps {
+        (p, v) = rigid.step(&p, &v, &u, h);
+    }
+    let out = |k: usize| {
+        let lane = |x: &[F64x4; 3]| Vec3::new(x[0].0[k], x[1].0[k], x[2].0[k]);
+        let cables = |x: &[F64x4; 4]| Vec4::new(x[0].0[k], x[1].0[k], x[2].0[k], x[3].0[k]);
+        (
+            Evaluation {
+                acc: lane(&acc),
+                tension: cables(&tension),
+                drum_speed: cables(&drum_speed),
+                drum_acc: Vec4::zeros(),
+            },
+            State {
+                pose: lane(&p),
+                vel: lane(&v),
+                ..*lanes[k].state
+            },
+        )
+    };
+    [out(0), out(1), out(2), out(3)]
+}
+
+/// A rigid plant's dynamics with the constants of its parameters derived once (a tick's eight
+/// force evaluations share them), for one robot (`T = f64`) or one robot per lane.
+struct Rigid<T> {
+    inv_r: T,
     /// `I_m/r²` and `D/r²`, which scale `J̇Ẋ` and `J Ẋ` into the cable drive terms.
-    im_r2: f64,
-    d_r2: f64,
-    reflected: f64,
-    weight: f64,
+    im_r2: T,
+    d_r2: T,
+    reflected: T,
+    weight: T,
+    mass: T,
+    inertia: T,
+    drum_radius: T,
+    wrench: [T; 3],
+    coulomb: T,
+    /// Whether any lane has Coulomb friction, which [`Rigid::dynamics`] adds lane by lane.
+    any_coulomb: bool,
+    points: Points<T>,
+    /// The paper plant's constant cable terms (`J(0)`, `J̇Ẋ = 0`); `None` for the exact plant.
+    home: Option<Terms<T>>,
 }
 
 /// A rigid plant's cable terms at one state: `J` by columns and `J̇Ẋ`.
-struct Terms {
-    j: [[f64; 4]; 3],
-    jdx: [f64; 4],
+#[derive(Clone, Copy)]
+struct Terms<T> {
+    j: [[T; 4]; 3],
+    jdx: [T; 4],
 }
 
 /// A rigid plant's geometry at one state: `(sin φ, cos φ)` and the cable terms.
 pub(crate) struct Geometry {
     trig: (f64, f64),
-    terms: Terms,
+    terms: Terms<f64>,
 }
 
 impl Geometry {
@@ -537,56 +638,173 @@ impl Geometry {
     }
 }
 
-#[inline]
-fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+#[inline(always)]
+fn dot4<T: Lane>(a: &[T; 4], b: &[T; 4]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
 }
 
-impl<'a> Rigid<'a> {
-    fn new(plant: &'a Plant) -> Self {
+/// `a + b·k` by components.
+#[inline(always)]
+fn add_scaled<T: Lane>(a: &[T; 3], b: &[T; 3], k: T) -> [T; 3] {
+    [a[0] + b[0] * k, a[1] + b[1] * k, a[2] + b[2] * k]
+}
+
+/// RK4's `x0 + k1 h/6 + k2 h/3 + k3 h/3 + k4 h/6` from `[x0, k1, k2, k3, k4]`.
+#[inline(always)]
+fn rk4_sum<T: Lane>([x0, k1, k2, k3, k4]: [&[T; 3]; 5], h6: T, h3: T) -> [T; 3] {
+    let at = |i: usize| x0[i] + k1[i] * h6 + k2[i] * h3 + k3[i] * h3 + k4[i] * h6;
+    [at(0), at(1), at(2)]
+}
+
+#[inline(always)]
+fn array3(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+#[inline(always)]
+fn array4(v: &Vec4) -> [f64; 4] {
+    [v.x, v.y, v.z, v.w]
+}
+
+impl Rigid<f64> {
+    fn new(plant: &Plant) -> Self {
         let p = &plant.params;
         let inv_r = 1.0 / p.drum_radius;
+        let home = (plant.kind == PlantKind::Paper).then(|| {
+            let j = &plant.home_jacobian;
+            Terms {
+                j: [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
+                jdx: [0.0; 4],
+            }
+        });
         Rigid {
-            plant,
             inv_r,
             im_r2: p.motor_inertia * inv_r * inv_r,
             d_r2: p.viscous_friction * inv_r * inv_r,
             reflected: p.reflected_inertia(),
             weight: p.mass * p.g(),
+            mass: p.mass,
+            inertia: p.inertia,
+            drum_radius: p.drum_radius,
+            wrench: array3(&plant.external_wrench),
+            coulomb: p.coulomb_friction,
+            any_coulomb: p.coulomb_friction > 0.0,
+            points: Points::of(p),
+            home,
         }
     }
 
-    /// `(sin φ, cos φ)`, which the paper plant's constant Jacobian never needs.
+    /// The geometry at `state`.
     #[inline]
-    fn trig(&self, phi: f64) -> (f64, f64) {
-        match self.plant.kind {
-            PlantKind::Paper => (0.0, 1.0),
-            _ => phi.sin_cos(),
+    fn geometry(&self, state: &State) -> Geometry {
+        let trig = self.trig(state.pose.z);
+        let terms = self.terms(&array3(&state.pose), &array3(&state.vel), trig);
+        Geometry { trig, terms }
+    }
+
+    /// [`Rigid::evaluation`] as an [`Evaluation`].
+    fn evaluate(&self, t: &Terms<f64>, vel: &Vec3, u: &Vec4) -> Evaluation {
+        let (acc, tension, drum_speed) = self.evaluation(t, &array3(vel), &array4(u));
+        Evaluation {
+            acc: Vec3::from(acc),
+            tension: Vec4::from(tension),
+            drum_speed: Vec4::from(drum_speed),
+            drum_acc: Vec4::zeros(),
+        }
+    }
+
+    /// [`Rigid::step`] of a [`State`].
+    fn step_state(&self, state: &State, u: &Vec4, h: f64) -> State {
+        let (pose, vel) = self.step(&array3(&state.pose), &array3(&state.vel), &array4(u), h);
+        State {
+            pose: Vec3::from(pose),
+            vel: Vec3::from(vel),
+            ..*state
+        }
+    }
+
+    /// An evaluation at `state` (whose geometry is `geometry`) and `substeps` RK4 steps of `h`
+    /// from it, which reuse the evaluation as their first stage.
+    fn evaluate_and_advance(
+        &self,
+        state: &State,
+        u: &Vec4,
+        h: f64,
+        substeps: usize,
+        geometry: &Geometry,
+    ) -> (Evaluation, State) {
+        let eval = self.evaluate(&geometry.terms, &state.vel, u);
+        let (pose, vel) = self.step_from(
+            &array3(&state.pose),
+            &array3(&state.vel),
+            &array4(u),
+            h,
+            geometry.trig,
+            array3(&eval.acc),
+        );
+        let first = State {
+            pose: Vec3::from(pose),
+            vel: Vec3::from(vel),
+            ..*state
+        };
+        let next = (1..substeps).fold(first, |s, _| self.step_state(&s, u, h));
+        (eval, next)
+    }
+}
+
+impl Rigid<F64x4> {
+    /// Four exact rigid plants' constants, one per lane.
+    #[inline(always)]
+    fn gather(parts: &[Rigid<f64>; 4]) -> Self {
+        Rigid {
+            inv_r: gather(parts, |r| r.inv_r),
+            im_r2: gather(parts, |r| r.im_r2),
+            d_r2: gather(parts, |r| r.d_r2),
+            reflected: gather(parts, |r| r.reflected),
+            weight: gather(parts, |r| r.weight),
+            mass: gather(parts, |r| r.mass),
+            inertia: gather(parts, |r| r.inertia),
+            drum_radius: gather(parts, |r| r.drum_radius),
+            wrench: gather3(parts, |r, i| r.wrench[i]),
+            coulomb: gather(parts, |r| r.coulomb),
+            any_coulomb: parts.iter().any(|r| r.any_coulomb),
+            points: Points {
+                anchor_x: gather4(parts, |r, i| r.points.anchor_x[i]),
+                anchor_y: gather4(parts, |r, i| r.points.anchor_y[i]),
+                attachment_x: gather4(parts, |r, i| r.points.attachment_x[i]),
+                attachment_y: gather4(parts, |r, i| r.points.attachment_y[i]),
+            },
+            home: None,
+        }
+    }
+}
+
+impl<T: Lane> Rigid<T> {
+    /// `(sin φ, cos φ)`, which the paper plant's constant Jacobian never needs.
+    #[inline(always)]
+    fn trig(&self, phi: T) -> (T, T) {
+        match self.home {
+            Some(_) => (T::splat(0.0), T::splat(1.0)),
+            None => phi.sin_cos(),
         }
     }
 
     /// [`Rigid::trig`] at an RK4 stage that moved the orientation from φ (with `trig` its sine
     /// and cosine) by `delta` to `phi`.
-    #[inline]
-    fn stage_trig(&self, trig: (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
-        match self.plant.kind {
-            PlantKind::Paper => trig,
-            _ => rotated(trig, delta, phi),
+    #[inline(always)]
+    fn stage_trig(&self, trig: (T, T), delta: T, phi: T) -> (T, T) {
+        match self.home {
+            Some(_) => trig,
+            None => rotated(trig, delta, phi),
         }
     }
 
     #[inline(always)]
-    fn terms(&self, pose: &Vec3, vel: &Vec3, (s, c): (f64, f64)) -> Terms {
-        match self.plant.kind {
-            PlantKind::Paper => {
-                let j = &self.plant.home_jacobian;
-                Terms {
-                    j: [0, 1, 2].map(|k| [j[(0, k)], j[(1, k)], j[(2, k)], j[(3, k)]]),
-                    jdx: [0.0; 4],
-                }
-            }
-            _ => {
-                let cables = Cables::at(&self.plant.params, pose.x, pose.y, s, c);
+    fn terms(&self, pose: &[T; 3], vel: &[T; 3], (s, c): (T, T)) -> Terms<T> {
+        match &self.home {
+            Some(home) => *home,
+            None => {
+                let cables = Cables::between(&self.points, pose[0], pose[1], s, c);
                 Terms {
                     j: cables.jacobian_columns(),
                     jdx: cables.jdot_xdot(vel),
@@ -598,83 +816,103 @@ impl<'a> Rigid<'a> {
     /// The forward dynamics of seed eq. (10) (see [`Plant::evaluate`]): the acceleration, the
     /// cable drive terms `(I_m J̇Ẋ + D J Ẋ)/r² + (u + C s(q̇))/r` and `L̇`.
     #[inline(always)]
-    fn dynamics(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> (Vec3, [f64; 4], [f64; 4]) {
-        let p = &self.plant.params;
+    fn dynamics(&self, t: &Terms<T>, vel: &[T; 3], u: &[T; 4]) -> ([T; 3], [T; 4], [T; 4]) {
         let [j0, j1, j2] = &t.j;
-        let mut drive = [0.0; 4];
-        let mut ldot = [0.0; 4];
-        for i in 0..4 {
-            ldot[i] = j0[i] * vel.x + j1[i] * vel.y + j2[i] * vel.z;
-            drive[i] = t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r;
-        }
-        // A correction after the loop keeps the frictionless loop branch-free (and vectorized).
-        if p.coulomb_friction > 0.0 {
-            for i in 0..4 {
-                drive[i] += p.coulomb_torque(ldot[i] * self.inv_r) * self.inv_r;
+        let ldot = four(|i| j0[i] * vel[0] + j1[i] * vel[1] + j2[i] * vel[2]);
+        let mut drive = four(|i| t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r);
+        // A correction after the loop keeps the frictionless loop branch-free (and vectorized);
+        // it goes lane by lane because the lanes' robots may differ in friction.
+        if self.any_coulomb {
+            for k in 0..T::LANES {
+                let (friction, inv_r) = (self.coulomb.lane(k), self.inv_r.lane(k));
+                if friction > 0.0 {
+                    for (d, l) in drive.iter_mut().zip(&ldot) {
+                        let torque = coulomb_torque(friction, l.lane(k) * inv_r);
+                        d.set_lane(k, d.lane(k) + torque * inv_r);
+                    }
+                }
             }
         }
         let k = self.reflected;
         let m_eff = Sym3 {
-            a00: p.mass + k * dot4(j0, j0),
+            a00: self.mass + k * dot4(j0, j0),
             a01: k * dot4(j0, j1),
             a02: k * dot4(j0, j2),
-            a11: p.mass + k * dot4(j1, j1),
+            a11: self.mass + k * dot4(j1, j1),
             a12: k * dot4(j1, j2),
-            a22: p.inertia + k * dot4(j2, j2),
+            a22: self.inertia + k * dot4(j2, j2),
         };
-        let w = &self.plant.external_wrench;
-        let rhs = Vec3::new(
-            w.x - dot4(j0, &drive),
-            w.y - self.weight - dot4(j1, &drive),
-            w.z - dot4(j2, &drive),
-        );
+        let w = &self.wrench;
+        let rhs = [
+            w[0] - dot4(j0, &drive),
+            w[1] - self.weight - dot4(j1, &drive),
+            w[2] - dot4(j2, &drive),
+        ];
         (m_eff.solve(&rhs), drive, ldot)
     }
 
-    fn evaluation(&self, t: &Terms, vel: &Vec3, u: &Vec4) -> Evaluation {
+    /// The acceleration, the tensions and the drum speeds (see [`Plant::evaluate`]).
+    #[inline(always)]
+    fn evaluation(&self, t: &Terms<T>, vel: &[T; 3], u: &[T; 4]) -> ([T; 3], [T; 4], [T; 4]) {
         let (acc, drive, ldot) = self.dynamics(t, vel, u);
         let [j0, j1, j2] = &t.j;
-        let tension = Vec4::from_fn(|i, _| {
-            (j0[i] * acc.x + j1[i] * acc.y + j2[i] * acc.z) * self.reflected + drive[i]
-        });
-        Evaluation {
-            acc,
-            tension,
-            drum_speed: Vec4::from(ldot) / self.plant.params.drum_radius,
-            drum_acc: Vec4::zeros(),
-        }
+        let tension =
+            four(|i| (j0[i] * acc[0] + j1[i] * acc[1] + j2[i] * acc[2]) * self.reflected + drive[i]);
+        (acc, tension, four(|i| ldot[i] / self.drum_radius))
     }
 
     #[inline(always)]
-    fn acceleration(&self, pose: &Vec3, vel: &Vec3, trig: (f64, f64), u: &Vec4) -> Vec3 {
+    fn acceleration(&self, pose: &[T; 3], vel: &[T; 3], trig: (T, T), u: &[T; 4]) -> [T; 3] {
         self.dynamics(&self.terms(pose, vel, trig), vel, u).0
     }
 
-    /// One RK4 step of length `h` from `state`.
-    fn step(&self, state: &State, u: &Vec4, h: f64) -> State {
-        let trig = self.trig(state.pose.z);
-        let acc = self.acceleration(&state.pose, &state.vel, trig, u);
-        self.step_from(state, u, h, trig, acc)
+    /// One RK4 step of length `h` from `(pose, vel)`.
+    #[inline(always)]
+    fn step(&self, pose: &[T; 3], vel: &[T; 3], u: &[T; 4], h: f64) -> ([T; 3], [T; 3]) {
+        let trig = self.trig(pose[2]);
+        let acc = self.acceleration(pose, vel, trig, u);
+        self.step_from(pose, vel, u, h, trig, acc)
     }
 
-    /// One RK4 step of length `h` from `state`, whose `(sin φ, cos φ)` and acceleration are
+    /// One RK4 step of length `h` from `(p0, v0)`, whose `(sin φ, cos φ)` and acceleration are
     /// `trig` and `a1`. The stages' orientations are reached from `trig` by [`rotated`].
-    fn step_from(&self, state: &State, u: &Vec4, h: f64, trig: (f64, f64), a1: Vec3) -> State {
-        let (p0, v0) = (&state.pose, &state.vel);
-        let stage = |v: &Vec3, a: &Vec3, dt: f64| {
-            let (pose, vel) = (p0 + v * dt, v0 + a * dt);
-            let trig = self.stage_trig(trig, v.z * dt, pose.z);
-            (vel, self.acceleration(&pose, &vel, trig, u))
-        };
-        let (v2, a2) = stage(v0, &a1, h / 2.0);
-        let (v3, a3) = stage(&v2, &a2, h / 2.0);
-        let (v4, a4) = stage(&v3, &a3, h);
-        let (h6, h3) = (h / 6.0, h / 3.0);
-        State {
-            pose: p0 + v0 * h6 + v2 * h3 + v3 * h3 + v4 * h6,
-            vel: v0 + a1 * h6 + a2 * h3 + a3 * h3 + a4 * h6,
-            ..*state
-        }
+    #[inline(always)]
+    fn step_from(
+        &self,
+        p0: &[T; 3],
+        v0: &[T; 3],
+        u: &[T; 4],
+        h: f64,
+        trig: (T, T),
+        a1: [T; 3],
+    ) -> ([T; 3], [T; 3]) {
+        let half = T::splat(h / 2.0);
+        let (v2, a2) = self.stage(p0, v0, u, trig, v0, &a1, half);
+        let (v3, a3) = self.stage(p0, v0, u, trig, &v2, &a2, half);
+        let (v4, a4) = self.stage(p0, v0, u, trig, &v3, &a3, T::splat(h));
+        let (h6, h3) = (T::splat(h / 6.0), T::splat(h / 3.0));
+        (
+            rk4_sum([p0, v0, &v2, &v3, &v4], h6, h3),
+            rk4_sum([v0, &a1, &a2, &a3, &a4], h6, h3),
+        )
+    }
+
+    /// An RK4 stage: the velocity and the acceleration at `(p0 + v dt, v0 + a dt)`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn stage(
+        &self,
+        p0: &[T; 3],
+        v0: &[T; 3],
+        u: &[T; 4],
+        trig: (T, T),
+        v: &[T; 3],
+        a: &[T; 3],
+        dt: T,
+    ) -> ([T; 3], [T; 3]) {
+        let (pose, vel) = (add_scaled(p0, v, dt), add_scaled(v0, a, dt));
+        let trig = self.stage_trig(trig, v[2] * dt, pose[2]);
+        (vel, self.acceleration(&pose, &vel, trig, u))
     }
 }
 
@@ -682,44 +920,56 @@ impl<'a> Rigid<'a> {
 /// platform: Taylor series of `sin δ` and `cos δ − 1` (truncation below 1e-19 for |δ| < 1/16,
 /// that is up to 125 rad/s at the default 0.5 ms step) replace a libm call, and the sums agree
 /// with `sin_cos(φ + δ)` to rounding. Larger turns take `phi`, the stage's `φ + δ`, to
-/// `sin_cos`; so do non-finite ones.
-#[inline]
-fn rotated((s, c): (f64, f64), delta: f64, phi: f64) -> (f64, f64) {
-    if delta.abs() < 0.0625 {
-        let d2 = delta * delta;
-        let sin_d = delta
-            + delta
-                * d2
-                * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0))));
-        let cos_d_m1 = -d2
-            * (0.5
-                - d2 * (1.0 / 24.0
-                    - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0 - d2 * (1.0 / 3628800.0)))));
-        (
-            s + (s * cos_d_m1 + c * sin_d),
-            c + (c * cos_d_m1 - s * sin_d),
-        )
-    } else {
-        phi.sin_cos()
+/// `sin_cos`; so do non-finite ones (lane by lane: the series is computed for every lane and
+/// replaced where it does not apply).
+#[inline(always)]
+fn rotated<T: Lane>((s, c): (T, T), delta: T, phi: T) -> (T, T) {
+    let k = T::splat;
+    let d2 = delta * delta;
+    let sin_d = delta
+        + delta
+            * d2
+            * (k(-1.0 / 6.0)
+                + d2 * (k(1.0 / 120.0) + d2 * (k(-1.0 / 5040.0) + d2 * k(1.0 / 362880.0))));
+    let cos_d_m1 = -d2
+        * (k(0.5)
+            - d2 * (k(1.0 / 24.0)
+                - d2 * (k(1.0 / 720.0) - d2 * (k(1.0 / 40320.0) - d2 * k(1.0 / 3628800.0)))));
+    let (mut s1, mut c1) = (
+        s + (s * cos_d_m1 + c * sin_d),
+        c + (c * cos_d_m1 - s * sin_d),
+    );
+    if !delta.abs().all_below(SERIES_TURN) {
+        for lane in 0..T::LANES {
+            if !(delta.lane(lane).abs() < SERIES_TURN) {
+                let (s, c) = phi.lane(lane).sin_cos();
+                s1.set_lane(lane, s);
+                c1.set_lane(lane, c);
+            }
+        }
     }
+    (s1, c1)
 }
+
+/// The largest turn, rad, that [`rotated`] takes by its series.
+const SERIES_TURN: f64 = 0.0625;
 
 /// The upper triangle of a symmetric 3×3 matrix (`M_eff`, which is symmetric positive definite
 /// for any `J`).
-struct Sym3 {
-    a00: f64,
-    a01: f64,
-    a02: f64,
-    a11: f64,
-    a12: f64,
-    a22: f64,
+struct Sym3<T> {
+    a00: T,
+    a01: T,
+    a02: T,
+    a11: T,
+    a12: T,
+    a22: T,
 }
 
-impl Sym3 {
+impl<T: Lane> Sym3<T> {
     /// Solves `m x = b` by the adjugate: the determinant is positive on finite input; a non-finite
     /// state gives NaN, which the callers detect and report.
-    #[inline]
-    fn solve(&self, b: &Vec3) -> Vec3 {
+    #[inline(always)]
+    fn solve(&self, b: &[T; 3]) -> [T; 3] {
         let Sym3 {
             a00: a,
             a01: d,
@@ -734,12 +984,12 @@ impl Sym3 {
         let c11 = a * c - e * e;
         let c12 = d * e - a * f;
         let c22 = a * bb - d * d;
-        let inv_det = 1.0 / (a * c00 + d * c01 + e * c02);
-        Vec3::new(
-            (c00 * b.x + c01 * b.y + c02 * b.z) * inv_det,
-            (c01 * b.x + c11 * b.y + c12 * b.z) * inv_det,
-            (c02 * b.x + c12 * b.y + c22 * b.z) * inv_det,
-        )
+        let inv_det = T::splat(1.0) / (a * c00 + d * c01 + e * c02);
+        [
+            (c00 * b[0] + c01 * b[1] + c02 * b[2]) * inv_det,
+            (c01 * b[0] + c11 * b[1] + c12 * b[2]) * inv_det,
+            (c02 * b[0] + c12 * b[1] + c22 * b[2]) * inv_det,
+        ]
     }
 }
 
