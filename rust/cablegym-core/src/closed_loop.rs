@@ -346,7 +346,12 @@ impl ClosedLoop {
 
     /// The second half of [`ClosedLoop::tick`]: `eval` and `next` are the plant's evaluation at
     /// the current state under `control.u` and its state one control period later.
-    pub(crate) fn finish_tick(&mut self, control: &Control, eval: &Evaluation, next: State) -> Tick {
+    pub(crate) fn finish_tick(
+        &mut self,
+        control: &Control,
+        eval: &Evaluation,
+        next: State,
+    ) -> Tick {
         let tick = Tick {
             reference: control.reference,
             error: control.reference.pose - self.state.pose,

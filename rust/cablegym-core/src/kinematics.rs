@@ -1,6 +1,6 @@
 //! Exact planar kinematics of the four cables (MODEL.md §4).
 
-use crate::lanes::{four, Lane};
+use crate::lanes::Lane;
 use crate::params::RobotParams;
 use crate::{Jacobian, Vec2, Vec3, Vec4};
 
@@ -108,30 +108,38 @@ impl<T: Lane> Cables<T> {
     /// The cables between `points` with the platform at `(x, y)` and `(sin φ, cos φ) = (s, c)`.
     #[inline(always)]
     pub fn between(points: &Points<T>, x: T, y: T, s: T, c: T) -> Self {
-        let cable = |i: usize| {
+        let zero = T::splat(0.0);
+        let mut k = Cables {
+            length: [zero; 4],
+            unit_x: [zero; 4],
+            unit_y: [zero; 4],
+            rb_x: [zero; 4],
+            rb_y: [zero; 4],
+        };
+        // A loop, not closures: a closure is compiled without the caller's target features.
+        for i in 0..4 {
             let (bx, by) = (points.attachment_x[i], points.attachment_y[i]);
             let (rbx, rby) = (c * bx - s * by, s * bx + c * by);
             let (dx, dy) = (points.anchor_x[i] - x - rbx, points.anchor_y[i] - y - rby);
             let length = (dx * dx + dy * dy).sqrt();
             let inv = T::splat(1.0) / length;
-            [length, dx * inv, dy * inv, rbx, rby]
-        };
-        let k = four(cable);
-        let field = |f: usize| [k[0][f], k[1][f], k[2][f], k[3][f]];
-        Cables {
-            length: field(0),
-            unit_x: field(1),
-            unit_y: field(2),
-            rb_x: field(3),
-            rb_y: field(4),
+            k.length[i] = length;
+            k.unit_x[i] = dx * inv;
+            k.unit_y[i] = dy * inv;
+            k.rb_x[i] = rbx;
+            k.rb_y[i] = rby;
         }
+        k
     }
 
     /// The Jacobian `J` (`L̇ = J Ẋ`) by columns: row i is `−[û_iᵀ, (R B_i) × û_i]`.
     #[inline(always)]
     pub fn jacobian_columns(&self) -> [[T; 4]; 3] {
         let (ux, uy) = (&self.unit_x, &self.unit_y);
-        let arm = four(|i| -(self.rb_x[i] * uy[i] - self.rb_y[i] * ux[i]));
+        let mut arm = [T::splat(0.0); 4];
+        for (i, a) in arm.iter_mut().enumerate() {
+            *a = -(self.rb_x[i] * uy[i] - self.rb_y[i] * ux[i]);
+        }
         // Written out: `array::map` is not inlined on this hot path.
         [
             [-ux[0], -ux[1], -ux[2], -ux[3]],
@@ -144,16 +152,18 @@ impl<T: Lane> Cables<T> {
     /// `(|ḋ_i|² − L̇_i²)/L_i + φ̇² û_i·(R B_i)` with `ḋ_i = −(ṗ + φ̇ E R B_i)`.
     #[inline(always)]
     pub fn jdot_xdot(&self, vel: &[T; 3]) -> [T; 4] {
-        four(|i| {
-            jdot_xdot(
+        let mut out = [T::splat(0.0); 4];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = jdot_xdot(
                 self.length[i],
                 self.unit_x[i],
                 self.unit_y[i],
                 self.rb_x[i],
                 self.rb_y[i],
                 vel,
-            )
-        })
+            );
+        }
+        out
     }
 }
 

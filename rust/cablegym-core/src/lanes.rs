@@ -162,12 +162,25 @@ impl Lane for F64x4 {
     }
 }
 
-/// `[f(0), f(1), f(2), f(3)]`: the per-cable arithmetic written out, which neither a loop nor
-/// `array::map` guarantees on the hot path (a loop over the cables that is not unrolled gets
-/// vectorized across the cables, which costs shuffles when each value already holds four robots).
-#[inline(always)]
-pub(crate) fn four<T>(mut f: impl FnMut(usize) -> T) -> [T; 4] {
-    [f(0), f(1), f(2), f(3)]
+/// A lane type of four robots, which packs and unpacks their values.
+pub(crate) trait Pack: Lane {
+    /// The four robots' values.
+    fn from_array(a: [f64; 4]) -> Self;
+
+    /// The four lanes' values.
+    fn to_array(self) -> [f64; 4];
+}
+
+impl Pack for F64x4 {
+    #[inline(always)]
+    fn from_array(a: [f64; 4]) -> Self {
+        F64x4(a)
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [f64; 4] {
+        self.0
+    }
 }
 
 #[cfg(test)]

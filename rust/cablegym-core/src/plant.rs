@@ -4,10 +4,13 @@
 
 use crate::error::{positive, Error, Result};
 use crate::kinematics::{Cables, Kinematics, Points};
-use crate::lanes::{four, Lane, F64x4};
+use crate::lanes::{F64x4, Lane, Pack};
 use crate::params::{coulomb_torque, RobotParams};
 use crate::{Jacobian, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
+
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+mod avx;
 
 /// Which cable model the plant uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -493,7 +496,7 @@ pub(crate) fn evaluate_and_advance_lanes(
         // enables.
         return unsafe { lanes_avx2(lanes, dt, substeps) };
     }
-    lanes_evaluate_and_advance(lanes, dt, substeps)
+    lanes_evaluate_and_advance::<F64x4>(lanes, dt, substeps)
 }
 
 /// One lane's robot for [`evaluate_and_advance_lanes`]: an exact rigid plant, its state, the
@@ -505,21 +508,21 @@ pub(crate) struct LaneInput<'a> {
     pub(crate) geometry: &'a Geometry,
 }
 
-/// [`lanes_evaluate_and_advance`] compiled for AVX2, whose 256-bit registers hold an [`F64x4`].
+/// [`lanes_evaluate_and_advance`] compiled for AVX2, with the lanes in its 256-bit registers.
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[target_feature(enable = "avx2")]
 fn lanes_avx2(lanes: &[LaneInput<'_>; 4], dt: f64, substeps: usize) -> [(Evaluation, State); 4] {
-    lanes_evaluate_and_advance(lanes, dt, substeps)
+    lanes_evaluate_and_advance::<avx::Avx4>(lanes, dt, substeps)
 }
 
 #[inline(always)]
-fn gather<S>(items: &[S; 4], f: impl Fn(&S) -> f64) -> F64x4 {
-    F64x4([f(&items[0]), f(&items[1]), f(&items[2]), f(&items[3])])
+fn gather<S, V: Pack>(items: &[S; 4], f: impl Fn(&S) -> f64) -> V {
+    V::from_array([f(&items[0]), f(&items[1]), f(&items[2]), f(&items[3])])
 }
 
 /// [`gather`] of three quantities (`array::map` is not inlined on this hot path).
 #[inline(always)]
-fn gather3<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 3] {
+fn gather3<S, V: Pack>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [V; 3] {
     [
         gather(items, |s| f(s, 0)),
         gather(items, |s| f(s, 1)),
@@ -529,7 +532,7 @@ fn gather3<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 3] {
 
 /// [`gather`] of four quantities.
 #[inline(always)]
-fn gather4<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 4] {
+fn gather4<S, V: Pack>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [V; 4] {
     [
         gather(items, |s| f(s, 0)),
         gather(items, |s| f(s, 1)),
@@ -539,13 +542,13 @@ fn gather4<S>(items: &[S; 4], f: impl Fn(&S, usize) -> f64) -> [F64x4; 4] {
 }
 
 #[inline(always)]
-fn lanes_evaluate_and_advance(
+fn lanes_evaluate_and_advance<V: Pack>(
     lanes: &[LaneInput<'_>; 4],
     dt: f64,
     substeps: usize,
 ) -> [(Evaluation, State); 4] {
     let h = dt / substeps as f64;
-    let rigid = Rigid::gather(&[
+    let rigid = Rigid::<V>::gather(&[
         Rigid::new(lanes[0].plant),
         Rigid::new(lanes[1].plant),
         Rigid::new(lanes[2].plant),
@@ -571,9 +574,16 @@ fn lanes_evaluate_and_advance(
     for _ in 1..substeps {
         (p, v) = rigid.step(&p, &v, &u, h);
     }
+    let three = |x: [V; 3]| [x[0].to_array(), x[1].to_array(), x[2].to_array()];
+    let four = |x: [V; 4]| {
+        let [a, b, c, d] = x;
+        [a.to_array(), b.to_array(), c.to_array(), d.to_array()]
+    };
+    let (acc, tension, drum_speed) = (three(acc), four(tension), four(drum_speed));
+    let (p, v) = (three(p), three(v));
     let out = |k: usize| {
-        let lane = |x: &[F64x4; 3]| Vec3::new(x[0].0[k], x[1].0[k], x[2].0[k]);
-        let cables = |x: &[F64x4; 4]| Vec4::new(x[0].0[k], x[1].0[k], x[2].0[k], x[3].0[k]);
+        let lane = |x: &[[f64; 4]; 3]| Vec3::new(x[0][k], x[1][k], x[2][k]);
+        let cables = |x: &[[f64; 4]; 4]| Vec4::new(x[0][k], x[1][k], x[2][k], x[3][k]);
         (
             Evaluation {
                 acc: lane(&acc),
@@ -652,8 +662,11 @@ fn add_scaled<T: Lane>(a: &[T; 3], b: &[T; 3], k: T) -> [T; 3] {
 /// RK4's `x0 + k1 h/6 + k2 h/3 + k3 h/3 + k4 h/6` from `[x0, k1, k2, k3, k4]`.
 #[inline(always)]
 fn rk4_sum<T: Lane>([x0, k1, k2, k3, k4]: [&[T; 3]; 5], h6: T, h3: T) -> [T; 3] {
-    let at = |i: usize| x0[i] + k1[i] * h6 + k2[i] * h3 + k3[i] * h3 + k4[i] * h6;
-    [at(0), at(1), at(2)]
+    let mut out = *x0;
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = x0[i] + k1[i] * h6 + k2[i] * h3 + k3[i] * h3 + k4[i] * h6;
+    }
+    out
 }
 
 #[inline(always)]
@@ -752,7 +765,7 @@ impl Rigid<f64> {
     }
 }
 
-impl Rigid<F64x4> {
+impl<V: Pack> Rigid<V> {
     /// Four exact rigid plants' constants, one per lane.
     #[inline(always)]
     fn gather(parts: &[Rigid<f64>; 4]) -> Self {
@@ -818,8 +831,13 @@ impl<T: Lane> Rigid<T> {
     #[inline(always)]
     fn dynamics(&self, t: &Terms<T>, vel: &[T; 3], u: &[T; 4]) -> ([T; 3], [T; 4], [T; 4]) {
         let [j0, j1, j2] = &t.j;
-        let ldot = four(|i| j0[i] * vel[0] + j1[i] * vel[1] + j2[i] * vel[2]);
-        let mut drive = four(|i| t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r);
+        // Loops, not closures: a closure is compiled without the caller's target features.
+        let mut drive = [T::splat(0.0); 4];
+        let mut ldot = [T::splat(0.0); 4];
+        for i in 0..4 {
+            ldot[i] = j0[i] * vel[0] + j1[i] * vel[1] + j2[i] * vel[2];
+            drive[i] = t.jdx[i] * self.im_r2 + ldot[i] * self.d_r2 + u[i] * self.inv_r;
+        }
         // A correction after the loop keeps the frictionless loop branch-free (and vectorized);
         // it goes lane by lane because the lanes' robots may differ in friction.
         if self.any_coulomb {
@@ -856,9 +874,14 @@ impl<T: Lane> Rigid<T> {
     fn evaluation(&self, t: &Terms<T>, vel: &[T; 3], u: &[T; 4]) -> ([T; 3], [T; 4], [T; 4]) {
         let (acc, drive, ldot) = self.dynamics(t, vel, u);
         let [j0, j1, j2] = &t.j;
-        let tension =
-            four(|i| (j0[i] * acc[0] + j1[i] * acc[1] + j2[i] * acc[2]) * self.reflected + drive[i]);
-        (acc, tension, four(|i| ldot[i] / self.drum_radius))
+        let mut tension = drive;
+        let mut drum_speed = ldot;
+        for i in 0..4 {
+            tension[i] =
+                (j0[i] * acc[0] + j1[i] * acc[1] + j2[i] * acc[2]) * self.reflected + drive[i];
+            drum_speed[i] = ldot[i] / self.drum_radius;
+        }
+        (acc, tension, drum_speed)
     }
 
     #[inline(always)]
@@ -886,10 +909,10 @@ impl<T: Lane> Rigid<T> {
         trig: (T, T),
         a1: [T; 3],
     ) -> ([T; 3], [T; 3]) {
-        let half = T::splat(h / 2.0);
-        let (v2, a2) = self.stage(p0, v0, u, trig, v0, &a1, half);
-        let (v3, a3) = self.stage(p0, v0, u, trig, &v2, &a2, half);
-        let (v4, a4) = self.stage(p0, v0, u, trig, &v3, &a3, T::splat(h));
+        let (start, half) = ((p0, v0, trig), T::splat(h / 2.0));
+        let (v2, a2) = self.stage(start, u, v0, &a1, half);
+        let (v3, a3) = self.stage(start, u, &v2, &a2, half);
+        let (v4, a4) = self.stage(start, u, &v3, &a3, T::splat(h));
         let (h6, h3) = (T::splat(h / 6.0), T::splat(h / 3.0));
         (
             rk4_sum([p0, v0, &v2, &v3, &v4], h6, h3),
@@ -897,15 +920,13 @@ impl<T: Lane> Rigid<T> {
         )
     }
 
-    /// An RK4 stage: the velocity and the acceleration at `(p0 + v dt, v0 + a dt)`.
-    #[allow(clippy::too_many_arguments)]
+    /// An RK4 stage from the step's start `(p0, v0)` with orientation `trig`: the velocity and
+    /// the acceleration at `(p0 + v dt, v0 + a dt)`.
     #[inline(always)]
     fn stage(
         &self,
-        p0: &[T; 3],
-        v0: &[T; 3],
+        (p0, v0, trig): (&[T; 3], &[T; 3], (T, T)),
         u: &[T; 4],
-        trig: (T, T),
         v: &[T; 3],
         a: &[T; 3],
         dt: T,
@@ -941,7 +962,7 @@ fn rotated<T: Lane>((s, c): (T, T), delta: T, phi: T) -> (T, T) {
     );
     if !delta.abs().all_below(SERIES_TURN) {
         for lane in 0..T::LANES {
-            if !(delta.lane(lane).abs() < SERIES_TURN) {
+            if !delta.lane(lane).abs().all_below(SERIES_TURN) {
                 let (s, c) = phi.lane(lane).sin_cos();
                 s1.set_lane(lane, s);
                 c1.set_lane(lane, c);
@@ -1028,6 +1049,104 @@ mod tests {
             }
         }
         assert!(rotated((0.0, 1.0), f64::NAN, f64::NAN).0.is_nan());
+    }
+
+    /// Four robots that differ in every parameter the lanes gather, in states that take the
+    /// per-lane branches: a fast spin (past the series' turn, in one lane only), Coulomb friction
+    /// in two lanes, and a non-finite state.
+    fn mixed_lanes() -> Vec<(Plant, State, Vec4)> {
+        let spins = [0.3, 200.0, -1.0, 0.0];
+        (0..4)
+            .map(|k| {
+                let f = f64::from(k);
+                let mut params = RobotParams {
+                    mass: 2.0 + 0.3 * f,
+                    inertia: 0.04 + 0.01 * f,
+                    viscous_friction: 0.002 * f,
+                    coulomb_friction: if k % 2 == 1 { 0.01 * f } else { 0.0 },
+                    ..RobotParams::default()
+                };
+                params.anchors[k as usize].x += 0.003 * (f - 1.5);
+                params.attachments[(k as usize + 1) % 4].y -= 0.002 * f;
+                let mut plant = Plant::new(params, PlantKind::Rigid).unwrap();
+                plant.set_external_wrench(Vec3::new(0.5 * f, -0.2, 0.01 * f));
+                let mut state = State::platform(
+                    Vec3::new(0.01 * f, -0.02 + 0.01 * f, 0.05 * (f - 1.0)),
+                    Vec3::new(0.1 - 0.05 * f, 0.02 * f, spins[k as usize]),
+                );
+                if k == 3 {
+                    state.vel.x = f64::NAN;
+                }
+                (
+                    plant,
+                    state,
+                    Vec4::new(0.4 + 0.1 * f, 0.5, 0.3 - 0.05 * f, 0.6),
+                )
+            })
+            .collect()
+    }
+
+    /// A four-lane kernel: [`evaluate_and_advance_lanes`] or one of its instances.
+    type Kernel = fn(&[LaneInput<'_>; 4], f64, usize) -> [(Evaluation, State); 4];
+
+    fn lanes_match_scalar(kernel: Kernel) {
+        let robots = mixed_lanes();
+        let geometry: Vec<Geometry> = robots
+            .iter()
+            .map(|(p, s, _)| p.rigid_geometry(s).unwrap())
+            .collect();
+        let lane = |k: usize| LaneInput {
+            plant: &robots[k].0,
+            state: &robots[k].1,
+            u: &robots[k].2,
+            geometry: &geometry[k],
+        };
+        let got = kernel(&[lane(0), lane(1), lane(2), lane(3)], 1e-3, 2);
+        // Rust leaves the sign and payload of a NaN result unspecified: any NaN is the same.
+        let bits = |v: &[f64]| {
+            v.iter()
+                .map(|x| if x.is_nan() { f64::NAN } else { *x }.to_bits())
+                .collect::<Vec<_>>()
+        };
+        for (k, (eval, next)) in got.iter().enumerate() {
+            let (plant, state, u) = &robots[k];
+            let (want_eval, want) = plant.evaluate_and_advance_at(state, u, 1e-3, 2, &geometry[k]);
+            assert_eq!(
+                bits(eval.acc.as_slice()),
+                bits(want_eval.acc.as_slice()),
+                "lane {k}"
+            );
+            assert_eq!(
+                bits(eval.tension.as_slice()),
+                bits(want_eval.tension.as_slice())
+            );
+            assert_eq!(
+                bits(eval.drum_speed.as_slice()),
+                bits(want_eval.drum_speed.as_slice())
+            );
+            assert_eq!(
+                bits(next.pose.as_slice()),
+                bits(want.pose.as_slice()),
+                "lane {k}"
+            );
+            assert_eq!(
+                bits(next.vel.as_slice()),
+                bits(want.vel.as_slice()),
+                "lane {k}"
+            );
+        }
+        assert!(!got[3].1.is_finite() && got[0].1.is_finite());
+    }
+
+    #[test]
+    fn portable_lanes_are_bit_identical_to_the_scalar_plant() {
+        lanes_match_scalar(lanes_evaluate_and_advance::<F64x4>);
+    }
+
+    #[test]
+    fn dispatched_lanes_are_bit_identical_to_the_scalar_plant() {
+        // AVX2 where the CPU has it, the portable lanes otherwise.
+        lanes_match_scalar(evaluate_and_advance_lanes);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The batched environment: determinism across thread counts and batch sizes, autoreset, and
 //! agreement with the seed's experiments.
 
-use cablegym_core::batch::{Autoreset, Batch, StepBuffers, INFO_REASON, INFO_TIME};
+use cablegym_core::batch::{Autoreset, Batch, StepBuffers, INFO_DIM, INFO_REASON, INFO_TIME};
 use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
 
@@ -314,4 +314,104 @@ fn residual_rate_mode_is_the_residual_mode_driven_by_the_integrated_rates() {
         saturated && resets == 1,
         "saturated {saturated}, {resets} resets"
     );
+}
+
+/// `n` robots seeded from 11 + `first`, robot i of the batch acting as robot `first + i` (so a
+/// batch of one reproduces one robot of a bigger batch). Under torque scales that blow the state
+/// up, the robots whose index is a multiple of 3 hold still instead.
+fn lane_rollout(
+    cfg: &EnvConfig,
+    first: usize,
+    n: usize,
+    steps: usize,
+    mode: Autoreset,
+) -> Vec<StepBuffers> {
+    let mut batch = Batch::new(cfg.clone(), n, 11 + first as u64, 2).unwrap();
+    let a = cfg.action.dim();
+    (0..steps)
+        .map(|k| {
+            let actions: Vec<f32> = (0..n * a)
+                .map(|j| {
+                    let (robot, c) = (first + j / a, j % a);
+                    if cfg.torque_scale > 1e3 && robot % 3 == 0 {
+                        0.0
+                    } else {
+                        (((robot * 7 + c * 31 + k * 17) % 200) as f32 / 100.0 - 1.0) * 0.4
+                    }
+                })
+                .collect();
+            let mut o = batch.buffers();
+            batch.step_into(&actions, mode, &mut o).unwrap();
+            o
+        })
+        .collect()
+}
+
+#[test]
+fn robots_stepped_in_lane_groups_match_robots_stepped_alone() {
+    use cablegym_core::plant::PlantKind;
+    let bits64 = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let bits32 = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    // Every parameter the lanes gather differs between robots, with the imperfections on top.
+    // Batches of 1, 5, 7, 13 and 18 robots leave groups of every size.
+    let randomized = EnvConfig {
+        inertia: Range { lo: 0.03, hi: 0.07 },
+        viscous_friction: Range { lo: 0.0, hi: 0.01 },
+        coulomb_friction: Range { lo: 0.0, hi: 0.02 },
+        anchor_error: 0.003,
+        ..imperfect_config()
+    };
+    let torque = EnvConfig {
+        base: BaseKind::None,
+        action: ActionMode::Torque,
+        ..training_config()
+    };
+    // Torques so large that the platform spins past the rotation series' range within a tick
+    // (the libm fallback, lane by lane), then overflows.
+    let diverging = EnvConfig {
+        torque_scale: 1e6,
+        ..torque.clone()
+    };
+    let elastic = EnvConfig {
+        plant: PlantKind::Elastic,
+        ..training_config()
+    };
+    let cases: [(&str, EnvConfig, &[usize], usize); 5] = [
+        ("training", training_config(), &[1, 5, 7, 18], 45),
+        ("randomized", randomized, &[7, 13], 45),
+        ("torque", torque, &[6], 45),
+        ("diverging", diverging, &[7], 12),
+        ("elastic", elastic, &[5], 8),
+    ];
+    for (name, cfg, sizes, steps) in cases {
+        let d = cfg.obs_dim();
+        for &n in sizes {
+            for mode in [Autoreset::SameStep, Autoreset::NextStep] {
+                let group = lane_rollout(&cfg, 0, n, steps, mode);
+                let mut reasons = Vec::new();
+                for i in 0..n {
+                    let alone = lane_rollout(&cfg, i, 1, steps, mode);
+                    for (k, (g, a)) in group.iter().zip(&alone).enumerate() {
+                        let at = format!("{name}, n = {n}, robot {i}, step {k}, {mode:?}");
+                        let rows = i * d..(i + 1) * d;
+                        assert_eq!(bits32(&g.obs[rows.clone()]), bits32(&a.obs), "{at}");
+                        assert_eq!(bits32(&g.final_obs[rows]), bits32(&a.final_obs), "{at}");
+                        assert_eq!(g.reward[i].to_bits(), a.reward[0].to_bits(), "{at}");
+                        assert_eq!(g.terminated[i], a.terminated[0], "{at}");
+                        assert_eq!(g.truncated[i], a.truncated[0], "{at}");
+                        let info = &g.info[i * INFO_DIM..(i + 1) * INFO_DIM];
+                        assert_eq!(bits64(info), bits64(&a.info), "{at}");
+                        reasons.push(info[INFO_REASON]);
+                    }
+                }
+                if name == "diverging" {
+                    // Some robots of a group diverge while the others go on.
+                    assert!(
+                        reasons.contains(&3.0) && reasons.contains(&0.0),
+                        "{reasons:?}"
+                    );
+                }
+            }
+        }
+    }
 }
