@@ -596,6 +596,7 @@ fn step_group(
         pending[k] = begin_step(robot, cfg, nominal, act, autoreset, rows.row(k))?;
     }
     let tau_min = nominal.tau_min;
+    let mut outcomes = [(Evaluation::default(), State::default()); LANES];
     for _ in 0..cfg.ticks_per_step() {
         let mut active = [0; LANES];
         let mut m = 0;
@@ -609,28 +610,31 @@ fn step_group(
         if active.is_empty() {
             break;
         }
-        let mut controls: [Option<Control>; LANES] = [const { None }; LANES];
+        let mut controls = [Control::default(); LANES];
+        let mut geometry: [Option<Geometry>; LANES] = [const { None }; LANES];
         let mut times = [0.0; LANES];
         for &k in active {
-            let (robot, p) = (&mut robots[k], pending[k].as_ref());
-            times[k] = robot.lp.time;
-            controls[k] = p.map(|p| robot.lp.control(&robot.reference, &p.cmd));
+            if let Some(p) = &pending[k] {
+                let robot = &mut robots[k];
+                times[k] = robot.lp.time;
+                controls[k] = robot.lp.control(&robot.reference, &p.cmd, &mut geometry[k]);
+            }
         }
         if active.len() > 1 && robots[active[0]].lp.plant.kind() == PlantKind::Rigid {
-            let outcomes = advance_lanes(robots, &controls, active);
+            advance_lanes(robots, &controls, &mut geometry, active, &mut outcomes);
             for (&k, (eval, next)) in active.iter().zip(&outcomes) {
-                let (robot, p) = (&mut robots[k], pending[k].as_mut());
-                if let (Some(p), Some(c)) = (p, &controls[k]) {
-                    let tick = robot.lp.finish_tick(c, eval, *next);
+                if let Some(p) = pending[k].as_mut() {
+                    let robot = &mut robots[k];
+                    let tick = robot.lp.finish_tick(&controls[k], eval, *next);
                     record_tick(robot, p, cfg, tau_min, times[k], &tick);
                 }
             }
         } else {
             for &k in active {
-                let (robot, p) = (&mut robots[k], pending[k].as_mut());
-                if let (Some(p), Some(c)) = (p, &controls[k]) {
-                    let (eval, next) = robot.lp.advance(c);
-                    let tick = robot.lp.finish_tick(c, &eval, next);
+                if let Some(p) = pending[k].as_mut() {
+                    let robot = &mut robots[k];
+                    let (eval, next) = robot.lp.advance(&controls[k], geometry[k].as_ref());
+                    let tick = robot.lp.finish_tick(&controls[k], &eval, next);
                     record_tick(robot, p, cfg, tau_min, times[k], &tick);
                 }
             }
@@ -645,32 +649,29 @@ fn step_group(
 }
 
 /// The plant advances of the `active` robots of a group (at least two, with exact rigid plants)
-/// under their `controls`, in the order of `active`, computed together in lanes.
+/// under their `controls`, computed together in lanes into `outcomes` in the order of `active`.
+/// `geometry` holds what the controllers shared; the others are computed here.
 fn advance_lanes(
     robots: &[Robot],
-    controls: &[Option<Control>; LANES],
+    controls: &[Control; LANES],
+    geometry: &mut [Option<Geometry>; LANES],
     active: &[usize],
-) -> [(Evaluation, State); LANES] {
-    let control = |k: usize| controls[k].as_ref().expect("an active robot has a control");
-    // The plant's own geometry at the state where the controller did not share its.
-    let mut own: [Option<Geometry>; LANES] = [const { None }; LANES];
+    outcomes: &mut [(Evaluation, State); LANES],
+) {
     for &k in active {
-        if control(k).geometry.is_none() {
-            own[k] = robots[k].lp.plant.rigid_geometry(&robots[k].lp.state);
+        if geometry[k].is_none() {
+            geometry[k] = robots[k].lp.plant.rigid_geometry(&robots[k].lp.state);
         }
     }
     // Spare lanes repeat the last robot; their results are dropped.
     let lane = |i: usize| {
         let k = active[i.min(active.len() - 1)];
-        let c = control(k);
         LaneInput {
             plant: &robots[k].lp.plant,
             state: &robots[k].lp.state,
-            u: &c.u,
-            geometry: c
-                .geometry
+            u: &controls[k].u,
+            geometry: geometry[k]
                 .as_ref()
-                .or(own[k].as_ref())
                 .expect("an exact rigid plant has a geometry"),
         }
     };
@@ -679,7 +680,8 @@ fn advance_lanes(
         &[lane(0), lane(1), lane(2), lane(3)],
         lp.control_dt,
         lp.substeps,
-    )
+        outcomes,
+    );
 }
 
 /// The start of a robot's agent step: with [`Autoreset::NextStep`] a robot whose episode ended

@@ -246,15 +246,21 @@ impl ClosedLoop {
 
     /// Runs one control period with `command` and advances the plant.
     pub fn tick(&mut self, reference: &Reference, command: &Command) -> Tick {
-        let control = self.control(reference, command);
-        let (eval, next) = self.advance(&control);
+        let mut geometry = None;
+        let control = self.control(reference, command, &mut geometry);
+        let (eval, next) = self.advance(&control, geometry.as_ref());
         self.finish_tick(&control, &eval, next)
     }
 
     /// The plant's part of [`ClosedLoop::tick`]: its evaluation at the current state under
-    /// `control.u` and its state one control period later.
-    pub(crate) fn advance(&self, control: &Control) -> (Evaluation, State) {
-        match &control.geometry {
+    /// `control.u` and its state one control period later; `geometry` is the one
+    /// [`ClosedLoop::control`] gave.
+    pub(crate) fn advance(
+        &self,
+        control: &Control,
+        geometry: Option<&Geometry>,
+    ) -> (Evaluation, State) {
+        match geometry {
             Some(g) => self.plant.evaluate_and_advance_at(
                 &self.state,
                 &control.u,
@@ -274,8 +280,15 @@ impl ClosedLoop {
     /// The first half of [`ClosedLoop::tick`], up to the plant: the imperfections in force now,
     /// the measurement, the reference and the controller's torques. [`ClosedLoop::advance`] and
     /// [`ClosedLoop::finish_tick`] complete the tick; the split lets a batch advance several
-    /// robots' plants together in between.
-    pub(crate) fn control(&mut self, reference: &Reference, command: &Command) -> Control {
+    /// robots' plants together in between. `geometry` receives the exact rigid plant's geometry
+    /// at the current state where the controller shared it (`None` otherwise): the plant's
+    /// advance takes it, and a slot of the caller's spares a copy.
+    pub(crate) fn control(
+        &mut self,
+        reference: &Reference,
+        command: &Command,
+        geometry: &mut Option<Geometry>,
+    ) -> Control {
         let t = self.time;
         let imp = &self.imperfections;
         if let Some((when, delta)) = imp.payload_change {
@@ -298,7 +311,7 @@ impl ClosedLoop {
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
-        let geometry = match &self.controller {
+        *geometry = match &self.controller {
             Some(c)
                 if self.history.is_empty()
                     && imp.pose_noise == Vec3::zeros()
@@ -311,7 +324,7 @@ impl ClosedLoop {
         };
         let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = match &geometry {
+                let out = match geometry {
                     Some(g) => c.compute_with(
                         &measured,
                         &r,
@@ -340,7 +353,6 @@ impl ClosedLoop {
             reference: r,
             u,
             feasible,
-            geometry,
         }
     }
 
@@ -371,13 +383,12 @@ impl ClosedLoop {
 }
 
 /// What [`ClosedLoop::control`] decided for a tick, which the plant then carries out.
+#[derive(Clone, Copy, Default)]
 pub(crate) struct Control {
     reference: RefSample,
     /// The motor torques to hold over the tick, N·m.
     pub(crate) u: Vec4,
     feasible: bool,
-    /// The exact rigid plant's geometry at the current state when the controller shared it.
-    pub(crate) geometry: Option<Geometry>,
 }
 
 /// Whether two robots have the same anchors and attachments, hence the same cable geometry at

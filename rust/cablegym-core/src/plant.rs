@@ -89,7 +89,7 @@ impl State {
 }
 
 /// What the plant computes at one instant.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Evaluation {
     /// Platform acceleration `Ẍ`.
     pub acc: Vec3,
@@ -489,14 +489,15 @@ pub(crate) fn evaluate_and_advance_lanes(
     lanes: &[LaneInput<'_>; 4],
     dt: f64,
     substeps: usize,
-) -> [(Evaluation, State); 4] {
+    out: &mut [(Evaluation, State); 4],
+) {
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has just been found to support AVX2, the one feature the function
         // enables.
-        return unsafe { lanes_avx2(lanes, dt, substeps) };
+        return unsafe { lanes_avx2(lanes, dt, substeps, out) };
     }
-    lanes_evaluate_and_advance::<F64x4>(lanes, dt, substeps)
+    lanes_evaluate_and_advance::<F64x4>(lanes, dt, substeps, out)
 }
 
 /// One lane's robot for [`evaluate_and_advance_lanes`]: an exact rigid plant, its state, the
@@ -511,8 +512,13 @@ pub(crate) struct LaneInput<'a> {
 /// [`lanes_evaluate_and_advance`] compiled for AVX2, with the lanes in its 256-bit registers.
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[target_feature(enable = "avx2")]
-fn lanes_avx2(lanes: &[LaneInput<'_>; 4], dt: f64, substeps: usize) -> [(Evaluation, State); 4] {
-    lanes_evaluate_and_advance::<avx::Avx4>(lanes, dt, substeps)
+fn lanes_avx2(
+    lanes: &[LaneInput<'_>; 4],
+    dt: f64,
+    substeps: usize,
+    out: &mut [(Evaluation, State); 4],
+) {
+    lanes_evaluate_and_advance::<avx::Avx4>(lanes, dt, substeps, out)
 }
 
 #[inline(always)]
@@ -546,7 +552,8 @@ fn lanes_evaluate_and_advance<V: Pack>(
     lanes: &[LaneInput<'_>; 4],
     dt: f64,
     substeps: usize,
-) -> [(Evaluation, State); 4] {
+    out: &mut [(Evaluation, State); 4],
+) {
     let h = dt / substeps as f64;
     let rigid = Rigid::<V>::gather(&[
         Rigid::new(lanes[0].plant),
@@ -581,10 +588,10 @@ fn lanes_evaluate_and_advance<V: Pack>(
     };
     let (acc, tension, drum_speed) = (three(acc), four(tension), four(drum_speed));
     let (p, v) = (three(p), three(v));
-    let out = |k: usize| {
+    for (k, o) in out.iter_mut().enumerate() {
         let lane = |x: &[[f64; 4]; 3]| Vec3::new(x[0][k], x[1][k], x[2][k]);
         let cables = |x: &[[f64; 4]; 4]| Vec4::new(x[0][k], x[1][k], x[2][k], x[3][k]);
-        (
+        *o = (
             Evaluation {
                 acc: lane(&acc),
                 tension: cables(&tension),
@@ -596,9 +603,8 @@ fn lanes_evaluate_and_advance<V: Pack>(
                 vel: lane(&v),
                 ..*lanes[k].state
             },
-        )
-    };
-    [out(0), out(1), out(2), out(3)]
+        );
+    }
 }
 
 /// A rigid plant's dynamics with the constants of its parameters derived once (a tick's eight
@@ -1087,7 +1093,7 @@ mod tests {
     }
 
     /// A four-lane kernel: [`evaluate_and_advance_lanes`] or one of its instances.
-    type Kernel = fn(&[LaneInput<'_>; 4], f64, usize) -> [(Evaluation, State); 4];
+    type Kernel = fn(&[LaneInput<'_>; 4], f64, usize, &mut [(Evaluation, State); 4]);
 
     fn lanes_match_scalar(kernel: Kernel) {
         let robots = mixed_lanes();
@@ -1101,7 +1107,8 @@ mod tests {
             u: &robots[k].2,
             geometry: &geometry[k],
         };
-        let got = kernel(&[lane(0), lane(1), lane(2), lane(3)], 1e-3, 2);
+        let mut got = [(Evaluation::default(), State::default()); 4];
+        kernel(&[lane(0), lane(1), lane(2), lane(3)], 1e-3, 2, &mut got);
         // Rust leaves the sign and payload of a NaN result unspecified: any NaN is the same.
         let bits = |v: &[f64]| {
             v.iter()
