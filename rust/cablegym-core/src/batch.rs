@@ -8,7 +8,8 @@ use crate::error::{Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::params::RobotParams;
 use crate::plant::{
-    evaluate_and_advance_lanes, Evaluation, Geometry, LaneInput, Plant, PlantKind, State,
+    evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
+    PlantKind, State,
 };
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
@@ -610,33 +611,39 @@ fn step_group(
         if active.is_empty() {
             break;
         }
+        let lanes = active.len() > 1 && robots[active[0]].lp.plant.kind() == PlantKind::Rigid;
+        // By lane: entry i is robot `active[i]`'s.
         let mut controls = [Control::default(); LANES];
         let mut geometry: [Option<Geometry>; LANES] = [const { None }; LANES];
         let mut times = [0.0; LANES];
-        for &k in active {
+        if lanes {
+            // Spare lanes repeat the last robot; their results are dropped.
+            let lane = |i: usize| {
+                let lp = &robots[active[i.min(active.len() - 1)]].lp;
+                (&lp.plant, &lp.state)
+            };
+            rigid_geometry_lanes(&[lane(0), lane(1), lane(2), lane(3)], &mut geometry);
+        }
+        for (i, &k) in active.iter().enumerate() {
             if let Some(p) = &pending[k] {
                 let robot = &mut robots[k];
-                times[k] = robot.lp.time;
-                controls[k] = robot.lp.control(&robot.reference, &p.cmd, &mut geometry[k]);
+                times[i] = robot.lp.time;
+                controls[i] = robot.lp.control(&robot.reference, &p.cmd, &mut geometry[i]);
             }
         }
-        if active.len() > 1 && robots[active[0]].lp.plant.kind() == PlantKind::Rigid {
-            advance_lanes(robots, &controls, &mut geometry, active, &mut outcomes);
-            for (&k, (eval, next)) in active.iter().zip(&outcomes) {
-                if let Some(p) = pending[k].as_mut() {
-                    let robot = &mut robots[k];
-                    let tick = robot.lp.finish_tick(&controls[k], eval, *next);
-                    record_tick(robot, p, cfg, tau_min, times[k], &tick);
-                }
-            }
+        if lanes {
+            advance_lanes(robots, &controls, &geometry, active, &mut outcomes);
         } else {
-            for &k in active {
-                if let Some(p) = pending[k].as_mut() {
-                    let robot = &mut robots[k];
-                    let (eval, next) = robot.lp.advance(&controls[k], geometry[k].as_ref());
-                    let tick = robot.lp.finish_tick(&controls[k], &eval, next);
-                    record_tick(robot, p, cfg, tau_min, times[k], &tick);
-                }
+            for (i, &k) in active.iter().enumerate() {
+                outcomes[i] = robots[k].lp.advance(&controls[i], geometry[i].as_ref());
+            }
+        }
+        for (i, &k) in active.iter().enumerate() {
+            if let Some(p) = pending[k].as_mut() {
+                let robot = &mut robots[k];
+                let (eval, next) = &outcomes[i];
+                let tick = robot.lp.finish_tick(&controls[i], eval, *next);
+                record_tick(robot, p, cfg, tau_min, times[i], &tick);
             }
         }
     }
@@ -648,29 +655,25 @@ fn step_group(
     Ok(())
 }
 
-/// The plant advances of the `active` robots of a group (at least two, with exact rigid plants)
-/// under their `controls`, computed together in lanes into `outcomes` in the order of `active`.
-/// `geometry` holds what the controllers shared; the others are computed here.
+/// The plant advances of the `active` robots of a group (at least two, with exact rigid plants,
+/// whose `geometry` at their states is known) under their `controls`, computed together in
+/// lanes into `outcomes`; all three in the order of `active`.
 fn advance_lanes(
     robots: &[Robot],
     controls: &[Control; LANES],
-    geometry: &mut [Option<Geometry>; LANES],
+    geometry: &[Option<Geometry>; LANES],
     active: &[usize],
     outcomes: &mut [(Evaluation, State); LANES],
 ) {
-    for &k in active {
-        if geometry[k].is_none() {
-            geometry[k] = robots[k].lp.plant.rigid_geometry(&robots[k].lp.state);
-        }
-    }
     // Spare lanes repeat the last robot; their results are dropped.
     let lane = |i: usize| {
-        let k = active[i.min(active.len() - 1)];
+        let i = i.min(active.len() - 1);
+        let lp = &robots[active[i]].lp;
         LaneInput {
-            plant: &robots[k].lp.plant,
-            state: &robots[k].lp.state,
-            u: &controls[k].u,
-            geometry: geometry[k]
+            plant: &lp.plant,
+            state: &lp.state,
+            u: &controls[i].u,
+            geometry: geometry[i]
                 .as_ref()
                 .expect("an exact rigid plant has a geometry"),
         }

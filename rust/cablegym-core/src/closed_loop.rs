@@ -280,9 +280,10 @@ impl ClosedLoop {
     /// The first half of [`ClosedLoop::tick`], up to the plant: the imperfections in force now,
     /// the measurement, the reference and the controller's torques. [`ClosedLoop::advance`] and
     /// [`ClosedLoop::finish_tick`] complete the tick; the split lets a batch advance several
-    /// robots' plants together in between. `geometry` receives the exact rigid plant's geometry
-    /// at the current state where the controller shared it (`None` otherwise): the plant's
-    /// advance takes it, and a slot of the caller's spares a copy.
+    /// robots' plants together in between. `geometry` is the exact rigid plant's geometry at the
+    /// current state if the caller has it; where the controller shares it and the caller has
+    /// not, it is computed into `geometry` (the plant's advance takes it; a slot of the
+    /// caller's spares a copy).
     pub(crate) fn control(
         &mut self,
         reference: &Reference,
@@ -311,20 +312,18 @@ impl ClosedLoop {
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
-        *geometry = match &self.controller {
-            Some(c)
-                if self.history.is_empty()
-                    && imp.pose_noise == Vec3::zeros()
-                    && c.model.kind() == PlantKind::Rigid
-                    && same_geometry(c.model.params(), self.plant.params()) =>
-            {
-                self.plant.rigid_geometry(&self.state)
-            }
-            _ => None,
-        };
+        let shares = self.controller.as_ref().is_some_and(|c| {
+            self.history.is_empty()
+                && imp.pose_noise == Vec3::zeros()
+                && c.model.kind() == PlantKind::Rigid
+                && same_geometry(c.model.params(), self.plant.params())
+        });
+        if shares && geometry.is_none() {
+            *geometry = self.plant.rigid_geometry(&self.state);
+        }
         let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = match geometry {
+                let out = match geometry.as_ref().filter(|_| shares) {
                     Some(g) => c.compute_with(
                         &measured,
                         &r,

@@ -500,6 +500,59 @@ pub(crate) fn evaluate_and_advance_lanes(
     lanes_evaluate_and_advance::<F64x4>(lanes, dt, substeps, out)
 }
 
+/// A plant and its state.
+pub(crate) type PlantAt<'a> = (&'a Plant, &'a State);
+
+/// Four exact rigid plants' [`Plant::rigid_geometry`] at their states side by side, one robot
+/// per lane, into `out` (bit-identical to four scalar calls).
+pub(crate) fn rigid_geometry_lanes(lanes: &[PlantAt<'_>; 4], out: &mut [Option<Geometry>; 4]) {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has just been found to support AVX2, the one feature the function
+        // enables.
+        return unsafe { geometry_avx2(lanes, out) };
+    }
+    lanes_geometry::<F64x4>(lanes, out)
+}
+
+/// [`lanes_geometry`] compiled for AVX2.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+fn geometry_avx2(lanes: &[PlantAt<'_>; 4], out: &mut [Option<Geometry>; 4]) {
+    lanes_geometry::<avx::Avx4>(lanes, out)
+}
+
+#[inline(always)]
+fn lanes_geometry<V: Pack>(lanes: &[PlantAt<'_>; 4], out: &mut [Option<Geometry>; 4]) {
+    let points = Points {
+        anchor_x: gather4(lanes, |l, i| l.0.params.anchors[i].x),
+        anchor_y: gather4(lanes, |l, i| l.0.params.anchors[i].y),
+        attachment_x: gather4(lanes, |l, i| l.0.params.attachments[i].x),
+        attachment_y: gather4(lanes, |l, i| l.0.params.attachments[i].y),
+    };
+    let pose: [V; 3] = gather3(lanes, |l, i| l.1.pose[i]);
+    let vel = gather3(lanes, |l, i| l.1.vel[i]);
+    let trig = pose[2].sin_cos();
+    let terms = exact_terms(&points, &pose, &vel, trig);
+    let j = [
+        unpack4(&terms.j[0]),
+        unpack4(&terms.j[1]),
+        unpack4(&terms.j[2]),
+    ];
+    let jdx = unpack4(&terms.jdx);
+    let (s, c) = (trig.0.to_array(), trig.1.to_array());
+    for (k, o) in out.iter_mut().enumerate() {
+        let cables = |x: &[[f64; 4]; 4]| [x[0][k], x[1][k], x[2][k], x[3][k]];
+        *o = Some(Geometry {
+            trig: (s[k], c[k]),
+            terms: Terms {
+                j: [cables(&j[0]), cables(&j[1]), cables(&j[2])],
+                jdx: cables(&jdx),
+            },
+        });
+    }
+}
+
 /// One lane's robot for [`evaluate_and_advance_lanes`]: an exact rigid plant, its state, the
 /// torques held over the tick and the plant's geometry at the state.
 pub(crate) struct LaneInput<'a> {
@@ -524,6 +577,24 @@ fn lanes_avx2(
 #[inline(always)]
 fn gather<S, V: Pack>(items: &[S; 4], f: impl Fn(&S) -> f64) -> V {
     V::from_array([f(&items[0]), f(&items[1]), f(&items[2]), f(&items[3])])
+}
+
+/// The lanes of three quantities (functions, not closures, which would be compiled without the
+/// caller's target features).
+#[inline(always)]
+fn unpack3<V: Pack>(x: &[V; 3]) -> [[f64; 4]; 3] {
+    [x[0].to_array(), x[1].to_array(), x[2].to_array()]
+}
+
+/// The lanes of four quantities.
+#[inline(always)]
+fn unpack4<V: Pack>(x: &[V; 4]) -> [[f64; 4]; 4] {
+    [
+        x[0].to_array(),
+        x[1].to_array(),
+        x[2].to_array(),
+        x[3].to_array(),
+    ]
 }
 
 /// [`gather`] of three quantities (`array::map` is not inlined on this hot path).
@@ -581,13 +652,8 @@ fn lanes_evaluate_and_advance<V: Pack>(
     for _ in 1..substeps {
         (p, v) = rigid.step(&p, &v, &u, h);
     }
-    let three = |x: [V; 3]| [x[0].to_array(), x[1].to_array(), x[2].to_array()];
-    let four = |x: [V; 4]| {
-        let [a, b, c, d] = x;
-        [a.to_array(), b.to_array(), c.to_array(), d.to_array()]
-    };
-    let (acc, tension, drum_speed) = (three(acc), four(tension), four(drum_speed));
-    let (p, v) = (three(p), three(v));
+    let (acc, tension, drum_speed) = (unpack3(&acc), unpack4(&tension), unpack4(&drum_speed));
+    let (p, v) = (unpack3(&p), unpack3(&v));
     for (k, o) in out.iter_mut().enumerate() {
         let lane = |x: &[[f64; 4]; 3]| Vec3::new(x[0][k], x[1][k], x[2][k]);
         let cables = |x: &[[f64; 4]; 4]| Vec4::new(x[0][k], x[1][k], x[2][k], x[3][k]);
@@ -657,6 +723,22 @@ impl Geometry {
 #[inline(always)]
 fn dot4<T: Lane>(a: &[T; 4], b: &[T; 4]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// The exact rigid plant's cable terms between `points` at `(pose, vel)`, with `trig` the
+/// `(sin φ, cos φ)` of the pose.
+#[inline(always)]
+fn exact_terms<T: Lane>(
+    points: &Points<T>,
+    pose: &[T; 3],
+    vel: &[T; 3],
+    (s, c): (T, T),
+) -> Terms<T> {
+    let cables = Cables::between(points, pose[0], pose[1], s, c);
+    Terms {
+        j: cables.jacobian_columns(),
+        jdx: cables.jdot_xdot(vel),
+    }
 }
 
 /// `a + b·k` by components.
@@ -819,16 +901,10 @@ impl<T: Lane> Rigid<T> {
     }
 
     #[inline(always)]
-    fn terms(&self, pose: &[T; 3], vel: &[T; 3], (s, c): (T, T)) -> Terms<T> {
+    fn terms(&self, pose: &[T; 3], vel: &[T; 3], trig: (T, T)) -> Terms<T> {
         match &self.home {
             Some(home) => *home,
-            None => {
-                let cables = Cables::between(&self.points, pose[0], pose[1], s, c);
-                Terms {
-                    j: cables.jacobian_columns(),
-                    jdx: cables.jdot_xdot(vel),
-                }
-            }
+            None => exact_terms(&self.points, pose, vel, trig),
         }
     }
 
@@ -1154,6 +1230,40 @@ mod tests {
     fn dispatched_lanes_are_bit_identical_to_the_scalar_plant() {
         // AVX2 where the CPU has it, the portable lanes otherwise.
         lanes_match_scalar(evaluate_and_advance_lanes);
+    }
+
+    /// A four-lane geometry kernel: [`rigid_geometry_lanes`] or one of its instances.
+    type GeometryKernel = fn(&[PlantAt<'_>; 4], &mut [Option<Geometry>; 4]);
+
+    fn geometry_lanes_match_scalar(kernel: GeometryKernel) {
+        let robots = mixed_lanes();
+        let lane = |k: usize| (&robots[k].0, &robots[k].1);
+        let mut got = [const { None }; 4];
+        kernel(&[lane(0), lane(1), lane(2), lane(3)], &mut got);
+        let canonical = |x: f64| if x.is_nan() { f64::NAN } else { x }.to_bits();
+        let bits = |g: &Geometry| {
+            let t = &g.terms;
+            [g.trig.0, g.trig.1]
+                .into_iter()
+                .chain(t.j.iter().flatten().copied())
+                .chain(t.jdx)
+                .map(canonical)
+                .collect::<Vec<_>>()
+        };
+        for (k, g) in got.iter().enumerate() {
+            let want = robots[k].0.rigid_geometry(&robots[k].1).unwrap();
+            assert_eq!(bits(g.as_ref().unwrap()), bits(&want), "lane {k}");
+        }
+    }
+
+    #[test]
+    fn portable_geometry_lanes_are_bit_identical_to_the_scalar_plant() {
+        geometry_lanes_match_scalar(lanes_geometry::<F64x4>);
+    }
+
+    #[test]
+    fn dispatched_geometry_lanes_are_bit_identical_to_the_scalar_plant() {
+        geometry_lanes_match_scalar(rigid_geometry_lanes);
     }
 
     #[test]
