@@ -84,7 +84,7 @@ const TENSION_OFFSET: f64 = 30.0;
 const MIN_PARALLEL: usize = 32;
 
 /// Robots per group: a batch steps its robots in groups whose exact rigid plants advance
-/// together, one robot per lane of an [`F64x4`](crate::lanes::F64x4).
+/// together, one robot per lane (see [`crate::lanes`]).
 const LANES: usize = 4;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -611,6 +611,7 @@ fn step_group(
         if active.is_empty() {
             break;
         }
+        // Two or more exact rigid plants go in lanes; a lone robot or another plant on its own.
         let lanes = active.len() > 1 && robots[active[0]].lp.plant.kind() == PlantKind::Rigid;
         // By lane: entry i is robot `active[i]`'s.
         let mut controls = [Control::default(); LANES];

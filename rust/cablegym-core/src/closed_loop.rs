@@ -253,8 +253,8 @@ impl ClosedLoop {
     }
 
     /// The plant's part of [`ClosedLoop::tick`]: its evaluation at the current state under
-    /// `control.u` and its state one control period later; `geometry` is the one
-    /// [`ClosedLoop::control`] gave.
+    /// `control.u` and its state one control period later; `geometry`, where known, is the exact
+    /// rigid plant's geometry at the current state (as [`ClosedLoop::control`] leaves it).
     pub(crate) fn advance(
         &self,
         control: &Control,

@@ -1,6 +1,7 @@
 //! The numbers the rigid plant computes with: one robot's (`f64`) or four robots' side by side
-//! ([`F64x4`], one robot per lane), so that the plant's formulas exist once and a batch can
-//! integrate four robots with each instruction.
+//! (one robot per lane), so that the plant's formulas exist once and a batch can integrate four
+//! robots with each instruction. [`F64x4`] is the portable four-lane type; on x86 CPUs with AVX2
+//! the plant uses a register type of its own instead (`plant::avx`).
 //!
 //! Every lane operation is the IEEE operation `f64` does (Rust never contracts `a * b + c` into a
 //! fused multiply–add), so a robot's numbers are bit-identical whichever way it is stepped.
@@ -81,7 +82,7 @@ impl Lane for f64 {
 }
 
 /// Four robots' values of one quantity, one per lane: elementwise arithmetic on `[f64; 4]`,
-/// which LLVM turns into vector instructions.
+/// which LLVM vectorises (in part) for whatever the target offers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct F64x4(pub [f64; 4]);
 
