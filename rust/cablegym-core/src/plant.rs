@@ -482,8 +482,8 @@ pub fn simulate(
     Ok(out)
 }
 
-/// Four exact rigid plants' [`Plant::evaluate_and_advance_at`] side by side, one robot per lane
-/// of [`F64x4`]: each result is bit-identical to that robot's own call. A group of fewer robots
+/// Four exact rigid plants' [`Plant::evaluate_and_advance_at`] side by side, one robot per lane:
+/// each result is bit-identical to that robot's own call. A group of fewer robots
 /// fills its spare lanes with copies of one of them and ignores their results.
 pub(crate) fn evaluate_and_advance_lanes(
     lanes: &[LaneInput<'_>; 4],

@@ -5,9 +5,9 @@
 //! intrinsics leave it no choice. Each is the IEEE operation that `f64` does, so results stay
 //! bit-identical to the scalar path.
 //!
-//! Soundness: the intrinsics need AVX. This module is private to `plant`, whose only use of
-//! [`Avx4`] is inside `lanes_avx2`, which runs only after AVX2 was detected; so an `Avx4` value
-//! (and each operation on one) exists only on a CPU with AVX.
+//! Soundness: the intrinsics need AVX. This module is private to `plant`, whose only uses of
+//! [`Avx4`] are inside `lanes_avx2` and `geometry_avx2`, which run only after AVX2 was detected;
+//! so an `Avx4` value (and each operation on one) exists only on a CPU with AVX.
 
 #[cfg(target_arch = "x86")]
 use std::arch::x86::*;
