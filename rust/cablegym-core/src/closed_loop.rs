@@ -5,7 +5,7 @@
 use crate::controller::BaseController;
 use crate::error::{Error, Result};
 use crate::params::RobotParams;
-use crate::plant::{Plant, PlantKind, State};
+use crate::plant::{Evaluation, Geometry, Plant, PlantKind, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
@@ -246,6 +246,50 @@ impl ClosedLoop {
 
     /// Runs one control period with `command` and advances the plant.
     pub fn tick(&mut self, reference: &Reference, command: &Command) -> Tick {
+        let mut geometry = None;
+        let control = self.control(reference, command, &mut geometry);
+        let (eval, next) = self.advance(&control, geometry.as_ref());
+        self.finish_tick(&control, &eval, next)
+    }
+
+    /// The plant's part of [`ClosedLoop::tick`]: its evaluation at the current state under
+    /// `control.u` and its state one control period later; `geometry`, where known, is the exact
+    /// rigid plant's geometry at the current state (as [`ClosedLoop::control`] leaves it).
+    pub(crate) fn advance(
+        &self,
+        control: &Control,
+        geometry: Option<&Geometry>,
+    ) -> (Evaluation, State) {
+        match geometry {
+            Some(g) => self.plant.evaluate_and_advance_at(
+                &self.state,
+                &control.u,
+                self.control_dt,
+                self.substeps,
+                g,
+            ),
+            None => self.plant.evaluate_and_advance(
+                &self.state,
+                &control.u,
+                self.control_dt,
+                self.substeps,
+            ),
+        }
+    }
+
+    /// The first half of [`ClosedLoop::tick`], up to the plant: the imperfections in force now,
+    /// the measurement, the reference and the controller's torques. [`ClosedLoop::advance`] and
+    /// [`ClosedLoop::finish_tick`] complete the tick; the split lets a batch advance several
+    /// robots' plants together in between. `geometry` is the exact rigid plant's geometry at the
+    /// current state if the caller has it; where the controller shares it and the caller has
+    /// not, it is computed into `geometry` (the plant's advance takes it; a slot of the
+    /// caller's spares a copy).
+    pub(crate) fn control(
+        &mut self,
+        reference: &Reference,
+        command: &Command,
+        geometry: &mut Option<Geometry>,
+    ) -> Control {
         let t = self.time;
         let imp = &self.imperfections;
         if let Some((when, delta)) = imp.payload_change {
@@ -268,20 +312,18 @@ impl ClosedLoop {
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
-        let shared = match &self.controller {
-            Some(c)
-                if self.history.is_empty()
-                    && imp.pose_noise == Vec3::zeros()
-                    && c.model.kind() == PlantKind::Rigid
-                    && same_geometry(c.model.params(), self.plant.params()) =>
-            {
-                self.plant.rigid_geometry(&self.state)
-            }
-            _ => None,
-        };
+        let shares = self.controller.as_ref().is_some_and(|c| {
+            self.history.is_empty()
+                && imp.pose_noise == Vec3::zeros()
+                && c.model.kind() == PlantKind::Rigid
+                && same_geometry(c.model.params(), self.plant.params())
+        });
+        if shares && geometry.is_none() {
+            *geometry = self.plant.rigid_geometry(&self.state);
+        }
         let (mut u, feasible) = match self.controller.as_mut() {
             Some(c) => {
-                let out = match &shared {
+                let out = match geometry.as_ref().filter(|_| shares) {
                     Some(g) => c.compute_with(
                         &measured,
                         &r,
@@ -306,26 +348,28 @@ impl ClosedLoop {
             u = u.zip_map(&prev, |v, p| v.max(p - step).min(p + step));
         }
         self.previous_u = Some(u);
-        let (eval, next) = match &shared {
-            Some(g) => self.plant.evaluate_and_advance_at(
-                &self.state,
-                &u,
-                self.control_dt,
-                self.substeps,
-                g,
-            ),
-            None => {
-                self.plant
-                    .evaluate_and_advance(&self.state, &u, self.control_dt, self.substeps)
-            }
-        };
-        let tick = Tick {
+        Control {
             reference: r,
-            error: r.pose - self.state.pose,
             u,
+            feasible,
+        }
+    }
+
+    /// The second half of [`ClosedLoop::tick`]: `eval` and `next` are the plant's evaluation at
+    /// the current state under `control.u` and its state one control period later.
+    pub(crate) fn finish_tick(
+        &mut self,
+        control: &Control,
+        eval: &Evaluation,
+        next: State,
+    ) -> Tick {
+        let tick = Tick {
+            reference: control.reference,
+            error: control.reference.pose - self.state.pose,
+            u: control.u,
             tension: eval.tension,
             drum_speed: eval.drum_speed,
-            feasible,
+            feasible: control.feasible,
         };
         if !self.history.is_empty() {
             self.history[self.history_head] = self.state;
@@ -335,6 +379,15 @@ impl ClosedLoop {
         self.time += self.control_dt;
         tick
     }
+}
+
+/// What [`ClosedLoop::control`] decided for a tick, which the plant then carries out.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Control {
+    reference: RefSample,
+    /// The motor torques to hold over the tick, N·m.
+    pub(crate) u: Vec4,
+    feasible: bool,
 }
 
 /// Whether two robots have the same anchors and attachments, hence the same cable geometry at
