@@ -16,6 +16,11 @@
 # pilots (random 0.34 -> 0.19 mm, custom 0.48 -> 0.16 mm, same seed and budget), and
 # smooth_weight 0.1 on the rate cut the extra chattering from +40-60 % to +20-35 % at equal
 # error (rates of 0.02 and 0.05 per step and init_log_std -1.5 and -2.5 did about as well).
+# Session 3 (3M-step pilots, seed 0, torch_threads 1, evaluated over t >= 2 s where the circle's
+# approach is over): every policy keeps a floor of about 0.1-0.2 mm at every mass, where the SMC
+# has 0.001-0.004 mm at 2.5 kg. Narrower reward widths (0.1 mm, 0.3 mrad) raised it to
+# 0.3-0.45 mm; per-axis residual_scale (1, 5, 1) moved it both ways (0.07-0.25 mm against
+# 0.09-0.23 mm); a 128x128 network learned no faster. Not adopted.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
