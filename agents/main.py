@@ -9,9 +9,12 @@
    custom rounded square (agents/references/rounded_square.csv), with the project's target
    checked for each: rmse_pos_mm ≤ 1/20 of smc's, rmse_phi_mrad no worse, chattering at most
    5 % higher, no slack.
+3. The same policies on the realistic plant (``--condition full`` of agents.evaluate) on circle
+   and random, checked against smc_integral: rmse_pos_mm lower, chattering no higher, no slack.
 
 Writes ``<out>/report.md`` (tables and figures), ``<out>/seed_experiments/`` and
-``<out>/residual/`` (per-episode JSON, table.md, PNGs), and prints the comparison tables.
+``<out>/residual/`` (per-episode JSON, table.md, PNGs), ``<out>/realistic/`` (JSON, table.md),
+and prints the comparison tables.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,15 +32,31 @@ from agents.evaluate import evaluate, make_figures, write_outputs
 from agents.policies import load_policy_dir, zoo_dirs
 from agents.train import resolve_config, train
 
-TARGET_RATIO, CHATTER_MARGIN = 1 / 20, 1.05
+
+@dataclass(frozen=True)
+class Target:
+    """A research target: against ``baseline``, rmse_pos_mm at most ``pos_ratio`` times the
+    baseline's (strictly less where ``strict``), chattering at most ``chatter_margin`` times its,
+    rmse_phi_mrad no worse (where ``phi``) and no slack."""
+
+    baseline: str
+    pos_ratio: float
+    chatter_margin: float
+    phi: bool
+    strict: bool = False
+
+
+# (a): the seed's SMC on the seed's rigid plant; (b): the integral SMC on the realistic plant.
+TARGET_SMC = Target("smc", pos_ratio=1 / 20, chatter_margin=1.05, phi=True)
+TARGET_REALISTIC = Target("smc_integral", pos_ratio=1.0, chatter_margin=1.0, phi=False, strict=True)
 COMPARED_BASELINES = ("smc", "smc_integral")
 
 
 def target_rows(
-    summary: list[dict[str, Any]], learned: list[str], baseline: str = "smc"
+    summary: list[dict[str, Any]], learned: list[str], target: Target = TARGET_SMC
 ) -> list[dict[str, Any]]:
-    """The target check of each learned policy against ``baseline`` per task and mass."""
-    base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == baseline}
+    """The check of each learned policy against ``target`` per task and mass."""
+    base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == target.baseline}
     rows = []
     for r in summary:
         b = base.get((r["task"], r["mass"]))
@@ -45,11 +65,12 @@ def target_rows(
         ratio = r["rmse_pos_mm"] / max(b["rmse_pos_mm"], 1e-12)
         chatter = r["chattering"] / max(b["chattering"], 1e-12)
         checks = {
-            "pos": ratio <= TARGET_RATIO,
-            "phi": r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
-            "chattering": chatter <= CHATTER_MARGIN,
+            "pos": ratio < target.pos_ratio if target.strict else ratio <= target.pos_ratio,
+            "chattering": chatter <= target.chatter_margin,
             "slack": r["slack_events"] == 0,
         }
+        if target.phi:
+            checks["phi"] = r["rmse_phi_mrad"] <= b["rmse_phi_mrad"]
         rows.append(
             {
                 "policy": r["policy"],
@@ -60,17 +81,24 @@ def target_rows(
                 "phi_base": b["rmse_phi_mrad"],
                 "chatter_ratio": chatter,
                 "slack_events": r["slack_events"],
-                "failed": [k for k, ok in checks.items() if not ok],
+                "failed": [
+                    k for k in ("pos", "phi", "chattering", "slack") if not checks.get(k, True)
+                ],
             }
         )
     return rows
 
 
-def target_table(rows: list[dict[str, Any]]) -> str:
-    """The target check as a markdown table."""
+def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str:
+    """The check of ``target`` as a markdown table."""
+    less = "<" if target.strict else "≤"
+    phi = "rmse_phi_mrad" + (
+        f" (≤ {target.baseline}'s)" if target.phi else f" ({target.baseline}'s)"
+    )
     lines = [
-        "| policy | task | mass (kg) | rmse_pos / smc (≤ 0.05) | rmse_phi_mrad (smc) | "
-        "chattering / smc (≤ 1.05) | slack_events | target |",
+        f"| policy | task | mass (kg) | rmse_pos / {target.baseline} ({less} {target.pos_ratio:g}) "
+        f"| {phi} | chattering / {target.baseline} (≤ {target.chatter_margin:g}) "
+        "| slack_events | target |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -94,17 +122,37 @@ def run_part(
     tasks: tuple[str, ...],
     masses: list[float],
     args: argparse.Namespace,
+    condition: str = "nominal",
+    figures: bool = True,
 ) -> tuple[list[dict[str, Any]], str, list[Path]]:
-    """Evaluate, write the part's JSON, table and figures under ``args.out/name``."""
+    """Evaluate under ``condition``, write the part's JSON, table and (where ``figures``) figures
+    under ``args.out/name``."""
     part = args.out / name
     records = evaluate(
-        policies, tasks, masses, args.episodes, args.seed, episode_time=args.episode_time
+        policies,
+        tasks,
+        masses,
+        args.episodes,
+        args.seed,
+        episode_time=args.episode_time,
+        condition=condition,
     )
     summary, table = write_outputs(records, part / "metrics.json", part)
-    figures = make_figures(
-        policies, tasks, masses, args.seed, part, summary, episode_time=args.episode_time
+    paths = (
+        make_figures(
+            policies,
+            tasks,
+            masses,
+            args.seed,
+            part,
+            summary,
+            episode_time=args.episode_time,
+            condition=condition,
+        )
+        if figures
+        else []
     )
-    return summary, table, figures
+    return summary, table, paths
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -201,6 +249,23 @@ def main(argv: list[str] | None = None) -> None:
         print("Target check against smc\n\n" + check)
         report += ["\n### Target check against smc\n\n", check]
     report += ["\n", figure_links(figs, out)]
+
+    realistic, table, _ = run_part(
+        "realistic", compared, ("circle", "random"), masses, args, "full", figures=False
+    )
+    print("\nOn the realistic plant (--condition full)\n\n" + table)
+    report += [
+        "\n## On the realistic plant\n\n",
+        'Elastic cables and every imperfection of `randomize="full"` drawn per episode (sensor '
+        "noise and delay, friction, anchor errors, a step wrench, a payload change), the true "
+        "mass held at the stated value; tasks circle and random.\n\n",
+        table,
+    ]
+    if learned:
+        names = [p.name for p in learned]
+        check = target_table(target_rows(realistic, names, TARGET_REALISTIC), TARGET_REALISTIC)
+        print("Target check against smc_integral on the realistic plant\n\n" + check)
+        report += ["\n### Target check against smc_integral\n\n", check]
     (out / "report.md").write_text("".join(report))
     print(f"wrote {out / 'report.md'}")
 

@@ -234,6 +234,8 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
         "## The seed's experiments",
         "## Residual policies against sliding mode",
         "### Target check against smc",
+        "## On the realistic plant",
+        "### Target check against smc_integral",
     ):
         assert section in report
     for fig in (
@@ -247,7 +249,14 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
     assert {r["policy"] for r in records} == {"smc", "smc_integral", "shipped"}
     seed = json.loads((out / "seed_experiments" / "metrics.json").read_text())
     assert {r["policy"] for r in seed} == set(BASELINES)
-    assert "Target check against smc" in capsys.readouterr().out
+    realistic = json.loads((out / "realistic" / "metrics.json").read_text())
+    assert {r["condition"] for r in realistic} == {"full"}
+    assert {(r["policy"], r["task"]) for r in realistic} == {
+        (p, t) for p in ("smc", "smc_integral", "shipped") for t in ("circle", "random")
+    }
+    printed = capsys.readouterr().out
+    assert "Target check against smc\n" in printed
+    assert "Target check against smc_integral on the realistic plant" in printed
 
 
 def test_target_rows_flag_each_criterion():
@@ -284,6 +293,30 @@ def test_target_rows_flag_each_criterion():
     assert [r["failed"] for r in rows] == [[], ["pos", "phi", "chattering", "slack"]]
     table = main.target_table(rows)
     assert "| good | circle | 1.5 | 0.05 |" in table and "missed: pos, phi" in table
+
+
+def test_the_realistic_target_wants_strictly_less_error_and_ignores_phi():
+    def row(policy: str, pos: float, phi: float, chattering: float) -> dict:
+        return {
+            "policy": policy,
+            "task": "random",
+            "mass": 2.5,
+            "rmse_pos_mm": pos,
+            "rmse_phi_mrad": phi,
+            "chattering": chattering,
+            "slack_events": 0,
+        }
+
+    summary = [
+        row("smc_integral", 1.0, 1.0, 1e-3),
+        row("better", 0.9, 5.0, 1e-3),
+        row("equal", 1.0, 0.5, 1e-3),
+        row("jittery", 0.5, 0.5, 1.01e-3),
+    ]
+    rows = main.target_rows(summary, ["better", "equal", "jittery"], main.TARGET_REALISTIC)
+    assert [r["failed"] for r in rows] == [[], ["pos"], ["chattering"]]
+    table = main.target_table(rows, main.TARGET_REALISTIC)
+    assert "rmse_pos / smc_integral (< 1)" in table and "| better | random | 2.5 | 0.9 |" in table
 
 
 def test_shipped_reference_is_the_generators_and_loads():
