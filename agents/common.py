@@ -46,8 +46,9 @@ POLICY_OPTION_KEYS = (
 
 
 def make_sb3_env(num_envs: int, **env_kwargs: Any) -> CableRobotVecEnv:
-    """A `CableRobotVecEnv` with ``env_kwargs``, one Rust thread per core."""
-    return CableRobotVecEnv(num_envs, **env_kwargs)
+    """A `CableRobotVecEnv` with ``env_kwargs``, one Rust thread per core, and info dicts only at
+    episode ends (training and evaluation read nothing else)."""
+    return CableRobotVecEnv(num_envs, step_info=False, **env_kwargs)
 
 
 def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:

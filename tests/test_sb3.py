@@ -61,6 +61,33 @@ def test_episode_ends_carry_terminal_observation_and_timelimit_flag():
     assert truncations > 0 and terminations > 0
 
 
+def test_without_step_info_only_episode_ends_carry_info_and_nothing_else_changes():
+    n = 4
+    full, lean = CableRobotVecEnv(n, **KWARGS), CableRobotVecEnv(n, step_info=False, **KWARGS)
+    full.seed(2)
+    lean.seed(2)
+    np.testing.assert_array_equal(full.reset(), lean.reset())
+    assert all(info == {} for info in lean.reset_infos)
+    ends = 0
+    for actions in biased_actions(np.random.default_rng(1), n, 40):
+        obs, reward, done, infos = full.step(actions)
+        lean_obs, lean_reward, lean_done, lean_infos = lean.step(actions)
+        np.testing.assert_array_equal(obs, lean_obs)
+        np.testing.assert_array_equal(reward, lean_reward)
+        np.testing.assert_array_equal(done, lean_done)
+        for i in range(n):
+            expected = set(infos[i]) - {"tension", "tracking_error"}
+            assert set(lean_infos[i]) == expected
+            assert bool(expected) == bool(done[i])
+        ends += done.sum()
+    assert ends > 0
+
+
+def test_step_info_must_be_a_bool():
+    with pytest.raises(TypeError, match="step_info"):
+        CableRobotVecEnv(2, step_info="no")
+
+
 def test_step_returns_fresh_arrays():
     env = CableRobotVecEnv(3, task="circle", episode_time=0.05)
     env.reset()

@@ -1,10 +1,11 @@
-"""Throughput benchmark: ``python -m cablegym.bench [--out DIR] [--quick]``.
+"""Throughput benchmark: ``python -m cablegym.bench [--out DIR] [--seconds S]``.
 
 Measures in one run, at the default configuration (circle task, boundary-layer SMC at 1 kHz, RK4
 at 2 kHz, residual action, rigid plant; one agent step = 10 SMC ticks and 20 RK4 steps):
 
 * agent-steps/s of `CableRobotVectorEnv` for batch 1, 16, 256, 4096 on 1 and 2 threads;
-* the stable-baselines3 VecEnv's overhead over the raw vector env;
+* the stable-baselines3 VecEnv's overhead over the raw vector env, with and without per-step
+  info dicts (``step_info``);
 * the single env's per-step overhead over the Rust step of one robot;
 * the elastic plant's cost per simulated second against the rigid plant's;
 * the same workload on the tests' independent NumPy implementation (``tests/reference_model.py``,
@@ -67,12 +68,12 @@ def plant_rate(plant: str, seconds: float) -> float:
     return 256 / env.core.time_steps(actions, max(1, int(seconds / per_step)))
 
 
-def sb3_rate(n: int, threads: int, seconds: float) -> float | None:
+def sb3_rate(n: int, threads: int, seconds: float, step_info: bool = True) -> float | None:
     try:
         from cablegym.sb3 import CableRobotVecEnv
     except ImportError:
         return None
-    env = CableRobotVecEnv(n, num_threads=threads, task="circle")
+    env = CableRobotVecEnv(n, num_threads=threads, step_info=step_info, task="circle")
     env.reset()
     actions = np.zeros((n, 3), dtype=np.float32)
     return rate(lambda: env.step(actions), n, seconds)
@@ -129,17 +130,23 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     secs = args.seconds
 
-    print("| batch | threads | vector env steps/s | raw Rust step steps/s | SB3 VecEnv steps/s |")
-    print("|---|---|---|---|---|")
+    print(
+        "| batch | threads | vector env steps/s | raw Rust step steps/s | SB3 VecEnv steps/s "
+        "| SB3 VecEnv, step_info=False |"
+    )
+    print("|---|---|---|---|---|---|")
     results: dict[int, list[float]] = {t: [] for t in THREADS}
     for threads in THREADS:
         for n in BATCHES:
             vec = vector_rate(n, threads, secs)
             raw = raw_core_rate(n, threads, secs)
-            sb3 = sb3_rate(n, threads, secs)
+            sb3, lean = sb3_rate(n, threads, secs), sb3_rate(n, threads, secs, step_info=False)
             results[threads].append(vec)
-            sb3_cell = "—" if sb3 is None else f"{sb3:,.0f} ({sb3 / vec:.2f}× the vector env)"
-            print(f"| {n} | {threads} | {vec:,.0f} | {raw:,.0f} | {sb3_cell} |")
+            cells = [
+                "—" if r is None else f"{r:,.0f} ({r / vec:.2f}× the vector env)"
+                for r in (sb3, lean)
+            ]
+            print(f"| {n} | {threads} | {vec:,.0f} | {raw:,.0f} | {' | '.join(cells)} |")
 
     single = single_env_rate(secs)
     one = raw_core_rate(1, 1, secs)
