@@ -20,7 +20,9 @@
 # approach is over): every policy keeps a floor of about 0.1-0.2 mm at every mass, where the SMC
 # has 0.001-0.004 mm at 2.5 kg. Narrower reward widths (0.1 mm, 0.3 mrad) raised it to
 # 0.3-0.45 mm; per-axis residual_scale (1, 5, 1) moved it both ways (0.07-0.25 mm against
-# 0.09-0.23 mm); a 128x128 network learned no faster. Not adopted.
+# 0.09-0.23 mm); a 128x128 network learned no faster; initial pose offsets of up to
+# (0.2 m, 0.2 m, 0.1 rad), to teach the circle's approach, cut the circle's error over t >= 1 s
+# by 15-25 % but raised it on random and custom references. Not adopted.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
