@@ -379,8 +379,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--window-start",
         type=float,
-        default=WINDOW_START,
-        help="start of the tracking metrics' window, s (default: %(default)s, MODEL.md §10)",
+        default=None,
+        help=f"start of the tracking metrics' window, s (default: {WINDOW_START:g}, MODEL.md §10)",
     )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
@@ -389,11 +389,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    lengths = [
-        TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
-    ]
-    if not 0.0 <= args.window_start < min(lengths):
-        parser.error("--window-start must be at least 0 s and shorter than every episode")
+    if args.window_start is None:
+        args.window_start = WINDOW_START
+    else:
+        lengths = [
+            TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
+        ]
+        if not 0.0 <= args.window_start < min(lengths):
+            parser.error("--window-start must be at least 0 s and shorter than every episode")
     return args
 
 
