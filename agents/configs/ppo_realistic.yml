@@ -12,6 +12,11 @@
 # cure it; action "residual" (the network outputs the residual itself, so sensor noise is not
 # integrated) trained under pose noise (327 -> 429) and on this full plant (175 -> 211). So this
 # config is session 1's residual config (agents/zoo/ppo_residual_random) on the realistic plant.
+# Over base smc (seed 1, 25 min, 15.8M steps) it trained (return 156 -> ~250) but lost to
+# smc_integral under --condition full nearly everywhere (slack at 1.5 kg, 100 mm on a random
+# reference at 3.5 kg). Over base smc_integral (this file; agents/zoo/ppo_integral_full, seed 1,
+# 20M steps in 25 min) the return only rose 408 -> ~450: it edges smc_integral out on random
+# references at 1.5 and 2.5 kg and loses at 3.5 kg (README, "On the realistic plant").
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
@@ -24,7 +29,7 @@ env:
   mass_range: [1.5, 3.5]
   plant: elastic
   randomize: full
-  base: smc
+  base: smc_integral       # the strongest classical baseline: a zero residual is smc_integral
   action: residual
   smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
   sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
