@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -58,27 +59,36 @@ NOMINAL_MASS = 2.5
 WINDOW_START = 1.0  # s, the env's default metrics_window_start (MODEL.md §10's "after 1 s")
 
 
+@dataclass(frozen=True)
+class Scenario:
+    """What an evaluation holds the same for every policy, task and mass.
+
+    ``reference``: the custom task's CSV (default: the shipped rounded square);
+    ``episode_time``: episode length, s (default: each task's own); ``condition``: the benchmark
+    condition (`agents.common.CONDITIONS`); ``window_start``: start of the tracking metrics'
+    window, s.
+    """
+
+    reference: Path | None = None
+    episode_time: float | None = None
+    condition: str = "nominal"
+    window_start: float = WINDOW_START
+
+
 def eval_env_kwargs(
-    policy: Policy,
-    task: str,
-    mass: float,
-    *,
-    reference: Path | None = None,
-    episode_time: float | None = None,
-    condition: str = "nominal",
-    window_start: float = WINDOW_START,
+    policy: Policy, task: str, mass: float, scenario: Scenario = Scenario()
 ) -> dict[str, Any]:
-    """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) under ``condition``
-    (which wins over the policy's own plant: the benchmark sets the plant for every policy),
-    tracking metrics over t >= ``window_start`` (s)."""
+    """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) in ``scenario``
+    (whose condition wins over the policy's own plant: the benchmark sets the plant for every
+    policy)."""
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
     return own | task_kwargs(
         task,
         mass,
-        reference=reference,
-        episode_time=episode_time,
-        condition=condition,
-        window_start=window_start,
+        reference=scenario.reference,
+        episode_time=scenario.episode_time,
+        condition=scenario.condition,
+        window_start=scenario.window_start,
     )
 
 
@@ -88,23 +98,11 @@ def run_episodes(
     mass: float,
     episodes: int,
     seed: int,
-    *,
-    reference: Path | None = None,
-    episode_time: float | None = None,
-    condition: str = "nominal",
-    window_start: float = WINDOW_START,
+    scenario: Scenario = Scenario(),
     progress: tqdm | None = None,
 ) -> list[dict[str, float]]:
     """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
-    kwargs = eval_env_kwargs(
-        policy,
-        task,
-        mass,
-        reference=reference,
-        episode_time=episode_time,
-        condition=condition,
-        window_start=window_start,
-    )
+    kwargs = eval_env_kwargs(policy, task, mass, scenario)
     env = make_sb3_env(episodes, **kwargs)
     env.seed(seed)
     obs: Any = env.reset()
@@ -121,24 +119,13 @@ def run_episodes(
 
 
 def record_trace(
-    policy: Policy,
-    task: str,
-    mass: float,
-    seed: int,
-    *,
-    reference: Path | None = None,
-    episode_time: float | None = None,
-    condition: str = "nominal",
+    policy: Policy, task: str, mass: float, seed: int, scenario: Scenario = Scenario()
 ) -> Trace:
     """One episode's pose, reference and tensions, at t = 0 and after every agent step.
 
     The episode is sub-env 0 of `run_episodes` with the same ``seed``.
     """
-    env = make_trace_env(
-        **eval_env_kwargs(
-            policy, task, mass, reference=reference, episode_time=episode_time, condition=condition
-        )
-    )
+    env = make_trace_env(**eval_env_kwargs(policy, task, mass, scenario))
     obs, info = env.reset(seed=seed)
     pose, _, t = env.core.state(0)
     times, poses, tensions = [t], [np.array(pose)], [np.array(info["tension"][0])]
@@ -163,18 +150,14 @@ def evaluate(
     masses: Sequence[float],
     episodes: int,
     seed: int,
-    *,
-    reference: Path | None = None,
-    episode_time: float | None = None,
-    condition: str = "nominal",
-    window_start: float = WINDOW_START,
+    scenario: Scenario = Scenario(),
     show_progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """One record per episode: ``policy``, ``task``, ``mass``, ``episode`` and the §10 metrics
-    (tracking metrics over t >= ``window_start``, s)."""
+    """One record per episode: ``policy``, ``task``, ``mass``, ``condition``, ``episode`` and the
+    §10 metrics."""
     total = len(masses) * sum(
         round(
-            (TASK_SECONDS[t] if episode_time is None else episode_time)
+            (TASK_SECONDS[t] if scenario.episode_time is None else scenario.episode_time)
             / p.env_kwargs.get("agent_dt", 0.01)
         )
         for p in policies
@@ -192,10 +175,7 @@ def evaluate(
                         mass,
                         episodes,
                         seed,
-                        reference=reference,
-                        episode_time=episode_time,
-                        condition=condition,
-                        window_start=window_start,
+                        scenario,
                         progress=bar,
                     )
                     records += [
@@ -203,7 +183,7 @@ def evaluate(
                             "policy": policy.name,
                             "task": task,
                             "mass": float(mass),
-                            "condition": condition,
+                            "condition": scenario.condition,
                             "episode": i,
                             **m,
                         }
@@ -260,11 +240,7 @@ def make_figures(
     seed: int,
     out: Path,
     summary: list[dict[str, Any]],
-    *,
-    reference: Path | None = None,
-    episode_time: float | None = None,
-    condition: str = "nominal",
-    window_start: float = WINDOW_START,
+    scenario: Scenario = Scenario(),
     show_progress: bool = True,
 ) -> list[Path]:
     """Per task: pose, tensions, error (and path and φ for tracking tasks); the bar chart."""
@@ -272,21 +248,12 @@ def make_figures(
     mass = trace_mass(masses)
     paths: list[Path] = []
     for task in tqdm(tasks, desc="figures", disable=not show_progress):
-        traces = {
-            p.name: record_trace(
-                p,
-                task,
-                mass,
-                seed,
-                reference=reference,
-                episode_time=episode_time,
-                condition=condition,
-            )
-            for p in policies
-        }
+        traces = {p.name: record_trace(p, task, mass, seed, scenario) for p in policies}
         paths.append(plot_pose(traces, task, mass, out / f"{task}_pose.png"))
         paths.append(plot_tension(traces, task, mass, out / f"{task}_tension.png"))
-        paths.append(plot_error(traces, task, mass, window_start, out / f"{task}_error.png"))
+        paths.append(
+            plot_error(traces, task, mass, scenario.window_start, out / f"{task}_error.png")
+        )
         if task in TRACKING_TASKS:
             paths.append(plot_path(traces, task, mass, out / f"{task}_path.png"))
             paths.append(plot_phi(traces, task, mass, out / f"{task}_phi.png"))
@@ -407,17 +374,8 @@ def main(argv: list[str] | None = None) -> None:
         policies = resolve_policies(args.policies)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
-    records = evaluate(
-        policies,
-        args.tasks,
-        args.masses,
-        args.episodes,
-        args.seed,
-        reference=args.reference,
-        episode_time=args.episode_time,
-        condition=args.condition,
-        window_start=args.window_start,
-    )
+    scenario = Scenario(args.reference, args.episode_time, args.condition, args.window_start)
+    records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed, scenario)
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
     if not args.no_figures:
         make_figures(
@@ -427,10 +385,7 @@ def main(argv: list[str] | None = None) -> None:
             args.seed,
             args.out,
             summary,
-            reference=args.reference,
-            episode_time=args.episode_time,
-            condition=args.condition,
-            window_start=args.window_start,
+            scenario,
         )
     print(table)
     print(

@@ -28,7 +28,7 @@ from typing import Any
 
 from agents.baselines import BASELINES, Policy
 from agents.common import CONFIG_DIR, DEFAULT_REFERENCE, SEED_EXPERIMENTS, TRACKING_TASKS, load_yaml
-from agents.evaluate import evaluate, make_figures, write_outputs
+from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
 from agents.policies import load_policy_dir, zoo_dirs
 from agents.train import resolve_config, train
 
@@ -128,29 +128,11 @@ def run_part(
     """Evaluate under ``condition``, write the part's JSON, table and (where ``figures``) figures
     under ``args.out/name``."""
     part = args.out / name
-    records = evaluate(
-        policies,
-        tasks,
-        masses,
-        args.episodes,
-        args.seed,
-        episode_time=args.episode_time,
-        condition=condition,
-    )
+    scenario = Scenario(episode_time=args.episode_time, condition=condition)
+    records = evaluate(policies, tasks, masses, args.episodes, args.seed, scenario)
     summary, table = write_outputs(records, part / "metrics.json", part)
     paths = (
-        make_figures(
-            policies,
-            tasks,
-            masses,
-            args.seed,
-            part,
-            summary,
-            episode_time=args.episode_time,
-            condition=condition,
-        )
-        if figures
-        else []
+        make_figures(policies, tasks, masses, args.seed, part, summary, scenario) if figures else []
     )
     return summary, table, paths
 

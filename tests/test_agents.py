@@ -8,6 +8,7 @@ import pytest
 from agents import evaluate, main, policies, train
 from agents.baselines import BASELINES, get_policy
 from agents.common import load_yaml, make_sb3_env, save_yaml
+from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
 from agents.references.rounded_square import CSV, reference_rows
 from stable_baselines3.common.vec_env import VecNormalize
@@ -157,10 +158,13 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     assert all((out / f).stat().st_size > 10_000 for f in figures)
 
 
+SHORT = Scenario(episode_time=0.2)
+
+
 def test_random_task_gives_every_policy_the_same_references():
-    a = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 7, episode_time=0.2)
-    b = evaluate.record_trace(BASELINES["pid"], "random", 2.5, 7, episode_time=0.2)
-    c = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 8, episode_time=0.2)
+    a = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 7, SHORT)
+    b = evaluate.record_trace(BASELINES["pid"], "random", 2.5, 7, SHORT)
+    c = evaluate.record_trace(BASELINES["smc"], "random", 2.5, 8, SHORT)
     np.testing.assert_array_equal(a.reference, b.reference)
     assert not np.array_equal(a.reference, c.reference)
     assert a.time.shape == (21,) and a.pose.shape == (21, 3) and a.tension.shape == (21, 4)
@@ -195,7 +199,9 @@ def test_policy_dir_runs_through_policies_path(trained, tmp_path):
         ("ppo_tiny", 0),
         ("ppo_tiny", 1),
     ]
-    learned = evaluate.run_episodes(load_policy_dir(trained), "circle", 2.5, 1, 0, episode_time=0.5)
+    learned = evaluate.run_episodes(
+        load_policy_dir(trained), "circle", 2.5, 1, 0, Scenario(episode_time=0.5)
+    )
     assert records[2]["rmse_pos_mm"] == learned[0]["rmse_pos_mm"]
     assert records[2]["chattering"] != records[0]["chattering"]
 
@@ -330,13 +336,13 @@ def test_shipped_reference_is_the_generators_and_loads():
 
 def test_benchmark_conditions_change_the_plant_but_never_the_evaluated_mass():
     options = env_options(
-        **evaluate.eval_env_kwargs(BASELINES["smc"], "circle", 3.0, condition="full")
+        **evaluate.eval_env_kwargs(BASELINES["smc"], "circle", 3.0, Scenario(condition="full"))
     )
     assert options["plant"] == "elastic" and options["mass_range"] == (3.0, 3.0)
     assert options["disturbance"] == "step"  # the full preset's imperfections are on
     results = {
         c: evaluate.run_episodes(
-            BASELINES["smc"], "circle", 3.0, 1, 0, episode_time=1.5, condition=c
+            BASELINES["smc"], "circle", 3.0, 1, 0, Scenario(episode_time=1.5, condition=c)
         )
         for c in ("nominal", "elastic", "full")
     }
@@ -347,9 +353,9 @@ def test_benchmark_conditions_change_the_plant_but_never_the_evaluated_mass():
 def test_the_nominal_condition_runs_a_policy_trained_on_elastic_cables_on_the_rigid_plant(trained):
     policy = load_policy_dir(trained)
     policy.env_kwargs = {**policy.env_kwargs, "plant": "elastic"}
-    nominal = evaluate.eval_env_kwargs(policy, "random", 2.0, condition="nominal")
+    nominal = evaluate.eval_env_kwargs(policy, "random", 2.0, Scenario(condition="nominal"))
     assert nominal["plant"] == "rigid"
-    elastic = evaluate.eval_env_kwargs(policy, "random", 2.0, condition="elastic")
+    elastic = evaluate.eval_env_kwargs(policy, "random", 2.0, Scenario(condition="elastic"))
     assert elastic["plant"] == "elastic"
 
 
@@ -357,8 +363,10 @@ def test_window_start_moves_only_the_tracking_metrics_window():
     # On the circle the boundary-layer SMC's error after 1 s is the tail of its approach from
     # 0.2 m away; from 2 s on it tracks to micrometres. Whole-run metrics do not move.
     smc = BASELINES["smc"]
-    early = evaluate.run_episodes(smc, "circle", 2.5, 1, 0, episode_time=3.0)[0]
-    late = evaluate.run_episodes(smc, "circle", 2.5, 1, 0, episode_time=3.0, window_start=2.0)[0]
+    early = evaluate.run_episodes(smc, "circle", 2.5, 1, 0, Scenario(episode_time=3.0))[0]
+    late = evaluate.run_episodes(
+        smc, "circle", 2.5, 1, 0, Scenario(episode_time=3.0, window_start=2.0)
+    )[0]
     assert late["rmse_pos_mm"] < 0.05 * early["rmse_pos_mm"]
     assert late["max_err_pos_mm"] < early["max_err_pos_mm"]
     assert late["energy_j"] == early["energy_j"]
