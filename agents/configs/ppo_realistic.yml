@@ -15,8 +15,11 @@
 # Over base smc (seed 1, 25 min, 15.8M steps) it trained (return 156 -> ~250) but lost to
 # smc_integral under --condition full nearly everywhere (slack at 1.5 kg, 100 mm on a random
 # reference at 3.5 kg). Over base smc_integral (this file; agents/zoo/ppo_integral_full, seed 1,
-# 20M steps in 25 min) the return only rose 408 -> ~450: it edges smc_integral out on random
-# references at 1.5 and 2.5 kg and loses at 3.5 kg (README, "On the realistic plant").
+# 20M steps in 25 min) with residual_scale 5 the return only rose 408 -> ~450 and the residual
+# wound up at 3.5 kg (2.8-3.5x smc_integral's error); residual_scale 1 (this file: the integral
+# SMC already cancels the load, the residual only trims it, and a smaller full scale makes the
+# network's output finer and its mistakes bounded) beat smc_integral at 2.5 and 3.5 kg and lost
+# at 1.5 kg (seed 1, 16.6M steps in 20 min; shipped as agents/zoo/ppo_integral_full).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
@@ -31,6 +34,7 @@ env:
   randomize: full
   base: smc_integral       # the strongest classical baseline: a zero residual is smc_integral
   action: residual
+  residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
   sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
   sigma_phi: [0.001, 0.01]    # narrow and wide orientation widths, rad

@@ -15,6 +15,7 @@ env:
   smooth_weight: 1.0
   sigma_pos: [0.0003, 0.003]
   sigma_phi: [0.001, 0.01]
+  residual_scale: 1.0
 vecnormalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0,
   gamma: 0.99}
 hyperparameters:
