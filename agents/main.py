@@ -66,11 +66,11 @@ def target_rows(
         chatter = r["chattering"] / max(b["chattering"], 1e-12)
         checks = {
             "pos": ratio < target.pos_ratio if target.strict else ratio <= target.pos_ratio,
+            # A target that leaves φ out passes it.
+            "phi": not target.phi or r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
             "chattering": chatter <= target.chatter_margin,
             "slack": r["slack_events"] == 0,
         }
-        if target.phi:
-            checks["phi"] = r["rmse_phi_mrad"] <= b["rmse_phi_mrad"]
         rows.append(
             {
                 "policy": r["policy"],
@@ -81,9 +81,7 @@ def target_rows(
                 "phi_base": b["rmse_phi_mrad"],
                 "chatter_ratio": chatter,
                 "slack_events": r["slack_events"],
-                "failed": [
-                    k for k in ("pos", "phi", "chattering", "slack") if not checks.get(k, True)
-                ],
+                "failed": [k for k, ok in checks.items() if not ok],
             }
         )
     return rows
