@@ -618,9 +618,8 @@ fn step_group(
         let mut geometry: [Option<Geometry>; LANES] = [const { None }; LANES];
         let mut times = [0.0; LANES];
         if lanes {
-            // Spare lanes repeat the last robot; their results are dropped.
             let lane = |i: usize| {
-                let lp = &robots[active[i.min(active.len() - 1)]].lp;
+                let lp = &robots[active[lane_entry(active, i)]].lp;
                 (&lp.plant, &lp.state)
             };
             rigid_geometry_lanes(&[lane(0), lane(1), lane(2), lane(3)], &mut geometry);
@@ -656,6 +655,12 @@ fn step_group(
     Ok(())
 }
 
+/// The entry of `active` that lane `i` computes: spare lanes repeat the last robot, and their
+/// results are dropped.
+fn lane_entry(active: &[usize], i: usize) -> usize {
+    i.min(active.len() - 1)
+}
+
 /// The plant advances of the `active` robots of a group (at least two, with exact rigid plants,
 /// whose `geometry` at their states is known) under their `controls`, computed together in
 /// lanes into `outcomes`; all three in the order of `active`.
@@ -666,9 +671,8 @@ fn advance_lanes(
     active: &[usize],
     outcomes: &mut [(Evaluation, State); LANES],
 ) {
-    // Spare lanes repeat the last robot; their results are dropped.
     let lane = |i: usize| {
-        let i = i.min(active.len() - 1);
+        let i = lane_entry(active, i);
         let lp = &robots[active[i]].lp;
         LaneInput {
             plant: &lp.plant,
