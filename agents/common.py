@@ -39,6 +39,7 @@ POLICY_OPTION_KEYS = (
     "physics_dt",
     "residual_scale",
     "residual_rate",
+    "action_filter_time",
     "residual_torque_scale",
     "torque_scale",
     "integral_time",

@@ -123,6 +123,28 @@ def test_observation_blocks_hold_what_the_table_says():
     np.testing.assert_allclose(obs, expected, rtol=1e-5, atol=1e-5)
 
 
+def test_action_filter_time_commands_the_documented_low_pass_of_the_action():
+    # The filtered env must move like an unfiltered one handed the filter's output, and show
+    # that output as its observation's last block.
+    time_constant = 0.04
+    filtered_env = cablegym.CableRobotEnv(task="circle", action_filter_time=time_constant)
+    direct_env = cablegym.CableRobotEnv(task="circle")
+    filtered_env.reset(seed=0)
+    direct_env.reset(seed=0)
+    gain = 1 - np.exp(-0.01 / time_constant)
+    rng = np.random.default_rng(1)
+    command = np.zeros(3)
+    for _ in range(40):
+        action = rng.uniform(-1.0, 1.0, 3)
+        command += gain * (action - command)
+        obs, *_ = filtered_env.step(action.astype(np.float32))
+        direct_env.step(command.astype(np.float32))
+        np.testing.assert_allclose(obs[-3:], command, atol=1e-6)
+    np.testing.assert_allclose(
+        filtered_env.core.state(0)[0], direct_env.core.state(0)[0], atol=1e-6
+    )
+
+
 def test_env_options_defaults_agree_with_rust_defaults():
     python = env_options()
     rust = _core.default_config()

@@ -63,6 +63,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "episode_time": [10.0, 0.05, 0.01, 0.2, 1e6],
     "residual_scale": [5.0, (5.0, 5.0, 5.0), (0.0, 50.0, 1.0), 500.0],
     "residual_rate": [5.0, 0.0, 1.0, 50.0],
+    "action_filter_time": [0.0, 0.01, 0.05, 1.0],
     "residual_torque_scale": [0.2, 0.0, 2.0, 20.0],
     "torque_scale": [2.1, 0.0, 5.0, 50.0],
     "mass": [2.5, 1.5, 3.5, 0.2, 20.0],

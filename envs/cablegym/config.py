@@ -35,6 +35,7 @@ def env_options(
     episode_time: float = 10.0,
     residual_scale: Triple = (5.0, 5.0, 5.0),
     residual_rate: float = 5.0,
+    action_filter_time: float = 0.0,
     residual_torque_scale: float = 0.2,
     torque_scale: float = 2.1,
     mass: float = 2.5,

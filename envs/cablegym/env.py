@@ -29,7 +29,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     Time structure: one agent step lasts `agent_dt` (10 ms); inside it the base controller runs
     every `control_dt` (1 ms) and the physics every `physics_dt` (RK4, 0.5 ms); the action is
-    held over the step.
+    held over the step. With `action_filter_time` T > 0 the command is not the action itself but
+    a first-order low-pass of it: each step it moves `1 − exp(−agent_dt/T)` of the way to the
+    action (`ṙ = (a − r)/T`, exact for an action held over the step; 0 at each reset), so the
+    jitter a policy passes on from noisy observations reaches the motors attenuated.
 
     ## Action Space
     `Box(-1, 1, (3,) or (4,), float32)`, by `action`:
@@ -55,7 +58,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | 15–17 | reference velocity Ẋ_d | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
     | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − 30)/30 | N | 30 |
-    | 25–   | previous action (`"residual_rate"`: the residual r in force) | — | 1 |
+    | 25–   | previous action (`"residual_rate"`: the residual r in force; with `action_filter_time`: the filtered command) | — | 1 |
 
     ## Rewards
     Per step, with e the tracking error after the step:
@@ -64,7 +67,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     has a gradient far from and close to the reference), P is the mean over the step's control
     ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
     w_s = `smooth_weight` (with `action="residual_rate"` the penalty is w_s·|a|², the residual's
-    change per unit of `residual_rate`). The components are in `info` (`reward_tracking`, `reward_tension`,
+    change per unit of `residual_rate`; with `action_filter_time` it is the filtered command's
+    change). The components are in `info` (`reward_tracking`, `reward_tension`,
     `reward_smooth`). A diverged step scores P = 4 and no tracking reward.
 
     ## Starting State
@@ -102,6 +106,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `episode_time` | float | `10.0` | episode length before truncation, s. |
     | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action, m/s², m/s², rad/s². |
     | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, full scales (`residual_scale`) per s, in [0, 1e4]. |
+    | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command, s, in [0, 1e3]; 0 passes the action through; not with `"residual_rate"`. |
     | `residual_torque_scale` | float | `0.2` | residual torque per unit action, N·m. |
     | `torque_scale` | float | `2.1` | torque per unit action in `"torque"` mode, N·m. |
     | `mass` | float | `2.5` | true platform mass, kg (when `mass_range` is None). |

@@ -93,8 +93,9 @@ struct Robot {
     reference: Reference,
     rng: ChaCha8Rng,
     integral: Vec3,
-    /// What the last step's command was made of: its action, or in `residual_rate` mode the
-    /// residual that the rates have integrated to (the observation's last block).
+    /// What the last step's command was made of: its action, in `residual_rate` mode the
+    /// residual that the rates have integrated to, with `action_filter_time` the filtered
+    /// action (the observation's last block).
     held: [f64; 4],
     last_u: Vec4,
     steps: usize,
@@ -730,6 +731,14 @@ fn begin_step(
             }
             r
         }
+        _ if cfg.action_filter_time > 0.0 => {
+            let gain = 1.0 - (-cfg.agent_dt / cfg.action_filter_time).exp();
+            let mut r = robot.held;
+            for (r, a) in r.iter_mut().zip(&action) {
+                *r += gain * (a - *r);
+            }
+            r
+        }
         _ => action,
     };
     Ok(Some(Pending {
@@ -808,10 +817,11 @@ fn end_step(
     let decay = (-cfg.agent_dt / cfg.integral_time).exp();
     robot.integral =
         robot.integral * decay + now.measured_error() * (cfg.integral_time * (1.0 - decay));
-    // In residual_rate mode the action already is the change (per unit of residual_rate).
+    // In residual_rate mode the action already is the change (per unit of residual_rate);
+    // otherwise the command's change is (the action's, when no filter sits between them).
     let smooth: f64 = match cfg.action {
         ActionMode::ResidualRate => action.iter().map(|a| a * a).sum(),
-        _ => action
+        _ => held
             .iter()
             .zip(&robot.held)
             .map(|(a, b)| (a - b).powi(2))

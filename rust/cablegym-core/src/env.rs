@@ -247,6 +247,13 @@ pub struct EnvConfig {
     /// `residual_rate` mode: how fast the residual may move, in full scales (`residual_scale`)
     /// per second at |a| = 1, 1/s. Default 5 (full scale in 0.2 s).
     pub residual_rate: f64,
+    /// Time constant of a first-order low-pass filter between the action and the command, s:
+    /// each step the command moves `1 − exp(−agent_dt/T)` of the way to the (clipped) action, the
+    /// exact response of `ṙ = (a − r)/T` to an action held over the step, so a policy's jitter
+    /// reaches the motors attenuated. Default 0: the command is the action. Not with
+    /// `residual_rate` mode, whose command already integrates the action.
+    #[serde(default)]
+    pub action_filter_time: f64,
     /// Residual motor torque per unit action, N·m. Default 0.2.
     pub residual_torque_scale: f64,
     /// Motor torque per unit action in torque mode, N·m. Default 2.1 (`r τ_max`).
@@ -271,7 +278,8 @@ pub struct EnvConfig {
     pub sigma_phi: (f64, f64),
     /// Weight of the tension-floor penalty `Σ relu(τ_min − τ_i)/τ_min`. Default 1.
     pub tension_weight: f64,
-    /// Weight of the action-smoothness penalty `|a − a_prev|²`. Default 0.01.
+    /// Weight of the action-smoothness penalty `|a − a_prev|²` (with `action_filter_time`, the
+    /// change of the filtered command). Default 0.01.
     pub smooth_weight: f64,
     /// End the episode when any cable tension goes negative. Default false.
     pub terminate_on_slack: bool,
@@ -326,6 +334,7 @@ impl Default for EnvConfig {
             episode_time: 10.0,
             residual_scale: Vec3::repeat(5.0),
             residual_rate: 5.0,
+            action_filter_time: 0.0,
             residual_torque_scale: 0.2,
             torque_scale: 2.1,
             mass: Range::point(2.5),
@@ -400,6 +409,14 @@ impl EnvConfig {
             non_negative("residual_scale", *v)?;
         }
         within("residual_rate", self.residual_rate, 0.0, 1e4)?;
+        within("action_filter_time", self.action_filter_time, 0.0, 1e3)?;
+        if self.action_filter_time > 0.0 && self.action == ActionMode::ResidualRate {
+            return Err(Error::invalid(
+                "action_filter_time",
+                self.action_filter_time,
+                "0 with action=\"residual_rate\" (its command already integrates the action)",
+            ));
+        }
         non_negative("residual_torque_scale", self.residual_torque_scale)?;
         non_negative("torque_scale", self.torque_scale)?;
         self.mass

@@ -316,6 +316,72 @@ fn residual_rate_mode_is_the_residual_mode_driven_by_the_integrated_rates() {
     );
 }
 
+#[test]
+fn action_filter_time_low_passes_the_action_into_the_command() {
+    use cablegym_core::batch::INFO_REWARD_TERMS;
+    use cablegym_core::error::Error;
+    let time_constant = 0.05;
+    let cfg = EnvConfig {
+        action_filter_time: time_constant,
+        ..training_config()
+    };
+    let mut batch = Batch::new(cfg.clone(), 2, 5, 1).unwrap();
+    let d = cfg.obs_dim();
+    let gain = 1.0 - (-cfg.agent_dt / time_constant).exp();
+    let mut filtered = [0.0f64; 6];
+    // Ten steps of a full action, then varying ones (within the 30-step episode).
+    for k in 0..20 {
+        let a: Vec<f32> = (0..6)
+            .map(|j| {
+                if k < 10 {
+                    1.0
+                } else {
+                    ((k + j) % 5) as f32 / 2.0 - 1.0
+                }
+            })
+            .collect();
+        let before = filtered;
+        for (r, a) in filtered.iter_mut().zip(&a) {
+            *r += gain * (f64::from(*a) - *r);
+        }
+        if k == 9 {
+            // The exact step response of ṙ = (a − r)/T after 10 steps of 10 ms.
+            let expected = 1.0 - (-10.0 * cfg.agent_dt / time_constant).exp();
+            assert!((filtered[0] - expected).abs() < 1e-12, "{}", filtered[0]);
+        }
+        let mut out = batch.buffers();
+        batch.step_into(&a, Autoreset::NextStep, &mut out).unwrap();
+        for i in 0..2 {
+            // The observation's last block is the command in force, 1 per unit.
+            let command = &out.obs[(i + 1) * d - 3..(i + 1) * d];
+            let change: f64 = (0..3)
+                .map(|j| (filtered[i * 3 + j] - before[i * 3 + j]).powi(2))
+                .sum();
+            for j in 0..3 {
+                let want = filtered[i * 3 + j];
+                assert!(
+                    (f64::from(command[j]) - want).abs() < 1e-6,
+                    "step {k}: {} vs {want}",
+                    command[j]
+                );
+            }
+            let smooth = out.info[i * INFO_DIM + INFO_REWARD_TERMS + 2];
+            assert!(
+                (smooth - change).abs() <= 1e-12 * change.max(1e-12),
+                "step {k}: the smoothness term {smooth} is not the command's change {change}"
+            );
+        }
+    }
+    let refused = EnvConfig {
+        action: ActionMode::ResidualRate,
+        ..cfg
+    };
+    match Batch::new(refused, 1, 0, 1) {
+        Err(Error::InvalidParameter { field, .. }) => assert_eq!(field, "action_filter_time"),
+        other => panic!("residual_rate with a filter: {:?}", other.err()),
+    }
+}
+
 /// `n` robots seeded from 11 + `first`, robot i of the batch acting as robot `first + i` (so a
 /// batch of one reproduces one robot of a bigger batch). Under torque scales that blow the state
 /// up, the robots whose index is a multiple of 3 hold still instead.

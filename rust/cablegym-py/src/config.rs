@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 41] = [
+pub const KEYS: [&str; 42] = [
     "task",
     "reference",
     "plant",
@@ -24,6 +24,7 @@ pub const KEYS: [&str; 41] = [
     "episode_time",
     "residual_scale",
     "residual_rate",
+    "action_filter_time",
     "residual_torque_scale",
     "torque_scale",
     "mass_range",
@@ -141,6 +142,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "episode_time" => c.episode_time = get(&key, &v)?,
             "residual_scale" => c.residual_scale = vec3(&key, &v)?,
             "residual_rate" => c.residual_rate = get(&key, &v)?,
+            "action_filter_time" => c.action_filter_time = get(&key, &v)?,
             "residual_torque_scale" => c.residual_torque_scale = get(&key, &v)?,
             "torque_scale" => c.torque_scale = get(&key, &v)?,
             "mass_range" => c.mass = range(&key, &v)?,
@@ -202,6 +204,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("episode_time", c.episode_time)?;
     d.set_item("residual_scale", v3(c.residual_scale))?;
     d.set_item("residual_rate", c.residual_rate)?;
+    d.set_item("action_filter_time", c.action_filter_time)?;
     d.set_item("residual_torque_scale", c.residual_torque_scale)?;
     d.set_item("torque_scale", c.torque_scale)?;
     d.set_item("mass_range", (c.mass.lo, c.mass.hi))?;
