@@ -49,6 +49,57 @@ class ZeroResidual:
         return np.zeros((*obs.shape[:-1], RESIDUAL_DIM), dtype=np.float32), None
 
 
+class ConstantResidual:
+    """A constant residual acceleration over the base controller ``base``: ``residual`` in
+    m/s², m/s², rad/s² (each in [-1, 1]), held for the whole episode.
+
+    Not a controller anyone should use; it shows how a base controller's metrics move under a
+    fixed offset of its command (with no variation of the residual itself).
+    """
+
+    def __init__(self, base: str, residual: tuple[float, ...]) -> None:
+        if base not in BASELINES:
+            raise ValueError(f"const: base must be one of {', '.join(BASELINES)}, got {base!r}")
+        if len(residual) != RESIDUAL_DIM or not all(np.isfinite(residual)):
+            raise ValueError(f"const: residual must be 3 finite numbers, got {residual!r}")
+        if max(abs(r) for r in residual) > 1.0:
+            raise ValueError(f"const: residual components must lie in [-1, 1], got {residual!r}")
+        self.name = f"const:{base}:" + "/".join(f"{r:g}" for r in residual)
+        self.description = f"{base} with a constant residual {residual} m/s², m/s², rad/s²"
+        # A unit scale, so that the action is the residual in m/s² and rad/s².
+        self.env_kwargs: dict[str, Any] = {
+            "base": base,
+            "action": "residual",
+            "residual_scale": 1.0,
+        }
+        self.residual = np.asarray(residual, dtype=np.float32)
+
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The residual, once per observation row."""
+        obs = np.asarray(obs)
+        return np.broadcast_to(self.residual, (*obs.shape[:-1], RESIDUAL_DIM)).copy(), None
+
+    @classmethod
+    def parse(cls, spec: str) -> ConstantResidual:
+        """``const:BASE:AX/AY/APHI`` (e.g. ``const:smc_integral:0/-0.3/0``)."""
+        parts = spec.split(":")
+        if len(parts) != 3 or parts[0] != "const":
+            raise ValueError(f"a constant residual is const:BASE:AX/AY/APHI, got {spec!r}")
+        try:
+            residual = tuple(float(v) for v in parts[2].split("/"))
+        except ValueError:
+            raise ValueError(
+                f"const: residual must be three numbers AX/AY/APHI, got {parts[2]!r}"
+            ) from None
+        return cls(parts[1], residual)
+
+
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
     for p in (

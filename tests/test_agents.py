@@ -229,6 +229,27 @@ def test_zoo_loading_and_the_empty_zoo(trained, tmp_path, monkeypatch):
         resolve_policies(["smc", "smc"], zoo=zoo)
 
 
+def test_a_constant_residual_is_its_base_under_that_fixed_action():
+    (policy,) = resolve_policies(["const:smc_integral:0/-0.3/0"])
+    (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
+    env = cablegym.CableRobotEnv(
+        task="step_x", mass=1.5, episode_time=5.0, base="smc_integral", residual_scale=1.0
+    )
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, info = env.step(np.array([0.0, -0.3, 0.0], dtype=np.float32))
+    assert record["policy"] == "const:smc_integral:0/-0.3/0"
+    assert record["rmse_pos_mm"] == pytest.approx(info["episode_metrics"]["rmse_pos_mm"])
+    (zero,) = evaluate.evaluate(
+        resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
+    )
+    assert record["rmse_pos_mm"] != pytest.approx(zero["rmse_pos_mm"], rel=1e-3)
+    for bad in ("const:lqr:0/0/0", "const:smc:0/0", "const:smc:2/0/0", "const:smc:a/b/c"):
+        with pytest.raises(ValueError, match="const"):
+            resolve_policies([bad])
+
+
 def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch, capsys):
     zoo = tmp_path / "zoo"
     shutil.copytree(trained, zoo / "shipped", ignore=shutil.ignore_patterns("tb", "checkpoints"))
