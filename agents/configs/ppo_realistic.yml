@@ -1,6 +1,6 @@
-# PPO residual over the boundary-layer SMC for the realistic plant: elastic cables and every
+# PPO residual over the integral SMC (base smc_integral) for the realistic plant: elastic cables and every
 # imperfection of randomize="full" (noise, delay, friction, anchor errors, a step wrench, a
-# payload change) drawn per episode, with the true mass in [1.5, 3.5] kg.
+# payload change) drawn per episode, with the true mass in [1.0, 4.0] kg.
 #
 # How this was chosen: agents/configs/ppo.yml's action "residual_rate" collapses here (episode
 # return 155 -> 55). 1.5M-step pilots (seed 0, torch_threads 1, rigid plant, one imperfection
@@ -20,24 +20,46 @@
 # SMC already cancels the load, the residual only trims it, and a smaller full scale makes the
 # network's output finer and its mistakes bounded) beat smc_integral at 2.5 and 3.5 kg and lost
 # at 1.5 kg (seed 1, 16.6M steps in 20 min; shipped as agents/zoo/ppo_integral_full).
+#
+# Session 4 (agents/zoo/ppo_integral_full is now this file's run): the previous run lost at
+# 1.5 kg through a few episodes with a step wrench or payload change, where the error reached
+# 5-15 mm and the residual made it worse. Two causes, two changes: the reward's wide width
+# (3 mm) gave no gradient at such errors, so sigma_pos/sigma_phi are back at the env's defaults
+# (1 and 10 mm, 2 and 20 mrad); and the payload change (+-0.5 kg) takes an evaluation at 1.5 kg
+# down to 1.0 kg, the edge of what training saw, so the mass range is [1.0, 4.0]. Pilots, each
+# 20 min beside another (torch_threads 1, seed 1), checked on episodes the benchmark does not
+# use (30 from seed 100, --condition full, circle and random at 1.5/2.5/3.5 kg; rmse_pos and
+# chattering as ratios of smc_integral's; target (b) asks < 1 and <= 1):
+#   previous config                         rmse 0.91-1.27, cells met 1 of 6
+#   widths only                             rmse 0.76-1.02, met 1 (chattering +1-2 %)
+#   widths + mass [1, 4], smooth_weight 1   rmse 0.44-1.03, met 1 (chattering +1-6 %)
+#     smooth_weight 3                       rmse 0.62-1.05, met 2
+#     smooth_weight 10                      rmse 0.56-1.01, met 2
+#     smooth_weight 30 (this file)          rmse 0.61-1.03, met 3: circle 1.5/2.5, random 1.5
+#     smooth_weight 100                     rmse 0.68-1.04, met 3
+#     smooth 1 + action_filter_time 0.1 s   rmse 0.76-1.05, met 1; 0.2 s: 0.66-1.16, met 2
+# The filter cut the command's variation 8x but not the extra chattering: a constant residual
+# moves smc_integral's chattering the same way (README, "Target (b)"), so it comes from the
+# better tracking itself. Trained from a copy of this file under /tmp whose parsed content is
+# this file's (command.txt records that command and says so).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
 n_envs: 16
-torch_threads: 2
+torch_threads: 1   # trained beside another run
 init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
 checkpoint_every: 1000000
 env:
   task: random
-  mass_range: [1.5, 3.5]
+  mass_range: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
   plant: elastic
   randomize: full
   base: smc_integral       # the strongest classical baseline: a zero residual is smc_integral
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
-  smooth_weight: 1.0        # weight of |a - a_prev|² in the reward
-  sigma_pos: [0.0003, 0.003]  # narrow and wide position widths of the reward, m
-  sigma_phi: [0.001, 0.01]    # narrow and wide orientation widths, rad
+  smooth_weight: 30.0       # weight of |a - a_prev|² in the reward
+  sigma_pos: [0.001, 0.01]  # narrow and wide position widths of the reward, m
+  sigma_phi: [0.002, 0.02]  # narrow and wide orientation widths, rad
 vecnormalize:
   norm_obs: true
   norm_reward: true

@@ -2,20 +2,20 @@ algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000
 n_envs: 16
-torch_threads: 2
+torch_threads: 1
 init_log_std: -2.5
 checkpoint_every: 1000000
 env:
   task: random
-  mass_range: [1.5, 3.5]
+  mass_range: [1.0, 4.0]
   plant: elastic
   randomize: full
   base: smc_integral
   action: residual
-  smooth_weight: 1.0
-  sigma_pos: [0.0003, 0.003]
-  sigma_phi: [0.001, 0.01]
   residual_scale: 1.0
+  smooth_weight: 30.0
+  sigma_pos: [0.001, 0.01]
+  sigma_phi: [0.002, 0.02]
 vecnormalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, clip_reward: 10.0,
   gamma: 0.99}
 hyperparameters:
