@@ -36,6 +36,7 @@ class ZeroResidual:
         self.name = name
         self.description = description
         self.env_kwargs: dict[str, Any] = {"base": base, "action": "residual"}
+        self.residual = np.zeros(RESIDUAL_DIM, dtype=np.float32)
 
     def predict(
         self,
@@ -44,12 +45,12 @@ class ZeroResidual:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        """Zeros of shape ``obs.shape[:-1] + (3,)`` (one residual per observation row)."""
+        """``residual`` once per observation row: shape ``obs.shape[:-1] + (3,)``."""
         obs = np.asarray(obs)
-        return np.zeros((*obs.shape[:-1], RESIDUAL_DIM), dtype=np.float32), None
+        return np.broadcast_to(self.residual, (*obs.shape[:-1], RESIDUAL_DIM)).copy(), None
 
 
-class ConstantResidual:
+class ConstantResidual(ZeroResidual):
     """A constant residual acceleration over the base controller ``base``: ``residual`` in
     m/s², m/s², rad/s² (each in [-1, 1]), held for the whole episode.
 
@@ -64,26 +65,14 @@ class ConstantResidual:
             raise ValueError(f"const: residual must be 3 finite numbers, got {residual!r}")
         if max(abs(r) for r in residual) > 1.0:
             raise ValueError(f"const: residual components must lie in [-1, 1], got {residual!r}")
-        self.name = f"const:{base}:" + "/".join(f"{r:g}" for r in residual)
-        self.description = f"{base} with a constant residual {residual} m/s², m/s², rad/s²"
+        super().__init__(
+            f"const:{base}:" + "/".join(f"{r:g}" for r in residual),
+            base,
+            f"{base} with a constant residual {residual} m/s², m/s², rad/s²",
+        )
         # A unit scale, so that the action is the residual in m/s² and rad/s².
-        self.env_kwargs: dict[str, Any] = {
-            "base": base,
-            "action": "residual",
-            "residual_scale": 1.0,
-        }
+        self.env_kwargs["residual_scale"] = 1.0
         self.residual = np.asarray(residual, dtype=np.float32)
-
-    def predict(
-        self,
-        obs: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        """The residual, once per observation row."""
-        obs = np.asarray(obs)
-        return np.broadcast_to(self.residual, (*obs.shape[:-1], RESIDUAL_DIM)).copy(), None
 
     @classmethod
     def parse(cls, spec: str) -> ConstantResidual:
