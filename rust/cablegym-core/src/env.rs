@@ -252,7 +252,6 @@ pub struct EnvConfig {
     /// exact response of `ṙ = (a − r)/T` to an action held over the step, so a policy's jitter
     /// reaches the motors attenuated. Default 0: the command is the action. Not with
     /// `residual_rate` mode, whose command already integrates the action.
-    #[serde(default)]
     pub action_filter_time: f64,
     /// Residual motor torque per unit action, N·m. Default 0.2.
     pub residual_torque_scale: f64,
