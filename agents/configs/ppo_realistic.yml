@@ -39,8 +39,8 @@
 #     smooth_weight 100                     rmse 0.68-1.04, met 3
 #     smooth 1 + action_filter_time 0.1 s   rmse 0.76-1.05, met 1; 0.2 s: 0.66-1.16, met 2
 # The filter cut the command's variation 8x but not the extra chattering: a constant residual
-# moves smc_integral's chattering the same way (README, "Target (b)"), so it comes from the
-# better tracking itself. Trained from a copy of this file under /tmp whose parsed content is
+# toward the true load raises smc_integral's chattering too (README, "Cancelling the load
+# raises the chattering"), so it comes from the correction itself. Trained from a copy of this file under /tmp whose parsed content is
 # this file's (command.txt records that command and says so).
 algo: ppo
 policy: MlpPolicy
