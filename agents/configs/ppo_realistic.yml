@@ -36,12 +36,14 @@
 #     smooth_weight 3                       rmse 0.62-1.05, met 2
 #     smooth_weight 10                      rmse 0.56-1.01, met 2
 #     smooth_weight 30 (this file)          rmse 0.61-1.03, met 3: circle 1.5/2.5, random 1.5
+#       (after shipping, seeds 2 and 3:     rmse 0.84-1.10 and 0.67-1.03, met 1 and 2)
 #     smooth_weight 100                     rmse 0.68-1.04, met 3
 #     smooth 1 + action_filter_time 0.1 s   rmse 0.76-1.05, met 1; 0.2 s: 0.66-1.16, met 2
 # The filter cut the command's variation 8x but not the extra chattering: a constant residual
 # toward the true load raises smc_integral's chattering too (README, "Cancelling the load
-# raises the chattering"), so it comes from the correction itself. Trained from a copy of this file under /tmp whose parsed content is
-# this file's (command.txt records that command and says so).
+# raises the chattering"), so it comes from the correction itself. Trained from a copy of
+# this file under /tmp whose parsed content is this file's (command.txt records that command
+# and says so).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
