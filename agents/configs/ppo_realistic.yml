@@ -1,6 +1,6 @@
-# PPO residual over the integral SMC (base smc_integral) for the realistic plant: elastic cables and every
-# imperfection of randomize="full" (noise, delay, friction, anchor errors, a step wrench, a
-# payload change) drawn per episode, with the true mass in [1.0, 4.0] kg.
+# PPO residual over the integral SMC (base smc_integral) for the realistic plant: elastic
+# cables and every imperfection of randomize="full" (noise, delay, friction, anchor errors, a
+# step wrench, a payload change) drawn per episode, with the true mass in [1.0, 4.0] kg.
 #
 # How this was chosen: agents/configs/ppo.yml's action "residual_rate" collapses here (episode
 # return 155 -> 55). 1.5M-step pilots (seed 0, torch_threads 1, rigid plant, one imperfection
