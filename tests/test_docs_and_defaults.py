@@ -145,6 +145,52 @@ def test_action_filter_time_commands_the_documented_low_pass_of_the_action():
     )
 
 
+def test_the_reward_is_the_sum_of_its_documented_terms():
+    # One control tick per agent step, so the chattering term is the change of the info's
+    # torques from one step to the next; the tracking term is recomputed from the info's error
+    # with the Rewards section's formula.
+    weights = {"tension_weight": 1.5, "smooth_weight": 0.5, "chatter_weight": 2.0}
+    sigma_pos, sigma_phi = (0.002, 0.02), (0.004, 0.04)
+    env = cablegym.CableRobotEnv(
+        task="circle",
+        agent_dt=0.001,
+        control_dt=0.001,
+        mass=1.5,
+        pose_noise=(2e-4, 2e-4, 5e-4),
+        sigma_pos=sigma_pos,
+        sigma_phi=sigma_phi,
+        **weights,
+    )
+    _, info = env.reset(seed=0)
+    rng = np.random.default_rng(2)
+    previous_action, previous_torque = np.zeros(3), info["torque"]
+    chattering = []
+    for _ in range(300):
+        action = rng.uniform(-0.2, 0.2, 3)
+        _, reward, _, _, info = env.step(action.astype(np.float32))
+        e_xy2 = float(np.sum(info["tracking_error"][:2] ** 2))
+        e_phi2 = float(info["tracking_error"][2] ** 2)
+        tracking = 0.5 * sum(
+            np.exp(-e_xy2 / sp**2 - e_phi2 / sf**2)
+            for sp, sf in zip(sigma_pos, sigma_phi, strict=True)
+        )
+        torque_change = float(np.abs(info["torque"] - previous_torque).sum())
+        assert info["reward_tracking"] == pytest.approx(tracking, rel=1e-9)
+        assert info["reward_smooth"] == pytest.approx(np.sum((action - previous_action) ** 2))
+        assert info["reward_chattering"] == pytest.approx(torque_change, rel=1e-9, abs=1e-15)
+        expected = (
+            tracking
+            - weights["tension_weight"] * info["reward_tension"]
+            - weights["smooth_weight"] * info["reward_smooth"]
+            - weights["chatter_weight"] * info["reward_chattering"]
+        )
+        assert reward == pytest.approx(expected, rel=1e-6, abs=1e-6)
+        previous_action, previous_torque = action, info["torque"]
+        chattering.append(info["reward_chattering"])
+    # Pose noise through the SMC's boundary layer moves the torques at every tick.
+    assert min(chattering[10:]) > 0.0
+
+
 def test_env_options_defaults_agree_with_rust_defaults():
     python = env_options()
     rust = _core.default_config()

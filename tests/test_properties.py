@@ -78,6 +78,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "sigma_phi": [(0.002, 0.02), 0.02, (0.0001, 1.0)],
     "tension_weight": [1.0, 0.0, 10.0],
     "smooth_weight": [0.01, 0.0, 1.0],
+    "chatter_weight": [0.0, 1.0, 30.0],
     "terminate_on_slack": [False, True],
     "workspace": [(0.6, 0.7, 0.6), 0.05, (0.3, 0.3, 0.2)],
     "metrics_window_start": [1.0, 0.0, -1.0, 100.0],

@@ -50,6 +50,7 @@ def env_options(
     sigma_phi: Pair = (0.002, 0.02),
     tension_weight: float = 1.0,
     smooth_weight: float = 0.01,
+    chatter_weight: float = 0.0,
     terminate_on_slack: bool = False,
     workspace: Triple = (0.6, 0.7, 0.6),
     metrics_window_start: float = 1.0,

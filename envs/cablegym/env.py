@@ -62,14 +62,17 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Rewards
     Per step, with e the tracking error after the step:
-    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|²`
+    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|² − w_c·C`
     where (σ₁, σ₂) = `sigma_pos`, (ς₁, ς₂) = `sigma_phi` (a narrow and a wide width, so the reward
     has a gradient far from and close to the reference), P is the mean over the step's control
     ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
     w_s = `smooth_weight` (with `action="residual_rate"` the penalty is w_s·|a|², the residual's
     change per unit of `residual_rate`; with `action_filter_time` it is the filtered command's
-    change). The components are in `info` (`reward_tracking`, `reward_tension`,
-    `reward_smooth`). A diverged step scores P = 4 and no tracking reward.
+    change), C is the mean over the step's control ticks of the motor torques' variation
+    Σᵢ |uᵢ(t) − uᵢ(t − Δt)| (N·m, the `chattering` metric over one step) and w_c =
+    `chatter_weight`. The components are in `info` (`reward_tracking`, `reward_tension`,
+    `reward_smooth`, `reward_chattering`: P, the smoothness term's |·|² and C, unweighted). A
+    diverged step scores P = 4, C = 0 and no tracking reward.
 
     ## Starting State
     At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
@@ -121,6 +124,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the reward, rad. |
     | `tension_weight` | float | `1.0` | weight of the tension-floor penalty. |
     | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
+    | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, per N·m of torque variation per control tick, in [0, 1e6]. |
     | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
@@ -142,7 +146,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History
-    * v0: initial version.
+    * v0: initial version (unreleased; during development it gained `action_filter_time`,
+      `chatter_weight` and the error integral's use of the measured error).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}

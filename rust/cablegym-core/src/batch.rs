@@ -54,22 +54,23 @@ impl Reason {
 pub const INFO_TENSION: usize = 0;
 /// Column of the tracking error (3 values).
 pub const INFO_TRACKING_ERROR: usize = 4;
-/// Columns of the reward components: tracking, tension penalty, smoothness penalty.
+/// Columns of the reward components: tracking, tension penalty, smoothness penalty, chattering
+/// penalty (4).
 pub const INFO_REWARD_TERMS: usize = 7;
 /// Column of the termination [`Reason`] code.
-pub const INFO_REASON: usize = 10;
+pub const INFO_REASON: usize = 11;
 /// Column of the count of control ticks in the step with a negative tension.
-pub const INFO_SLACK_TICKS: usize = 11;
+pub const INFO_SLACK_TICKS: usize = 12;
 /// Column of the count of control ticks in the step whose tension distribution saturated.
-pub const INFO_INFEASIBLE_TICKS: usize = 12;
+pub const INFO_INFEASIBLE_TICKS: usize = 13;
 /// Column of the episode time after the step, s.
-pub const INFO_TIME: usize = 13;
+pub const INFO_TIME: usize = 14;
 /// Column of the episode's true mass, kg.
-pub const INFO_MASS: usize = 14;
+pub const INFO_MASS: usize = 15;
 /// Columns of the motor torques applied during the step's last control tick (4), N·m.
-pub const INFO_TORQUE: usize = 15;
+pub const INFO_TORQUE: usize = 16;
 /// Length of an info row.
-pub const INFO_DIM: usize = 19;
+pub const INFO_DIM: usize = 20;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -432,7 +433,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/2\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/3\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -575,6 +576,8 @@ struct Pending {
     before_time: f64,
     /// The tension penalty summed over the ticks so far.
     penalty: f64,
+    /// The motor torques' variation `Σ_i |Δu_i|` summed over the ticks so far, N·m.
+    torque_variation: f64,
     slack_ticks: u32,
     infeasible: u32,
     /// Whether the robot still ticks: it stops when its state becomes non-finite.
@@ -749,6 +752,7 @@ fn begin_step(
         before_u: robot.last_u,
         before_time: robot.lp.time,
         penalty: 0.0,
+        torque_variation: 0.0,
         slack_ticks: 0,
         infeasible: 0,
         ticking: true,
@@ -772,6 +776,7 @@ fn record_tick(
         &tick.u,
         &tick.drum_speed,
     );
+    p.torque_variation += (tick.u - robot.last_u).abs().sum();
     robot.last_u = tick.u;
     p.penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
     p.slack_ticks += u32::from(tick.tension.min() < 0.0);
@@ -796,6 +801,7 @@ fn end_step(
         before_u,
         before_time,
         penalty,
+        torque_variation,
         slack_ticks,
         infeasible,
         ..
@@ -833,12 +839,16 @@ fn end_step(
     } else {
         tracking_reward(cfg, &e)
     };
-    let penalty = if diverged {
-        4.0
+    // A diverged step's torques are not the plant's, and its penalty P = 4 already says enough.
+    let (penalty, chatter) = if diverged {
+        (4.0, 0.0)
     } else {
-        penalty / ticks as f64
+        (penalty / ticks as f64, torque_variation / ticks as f64)
     };
-    let reward = tracking - cfg.tension_weight * penalty - cfg.smooth_weight * smooth;
+    let reward = tracking
+        - cfg.tension_weight * penalty
+        - cfg.smooth_weight * smooth
+        - cfg.chatter_weight * chatter;
     *row.reward = reward.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
     let pose = robot.lp.state.pose;
     let w = cfg.workspace;
@@ -859,6 +869,7 @@ fn end_step(
     info[INFO_REWARD_TERMS] = tracking;
     info[INFO_REWARD_TERMS + 1] = penalty;
     info[INFO_REWARD_TERMS + 2] = smooth;
+    info[INFO_REWARD_TERMS + 3] = chatter;
     info[INFO_REASON] = f64::from(reason as u8);
     info[INFO_SLACK_TICKS] = f64::from(slack_ticks);
     info[INFO_INFEASIBLE_TICKS] = f64::from(infeasible);

@@ -280,6 +280,10 @@ pub struct EnvConfig {
     /// Weight of the action-smoothness penalty `|a − a_prev|²` (with `action_filter_time`, the
     /// change of the filtered command). Default 0.01.
     pub smooth_weight: f64,
+    /// Weight of the chattering penalty: the mean over the step's control ticks of the motor
+    /// torques' variation `Σ_i |u_i(t) − u_i(t − Δt)|`, N·m per tick (MODEL.md §10's
+    /// `chattering`, over one agent step). Default 0.
+    pub chatter_weight: f64,
     /// End the episode when any cable tension goes negative. Default false.
     pub terminate_on_slack: bool,
     /// Workspace half-widths `|x|, |y|, |φ|` beyond which the episode ends, m, m, rad.
@@ -347,6 +351,7 @@ impl Default for EnvConfig {
             sigma_phi: (0.002, 0.02),
             tension_weight: 1.0,
             smooth_weight: 0.01,
+            chatter_weight: 0.0,
             terminate_on_slack: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
             metrics_window_start: 1.0,
@@ -448,6 +453,7 @@ impl EnvConfig {
         }
         within("tension_weight", self.tension_weight, 0.0, 1e6)?;
         within("smooth_weight", self.smooth_weight, 0.0, 1e6)?;
+        within("chatter_weight", self.chatter_weight, 0.0, 1e6)?;
         for v in self.workspace.iter() {
             positive("workspace", *v)?;
         }

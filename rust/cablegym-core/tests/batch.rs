@@ -382,6 +382,63 @@ fn action_filter_time_low_passes_the_action_into_the_command() {
     }
 }
 
+#[test]
+fn chatter_weight_charges_each_step_its_torque_variation() {
+    use cablegym_core::batch::{INFO_REWARD_TERMS, INFO_TORQUE};
+    // One control tick per agent step: a step's torque variation is then the change of the info
+    // row's torques from the step before.
+    let free = EnvConfig {
+        agent_dt: 0.001,
+        pose_noise: cablegym_core::Vec3::new(2e-4, 2e-4, 5e-4),
+        ..training_config()
+    };
+    let weight = 3.0;
+    let charged = EnvConfig {
+        chatter_weight: weight,
+        ..free.clone()
+    };
+    let n = 2;
+    let mut free = Batch::new(free, n, 5, 1).unwrap();
+    let mut charged = Batch::new(charged, n, 5, 1).unwrap();
+    let mut previous: Option<StepBuffers> = None;
+    let mut total = 0.0;
+    for k in 0..200 {
+        let actions: Vec<f32> = (0..n * 3)
+            .map(|j| ((j * 7 + k * 3) % 11) as f32 / 25.0 - 0.2)
+            .collect();
+        let (mut a, mut b) = (free.buffers(), charged.buffers());
+        free.step_into(&actions, Autoreset::Disabled, &mut a)
+            .unwrap();
+        charged
+            .step_into(&actions, Autoreset::Disabled, &mut b)
+            .unwrap();
+        assert_eq!(a.obs, b.obs, "the weight changed the dynamics at step {k}");
+        for i in 0..n {
+            let row = |o: &StepBuffers, c: usize| o.info[i * INFO_DIM + c];
+            let chatter = row(&b, INFO_REWARD_TERMS + 3);
+            assert_eq!(chatter, row(&a, INFO_REWARD_TERMS + 3));
+            if let Some(p) = &previous {
+                let change: f64 = (0..4)
+                    .map(|c| (row(&b, INFO_TORQUE + c) - row(p, INFO_TORQUE + c)).abs())
+                    .sum();
+                assert!(
+                    (chatter - change).abs() <= 1e-12 * change.max(1e-9),
+                    "step {k}: chattering term {chatter}, torque change {change}"
+                );
+            }
+            let expected = f64::from(a.reward[i]) - weight * chatter;
+            assert!(
+                (f64::from(b.reward[i]) - expected).abs() <= 1e-5 * expected.abs().max(1.0),
+                "step {k}: reward {} against {expected}",
+                b.reward[i]
+            );
+            total += chatter;
+        }
+        previous = Some(b);
+    }
+    assert!(total > 0.0, "no torque variation to charge");
+}
+
 /// `n` robots seeded from 11 + `first`, robot i of the batch acting as robot `first + i` (so a
 /// batch of one reproduces one robot of a bigger batch). Under torque scales that blow the state
 /// up, the robots whose index is a multiple of 3 hold still instead.

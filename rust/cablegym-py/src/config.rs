@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 42] = [
+pub const KEYS: [&str; 43] = [
     "task",
     "reference",
     "plant",
@@ -38,6 +38,7 @@ pub const KEYS: [&str; 42] = [
     "sigma_phi",
     "tension_weight",
     "smooth_weight",
+    "chatter_weight",
     "terminate_on_slack",
     "workspace",
     "metrics_window_start",
@@ -156,6 +157,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "sigma_phi" => c.sigma_phi = pair(&key, &v)?,
             "tension_weight" => c.tension_weight = get(&key, &v)?,
             "smooth_weight" => c.smooth_weight = get(&key, &v)?,
+            "chatter_weight" => c.chatter_weight = get(&key, &v)?,
             "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
             "workspace" => c.workspace = vec3(&key, &v)?,
             "metrics_window_start" => c.metrics_window_start = get(&key, &v)?,
@@ -221,6 +223,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("sigma_phi", c.sigma_phi)?;
     d.set_item("tension_weight", c.tension_weight)?;
     d.set_item("smooth_weight", c.smooth_weight)?;
+    d.set_item("chatter_weight", c.chatter_weight)?;
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
     d.set_item("workspace", v3(c.workspace))?;
     d.set_item("metrics_window_start", c.metrics_window_start)?;
