@@ -32,23 +32,43 @@ from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
 from agents.policies import load_policy_dir, zoo_dirs
 from agents.train import resolve_config, train
 
+MASSES = (1.5, 2.5, 3.5)  # kg, the true masses of every part of the report
+
 
 @dataclass(frozen=True)
 class Target:
     """A research target: against ``baseline``, rmse_pos_mm at most ``pos_ratio`` times the
     baseline's (strictly less where ``strict``), chattering at most ``chatter_margin`` times its,
-    rmse_phi_mrad no worse (where ``phi``) and no slack."""
+    rmse_phi_mrad no worse (where ``phi``) and no slack, on each of ``tasks`` at each of
+    `MASSES` under the benchmark ``condition`` (`agents.common.CONDITIONS`)."""
 
     baseline: str
     pos_ratio: float
     chatter_margin: float
     phi: bool
+    tasks: tuple[str, ...]
+    condition: str
     strict: bool = False
 
 
 # (a): the seed's SMC on the seed's rigid plant; (b): the integral SMC on the realistic plant.
-TARGET_SMC = Target("smc", pos_ratio=1 / 20, chatter_margin=1.05, phi=True)
-TARGET_REALISTIC = Target("smc_integral", pos_ratio=1.0, chatter_margin=1.0, phi=False, strict=True)
+TARGET_SMC = Target(
+    "smc",
+    pos_ratio=1 / 20,
+    chatter_margin=1.05,
+    phi=True,
+    tasks=TRACKING_TASKS,
+    condition="nominal",
+)
+TARGET_REALISTIC = Target(
+    "smc_integral",
+    pos_ratio=1.0,
+    chatter_margin=1.0,
+    phi=False,
+    tasks=("circle", "random"),
+    condition="full",
+    strict=True,
+)
 COMPARED_BASELINES = ("smc", "smc_integral")
 
 
@@ -102,8 +122,8 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
     for r in rows:
         verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
         lines.append(
-            f"| {r['policy']} | {r['task']} | {r['mass']:g} | {r['pos_ratio']:.3g} | "
-            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | {r['chatter_ratio']:.3g} | "
+            f"| {r['policy']} | {r['task']} | {r['mass']:g} | {r['pos_ratio']:.4g} | "
+            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | {r['chatter_ratio']:.4g} | "
             f"{r['slack_events']:g} | {verdict} |"
         )
     return "\n".join(lines) + "\n"
@@ -181,7 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    masses = [1.5, 2.5, 3.5]
+    masses = list(MASSES)
     report = [
         "# cablegym: classical controllers and residual policies\n\n",
         f"Command: `{shlex.join(['python', '-m', 'agents.main', *sys.argv[1:]])}`. "
@@ -217,7 +237,7 @@ def main(argv: list[str] | None = None) -> None:
     report += ["\n## The seed's experiments\n\n", seed_table, "\n", figure_links(seed_figs, out)]
 
     compared = [BASELINES[n] for n in COMPARED_BASELINES] + learned
-    summary, table, figs = run_part("residual", compared, TRACKING_TASKS, masses, args)
+    summary, table, figs = run_part("residual", compared, TARGET_SMC.tasks, masses, args)
     print("\nResidual policies against sliding mode\n\n" + table)
     report += [
         "\n## Residual policies against sliding mode\n\n",
@@ -231,7 +251,13 @@ def main(argv: list[str] | None = None) -> None:
     report += ["\n", figure_links(figs, out)]
 
     realistic, table, _ = run_part(
-        "realistic", compared, ("circle", "random"), masses, args, "full", figures=False
+        "realistic",
+        compared,
+        TARGET_REALISTIC.tasks,
+        masses,
+        args,
+        TARGET_REALISTIC.condition,
+        figures=False,
     )
     print("\nOn the realistic plant (--condition full)\n\n" + table)
     report += [

@@ -2,10 +2,11 @@
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
-from agents import evaluate, main, policies, train
+from agents import evaluate, main, policies, select, train
 from agents.baselines import BASELINES, get_policy
 from agents.common import load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
@@ -399,3 +400,48 @@ def test_evaluate_refuses_a_window_outside_every_episode(window, capsys):
     with pytest.raises(SystemExit):
         evaluate.parse_args(["--tasks", "step_x,circle", "--window-start", window])
     assert "--window-start" in capsys.readouterr().err
+
+
+def test_select_prefers_cells_met_then_the_nearest_worst_cell_then_the_later_candidate():
+    def c(name: str, met: int, worst: float) -> select.Candidate:
+        return select.Candidate(name, Path(name), met, 6, worst)
+
+    assert select.best([c("a", 4, 0.9), c("b", 5, 1.2), c("c", 3, 0.5)]).name == "b"
+    assert select.best([c("a", 5, 1.01), c("b", 5, 1.003), c("c", 5, 1.02)]).name == "b"
+    assert select.best([c("a", 5, 1.003), c("b", 5, 1.003)]).name == "b"
+
+
+def test_select_worst_ratio_is_the_largest_ratio_to_either_bound():
+    rows = [
+        {"pos_ratio": 0.9, "chatter_ratio": 1.002},
+        {"pos_ratio": 1.01, "chatter_ratio": 0.99},
+    ]
+    assert select.worst_ratio(rows, main.TARGET_REALISTIC) == pytest.approx(1.01)
+    # Target (a)'s bound on the error is 1/20 of the SMC's: a ratio of 0.04 is 0.8 of it.
+    rows = [{"pos_ratio": 0.04, "chatter_ratio": 1.0}]
+    assert select.worst_ratio(rows, main.TARGET_SMC) == pytest.approx(max(0.8, 1.0 / 1.05))
+
+
+def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
+    steps = sorted(p.name for p in (run / "checkpoints").glob("step_*"))
+    assert steps  # with the final model, at least two candidates
+    dest = tmp_path / "chosen"
+    select.main([str(run), "--episodes", "1", "--episode-time", "0.3", "--copy-to", str(dest)])
+    table = (run / "selection.md").read_text()
+    names = [line.split("|")[1].strip() for line in table.splitlines() if line.startswith("| ")]
+    assert sorted(names[1:]) == sorted([*steps, "final"])
+    chosen = [line.split("|")[1].strip() for line in table.splitlines() if "| yes |" in line]
+    assert len(chosen) == 1
+    source = run if chosen[0] == "final" else run / "checkpoints" / chosen[0]
+    for name in policies.POLICY_FILES:
+        assert (dest / name).read_bytes() == (source / name).read_bytes()
+    assert (dest / "selection.md").read_text().startswith(f"Chosen: `{chosen[0]}`")
+    assert f"chosen: {chosen[0]}" in capsys.readouterr().out
+    load_policy_dir(dest)
+
+
+def test_select_refuses_a_directory_without_checkpoints(tmp_path):
+    with pytest.raises(SystemExit, match="holds no checkpoint"):
+        select.main([str(tmp_path), "--episodes", "1"])

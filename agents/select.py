@@ -1,0 +1,220 @@
+"""Choose a training run's checkpoint by a research target, on validation episodes.
+
+    python -m agents.select runs/ppo_integral_full_1 --target realistic --episodes 30 \\
+        --seed 200 [--every 2] [--copy-to agents/zoo/NAME]
+
+Every checkpoint under ``RUN/checkpoints/`` and the run's final model are evaluated with the
+target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.main`'s
+`TARGET_SMC`, ``--target smc``, and `TARGET_REALISTIC`, ``--target realistic``), ``--episodes``
+per cell from ``--seed``. Choose episodes the benchmark does not use: `make main` evaluates
+seeds 0–9, so the default is 200. The candidate that meets the target in the most cells wins;
+a tie goes to the one whose worst cell is nearest its bounds (the smallest largest ratio of
+rmse_pos and chattering to the target's bounds; see `worst_ratio`), then to the later one.
+
+Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` copies the
+winner's policy files (and its command.txt) into DIR, with the table and the command beside
+them in ``DIR/selection.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from agents.baselines import BASELINES, Policy
+from agents.common import set_torch_threads
+from agents.evaluate import Scenario, evaluate, summarise
+from agents.main import MASSES, TARGET_REALISTIC, TARGET_SMC, Target, target_rows
+from agents.policies import POLICY_FILES, is_policy_dir, load_policy_dir
+
+TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC}
+DEFAULT_SEED = 200
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One checkpoint (``step_<N>``) or the final model (``final``) of a run, as judged."""
+
+    name: str
+    path: Path
+    cells_met: int
+    cells: int
+    worst_ratio: float
+
+
+def candidate_dirs(run: Path) -> list[tuple[str, Path]]:
+    """(name, directory) of the run's complete checkpoints in step order, then its final model.
+
+    Raises ValueError when the run holds neither.
+    """
+    checkpoints = sorted(
+        (p for p in (run / "checkpoints").glob("step_*") if is_policy_dir(p)),
+        key=lambda p: int(p.name.removeprefix("step_")),
+    )
+    found = [(p.name, p) for p in checkpoints]
+    if is_policy_dir(run):
+        found.append(("final", run))
+    if not found:
+        raise ValueError(
+            f"{run} holds no checkpoint (checkpoints/step_<N>/) and no final model "
+            f"({', '.join(POLICY_FILES)})"
+        )
+    return found
+
+
+def worst_ratio(rows: list[dict[str, Any]], target: Target) -> float:
+    """The largest, over a candidate's cells, of its rmse_pos and chattering ratios to the
+    baseline, each divided by the target's bound: at most 1 where every cell is within both."""
+    return max(
+        max(r["pos_ratio"] / target.pos_ratio, r["chatter_ratio"] / target.chatter_margin)
+        for r in rows
+    )
+
+
+def judge(
+    named: list[tuple[str, Path, Policy]], summary: list[dict[str, Any]], target: Target
+) -> list[Candidate]:
+    """Each (name, directory, policy)'s cells met and worst ratio, from an evaluation
+    ``summary`` that holds the policies and the target's baseline."""
+    rows = target_rows(summary, [p.name for *_, p in named], target)
+    judged = []
+    for name, path, policy in named:
+        mine = [r for r in rows if r["policy"] == policy.name]
+        met = sum(not r["failed"] for r in mine)
+        judged.append(Candidate(name, path, met, len(mine), worst_ratio(mine, target)))
+    return judged
+
+
+def best(candidates: list[Candidate]) -> Candidate:
+    """The candidate meeting the target in the most cells; then the smallest worst ratio; then
+    the last (the longest trained)."""
+    return min(reversed(candidates), key=lambda c: (-c.cells_met, c.worst_ratio))
+
+
+def select(
+    run: Path,
+    target: Target,
+    episodes: int,
+    seed: int,
+    every: int = 1,
+    episode_time: float | None = None,
+    show_progress: bool = True,
+) -> list[Candidate]:
+    """Every ``every``-th checkpoint of ``run`` (and its final model), judged by ``target``."""
+    dirs = candidate_dirs(run)
+    kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
+    named = [(name, path, load_policy_dir(path, f"{run.name}/{name}")) for name, path in kept]
+    scenario = Scenario(episode_time=episode_time, condition=target.condition)
+    records = evaluate(
+        [BASELINES[target.baseline], *(p for *_, p in named)],
+        target.tasks,
+        list(MASSES),
+        episodes,
+        seed,
+        scenario,
+        show_progress=show_progress,
+    )
+    return judge(named, summarise(records), target)
+
+
+def selection_table(candidates: list[Candidate], chosen: Candidate) -> str:
+    """The candidates as a markdown table, the chosen one marked."""
+    lines = [
+        "| candidate | cells met | worst ratio to the bounds | chosen |",
+        "|---|---|---|---|",
+    ]
+    for c in candidates:
+        mark = "yes" if c is chosen else ""
+        lines.append(f"| {c.name} | {c.cells_met} of {c.cells} | {c.worst_ratio:.4f} | {mark} |")
+    return "\n".join(lines) + "\n"
+
+
+def copy_policy(source: Path, dest: Path) -> None:
+    """Copy a policy directory's files (and its command.txt, if any) into ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in (*POLICY_FILES, "command.txt"):
+        if (source / name).is_file():
+            shutil.copy2(source / name, dest / name)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.select",
+        description="Evaluate a training run's checkpoints and final model on validation "
+        "episodes and choose the one that best meets a research target.",
+    )
+    parser.add_argument("run", type=Path, help="the run's directory (agents.train's --out)")
+    parser.add_argument(
+        "--target",
+        choices=list(TARGETS),
+        default="realistic",
+        help="smc: target (a) against the seed's SMC on the rigid plant; realistic: target (b) "
+        "against smc_integral on the realistic plant (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=30, help="episodes per task and mass (default: 30)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=DEFAULT_SEED,
+        help="seed of validation episode 0 (episode i: +i); keep clear of the benchmark's "
+        "seeds 0-9 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--every", type=int, default=1, help="judge every N-th checkpoint (default: every one)"
+    )
+    parser.add_argument(
+        "--episode-time",
+        type=float,
+        default=None,
+        help="episode length, s, for a quick smoke run (default: each task's own)",
+    )
+    parser.add_argument(
+        "--copy-to", type=Path, default=None, help="copy the chosen policy into this directory"
+    )
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    if args.every < 1:
+        parser.error("--every must be at least 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    set_torch_threads(1)
+    target = TARGETS[args.target]
+    try:
+        candidates = select(
+            args.run, target, args.episodes, args.seed, args.every, args.episode_time
+        )
+    except (ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"error: {err}") from None
+    chosen = best(candidates)
+    command = shlex.join(
+        ["python", "-m", "agents.select", *(sys.argv[1:] if argv is None else argv)]
+    )
+    table = selection_table(candidates, chosen)
+    text = (
+        f"Command: `{command}`. Target {args.target!r} against {target.baseline} "
+        f"({', '.join(target.tasks)} at {', '.join(f'{m:g}' for m in MASSES)} kg, condition "
+        f"{target.condition}), {args.episodes} episodes per cell from seed {args.seed}.\n\n" + table
+    )
+    print(table + f"chosen: {chosen.name} ({chosen.path})")
+    (args.run / "selection.md").write_text(text)
+    if args.copy_to is not None:
+        copy_policy(chosen.path, args.copy_to)
+        (args.copy_to / "selection.md").write_text(
+            f"Chosen: `{chosen.name}` of `{args.run}`.\n\n" + text
+        )
+        print(f"copied {chosen.path} to {args.copy_to}")
+
+
+if __name__ == "__main__":
+    main()
