@@ -43,7 +43,15 @@
 # toward the true load raises smc_integral's chattering too (README, "Cancelling the load
 # raises the chattering"), so it comes from the correction itself. Trained from a copy of
 # this file under /tmp whose parsed content is this file's (command.txt records that command
-# and says so).
+# and says so); agents/zoo/ppo_integral_full is that run's 10.0M-step checkpoint, chosen by
+# agents.select on 30 episodes from seed 200 (its selection.md).
+# Session 5, the env's new chatter_weight on top of this file (20 min each, two at a time,
+# seed 1; final models on 30 episodes from seed 200, ratios to smc_integral):
+#   chatter_weight 1    rmse 0.60-0.99, chattering 0.96-1.03, met 4
+#   chatter_weight 3    rmse 0.57-1.06, chattering 0.99-1.01, met 1
+#   chatter_weight 10   rmse 0.89-1.85, chattering 0.82-1.00, met 2
+#   chatter_weight 30   rmse 0.90-1.66, chattering 0.74-0.99, met 1
+# Large weights buy chattering with error (the push away from the load); not adopted.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
