@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from agents.baselines import BASELINES, Policy
 from agents.common import CONFIG_DIR, DEFAULT_REFERENCE, SEED_EXPERIMENTS, TRACKING_TASKS, load_yaml
 from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
@@ -70,13 +72,45 @@ TARGET_REALISTIC = Target(
     strict=True,
 )
 COMPARED_BASELINES = ("smc", "smc_integral")
+SPREAD_NOTE = (
+    "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "
+    "differences (every policy runs the same episodes).\n\n"
+)
+
+
+def paired_spread(
+    policy: dict[int, dict[str, Any]], baseline: dict[int, dict[str, Any]], metric: str
+) -> float | None:
+    """Two standard errors of the ratio of ``policy``'s mean ``metric`` to ``baseline``'s, from
+    the per-episode differences (``{episode: record}``, the same episodes for both: evaluation
+    gives every policy the same seeds); None with fewer than two shared episodes."""
+    shared = sorted(set(policy) & set(baseline))
+    if len(shared) < 2:
+        return None
+    diff = np.array([policy[i][metric] - baseline[i][metric] for i in shared])
+    base_mean = float(np.mean([baseline[i][metric] for i in shared]))
+    return 2.0 * float(diff.std(ddof=1)) / np.sqrt(len(shared)) / max(base_mean, 1e-12)
 
 
 def target_rows(
-    summary: list[dict[str, Any]], learned: list[str], target: Target = TARGET_SMC
+    summary: list[dict[str, Any]],
+    learned: list[str],
+    target: Target = TARGET_SMC,
+    records: list[dict[str, Any]] | None = None,
 ) -> list[dict[str, Any]]:
-    """The check of each learned policy against ``target`` per task and mass."""
+    """The check of each learned policy against ``target`` per task and mass, judged on the
+    means of ``summary``; with the per-episode ``records`` behind it, each ratio also gets its
+    `paired_spread` (``pos_spread``, ``chatter_spread``; None without records)."""
     base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == target.baseline}
+    episodes: dict[tuple[str, str, float], dict[int, dict[str, Any]]] = {}
+    for rec in records or []:
+        episodes.setdefault((rec["policy"], rec["task"], rec["mass"]), {})[rec["episode"]] = rec
+
+    def spread(r: dict[str, Any], metric: str) -> float | None:
+        mine = episodes.get((r["policy"], r["task"], r["mass"]), {})
+        theirs = episodes.get((target.baseline, r["task"], r["mass"]), {})
+        return paired_spread(mine, theirs, metric)
+
     rows = []
     for r in summary:
         b = base.get((r["task"], r["mass"]))
@@ -97,9 +131,11 @@ def target_rows(
                 "task": r["task"],
                 "mass": r["mass"],
                 "pos_ratio": ratio,
+                "pos_spread": spread(r, "rmse_pos_mm"),
                 "phi": r["rmse_phi_mrad"],
                 "phi_base": b["rmse_phi_mrad"],
                 "chatter_ratio": chatter,
+                "chatter_spread": spread(r, "chattering"),
                 "slack_events": r["slack_events"],
                 "failed": [k for k, ok in checks.items() if not ok],
             }
@@ -107,8 +143,17 @@ def target_rows(
     return rows
 
 
+def with_spread(ratio: float, spread: float | None) -> str:
+    """A ratio, and ``± spread`` where there is one (``± 0`` below 5e-5: episodes that repeat
+    each other, such as the circle's on the noise-free plant, differ only by rounding)."""
+    if spread is None:
+        return f"{ratio:.4g}"
+    return f"{ratio:.4g} ± " + ("0" if spread < 5e-5 else f"{spread:.2g}")
+
+
 def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str:
-    """The check of ``target`` as a markdown table."""
+    """The check of ``target`` as a markdown table (ratios ± two paired standard errors where
+    the rows have them)."""
     less = "<" if target.strict else "≤"
     phi = "rmse_phi_mrad" + (
         f" (≤ {target.baseline}'s)" if target.phi else f" ({target.baseline}'s)"
@@ -122,8 +167,10 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
     for r in rows:
         verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
         lines.append(
-            f"| {r['policy']} | {r['task']} | {r['mass']:g} | {r['pos_ratio']:.4g} | "
-            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | {r['chatter_ratio']:.4g} | "
+            f"| {r['policy']} | {r['task']} | {r['mass']:g} | "
+            f"{with_spread(r['pos_ratio'], r.get('pos_spread'))} | "
+            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | "
+            f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'))} | "
             f"{r['slack_events']:g} | {verdict} |"
         )
     return "\n".join(lines) + "\n"
@@ -142,9 +189,9 @@ def run_part(
     args: argparse.Namespace,
     condition: str = "nominal",
     figures: bool = True,
-) -> tuple[list[dict[str, Any]], str, list[Path]]:
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], str, list[Path]]:
     """Evaluate under ``condition``, write the part's JSON, table and (where ``figures``) figures
-    under ``args.out/name``."""
+    under ``args.out/name``; returns the records, their summary, the table and the figures."""
     part = args.out / name
     scenario = Scenario(episode_time=args.episode_time, condition=condition)
     records = evaluate(policies, tasks, masses, args.episodes, args.seed, scenario)
@@ -152,7 +199,7 @@ def run_part(
     paths = (
         make_figures(policies, tasks, masses, args.seed, part, summary, scenario) if figures else []
     )
-    return summary, table, paths
+    return records, summary, table, paths
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -230,14 +277,14 @@ def main(argv: list[str] | None = None) -> None:
         )
 
     baselines: list[Policy] = list(BASELINES.values())
-    _, seed_table, seed_figs = run_part(
+    _, _, seed_table, seed_figs = run_part(
         "seed_experiments", baselines, SEED_EXPERIMENTS, masses, args
     )
     print("\nThe seed's experiments\n\n" + seed_table)
     report += ["\n## The seed's experiments\n\n", seed_table, "\n", figure_links(seed_figs, out)]
 
     compared = [BASELINES[n] for n in COMPARED_BASELINES] + learned
-    summary, table, figs = run_part("residual", compared, TARGET_SMC.tasks, masses, args)
+    records, summary, table, figs = run_part("residual", compared, TARGET_SMC.tasks, masses, args)
     print("\nResidual policies against sliding mode\n\n" + table)
     report += [
         "\n## Residual policies against sliding mode\n\n",
@@ -245,12 +292,12 @@ def main(argv: list[str] | None = None) -> None:
         table,
     ]
     if learned:
-        check = target_table(target_rows(summary, [p.name for p in learned]))
+        check = target_table(target_rows(summary, [p.name for p in learned], TARGET_SMC, records))
         print("Target check against smc\n\n" + check)
-        report += ["\n### Target check against smc\n\n", check]
+        report += ["\n### Target check against smc\n\n", SPREAD_NOTE, check]
     report += ["\n", figure_links(figs, out)]
 
-    realistic, table, _ = run_part(
+    records, realistic, table, _ = run_part(
         "realistic",
         compared,
         TARGET_REALISTIC.tasks,
@@ -269,9 +316,10 @@ def main(argv: list[str] | None = None) -> None:
     ]
     if learned:
         names = [p.name for p in learned]
-        check = target_table(target_rows(realistic, names, TARGET_REALISTIC), TARGET_REALISTIC)
+        rows = target_rows(realistic, names, TARGET_REALISTIC, records)
+        check = target_table(rows, TARGET_REALISTIC)
         print("Target check against smc_integral on the realistic plant\n\n" + check)
-        report += ["\n### Target check against smc_integral\n\n", check]
+        report += ["\n### Target check against smc_integral\n\n", SPREAD_NOTE, check]
     (out / "report.md").write_text("".join(report))
     print(f"wrote {out / 'report.md'}")
 

@@ -2,6 +2,7 @@
 
 import json
 import shutil
+import statistics
 from pathlib import Path
 
 import numpy as np
@@ -445,3 +446,49 @@ def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_p
 def test_select_refuses_a_directory_without_checkpoints(tmp_path):
     with pytest.raises(SystemExit, match="holds no checkpoint"):
         select.main([str(tmp_path), "--episodes", "1"])
+
+
+def test_target_rows_give_each_ratio_two_paired_standard_errors():
+    def record(policy: str, episode: int, pos: float, chattering: float) -> dict:
+        return {
+            "policy": policy,
+            "task": "random",
+            "mass": 3.5,
+            "episode": episode,
+            "rmse_pos_mm": pos,
+            "rmse_phi_mrad": 1.0,
+            "chattering": chattering,
+            "slack_events": 0,
+        }
+
+    base_pos, base_chat = [2.0, 1.0, 3.0, 2.0], [1.0, 2.0, 1.0, 2.0]
+    pol_pos, pol_chat = [1.0, 1.0, 2.0, 2.0], [1.1, 1.9, 1.2, 1.8]
+    records = [
+        record("smc_integral", i, p, c)
+        for i, (p, c) in enumerate(zip(base_pos, base_chat, strict=True))
+    ]
+    records += [
+        record("residual", i, p, c) for i, (p, c) in enumerate(zip(pol_pos, pol_chat, strict=True))
+    ]
+    summary = evaluate.summarise(records)
+    rows = main.target_rows(summary, ["residual"], main.TARGET_REALISTIC, records)
+
+    def two_se(pol: list[float], base: list[float]) -> float:
+        diffs = [p - b for p, b in zip(pol, base, strict=True)]
+        return 2 * statistics.stdev(diffs) / len(diffs) ** 0.5 / statistics.mean(base)
+
+    assert rows[0]["pos_spread"] == pytest.approx(two_se(pol_pos, base_pos))
+    assert rows[0]["chatter_spread"] == pytest.approx(two_se(pol_chat, base_chat))
+    table = main.target_table(rows, main.TARGET_REALISTIC)
+    assert f"| {6 / 8:.4g} ± {two_se(pol_pos, base_pos):.2g} |" in table
+    # One episode has no spread, and the table then shows the bare ratio.
+    single = [r for r in records if r["episode"] == 0]
+    rows = main.target_rows(evaluate.summarise(single), ["residual"], main.TARGET_REALISTIC, single)
+    assert rows[0]["pos_spread"] is None
+    assert "| 0.5 |" in main.target_table(rows, main.TARGET_REALISTIC)
+
+
+def test_a_spread_below_rounding_prints_as_zero():
+    assert main.with_spread(0.309, 6e-12) == "0.309 ± 0"
+    assert main.with_spread(0.9789, 0.026) == "0.9789 ± 0.026"
+    assert main.with_spread(1.0, None) == "1"
