@@ -324,23 +324,29 @@ def test_target_rows_flag_each_criterion():
     assert "| good | circle | 1.5 | 0.05 |" in table and "missed: pos, phi" in table
 
 
-def test_the_realistic_target_wants_strictly_less_error_and_ignores_phi():
-    def row(policy: str, pos: float, phi: float, chattering: float) -> dict:
-        return {
-            "policy": policy,
-            "task": "random",
-            "mass": 2.5,
-            "rmse_pos_mm": pos,
-            "rmse_phi_mrad": phi,
-            "chattering": chattering,
-            "slack_events": 0,
-        }
+def metrics_record(
+    policy: str, pos: float, phi: float, chattering: float, mass: float = 2.5, episode: int = 0
+) -> dict:
+    """One episode's (or a summary's) record of the random task with the metrics the target
+    checks read."""
+    return {
+        "policy": policy,
+        "task": "random",
+        "mass": mass,
+        "episode": episode,
+        "rmse_pos_mm": pos,
+        "rmse_phi_mrad": phi,
+        "chattering": chattering,
+        "slack_events": 0,
+    }
 
+
+def test_the_realistic_target_wants_strictly_less_error_and_ignores_phi():
     summary = [
-        row("smc_integral", 1.0, 1.0, 1e-3),
-        row("better", 0.9, 5.0, 1e-3),
-        row("equal", 1.0, 0.5, 1e-3),
-        row("jittery", 0.5, 0.5, 1.01e-3),
+        metrics_record("smc_integral", 1.0, 1.0, 1e-3),
+        metrics_record("better", 0.9, 5.0, 1e-3),
+        metrics_record("equal", 1.0, 0.5, 1e-3),
+        metrics_record("jittery", 0.5, 0.5, 1.01e-3),
     ]
     rows = main.target_rows(summary, ["better", "equal", "jittery"], main.TARGET_REALISTIC)
     assert [r["failed"] for r in rows] == [[], ["pos"], ["chattering"]]
@@ -450,16 +456,7 @@ def test_select_refuses_a_directory_without_checkpoints(tmp_path):
 
 def test_target_rows_give_each_ratio_two_paired_standard_errors():
     def record(policy: str, episode: int, pos: float, chattering: float) -> dict:
-        return {
-            "policy": policy,
-            "task": "random",
-            "mass": 3.5,
-            "episode": episode,
-            "rmse_pos_mm": pos,
-            "rmse_phi_mrad": 1.0,
-            "chattering": chattering,
-            "slack_events": 0,
-        }
+        return metrics_record(policy, pos, 1.0, chattering, mass=3.5, episode=episode)
 
     base_pos, base_chat = [2.0, 1.0, 3.0, 2.0], [1.0, 2.0, 1.0, 2.0]
     pol_pos, pol_chat = [1.0, 1.0, 2.0, 2.0], [1.1, 1.9, 1.2, 1.8]
