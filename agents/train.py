@@ -13,6 +13,13 @@ TensorBoard logs in ``tb/``.
     python -m agents.train --resume runs/ppo_random_0
 
 continues an interrupted run from its latest complete checkpoint, exactly as it would have gone.
+
+    python -m agents.train --algo ppo --config agents/configs/ppo_realistic.yml --seed 2 \
+        --init-from agents/zoo/ppo_integral_full
+
+fine-tunes a trained policy directory under a (possibly different) config: a new run whose
+network, optimiser state and normalisation statistics start from that directory's, recorded as
+``init_from`` in its config.yml.
 """
 
 from __future__ import annotations
@@ -161,6 +168,37 @@ def build_model(
         **hyper,
     )
     zero_init_actor(model, config.get("init_log_std"))
+    return model
+
+
+def build_from_policy_dir(
+    config: dict[str, Any], init_from: Path, monitor: VecMonitor, tensorboard_log: Path
+) -> BaseAlgorithm:
+    """The model of ``config`` on ``monitor`` with the weights, optimiser state and VecNormalize
+    statistics of the policy directory ``init_from`` (the config's VecNormalize options apply)."""
+    source_algo = str(load_yaml(init_from / "config.yml").get("algo", "")).lower()
+    if source_algo != config["algo"]:
+        raise ValueError(
+            f"init_from: {init_from} holds a {source_algo!r} policy, the config trains "
+            f"{config['algo']!r}"
+        )
+    with open(init_from / "vecnormalize.pkl", "rb") as f:
+        env: VecNormalize = pickle.load(f)
+    for space, theirs, ours in (
+        ("observation", env.observation_space, monitor.observation_space),
+        ("action", env.action_space, monitor.action_space),
+    ):
+        if theirs.shape != ours.shape:
+            raise ValueError(
+                f"init_from: {init_from} was trained on {space} shape {theirs.shape}, this "
+                f"config's env has {ours.shape}"
+            )
+    env.set_venv(monitor)
+    env.training = True
+    for option, value in config["vecnormalize"].items():
+        setattr(env, option, value)
+    model = build_model(config, env, tensorboard_log)
+    model.set_parameters(str(init_from / "model.zip"), exact_match=True, device="cpu")
     return model
 
 
@@ -346,7 +384,9 @@ def train(
     Training ends after ``total_timesteps`` or ``max_seconds`` of wall time, whichever comes
     first; ``seconds`` is the wall time of learning. With ``resume_from`` (a checkpoint written
     by a run of the same ``config``), it continues from there with the checkpoint's step count,
-    envs and random state, as the interrupted run would have.
+    envs and random state, as the interrupted run would have. A new run whose config names
+    ``init_from`` (a policy directory of the same algorithm, observation and action spaces)
+    starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
     """
     set_torch_threads(config.get("torch_threads", 1))
     out.mkdir(parents=True, exist_ok=True)
@@ -356,8 +396,11 @@ def train(
     if resume_from is None:
         save_yaml(config, out / "config.yml")
         venv.seed(config["seed"])
-        env = VecNormalize(monitor, **config["vecnormalize"])
-        model = build_model(config, env, out / "tb")
+        if config.get("init_from") is None:
+            env = VecNormalize(monitor, **config["vecnormalize"])
+            model = build_model(config, env, out / "tb")
+        else:
+            model = build_from_policy_dir(config, Path(config["init_from"]), monitor, out / "tb")
     else:
         with open(resume_from / RESUME_FILE, "rb") as f:
             state = pickle.load(f)
@@ -430,6 +473,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         metavar="DIR",
         help="continue the run in DIR (its config.yml) from its latest checkpoint",
     )
+    parser.add_argument(
+        "--init-from",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="start from the policy directory DIR (fine-tuning) instead of a zeroed actor",
+    )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
     args = parser.parse_args(argv)
     if args.resume is not None:
@@ -442,6 +492,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 ("--seed", args.seed),
                 ("--total-timesteps", args.total_timesteps),
                 ("--out", args.out),
+                ("--init-from", args.init_from),
             )
             if value is not None
         ]
@@ -451,6 +502,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             )
     elif args.algo is None:
         parser.error("--algo is required (unless --resume DIR)")
+    if args.init_from is not None:
+        missing = [name for name in POLICY_FILES if not (args.init_from / name).is_file()]
+        if missing:
+            parser.error(f"--init-from: {args.init_from} is no policy directory (no {missing[0]})")
     return args
 
 
@@ -474,6 +529,8 @@ def main(argv: list[str] | None = None) -> None:
         config = resolve_config(
             load_yaml(config_path), args.algo, seed, args.task, args.total_timesteps
         )
+        if args.init_from is not None:
+            config["init_from"] = str(args.init_from)
         out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{seed}"
     result = train(
         config,

@@ -173,6 +173,62 @@ def test_random_task_gives_every_policy_the_same_references():
     assert not np.array_equal(a.pose, b.pose)
 
 
+def fine_tune_config(tmp_path: Path, **env: object) -> Path:
+    """The tiny PPO config with a frozen optimiser (learning rate 0) and other env options."""
+    config = {k: v for k, v in tiny_config("ppo").items() if k != "seed"}
+    config["hyperparameters"]["learning_rate"] = 0.0
+    config["env"].update(env)
+    path = tmp_path / "fine_tune.yml"
+    save_yaml(config, path)
+    return path
+
+
+def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, tmp_path):
+    # A fine-tuning reward (chatter_weight) and learning rate 0: the run must keep the source's
+    # network exactly (not zero its actor) and continue its normalisation statistics.
+    out = tmp_path / "fine_tuned"
+    config_path = fine_tune_config(tmp_path, chatter_weight=1.0)
+    common = ["--algo", "ppo", "--config", str(config_path), "--seed", "4", "--no-progress-bar"]
+    train.main([*common, "--init-from", str(trained), "--out", str(out)])
+
+    config = load_yaml(out / "config.yml")
+    assert config["init_from"] == str(trained) and config["env"]["chatter_weight"] == 1.0
+    source, tuned = (load_policy_dir(d).model for d in (trained, out))
+    assert tuned.num_timesteps == 256
+    assert source.policy.action_net.weight.abs().max() > 0
+    source_params, tuned_params = source.policy.state_dict(), tuned.policy.state_dict()
+    assert source_params.keys() == tuned_params.keys()
+    for name, value in source_params.items():
+        np.testing.assert_array_equal(tuned_params[name].numpy(), value.numpy(), err_msg=name)
+    stats = [
+        VecNormalize.load(str(d / "vecnormalize.pkl"), make_sb3_env(2)) for d in (trained, out)
+    ]
+    # The run's 256 agent steps and its first reset's 2 observations, on top of the source's.
+    assert stats[1].obs_rms.count == pytest.approx(stats[0].obs_rms.count + 256 + 2)
+
+    fresh = tmp_path / "fresh"
+    train.main([*common, "--out", str(fresh)])
+    assert load_policy_dir(fresh).model.policy.action_net.weight.abs().max() == 0
+
+
+def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(trained, tmp_path):
+    other_spaces = fine_tune_config(tmp_path, action="residual_torque")
+    args = ["--algo", "ppo", "--config", str(other_spaces), "--no-progress-bar"]
+    with pytest.raises(
+        ValueError, match=r"init_from: .* observation shape \(28,\), this config's env has \(29,\)"
+    ):
+        train.main([*args, "--init-from", str(trained), "--out", str(tmp_path / "a")])
+    sac_dir = tmp_path / "sac_policy"
+    shutil.copytree(trained, sac_dir)
+    save_yaml(load_yaml(trained / "config.yml") | {"algo": "sac"}, sac_dir / "config.yml")
+    with pytest.raises(ValueError, match="holds a 'sac' policy, the config trains 'ppo'"):
+        train.main([*args, "--init-from", str(sac_dir), "--out", str(tmp_path / "b")])
+    with pytest.raises(SystemExit):
+        train.parse_args(["--algo", "ppo", "--init-from", str(tmp_path)])
+    with pytest.raises(SystemExit):
+        train.parse_args(["--resume", str(trained), "--init-from", str(trained)])
+
+
 def test_policy_dir_runs_through_policies_path(trained, tmp_path):
     json_path = tmp_path / "m.json"
     evaluate.main(
