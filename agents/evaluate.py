@@ -10,7 +10,9 @@ natural length (5 s for the steps, 10 s otherwise), and the §10 metrics of each
 collected from ``info["episode_metrics"]``. Every policy is evaluated on the same plant: it
 brings only the options that define its observation and action (`POLICY_OPTION_KEYS`), never
 noise or randomisation. Writes the per-episode JSON, a markdown table of the means
-(``table.md``) and the figures (`agents.plots`) into ``--out``.
+(``table.md``) and the figures (`agents.plots`) into ``--out``. With ``--target smc|realistic``
+it also checks every other policy against that research target (`agents.targets`; its baseline
+among ``--policies``, its condition, its tasks) and writes the check to ``target.md``.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ from agents.plots import (
     plot_tension,
 )
 from agents.policies import resolve_policies
+from agents.targets import SPREAD_NOTE, TARGETS, target_rows, target_table
 
 TABLE_METRICS = (
     "rmse_pos_mm",
@@ -350,8 +353,28 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help=f"start of the tracking metrics' window, s (default: {WINDOW_START:g}, MODEL.md §10)",
     )
+    parser.add_argument(
+        "--target",
+        choices=list(TARGETS),
+        default=None,
+        help="also check every policy against this research target (agents/targets.py: smc is "
+        "(a), realistic is (b)) and write target.md",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
+    if args.target is not None:
+        target = TARGETS[args.target]
+        if args.condition != target.condition:
+            parser.error(
+                f"--target {args.target} is judged under --condition {target.condition}, "
+                f"not {args.condition}"
+            )
+        outside = [t for t in args.tasks if t not in target.tasks]
+        if outside:
+            parser.error(
+                f"--target {args.target} is defined on {', '.join(target.tasks)}; "
+                f"not on {', '.join(outside)}"
+            )
     unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
     if unknown:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
@@ -375,6 +398,11 @@ def main(argv: list[str] | None = None) -> None:
         policies = resolve_policies(args.policies)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
+    target = None if args.target is None else TARGETS[args.target]
+    if target is not None and target.baseline not in [p.name for p in policies]:
+        raise SystemExit(
+            f"error: --target {args.target} compares with {target.baseline}: add it to --policies"
+        )
     scenario = Scenario(args.reference, args.episode_time, args.condition, args.window_start)
     records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed, scenario)
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
@@ -389,9 +417,21 @@ def main(argv: list[str] | None = None) -> None:
             scenario,
         )
     print(table)
+    written = [str(args.json or args.out / "metrics.json"), str(args.out / "table.md")]
+    if target is not None:
+        others = [p.name for p in policies if p.name != target.baseline]
+        rows = target_rows(summary, others, target, records)
+        tally = "".join(
+            f"\n{name}: met in {sum(not r['failed'] for r in mine)} of {len(mine)} cells"
+            for name in others
+            if (mine := [r for r in rows if r["policy"] == name])
+        )
+        check = SPREAD_NOTE + target_table(rows, target) + tally + "\n"
+        (args.out / "target.md").write_text(check)
+        print(f"Target check against {target.baseline}\n\n{check}")
+        written.append(str(args.out / "target.md"))
     print(
-        f"wrote {args.json or args.out / 'metrics.json'}, {args.out / 'table.md'}"
-        + ("" if args.no_figures else f" and figures in {args.out}")
+        f"wrote {', '.join(written)}" + ("" if args.no_figures else f" and figures in {args.out}")
     )
 
 

@@ -4,7 +4,7 @@
         --seed 200 [--every 2] [--copy-to agents/zoo/NAME]
 
 Every checkpoint under ``RUN/checkpoints/`` and the run's final model are evaluated with the
-target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.main`'s
+target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.targets`'
 `TARGET_SMC`, ``--target smc``, and `TARGET_REALISTIC`, ``--target realistic``), ``--episodes``
 per cell from ``--seed``. Choose episodes the benchmark does not use: `make main` evaluates
 seeds 0–9, so the default is 200. The candidate that meets the target in the most cells wins;
@@ -29,10 +29,9 @@ from typing import Any
 from agents.baselines import BASELINES, Policy
 from agents.common import set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
-from agents.main import MASSES, TARGET_REALISTIC, TARGET_SMC, Target, target_rows
 from agents.policies import POLICY_FILES, is_policy_dir, load_policy_dir
+from agents.targets import MASSES, TARGETS, Target, target_rows
 
-TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC}
 DEFAULT_SEED = 200
 
 

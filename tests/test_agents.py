@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from agents import evaluate, main, policies, select, train
+from agents import evaluate, main, policies, select, targets, train
 from agents.baselines import BASELINES, get_policy
 from agents.common import load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
@@ -158,6 +158,66 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     expected |= {f"{t}_{k}.png" for t in ("circle", "random", "custom") for k in ("path", "phi")}
     assert figures == expected | {"bars.png"}
     assert all((out / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_evaluate_checks_a_target_and_writes_target_md(tmp_path, capsys):
+    out, json_path = tmp_path / "eval", tmp_path / "m.json"
+    pushes = "const:smc_integral:0/0.3/0,const:smc_integral:0/-0.3/0"
+    evaluate.main(
+        ["--policies", f"smc_integral,{pushes}", "--tasks", "circle", "--masses", "3.5"]
+        + ["--episodes", "3", "--episode-time", "1.5", "--condition", "full", "--seed", "2"]
+        + ["--json", str(json_path), "--out", str(out), "--no-figures", "--target", "realistic"]
+    )
+    records = json.loads(json_path.read_text())
+    means = {
+        name: {
+            key: statistics.mean(r[key] for r in records if r["policy"] == name)
+            for key in ("rmse_pos_mm", "chattering")
+        }
+        for name in {r["policy"] for r in records}
+    }
+    check = (out / "target.md").read_text()
+    assert check.startswith(targets.SPREAD_NOTE)
+    assert check in capsys.readouterr().out
+    rows = [line for line in check.splitlines() if line.startswith("| const:")]
+    assert len(rows) == 2 and "smc_integral | circle" not in check
+    base = means["smc_integral"]
+    for row in rows:
+        name = row.split(" | ")[0].removeprefix("| ")
+        failed = [
+            label
+            for label, ok in (
+                ("pos", means[name]["rmse_pos_mm"] < base["rmse_pos_mm"]),
+                ("chattering", means[name]["chattering"] <= base["chattering"]),
+            )
+            if not ok
+        ]
+        verdict = "met" if not failed else "missed: " + ", ".join(failed)
+        assert row.endswith(f"| {verdict} |"), row
+        assert f"\n{name}: met in {int(not failed)} of 1 cells\n" in check
+        ratio = means[name]["rmse_pos_mm"] / base["rmse_pos_mm"]
+        assert f"| {ratio:.4g} ± " in row
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--condition", "nominal"], "judged under --condition full, not nominal"),
+        (["--condition", "full", "--tasks", "circle,step_x"], "not on step_x"),
+    ],
+)
+def test_evaluate_refuses_a_target_outside_its_condition_or_tasks(args, message, capsys):
+    with pytest.raises(SystemExit):
+        evaluate.parse_args(["--target", "realistic", "--tasks", "circle", *args])
+    assert message in capsys.readouterr().err
+
+
+def test_evaluate_refuses_a_target_without_its_baseline():
+    with pytest.raises(SystemExit, match="compares with smc_integral: add it to --policies"):
+        evaluate.main(
+            ["--policies", "smc", "--tasks", "circle", "--condition", "full"]
+            + ["--target", "realistic", "--no-figures"]
+        )
 
 
 SHORT = Scenario(episode_time=0.2)
@@ -374,9 +434,9 @@ def test_target_rows_flag_each_criterion():
             "slack_events": 2,
         },
     ]
-    rows = main.target_rows(summary, ["good", "bad"])
+    rows = targets.target_rows(summary, ["good", "bad"])
     assert [r["failed"] for r in rows] == [[], ["pos", "phi", "chattering", "slack"]]
-    table = main.target_table(rows)
+    table = targets.target_table(rows)
     assert "| good | circle | 1.5 | 0.05 |" in table and "missed: pos, phi" in table
 
 
@@ -404,9 +464,9 @@ def test_the_realistic_target_wants_strictly_less_error_and_ignores_phi():
         metrics_record("equal", 1.0, 0.5, 1e-3),
         metrics_record("jittery", 0.5, 0.5, 1.01e-3),
     ]
-    rows = main.target_rows(summary, ["better", "equal", "jittery"], main.TARGET_REALISTIC)
+    rows = targets.target_rows(summary, ["better", "equal", "jittery"], targets.TARGET_REALISTIC)
     assert [r["failed"] for r in rows] == [[], ["pos"], ["chattering"]]
-    table = main.target_table(rows, main.TARGET_REALISTIC)
+    table = targets.target_table(rows, targets.TARGET_REALISTIC)
     assert "rmse_pos / smc_integral (< 1)" in table and "| better | random | 2.5 | 0.9 |" in table
 
 
@@ -479,10 +539,10 @@ def test_select_worst_ratio_is_the_largest_ratio_to_either_bound():
         {"pos_ratio": 0.9, "chatter_ratio": 1.002},
         {"pos_ratio": 1.01, "chatter_ratio": 0.99},
     ]
-    assert select.worst_ratio(rows, main.TARGET_REALISTIC) == pytest.approx(1.01)
+    assert select.worst_ratio(rows, targets.TARGET_REALISTIC) == pytest.approx(1.01)
     # Target (a)'s bound on the error is 1/20 of the SMC's: a ratio of 0.04 is 0.8 of it.
     rows = [{"pos_ratio": 0.04, "chatter_ratio": 1.0}]
-    assert select.worst_ratio(rows, main.TARGET_SMC) == pytest.approx(max(0.8, 1.0 / 1.05))
+    assert select.worst_ratio(rows, targets.TARGET_SMC) == pytest.approx(max(0.8, 1.0 / 1.05))
 
 
 def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_path, capsys):
@@ -524,7 +584,7 @@ def test_target_rows_give_each_ratio_two_paired_standard_errors():
         record("residual", i, p, c) for i, (p, c) in enumerate(zip(pol_pos, pol_chat, strict=True))
     ]
     summary = evaluate.summarise(records)
-    rows = main.target_rows(summary, ["residual"], main.TARGET_REALISTIC, records)
+    rows = targets.target_rows(summary, ["residual"], targets.TARGET_REALISTIC, records)
 
     def two_se(pol: list[float], base: list[float]) -> float:
         diffs = [p - b for p, b in zip(pol, base, strict=True)]
@@ -532,16 +592,18 @@ def test_target_rows_give_each_ratio_two_paired_standard_errors():
 
     assert rows[0]["pos_spread"] == pytest.approx(two_se(pol_pos, base_pos))
     assert rows[0]["chatter_spread"] == pytest.approx(two_se(pol_chat, base_chat))
-    table = main.target_table(rows, main.TARGET_REALISTIC)
+    table = targets.target_table(rows, targets.TARGET_REALISTIC)
     assert f"| {6 / 8:.4g} ± {two_se(pol_pos, base_pos):.2g} |" in table
     # One episode has no spread, and the table then shows the bare ratio.
     single = [r for r in records if r["episode"] == 0]
-    rows = main.target_rows(evaluate.summarise(single), ["residual"], main.TARGET_REALISTIC, single)
+    rows = targets.target_rows(
+        evaluate.summarise(single), ["residual"], targets.TARGET_REALISTIC, single
+    )
     assert rows[0]["pos_spread"] is None
-    assert "| 0.5 |" in main.target_table(rows, main.TARGET_REALISTIC)
+    assert "| 0.5 |" in targets.target_table(rows, targets.TARGET_REALISTIC)
 
 
 def test_a_spread_below_rounding_prints_as_zero():
-    assert main.with_spread(0.309, 6e-12) == "0.309 ± 0"
-    assert main.with_spread(0.9789, 0.026) == "0.9789 ± 0.026"
-    assert main.with_spread(1.0, None) == "1"
+    assert targets.with_spread(0.309, 6e-12) == "0.309 ± 0"
+    assert targets.with_spread(0.9789, 0.026) == "0.9789 ± 0.026"
+    assert targets.with_spread(1.0, None) == "1"

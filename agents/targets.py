@@ -1,0 +1,158 @@
+"""The project's research targets (issue #4's (a) and (b)) and their check.
+
+A `Target` names a baseline and the bounds a learned policy must keep against it in every cell
+(task × mass) of its benchmark; `target_rows` judges evaluated policies against it on the means
+of `agents.evaluate.summarise`, with each ratio's paired standard error where the per-episode
+records are given, and `target_table` prints the check. `agents.main`, `agents.select` and
+`agents.evaluate --target` use them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from agents.common import TRACKING_TASKS
+
+MASSES = (1.5, 2.5, 3.5)  # kg, the true masses of every part of the report
+
+
+@dataclass(frozen=True)
+class Target:
+    """A research target: against ``baseline``, rmse_pos_mm at most ``pos_ratio`` times the
+    baseline's (strictly less where ``strict``), chattering at most ``chatter_margin`` times its,
+    rmse_phi_mrad no worse (where ``phi``) and no slack, on each of ``tasks`` at each of
+    `MASSES` under the benchmark ``condition`` (`agents.common.CONDITIONS`)."""
+
+    baseline: str
+    pos_ratio: float
+    chatter_margin: float
+    phi: bool
+    tasks: tuple[str, ...]
+    condition: str
+    strict: bool = False
+
+
+# (a): the seed's SMC on the seed's rigid plant; (b): the integral SMC on the realistic plant.
+TARGET_SMC = Target(
+    "smc",
+    pos_ratio=1 / 20,
+    chatter_margin=1.05,
+    phi=True,
+    tasks=TRACKING_TASKS,
+    condition="nominal",
+)
+TARGET_REALISTIC = Target(
+    "smc_integral",
+    pos_ratio=1.0,
+    chatter_margin=1.0,
+    phi=False,
+    tasks=("circle", "random"),
+    condition="full",
+    strict=True,
+)
+TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC}  # the CLIs' --target names
+SPREAD_NOTE = (
+    "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "
+    "differences (every policy runs the same episodes).\n\n"
+)
+
+
+def paired_spread(
+    policy: dict[int, dict[str, Any]], baseline: dict[int, dict[str, Any]], metric: str
+) -> float | None:
+    """Two standard errors of the ratio of ``policy``'s mean ``metric`` to ``baseline``'s, from
+    the per-episode differences (``{episode: record}``, the same episodes for both: evaluation
+    gives every policy the same seeds); None with fewer than two shared episodes."""
+    shared = sorted(set(policy) & set(baseline))
+    if len(shared) < 2:
+        return None
+    diff = np.array([policy[i][metric] - baseline[i][metric] for i in shared])
+    base_mean = float(np.mean([baseline[i][metric] for i in shared]))
+    return 2.0 * float(diff.std(ddof=1)) / np.sqrt(len(shared)) / max(base_mean, 1e-12)
+
+
+def target_rows(
+    summary: list[dict[str, Any]],
+    learned: list[str],
+    target: Target = TARGET_SMC,
+    records: list[dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
+    """The check of each learned policy against ``target`` per task and mass, judged on the
+    means of ``summary``; with the per-episode ``records`` behind it, each ratio also gets its
+    `paired_spread` (``pos_spread``, ``chatter_spread``; None without records)."""
+    base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == target.baseline}
+    episodes: dict[tuple[str, str, float], dict[int, dict[str, Any]]] = {}
+    for rec in records or []:
+        episodes.setdefault((rec["policy"], rec["task"], rec["mass"]), {})[rec["episode"]] = rec
+
+    def spread(r: dict[str, Any], metric: str) -> float | None:
+        mine = episodes.get((r["policy"], r["task"], r["mass"]), {})
+        theirs = episodes.get((target.baseline, r["task"], r["mass"]), {})
+        return paired_spread(mine, theirs, metric)
+
+    rows = []
+    for r in summary:
+        b = base.get((r["task"], r["mass"]))
+        if r["policy"] not in learned or b is None:
+            continue
+        ratio = r["rmse_pos_mm"] / max(b["rmse_pos_mm"], 1e-12)
+        chatter = r["chattering"] / max(b["chattering"], 1e-12)
+        checks = {
+            "pos": ratio < target.pos_ratio if target.strict else ratio <= target.pos_ratio,
+            # A target that leaves φ out passes it.
+            "phi": not target.phi or r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
+            "chattering": chatter <= target.chatter_margin,
+            "slack": r["slack_events"] == 0,
+        }
+        rows.append(
+            {
+                "policy": r["policy"],
+                "task": r["task"],
+                "mass": r["mass"],
+                "pos_ratio": ratio,
+                "pos_spread": spread(r, "rmse_pos_mm"),
+                "phi": r["rmse_phi_mrad"],
+                "phi_base": b["rmse_phi_mrad"],
+                "chatter_ratio": chatter,
+                "chatter_spread": spread(r, "chattering"),
+                "slack_events": r["slack_events"],
+                "failed": [k for k, ok in checks.items() if not ok],
+            }
+        )
+    return rows
+
+
+def with_spread(ratio: float, spread: float | None) -> str:
+    """A ratio, and ``± spread`` where there is one (``± 0`` below 5e-5: episodes that repeat
+    each other, such as the circle's on the noise-free plant, differ only by rounding)."""
+    if spread is None:
+        return f"{ratio:.4g}"
+    return f"{ratio:.4g} ± " + ("0" if spread < 5e-5 else f"{spread:.2g}")
+
+
+def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str:
+    """The check of ``target`` as a markdown table (ratios ± two paired standard errors where
+    the rows have them)."""
+    less = "<" if target.strict else "≤"
+    phi = "rmse_phi_mrad" + (
+        f" (≤ {target.baseline}'s)" if target.phi else f" ({target.baseline}'s)"
+    )
+    lines = [
+        f"| policy | task | mass (kg) | rmse_pos / {target.baseline} ({less} {target.pos_ratio:g}) "
+        f"| {phi} | chattering / {target.baseline} (≤ {target.chatter_margin:g}) "
+        "| slack_events | target |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
+        lines.append(
+            f"| {r['policy']} | {r['task']} | {r['mass']:g} | "
+            f"{with_spread(r['pos_ratio'], r.get('pos_spread'))} | "
+            f"{r['phi']:.3g} ({r['phi_base']:.3g}) | "
+            f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'))} | "
+            f"{r['slack_events']:g} | {verdict} |"
+        )
+    return "\n".join(lines) + "\n"
