@@ -125,12 +125,18 @@ def target_rows(
     return rows
 
 
-def with_spread(ratio: float, spread: float | None) -> str:
-    """A ratio, and ``± spread`` where there is one (``± 0`` below 5e-5: episodes that repeat
-    each other, such as the circle's on the noise-free plant, differ only by rounding)."""
+def with_spread(ratio: float, spread: float | None, bound: float | None = None) -> str:
+    """A ratio to 4 significant digits (more where 4 would print it as the ``bound`` it is not:
+    1.00004 beside a bound of 1 prints as 1.00004, not 1), and ``± spread`` where there is one
+    (``± 0`` below 5e-5: episodes that repeat each other, such as the circle's on the
+    noise-free plant, differ only by rounding)."""
+    digits = 4
+    while bound is not None and ratio != bound and float(f"{ratio:.{digits}g}") == bound:
+        digits += 1
+    text = f"{ratio:.{digits}g}"
     if spread is None:
-        return f"{ratio:.4g}"
-    return f"{ratio:.4g} ± " + ("0" if spread < 5e-5 else f"{spread:.2g}")
+        return text
+    return f"{text} ± " + ("0" if spread < 5e-5 else f"{spread:.2g}")
 
 
 def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str:
@@ -150,9 +156,9 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
         verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
         lines.append(
             f"| {r['policy']} | {r['task']} | {r['mass']:g} | "
-            f"{with_spread(r['pos_ratio'], r.get('pos_spread'))} | "
+            f"{with_spread(r['pos_ratio'], r.get('pos_spread'), target.pos_ratio)} | "
             f"{r['phi']:.3g} ({r['phi_base']:.3g}) | "
-            f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'))} | "
+            f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'), target.chatter_margin)} | "
             f"{r['slack_events']:g} | {verdict} |"
         )
     return "\n".join(lines) + "\n"

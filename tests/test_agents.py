@@ -603,7 +603,12 @@ def test_target_rows_give_each_ratio_two_paired_standard_errors():
     assert "| 0.5 |" in targets.target_table(rows, targets.TARGET_REALISTIC)
 
 
-def test_a_spread_below_rounding_prints_as_zero():
+def test_ratios_print_off_their_bound_and_a_spread_below_rounding_as_zero():
     assert targets.with_spread(0.309, 6e-12) == "0.309 ± 0"
     assert targets.with_spread(0.9789, 0.026) == "0.9789 ± 0.026"
     assert targets.with_spread(1.0, None) == "1"
+    # Beside its bound a ratio gets the digits that keep it off the bound's side it is not on.
+    assert targets.with_spread(1.00004, 0.001, bound=1.0) == "1.00004 ± 0.001"
+    assert targets.with_spread(0.99996, None, bound=1.0) == "0.99996"
+    assert targets.with_spread(1.0, None, bound=1.0) == "1"
+    assert targets.with_spread(1.00004, None, bound=1.05) == "1"
