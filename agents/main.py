@@ -1,6 +1,7 @@
 """Reproduce the seed's experiments and compare the residual policies with sliding mode.
 
-    python -m agents.main [--train] [--train-minutes 20] [--out results] [--episodes 10]
+    python -m agents.main [--train] [--train-minutes 20] [--out results] [--episodes 10] \
+        [--realistic-episodes 1000]
 
 1. The seed's three experiments (step_x, step_phi, circle) with smc, smc_sign, pid and
    smc_integral at 1.5, 2.5 and 3.5 kg (the controllers assume 2.5 kg).
@@ -11,6 +12,8 @@
    5 % higher, no slack.
 3. The same policies on the realistic plant (``--condition full`` of agents.evaluate) on circle
    and random, checked against smc_integral: rmse_pos_mm lower, chattering no higher, no slack.
+   Over ``--realistic-episodes`` per cell (default 1000): the disturbances make single episodes
+   vary far more than the differences this target turns on (0.1 % of chattering).
 
 Writes ``<out>/report.md`` (tables and figures), ``<out>/seed_experiments/`` and
 ``<out>/residual/`` (per-episode JSON, table.md, PNGs), ``<out>/realistic/`` (JSON, table.md),
@@ -55,12 +58,15 @@ def run_part(
     args: argparse.Namespace,
     condition: str = "nominal",
     figures: bool = True,
+    episodes: int | None = None,
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], str, list[Path]]:
-    """Evaluate under ``condition``, write the part's JSON, table and (where ``figures``) figures
-    under ``args.out/name``; returns the records, their summary, the table and the figures."""
+    """Evaluate ``episodes`` per cell (default ``args.episodes``) under ``condition``, write the
+    part's JSON, table and (where ``figures``) figures under ``args.out/name``; returns the
+    records, their summary, the table and the figures."""
     part = args.out / name
     scenario = Scenario(episode_time=args.episode_time, condition=condition)
-    records = evaluate(policies, tasks, masses, args.episodes, args.seed, scenario)
+    n = args.episodes if episodes is None else episodes
+    records = evaluate(policies, tasks, masses, n, args.seed, scenario)
     summary, table = write_outputs(records, part / "metrics.json", part)
     paths = (
         make_figures(policies, tasks, masses, args.seed, part, summary, scenario) if figures else []
@@ -95,6 +101,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="episodes per policy, task and mass (default: %(default)s)",
     )
     parser.add_argument(
+        "--realistic-episodes",
+        type=int,
+        default=1000,
+        help="episodes per policy, task and mass on the realistic plant, where target (b) is "
+        "checked (default: %(default)s)",
+    )
+    parser.add_argument(
         "--seed",
         type=int,
         default=0,
@@ -107,7 +120,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="episode length, s, for every task, for a quick smoke run "
         "(default: each task's own, 5 s for steps, 10 s otherwise)",
     )
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    for flag, value in (
+        ("--episodes", args.episodes),
+        ("--realistic-episodes", args.realistic_episodes),
+    ):
+        if value < 1:
+            parser.error(f"{flag} must be at least 1, not {value}")
+    return args
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -171,13 +191,15 @@ def main(argv: list[str] | None = None) -> None:
         args,
         TARGET_REALISTIC.condition,
         figures=False,
+        episodes=args.realistic_episodes,
     )
     print("\nOn the realistic plant (--condition full)\n\n" + table)
     report += [
         "\n## On the realistic plant\n\n",
         'Elastic cables and every imperfection of `randomize="full"` drawn per episode (sensor '
         "noise and delay, friction, anchor errors, a step wrench, a payload change), the true "
-        "mass held at the stated value; tasks circle and random.\n\n",
+        f"mass held at the stated value; tasks circle and random; {args.realistic_episodes} "
+        f"episodes per policy, task and mass (sub-env i seeded {args.seed} + i).\n\n",
         table,
     ]
     if learned:

@@ -1,15 +1,18 @@
 """Choose a training run's checkpoint by a research target, on validation episodes.
 
-    python -m agents.select runs/ppo_integral_full_1 --target realistic --episodes 30 \\
-        --seed 200 [--every 2] [--copy-to agents/zoo/NAME]
+    python -m agents.select runs/ppo_integral_full_1 --target realistic --episodes 300 \\
+        --seed 5000 [--every 2] [--copy-to agents/zoo/NAME]
 
 Every checkpoint under ``RUN/checkpoints/`` and the run's final model are evaluated with the
 target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.targets`'
 `TARGET_SMC`, ``--target smc``, and `TARGET_REALISTIC`, ``--target realistic``), ``--episodes``
-per cell from ``--seed``. Choose episodes the benchmark does not use: `make main` evaluates
-seeds 0–9, so the default is 200. The candidate that meets the target in the most cells wins;
-a tie goes to the one whose worst cell is nearest its bounds (the smallest largest ratio of
-rmse_pos and chattering to the target's bounds; see `worst_ratio`), then to the later one.
+per cell from ``--seed``. Choose episodes the benchmark does not use (`make main` evaluates
+seeds 0–9, 0–999 on the realistic plant; the default is 5000), and enough of them to resolve
+the differences the target turns on (the default 300 puts two standard errors of a chattering
+ratio on the realistic plant near 0.1 %). The candidate that meets the target in the most
+cells wins; a tie goes to the one whose worst cell is nearest its bounds (the smallest largest
+ratio of rmse_pos and chattering to the target's bounds; see `worst_ratio`), then to the later
+one.
 
 Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` copies the
 winner's policy files (and its command.txt) into DIR, with the table and the command beside
@@ -32,7 +35,7 @@ from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, is_policy_dir, load_policy_dir
 from agents.targets import MASSES, TARGETS, Target, target_rows
 
-DEFAULT_SEED = 200
+DEFAULT_SEED = 5000
 
 
 @dataclass(frozen=True)
@@ -156,14 +159,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "against smc_integral on the realistic plant (default: %(default)s)",
     )
     parser.add_argument(
-        "--episodes", type=int, default=30, help="episodes per task and mass (default: 30)"
+        "--episodes", type=int, default=300, help="episodes per task and mass (default: 300)"
     )
     parser.add_argument(
         "--seed",
         type=int,
         default=DEFAULT_SEED,
         help="seed of validation episode 0 (episode i: +i); keep clear of the benchmark's "
-        "seeds 0-9 (default: %(default)s)",
+        "seeds 0-999 (default: %(default)s)",
     )
     parser.add_argument(
         "--every", type=int, default=1, help="judge every N-th checkpoint (default: every one)"

@@ -373,7 +373,9 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
     shutil.copytree(trained, zoo / "shipped", ignore=shutil.ignore_patterns("tb", "checkpoints"))
     monkeypatch.setattr(policies, "ZOO_DIR", zoo)
     out = tmp_path / "results"
-    main.main(["--out", str(out), "--episodes", "1", "--episode-time", "0.3"])
+    main.main(
+        ["--out", str(out), "--episodes", "1", "--realistic-episodes", "2", "--episode-time", "0.3"]
+    )
     report = (out / "report.md").read_text()
     for section in (
         "## The seed's experiments",
@@ -399,9 +401,17 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
     assert {(r["policy"], r["task"]) for r in realistic} == {
         (p, t) for p in ("smc", "smc_integral", "shipped") for t in ("circle", "random")
     }
+    assert {r["episode"] for r in realistic} == {0, 1} and {r["episode"] for r in records} == {0}
     printed = capsys.readouterr().out
     assert "Target check against smc\n" in printed
     assert "Target check against smc_integral on the realistic plant" in printed
+
+
+@pytest.mark.parametrize("flag", ["--episodes", "--realistic-episodes"])
+def test_main_refuses_fewer_than_one_episode(flag, capsys):
+    with pytest.raises(SystemExit):
+        main.parse_args([flag, "0"])
+    assert f"{flag} must be at least 1, not 0" in capsys.readouterr().err
 
 
 def test_target_rows_flag_each_criterion():
