@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from agents import evaluate, main, policies, select, targets, train
 from agents.baselines import BASELINES, get_policy
-from agents.common import load_yaml, make_sb3_env, save_yaml
+from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
 from agents.references.rounded_square import CSV, reference_rows
@@ -19,6 +19,8 @@ import cablegym
 from cablegym import _core
 from cablegym.config import env_options
 from helpers import tiny_config
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
@@ -345,6 +347,29 @@ def test_zoo_loading_and_the_empty_zoo(trained, tmp_path, monkeypatch):
         resolve_policies(["lqr"], zoo=zoo)
     with pytest.raises(ValueError, match="repeated"):
         resolve_policies(["smc", "smc"], zoo=zoo)
+
+
+@pytest.mark.parametrize("path", policies.zoo_dirs(), ids=lambda p: p.name)
+def test_a_shipped_policy_loads_tracks_and_says_how_it_was_trained(path):
+    policy = load_policy_dir(path)
+    (record,) = evaluate.evaluate(
+        [policy], ["circle"], [2.5], 1, 0, Scenario(episode_time=3.0), show_progress=False
+    )
+    assert record["slack_events"] == 0 and record["rmse_pos_mm"] < 5.0, record
+    assert (path / "command.txt").read_text().startswith("python -m agents.train ")
+    init_from = load_yaml(path / "config.yml").get("init_from")
+    if init_from is not None:  # a fine-tuned policy's source must ship too
+        assert policies.is_policy_dir(ROOT / init_from), init_from
+
+
+@pytest.mark.parametrize("path", sorted(CONFIG_DIR.glob("*.yml")), ids=lambda p: p.name)
+def test_every_shipped_config_resolves_and_builds_its_model(path):
+    config = load_yaml(path)
+    resolved = train.resolve_config(config, config["algo"], 0, None, None)
+    n_envs = int(resolved["n_envs"])
+    env = VecNormalize(make_sb3_env(n_envs, **resolved["env"]), **resolved["vecnormalize"])
+    model = train.build_model(resolved, env, None)
+    assert model.n_envs == n_envs and model.action_space.shape == env.action_space.shape
 
 
 def test_a_constant_residual_is_its_base_under_that_fixed_action():
