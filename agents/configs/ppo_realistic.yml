@@ -52,6 +52,8 @@
 #   chatter_weight 10   rmse 0.89-1.85, chattering 0.82-1.00, met 2
 #   chatter_weight 30   rmse 0.90-1.66, chattering 0.74-0.99, met 1
 # Large weights buy chattering with error (the push away from the load); not adopted.
+# Session 6 fine-tuned the shipped policy with chatter_weight instead (--init-from):
+# agents/configs/ppo_realistic_chatter.yml, agents/zoo/ppo_integral_full_chatter.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
