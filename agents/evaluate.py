@@ -48,7 +48,7 @@ from agents.plots import (
     plot_tension,
 )
 from agents.policies import resolve_policies
-from agents.targets import SPREAD_NOTE, TARGETS, target_rows, target_table
+from agents.targets import SPREAD_NOTE, TARGETS, cells_met, target_rows, target_table
 
 TABLE_METRICS = (
     "rmse_pos_mm",
@@ -422,9 +422,7 @@ def main(argv: list[str] | None = None) -> None:
         others = [p.name for p in policies if p.name != target.baseline]
         rows = target_rows(summary, others, target, records)
         tally = "".join(
-            f"\n{name}: met in {sum(not r['failed'] for r in mine)} of {len(mine)} cells"
-            for name in others
-            if (mine := [r for r in rows if r["policy"] == name])
+            "\n{}: met in {} of {} cells".format(name, *cells_met(rows, name)) for name in others
         )
         check = SPREAD_NOTE + target_table(rows, target) + tally + "\n"
         (args.out / "target.md").write_text(check)

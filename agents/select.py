@@ -33,7 +33,7 @@ from agents.baselines import BASELINES, Policy
 from agents.common import set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, is_policy_dir, load_policy_dir
-from agents.targets import MASSES, TARGETS, Target, target_rows
+from agents.targets import MASSES, TARGETS, Target, cells_met, target_rows
 
 DEFAULT_SEED = 5000
 
@@ -87,8 +87,8 @@ def judge(
     judged = []
     for name, path, policy in named:
         mine = [r for r in rows if r["policy"] == policy.name]
-        met = sum(not r["failed"] for r in mine)
-        judged.append(Candidate(name, path, met, len(mine), worst_ratio(mine, target)))
+        met, cells = cells_met(rows, policy.name)
+        judged.append(Candidate(name, path, met, cells, worst_ratio(mine, target)))
     return judged
 
 

@@ -125,6 +125,12 @@ def target_rows(
     return rows
 
 
+def cells_met(rows: list[dict[str, Any]], policy: str) -> tuple[int, int]:
+    """How many of ``policy``'s cells in `target_rows`' ``rows`` meet the target, of how many."""
+    mine = [r for r in rows if r["policy"] == policy]
+    return sum(not r["failed"] for r in mine), len(mine)
+
+
 def with_spread(ratio: float, spread: float | None, bound: float | None = None) -> str:
     """A ratio to 4 significant digits (more where 4 would print it as the ``bound`` it is not:
     1.00004 beside a bound of 1 prints as 1.00004, not 1), and ``± spread`` where there is one

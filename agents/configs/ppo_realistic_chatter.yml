@@ -13,6 +13,10 @@
 #   chatter_weight 10, seed 3    4 of 6 at 1.0 M steps
 # (test set: 1000 episodes per cell from seed 2000; the source policy: 4 of 6 on both sets).
 # agents/zoo/ppo_integral_full_chatter is the seed-2, weight-10 run's 7.0 M-step checkpoint.
+# After shipping, judged the same way: weight 10, seed 4: 5 of 6 at 1.0 M steps (worst ratio
+# 1.003, which the rule would prefer), 4 of 6 on the test set; weight 3 for 8 min from
+# agents/zoo/ppo_integral_full_chatter (seed 4): 5 of 6 at 2.0 M steps, 5 of 6 on the test set.
+# Every 5-cell result on the test set misses random references at 2.5 kg (1.4-1.5 % more error).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
