@@ -17,6 +17,9 @@
 # 1.003, which the rule would prefer), 4 of 6 on the test set; weight 3 for 8 min from
 # agents/zoo/ppo_integral_full_chatter (seed 4): 5 of 6 at 2.0 M steps, 5 of 6 on the test set.
 # Every 5-cell result on the test set misses random references at 2.5 kg (1.4-1.5 % more error).
+# Two more (validation only, as neither beat 5 cells there): the shipped reward without the
+# penalty for 8 min from agents/zoo/ppo_integral_full_chatter (seed 5): 4 of 6 at best; weight
+# 10 at learning rate 1e-4 from agents/zoo/ppo_integral_full (seed 2): 4 of 6 at best.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
