@@ -1,8 +1,10 @@
 """Action sequences and tiny training configs shared by the tests."""
 
+from pathlib import Path
+
 import numpy as np
 from agents import train
-from agents.common import CONFIG_DIR, load_yaml
+from agents.common import CONFIG_DIR, load_yaml, save_yaml
 
 
 def biased_actions(rng: np.random.Generator, n: int, steps: int) -> np.ndarray:
@@ -43,3 +45,10 @@ def tiny_config(algo: str, seed: int = 3) -> dict:
             buffer_size=1000, batch_size=32, policy_kwargs={"net_arch": [16]}
         )
     return config
+
+
+def save_config_file(config: dict, path: Path) -> Path:
+    """Write ``config`` as a file for ``agents.train --config``, without the seed that
+    resolve_config put in (the CLI's ``--seed`` sets it); returns ``path``."""
+    save_yaml({k: v for k, v in config.items() if k != "seed"}, path)
+    return path

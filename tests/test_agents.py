@@ -18,7 +18,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 import cablegym
 from cablegym import _core
 from cablegym.config import env_options
-from helpers import tiny_config
+from helpers import save_config_file, tiny_config
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -28,7 +28,7 @@ def trained(tmp_path_factory):
     """A tiny PPO run through the CLI, and the in-memory result of the same config."""
     out = tmp_path_factory.mktemp("run") / "ppo_tiny"
     config_path = out.parent / "tiny.yml"
-    save_yaml({k: v for k, v in tiny_config("ppo").items() if k != "seed"}, config_path)
+    save_config_file(tiny_config("ppo"), config_path)
     train.main(
         [
             "--algo",
@@ -237,12 +237,10 @@ def test_random_task_gives_every_policy_the_same_references():
 
 def fine_tune_config(tmp_path: Path, **env: object) -> Path:
     """The tiny PPO config with a frozen optimiser (learning rate 0) and other env options."""
-    config = {k: v for k, v in tiny_config("ppo").items() if k != "seed"}
+    config = tiny_config("ppo")
     config["hyperparameters"]["learning_rate"] = 0.0
     config["env"].update(env)
-    path = tmp_path / "fine_tune.yml"
-    save_yaml(config, path)
-    return path
+    return save_config_file(config, tmp_path / "fine_tune.yml")
 
 
 def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, tmp_path):

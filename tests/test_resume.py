@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 import torch
 from agents import train
-from agents.common import save_yaml
 from agents.policies import ALGOS
 
-from helpers import tiny_config
+from helpers import save_config_file, tiny_config
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -55,9 +54,7 @@ def resumable_config(algo: str, tmp_path: Path) -> Path:
     config["hyperparameters"].update(hyper)
     if algo == "td3":
         config["hyperparameters"]["policy_kwargs"] = {"net_arch": [16]}
-    path = tmp_path / f"{algo}.yml"
-    save_yaml({k: v for k, v in config.items() if k != "seed"}, path)
-    return path
+    return save_config_file(config, tmp_path / f"{algo}.yml")
 
 
 def run_train(*args: str, script: str | None = None) -> subprocess.CompletedProcess:
