@@ -54,6 +54,16 @@ def test_arguments_table_defaults_are_the_real_defaults():
         assert type(documented) is type(real), name  # 1.0 is not 1, (1, 2) is not [1, 2]
 
 
+@pytest.mark.parametrize("option", ["task", "plant", "base", "action", "disturbance", "randomize"])
+def test_arguments_table_names_every_valid_choice(option):
+    # Regression: the table's `base` once omitted "smc_integral", the baseline of target (b).
+    with pytest.raises(cablegym.UnknownChoiceError) as error:
+        cablegym.CableRobotEnv(**{option: "no_such_choice"})
+    choices = str(error.value).split("valid choices are ", 1)[1].split(", ")
+    description = {unquote(row[0]): row[3] for row in doc_table("Arguments")}[option]
+    assert sorted(re.findall(r'`"(\w+)"`', description)) == sorted(choices)
+
+
 def observation_blocks() -> list[tuple[int, int | None]]:
     """(first, last) indices of each Observation Space row; last is None for an open "25–"."""
     blocks = []

@@ -101,7 +101,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `task` | str | `"circle"` | `"step_x"`, `"step_phi"`, `"circle"`, `"random"` or `"custom"`. |
     | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
-    | `base` | str | `"smc"` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"` or `"none"`. |
+    | `base` | str | `"smc"` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`. |
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
     | `agent_dt` | float | `0.01` | agent step, s. |
     | `control_dt` | float | `0.001` | base controller period, s (divides `agent_dt`). |
