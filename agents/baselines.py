@@ -7,6 +7,7 @@ select its controller (``env_kwargs``): the controller itself runs inside the en
 
 from __future__ import annotations
 
+import math
 from typing import Any, Protocol
 
 import numpy as np
@@ -87,6 +88,34 @@ class ConstantResidual(ZeroResidual):
                 f"const: residual must be three numbers AX/AY/APHI, got {parts[2]!r}"
             ) from None
         return cls(parts[1], residual)
+
+
+class IntegralSmc(ZeroResidual):
+    """The integral SMC with another integral gain ``gain`` (Λ_I, 1/s², for x, y and φ), for
+    tuning it: ``smc_integral:KI``. The plain ``smc_integral`` keeps the env's default gain.
+    """
+
+    def __init__(self, gain: float) -> None:
+        if not (math.isfinite(gain) and 0.0 <= gain <= 1e4):
+            raise ValueError(f"smc_integral: gain must be a number in [0, 1e4] 1/s², got {gain!r}")
+        super().__init__(
+            f"smc_integral:{gain:g}",
+            "smc_integral",
+            f"SMC with an integral sliding surface, Λ_I = {gain:g} 1/s²",
+        )
+        self.env_kwargs["integral_gain"] = gain
+
+    @classmethod
+    def parse(cls, spec: str) -> IntegralSmc:
+        """``smc_integral:KI`` (e.g. ``smc_integral:16``)."""
+        prefix, _, gain = spec.partition(":")
+        if prefix != "smc_integral":
+            raise ValueError(f"an integral SMC with another gain is smc_integral:KI, got {spec!r}")
+        try:
+            value = float(gain)
+        except ValueError:
+            raise ValueError(f"smc_integral: gain must be a number, got {gain!r}") from None
+        return cls(value)
 
 
 BASELINES: dict[str, ZeroResidual] = {

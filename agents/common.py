@@ -33,6 +33,7 @@ TRACKING_TASKS = ("circle", "random", "custom")
 POLICY_OPTION_KEYS = (
     "plant",
     "base",
+    "integral_gain",
     "action",
     "agent_dt",
     "control_dt",

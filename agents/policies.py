@@ -16,7 +16,7 @@ from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
-from agents.baselines import BASELINES, ConstantResidual, Policy
+from agents.baselines import BASELINES, ConstantResidual, IntegralSmc, Policy
 from agents.common import ZOO_DIR, load_yaml, make_sb3_env
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
@@ -88,10 +88,11 @@ def resolve_policies(specs: list[str], zoo: Path | None = None) -> list[Policy]:
     """The policies named by ``--policies`` items.
 
     An item is a baseline name, ``zoo`` (every policy under ``zoo``, default agents/zoo/),
-    ``zoo:NAME``, the path of a policy directory or ``const:BASE:AX/AY/APHI`` (a constant
-    residual over a baseline's controller, `agents.baselines.ConstantResidual`). Raises
-    ValueError for an unknown item, an empty zoo or a repeated name, FileNotFoundError for an
-    incomplete policy directory.
+    ``zoo:NAME``, the path of a policy directory, ``const:BASE:AX/AY/APHI`` (a constant
+    residual over a baseline's controller, `agents.baselines.ConstantResidual`) or
+    ``smc_integral:KI`` (the integral SMC with integral gain KI,
+    `agents.baselines.IntegralSmc`). Raises ValueError for an unknown item, an empty zoo or a
+    repeated name, FileNotFoundError for an incomplete policy directory.
     """
     zoo = ZOO_DIR if zoo is None else zoo
     policies: list[Policy] = []
@@ -108,6 +109,8 @@ def resolve_policies(specs: list[str], zoo: Path | None = None) -> list[Policy]:
             policies.extend(load_policy_dir(d) for d in dirs)
         elif spec.startswith("const:"):
             policies.append(ConstantResidual.parse(spec))
+        elif spec.startswith("smc_integral:"):
+            policies.append(IntegralSmc.parse(spec))
         elif spec.startswith("zoo:"):
             policies.append(load_policy_dir(zoo / spec.removeprefix("zoo:")))
         elif Path(spec).is_dir():
@@ -115,7 +118,7 @@ def resolve_policies(specs: list[str], zoo: Path | None = None) -> list[Policy]:
         else:
             raise ValueError(
                 f"unknown policy {spec!r}: use {', '.join(BASELINES)}, zoo, zoo:NAME, "
-                "const:BASE:AX/AY/APHI or the path of a directory with model.zip, "
+                "const:BASE:AX/AY/APHI, smc_integral:KI or the path of a directory with model.zip, "
                 "vecnormalize.pkl and config.yml"
             )
     names = [p.name for p in policies]

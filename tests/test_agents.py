@@ -370,6 +370,27 @@ def test_every_shipped_config_resolves_and_builds_its_model(path):
     assert model.n_envs == n_envs and model.action_space.shape == env.action_space.shape
 
 
+def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
+    (policy,) = resolve_policies(["smc_integral:6.25"])
+    (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
+    env = cablegym.CableRobotEnv(
+        task="step_x", mass=1.5, episode_time=5.0, base="smc_integral", integral_gain=6.25
+    )
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+    assert record["policy"] == "smc_integral:6.25"
+    assert record["rmse_pos_mm"] == pytest.approx(info["episode_metrics"]["rmse_pos_mm"])
+    (default,) = evaluate.evaluate(
+        resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
+    )
+    assert record["rmse_pos_mm"] > 2 * default["rmse_pos_mm"]  # the old gain: a weaker integral
+    for bad in ("smc_integral:fast", "smc_integral:-1", "smc_integral:nan", "smc_integral:"):
+        with pytest.raises(ValueError, match="smc_integral: gain"):
+            resolve_policies([bad])
+
+
 def test_a_constant_residual_is_its_base_under_that_fixed_action():
     (policy,) = resolve_policies(["const:smc_integral:0/-0.3/0"])
     (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
@@ -385,7 +406,8 @@ def test_a_constant_residual_is_its_base_under_that_fixed_action():
     (zero,) = evaluate.evaluate(
         resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
     )
-    assert record["rmse_pos_mm"] != pytest.approx(zero["rmse_pos_mm"], rel=1e-3)
+    # The integral SMC rejects most of a constant push from its error; the tensions show it.
+    assert record["max_tension_n"] != pytest.approx(zero["max_tension_n"], rel=1e-3)
     for bad in ("const:lqr:0/0/0", "const:smc:0/0", "const:smc:2/0/0", "const:smc:a/b/c"):
         with pytest.raises(ValueError, match="const"):
             resolve_policies([bad])

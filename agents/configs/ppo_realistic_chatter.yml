@@ -32,7 +32,8 @@ env:
   mass_range: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
   plant: elastic
   randomize: full
-  base: smc_integral       # the strongest classical baseline: a zero residual is smc_integral
+  base: smc_integral       # a zero residual is smc_integral
+  integral_gain: 6.25      # the gain the shipped policies trained over (the default is 40 since session 7)
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   smooth_weight: 30.0       # weight of |a - a_prev|² in the reward

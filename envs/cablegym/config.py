@@ -28,6 +28,7 @@ def env_options(
     reference: np.ndarray | str | os.PathLike[str] | None = None,
     plant: str = "rigid",
     base: str = "smc",
+    integral_gain: Triple = (40.0, 40.0, 40.0),
     action: str = "residual",
     agent_dt: float = 0.01,
     control_dt: float = 0.001,

@@ -11,6 +11,8 @@ env:
   plant: elastic
   randomize: full
   base: smc_integral
+  # Pinned in session 7: the integral gain this policy was trained over (the default then).
+  integral_gain: 6.25
   action: residual
   residual_scale: 1.0
   smooth_weight: 30.0

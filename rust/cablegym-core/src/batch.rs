@@ -433,7 +433,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/3\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/4\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -514,10 +514,16 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.reference = cfg.task.reference(rng);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
-        Some(name) => Some(BaseController::new(
-            Law::by_name(name)?,
-            Plant::new(nominal.clone(), cfg.plant.controller_model())?,
-        )),
+        Some(name) => {
+            let mut law = Law::by_name(name)?;
+            if let Law::SmcIntegral { integral_gains, .. } = &mut law {
+                integral_gains.ki = cfg.integral_gain;
+            }
+            Some(BaseController::new(
+                law,
+                Plant::new(nominal.clone(), cfg.plant.controller_model())?,
+            ))
+        }
         None => None,
     };
     robot.lp.restart(

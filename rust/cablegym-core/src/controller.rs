@@ -100,8 +100,11 @@ impl PidGains {
 /// `S = ė + Λ e + Λ_I ∫e`, `Ẍ_cmd = Ẍ_d + Λ ė + Λ_I e + K ⊙ sat(S/Φ)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IntegralGains {
-    /// Integral gain `Λ_I`, 1/s². Default 16 with `Λ = 8` (the `"smc_integral"` law), so that on
-    /// the surface the error obeys `ë + Λ ė + Λ_I e = 0` with a double pole at −4 rad/s.
+    /// Integral gain `Λ_I`, 1/s². Default 40 with `Λ = 8` (the `"smc_integral"` law): on the
+    /// surface the error's integral `w = ∫e` obeys `ẅ + Λ ẇ + Λ_I w = 0`, poles −4 ± 4.9i rad/s
+    /// (damping 0.63), and the integral can supply up to `Λ_I · integral_limit` = 2 m/s².
+    /// Chosen from a grid of gains on validation episodes (README, "Tuning the integral SMC");
+    /// 64 already fails at 1 kg.
     pub ki: Vec3,
     /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05. The integral
     /// also runs only while the surface is inside the boundary layer.
@@ -111,7 +114,7 @@ pub struct IntegralGains {
 impl Default for IntegralGains {
     fn default() -> Self {
         IntegralGains {
-            ki: Vec3::repeat(6.25),
+            ki: Vec3::repeat(40.0),
             integral_limit: Vec3::repeat(0.05),
         }
     }

@@ -2,6 +2,7 @@
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
 use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
+use crate::controller::IntegralGains;
 use crate::error::{finite, non_negative, positive, positive_at_most, within, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
@@ -231,6 +232,9 @@ pub struct EnvConfig {
     pub plant: PlantKind,
     /// Base controller. Default boundary-layer SMC.
     pub base: BaseKind,
+    /// Integral gain `Λ_I` of the `smc_integral` base ([`IntegralGains::ki`]), 1/s², for x, y
+    /// and φ; each in [0, 1e4]. Default `[40, 40, 40]`; the other bases ignore it.
+    pub integral_gain: Vec3,
     /// Action mode. Default residual.
     pub action: ActionMode,
     /// Agent step, s. Default 0.01.
@@ -330,6 +334,7 @@ impl Default for EnvConfig {
             task: Task::Seed(Experiment::Circle),
             plant: PlantKind::Rigid,
             base: BaseKind::Smc,
+            integral_gain: IntegralGains::default().ki,
             action: ActionMode::Residual,
             agent_dt: 0.01,
             control_dt: 0.001,
@@ -411,6 +416,9 @@ impl EnvConfig {
         }
         for v in self.residual_scale.iter() {
             non_negative("residual_scale", *v)?;
+        }
+        for v in self.integral_gain.iter() {
+            within("integral_gain", *v, 0.0, 1e4)?;
         }
         within("residual_rate", self.residual_rate, 0.0, 1e4)?;
         within("action_filter_time", self.action_filter_time, 0.0, 1e3)?;

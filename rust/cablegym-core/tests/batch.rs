@@ -538,3 +538,33 @@ fn robots_stepped_in_lane_groups_match_robots_stepped_alone() {
         }
     }
 }
+
+#[test]
+fn integral_gain_reaches_the_smc_integral_base_and_no_other() {
+    let run = |base: BaseKind, gain: f64| {
+        let cfg = EnvConfig {
+            base,
+            integral_gain: cablegym_core::Vec3::repeat(gain),
+            mass: Range::point(1.5),
+            episode_time: 2.0,
+            ..Default::default()
+        };
+        let steps = rollout(&cfg, 1, 1, 150, Autoreset::NextStep);
+        steps.last().unwrap().obs.clone()
+    };
+    assert_ne!(
+        run(BaseKind::SmcIntegral, 6.25),
+        run(BaseKind::SmcIntegral, 40.0)
+    );
+    assert_eq!(run(BaseKind::Smc, 6.25), run(BaseKind::Smc, 40.0));
+    let bad = EnvConfig {
+        integral_gain: cablegym_core::Vec3::new(40.0, -1.0, 40.0),
+        ..Default::default()
+    };
+    match Batch::new(bad, 1, 0, 1) {
+        Err(cablegym_core::Error::InvalidParameter { field, .. }) => {
+            assert_eq!(field, "integral_gain")
+        }
+        other => panic!("expected an integral_gain error, got {:?}", other.err()),
+    }
+}

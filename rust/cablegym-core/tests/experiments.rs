@@ -91,3 +91,25 @@ fn invalid_mass_is_an_error_naming_the_field() {
     cfg.mass = -1.0;
     assert!(run(&cfg).unwrap_err().to_string().contains("mass"));
 }
+
+/// What the integral term is for: the boundary-layer SMC keeps a steady error under a load
+/// mismatch (its switching term can only act through `S ≠ 0`), the integral SMC removes it.
+#[test]
+fn smc_integral_removes_the_steady_error_a_load_mismatch_leaves_to_smc() {
+    for mass in [1.5, 3.5] {
+        let final_error = |controller: &str| {
+            let tr = experiment(Experiment::StepX, controller, mass)
+                .trace
+                .unwrap();
+            (tr.reference.last().unwrap() - tr.pose.last().unwrap())
+                .xy()
+                .norm()
+        };
+        let (smc, integral) = (final_error("smc"), final_error("smc_integral"));
+        assert!(smc > 1e-3, "{mass} kg: smc's steady error is {smc} m");
+        assert!(
+            integral < smc / 100.0,
+            "{mass} kg: smc_integral {integral} m against smc {smc} m"
+        );
+    }
+}

@@ -12,11 +12,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 43] = [
+pub const KEYS: [&str; 44] = [
     "task",
     "reference",
     "plant",
     "base",
+    "integral_gain",
     "action",
     "agent_dt",
     "control_dt",
@@ -142,6 +143,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "physics_dt" => c.physics_dt = get(&key, &v)?,
             "episode_time" => c.episode_time = get(&key, &v)?,
             "residual_scale" => c.residual_scale = vec3(&key, &v)?,
+            "integral_gain" => c.integral_gain = vec3(&key, &v)?,
             "residual_rate" => c.residual_rate = get(&key, &v)?,
             "action_filter_time" => c.action_filter_time = get(&key, &v)?,
             "residual_torque_scale" => c.residual_torque_scale = get(&key, &v)?,
@@ -205,6 +207,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("physics_dt", c.physics_dt)?;
     d.set_item("episode_time", c.episode_time)?;
     d.set_item("residual_scale", v3(c.residual_scale))?;
+    d.set_item("integral_gain", v3(c.integral_gain))?;
     d.set_item("residual_rate", c.residual_rate)?;
     d.set_item("action_filter_time", c.action_filter_time)?;
     d.set_item("residual_torque_scale", c.residual_torque_scale)?;
