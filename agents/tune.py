@@ -44,11 +44,13 @@ def geometric_mean(values: list[float]) -> float:
 
 @dataclass(frozen=True)
 class GainScore:
-    """What the rule reads of one gain: its cell means of rmse_pos_mm, mm, per set of cells."""
+    """One gain's cell means of rmse_pos_mm (mm) per set of cells, and of chattering on the
+    realistic cells (N·m per tick; shown, not ruled on)."""
 
     gain: float
     rigid: list[float]
     full: list[float]
+    full_chattering: list[float]
 
     @property
     def worst(self) -> float:
@@ -61,9 +63,9 @@ class GainScore:
         return geometric_mean(self.rigid + self.full)
 
 
-def cell_means(records: list[dict[str, Any]], policy: str) -> list[float]:
-    """``policy``'s mean rmse_pos_mm per (task, mass) cell of ``records``."""
-    return [row["rmse_pos_mm"] for row in summarise(records) if row["policy"] == policy]
+def cell_means(records: list[dict[str, Any]], policy: str, metric: str) -> list[float]:
+    """``policy``'s mean ``metric`` per (task, mass) cell of ``records``."""
+    return [row[metric] for row in summarise(records) if row["policy"] == policy]
 
 
 def score(
@@ -72,7 +74,12 @@ def score(
     """Each gain's cell means, from the `evaluate` records of the rigid and realistic sets."""
     names = [IntegralSmc(gain).name for gain in gains]
     return [
-        GainScore(gain, cell_means(rigid, name), cell_means(full, name))
+        GainScore(
+            gain,
+            cell_means(rigid, name, "rmse_pos_mm"),
+            cell_means(full, name, "rmse_pos_mm"),
+            cell_means(full, name, "chattering"),
+        )
         for gain, name in zip(gains, names, strict=True)
     ]
 
@@ -84,17 +91,19 @@ def choose(scores: list[GainScore], bound: float) -> GainScore | None:
 
 
 def tuning_table(scores: list[GainScore], chosen: GainScore | None) -> str:
-    """Markdown: per gain, the worst and geometric-mean rmse_pos_mm of each set and of both."""
+    """Markdown: per gain, the worst and geometric-mean rmse_pos_mm of each set and of both,
+    and the realistic cells' geometric-mean chattering."""
     lines = [
         "| Λ_I (1/s²) | rigid: worst rmse_pos_mm | rigid: geometric mean | realistic: worst "
-        "| realistic: geometric mean | all cells: geometric mean | |",
-        "|---|---|---|---|---|---|---|",
+        "| realistic: geometric mean | all cells: geometric mean "
+        "| realistic: chattering, geometric mean | |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for s in scores:
         lines.append(
             f"| {s.gain:g} | {max(s.rigid):.4g} | {geometric_mean(s.rigid):.4g} "
             f"| {max(s.full):.4g} | {geometric_mean(s.full):.4g} | {s.geometric_mean:.4g} "
-            f"| {'chosen' if s is chosen else ''} |"
+            f"| {geometric_mean(s.full_chattering):.4g} | {'chosen' if s is chosen else ''} |"
         )
     return "\n".join(lines) + "\n"
 

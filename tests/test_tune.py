@@ -10,8 +10,8 @@ from agents import tune
 
 
 def test_the_rule_refuses_a_gain_over_the_bound_however_low_its_mean():
-    steady = tune.GainScore(10.0, [1.0, 1.0], [1.0])
-    sharp_but_failing = tune.GainScore(64.0, [0.01, 30.0], [0.01])
+    steady = tune.GainScore(10.0, [1.0, 1.0], [1.0], [0.1])
+    sharp_but_failing = tune.GainScore(64.0, [0.01, 30.0], [0.01], [0.1])
     assert sharp_but_failing.geometric_mean < steady.geometric_mean
     assert tune.choose([steady, sharp_but_failing], bound=5.0) is steady
     assert tune.choose([sharp_but_failing], bound=5.0) is None
