@@ -667,3 +667,13 @@ def test_ratios_print_off_their_bound_and_a_spread_below_rounding_as_zero():
     assert targets.with_spread(0.99996, None, bound=1.0) == "0.99996"
     assert targets.with_spread(1.0, None, bound=1.0) == "1"
     assert targets.with_spread(1.00004, None, bound=1.05) == "1"
+
+
+def test_a_policy_trained_over_the_old_integral_gain_is_evaluated_over_it():
+    # Regression: the default integral gain changed (6.25 -> 40) after these were trained.
+    for name in ("ppo_integral_full", "ppo_integral_full_chatter"):
+        (policy,) = resolve_policies([f"zoo:{name}"])
+        kwargs = evaluate.eval_env_kwargs(policy, "circle", 2.5, Scenario(condition="full"))
+        assert kwargs["base"] == "smc_integral" and kwargs["integral_gain"] == 6.25, name
+    baseline = evaluate.eval_env_kwargs(get_policy("smc_integral"), "circle", 2.5)
+    assert env_options(**baseline)["integral_gain"] == env_options()["integral_gain"]
