@@ -370,18 +370,22 @@ def test_every_shipped_config_resolves_and_builds_its_model(path):
     assert model.n_envs == n_envs and model.action_space.shape == env.action_space.shape
 
 
-def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
-    (policy,) = resolve_policies(["smc_integral:6.25"])
-    (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
-    env = cablegym.CableRobotEnv(
-        task="step_x", mass=1.5, episode_time=5.0, base="smc_integral", integral_gain=6.25
-    )
+def step_x_metrics_under_a_held_action(action: list[float], **env_kwargs) -> dict[str, float]:
+    """The §10 metrics of the 1.5 kg step_x episode (seed 0) run by hand with ``action`` held."""
+    env = cablegym.CableRobotEnv(task="step_x", mass=1.5, episode_time=5.0, **env_kwargs)
     env.reset(seed=0)
     truncated = False
     while not truncated:
-        _, _, _, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        _, _, _, truncated, info = env.step(np.array(action, dtype=np.float32))
+    return info["episode_metrics"]
+
+
+def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
+    (policy,) = resolve_policies(["smc_integral:6.25"])
+    (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
+    by_hand = step_x_metrics_under_a_held_action([0, 0, 0], base="smc_integral", integral_gain=6.25)
     assert record["policy"] == "smc_integral:6.25"
-    assert record["rmse_pos_mm"] == pytest.approx(info["episode_metrics"]["rmse_pos_mm"])
+    assert record["rmse_pos_mm"] == pytest.approx(by_hand["rmse_pos_mm"])
     (default,) = evaluate.evaluate(
         resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
     )
@@ -394,15 +398,11 @@ def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
 def test_a_constant_residual_is_its_base_under_that_fixed_action():
     (policy,) = resolve_policies(["const:smc_integral:0/-0.3/0"])
     (record,) = evaluate.evaluate([policy], ["step_x"], [1.5], 1, 0, show_progress=False)
-    env = cablegym.CableRobotEnv(
-        task="step_x", mass=1.5, episode_time=5.0, base="smc_integral", residual_scale=1.0
+    by_hand = step_x_metrics_under_a_held_action(
+        [0, -0.3, 0], base="smc_integral", residual_scale=1.0
     )
-    env.reset(seed=0)
-    truncated = False
-    while not truncated:
-        _, _, _, truncated, info = env.step(np.array([0.0, -0.3, 0.0], dtype=np.float32))
     assert record["policy"] == "const:smc_integral:0/-0.3/0"
-    assert record["rmse_pos_mm"] == pytest.approx(info["episode_metrics"]["rmse_pos_mm"])
+    assert record["rmse_pos_mm"] == pytest.approx(by_hand["rmse_pos_mm"])
     (zero,) = evaluate.evaluate(
         resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
     )
