@@ -103,6 +103,7 @@ class IntegralSmc(ZeroResidual):
             "smc_integral",
             f"SMC with an integral sliding surface, Λ_I = {gain:g} 1/s²",
         )
+        self.gain = gain
         self.env_kwargs["integral_gain"] = gain
 
     @classmethod

@@ -63,24 +63,24 @@ class GainScore:
         return geometric_mean(self.rigid + self.full)
 
 
-def cell_means(records: list[dict[str, Any]], policy: str, metric: str) -> list[float]:
-    """``policy``'s mean ``metric`` per (task, mass) cell of ``records``."""
-    return [row[metric] for row in summarise(records) if row["policy"] == policy]
+def cell_means(summary: list[dict[str, Any]], policy: str, metric: str) -> list[float]:
+    """``policy``'s mean ``metric`` per (task, mass) cell of a `summarise` ``summary``."""
+    return [row[metric] for row in summary if row["policy"] == policy]
 
 
 def score(
-    rigid: list[dict[str, Any]], full: list[dict[str, Any]], gains: list[float]
+    rigid: list[dict[str, Any]], full: list[dict[str, Any]], policies: list[IntegralSmc]
 ) -> list[GainScore]:
     """Each gain's cell means, from the `evaluate` records of the rigid and realistic sets."""
-    names = [IntegralSmc(gain).name for gain in gains]
+    rigid_summary, full_summary = summarise(rigid), summarise(full)
     return [
         GainScore(
-            gain,
-            cell_means(rigid, name, "rmse_pos_mm"),
-            cell_means(full, name, "rmse_pos_mm"),
-            cell_means(full, name, "chattering"),
+            p.gain,
+            cell_means(rigid_summary, p.name, "rmse_pos_mm"),
+            cell_means(full_summary, p.name, "rmse_pos_mm"),
+            cell_means(full_summary, p.name, "chattering"),
         )
-        for gain, name in zip(gains, names, strict=True)
+        for p in policies
     ]
 
 
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> None:
         Scenario(condition="full"),
         show_progress=show,
     )
-    scores = score(rigid, full, args.gains)
+    scores = score(rigid, full, policies)
     chosen = choose(scores, args.bound)
     verdict = (
         f"chosen: Λ_I = {chosen.gain:g} 1/s²"
