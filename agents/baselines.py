@@ -7,10 +7,12 @@ select its controller (``env_kwargs``): the controller itself runs inside the en
 
 from __future__ import annotations
 
-import math
 from typing import Any, Protocol
 
 import numpy as np
+
+from cablegym._core import BatchCore
+from cablegym.config import env_options
 
 RESIDUAL_DIM = 3
 
@@ -93,11 +95,10 @@ class ConstantResidual(ZeroResidual):
 class IntegralSmc(ZeroResidual):
     """The integral SMC with another integral gain ``gain`` (Λ_I, 1/s², for x, y and φ), for
     tuning it: ``smc_integral:KI``. The plain ``smc_integral`` keeps the env's default gain.
+    Raises the env's InvalidParameterError (a ValueError) for a gain out of its range.
     """
 
     def __init__(self, gain: float) -> None:
-        if not (math.isfinite(gain) and 0.0 <= gain <= 1e4):
-            raise ValueError(f"smc_integral: gain must be a number in [0, 1e4] 1/s², got {gain!r}")
         super().__init__(
             f"smc_integral:{gain:g}",
             "smc_integral",
@@ -105,6 +106,9 @@ class IntegralSmc(ZeroResidual):
         )
         self.gain = gain
         self.env_kwargs["integral_gain"] = gain
+        # The Rust config holds the valid range: building one robot checks the gain here, when
+        # the policy is named, rather than at the first evaluation.
+        BatchCore(1, 0, env_options(**self.env_kwargs))
 
     @classmethod
     def parse(cls, spec: str) -> IntegralSmc:

@@ -390,9 +390,12 @@ def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
         resolve_policies(["smc_integral"]), ["step_x"], [1.5], 1, 0, show_progress=False
     )
     assert record["rmse_pos_mm"] > 2 * default["rmse_pos_mm"]  # the old gain: a weaker integral
-    for bad in ("smc_integral:fast", "smc_integral:-1", "smc_integral:nan", "smc_integral:"):
-        with pytest.raises(ValueError, match="smc_integral: gain"):
+    for bad in ("smc_integral:fast", "smc_integral:"):
+        with pytest.raises(ValueError, match="smc_integral: gain must be a number"):
             resolve_policies([bad])
+    for out_of_range in ("smc_integral:-1", "smc_integral:nan", "smc_integral:2e4"):
+        with pytest.raises(_core.InvalidParameterError, match=r"integral_gain .*\[0e0, 1e4\]"):
+            resolve_policies([out_of_range])
 
 
 def test_a_constant_residual_is_its_base_under_that_fixed_action():

@@ -55,5 +55,5 @@ def test_bad_arguments_are_refused_by_name(argv, message, capsys):
 
 
 def test_a_gain_out_of_range_exits_naming_it():
-    with pytest.raises(SystemExit, match="--gains: smc_integral: gain"):
+    with pytest.raises(SystemExit, match="--gains: invalid integral_gain = -1"):
         tune.main(["--gains", "-1"])

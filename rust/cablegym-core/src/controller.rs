@@ -102,12 +102,15 @@ impl PidGains {
 pub struct IntegralGains {
     /// Integral gain `Λ_I`, 1/s². Default 40 with `Λ = 8` (the `"smc_integral"` law): on the
     /// surface the error's integral `w = ∫e` obeys `ẅ + Λ ẇ + Λ_I w = 0`, poles −4 ± 4.9i rad/s
-    /// (damping 0.63), and the integral can supply up to `Λ_I · integral_limit` = 2 m/s².
-    /// Chosen from a grid of gains on validation episodes (README, "Tuning the integral SMC");
-    /// 64 already fails at 1 kg.
+    /// (damping 0.63). Chosen from a grid of gains on validation episodes (README, "Tuning the
+    /// integral SMC"); 64 already fails at 1 kg. The integral reaches the command only through
+    /// `K ⊙ sat(S/Φ)`, so it cancels a load error `d` of at most `K`, as the plain SMC's switching
+    /// term does (beyond it a steady error `(d − K)/Λ_I` remains); what it removes is the steady
+    /// error `S = Φ d/K` that the boundary layer leaves.
     pub ki: Vec3,
-    /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05. The integral
-    /// also runs only while the surface is inside the boundary layer.
+    /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05. A backstop: the
+    /// integral runs only while `|S| < Φ`, which near the surface holds `|Λ_I ∫e|` to about `Φ`
+    /// (5·10⁻⁴ m·s at the defaults), far inside this bound.
     pub integral_limit: Vec3,
 }
 
@@ -291,5 +294,54 @@ impl BaseController {
     /// The nominal parameters.
     pub fn nominal(&self) -> &RobotParams {
         self.model.params()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs the `"smc_integral"` law on a unit-mass axis, `ẍ = u − d`, regulating to zero from
+    /// rest at x = 0.01 m for `seconds`; returns the final error and the law's integral in y.
+    fn hold_against_a_load(d: f64, seconds: f64) -> (f64, f64) {
+        let mut law = Law::by_name("smc_integral").unwrap();
+        let dt = 1e-4;
+        let (mut x, mut v) = (0.01, 0.0);
+        for _ in 0..(seconds / dt) as usize {
+            let e = Vec3::new(0.0, -x, 0.0);
+            let edot = Vec3::new(0.0, -v, 0.0);
+            let u = law.command(&e, &edot, &Vec3::zeros(), dt).y;
+            v += (u - d) * dt;
+            x += v * dt;
+        }
+        let Law::SmcIntegral { integral, .. } = law else {
+            unreachable!()
+        };
+        (-x, integral.y)
+    }
+
+    /// Guards the doc of [`IntegralGains`]: the integral's authority is the switching gain
+    /// `K_y = 5`, not `Λ_I` times the anti-windup bound (0.05 m·s, which would allow 2 m/s²).
+    #[test]
+    fn smc_integral_cancels_a_load_up_to_k_and_its_integral_stays_near_phi_over_ki() {
+        let gains = SmcGains::boundary_layer();
+        let (k, phi, ki) = (gains.k.y, gains.boundary.y, IntegralGains::default().ki.y);
+        // 4 m/s², twice what Λ_I · bound would allow: removed to well under a micrometre.
+        let (e, w) = hold_against_a_load(4.0, 10.0);
+        assert!(e.abs() < 1e-6, "steady error {e} m under 4 m/s²");
+        let expected = phi * 4.0 / (k * ki);
+        assert!(
+            (w - expected).abs() < 0.01 * expected,
+            "∫e = {w}, Φd/(KΛ_I) = {expected}"
+        );
+        assert!(w.abs() < IntegralGains::default().integral_limit.y / 50.0);
+        // 6 m/s², beyond K: the surface leaves the boundary layer, the integral stops and only
+        // the proportional term Λ_I e carries the rest, at a steady error (d − K)/Λ_I.
+        let (e, _) = hold_against_a_load(6.0, 10.0);
+        let expected = (6.0 - k) / ki;
+        assert!(
+            (e - expected).abs() < 0.01 * expected,
+            "error {e} m, not {expected}"
+        );
     }
 }
