@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from agents import evaluate, main, policies, select, targets, train
-from agents.baselines import BASELINES, get_policy
+from agents.baselines import BASELINES, IntegralSmc, get_policy
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
@@ -84,6 +84,17 @@ def test_baseline_episode_reproduces_run_experiment(name, task, mass):
         assert set(m) == set(expected)
         for key, value in expected.items():
             assert m[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+
+
+def test_an_integral_gain_reaches_run_experiment_as_it_reaches_the_env():
+    (metrics,) = evaluate.run_episodes(IntegralSmc(6.25), "step_x", 1.5, episodes=1, seed=0)
+    expected = cablegym.run_experiment("step_x", "smc_integral", 1.5, integral_gain=6.25)
+    default = cablegym.run_experiment("step_x", "smc_integral", 1.5)["metrics"]
+    assert expected["metrics"]["rmse_pos_mm"] > 2 * default["rmse_pos_mm"]
+    for key, value in expected["metrics"].items():
+        assert metrics[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+    with pytest.raises(_core.InvalidParameterError, match="integral_gain"):
+        cablegym.run_experiment("step_x", "smc_integral", integral_gain=-1.0)
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])

@@ -1,5 +1,6 @@
 """Type stubs of the native module ``cablegym._core`` (the pyo3 bindings of cablegym-core)."""
 
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -102,6 +103,7 @@ def run_experiment(
     plant: str = "rigid",
     duration: float | None = None,
     trace: bool = False,
+    integral_gain: float | Sequence[float] | None = None,
 ) -> dict[str, Any]: ...
 
 INFO_DIM: int

@@ -55,12 +55,15 @@ def run_experiment(
     plant: str = "rigid",
     duration: float | None = None,
     trace: bool = False,
+    integral_gain: float | tuple[float, float, float] | None = None,
 ) -> dict[str, Any]:
     """Run one of the seed's experiments (``"step_x"``, ``"step_phi"``, ``"circle"``) in Rust.
 
-    ``controller`` is ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's) or ``"pid"``; it
+    ``controller`` is ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's), ``"pid"`` or
+    ``"smc_integral"`` (boundary layer with integral action; ``integral_gain`` sets its Λ_I,
+    1/s², one number or one per axis x, y, φ, each in [0, 1e4], default the env's 40); it
     assumes 2.5 kg whatever the true ``mass``. Returns ``{"metrics": {...}, "infeasible_ticks",
     "diverged"}`` and, with ``trace``, the time series ``time``, ``pose``, ``reference``,
     ``tension`` and ``torque`` (one row per 1 ms control tick).
     """
-    return _core.run_experiment(task, controller, mass, plant, duration, trace)
+    return _core.run_experiment(task, controller, mass, plant, duration, trace, integral_gain)

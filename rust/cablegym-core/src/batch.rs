@@ -514,16 +514,10 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.reference = cfg.task.reference(rng);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
-        Some(name) => {
-            let mut law = Law::by_name(name)?;
-            if let Law::SmcIntegral { integral_gains, .. } = &mut law {
-                integral_gains.ki = cfg.integral_gain;
-            }
-            Some(BaseController::new(
-                law,
-                Plant::new(nominal.clone(), cfg.plant.controller_model())?,
-            ))
-        }
+        Some(name) => Some(BaseController::new(
+            Law::by_name(name)?.with_integral_gain(cfg.integral_gain)?,
+            Plant::new(nominal.clone(), cfg.plant.controller_model())?,
+        )),
         None => None,
     };
     robot.lp.restart(

@@ -2,7 +2,7 @@
 //! and the robust task-space PID. Both use nominal (model) parameters only and end in the tension
 //! distribution of [`crate::tension`].
 
-use crate::error::{non_negative, positive, Error, Result};
+use crate::error::{non_negative, positive, within, Error, Result};
 use crate::params::RobotParams;
 use crate::plant::{Plant, State};
 use crate::reference::RefSample;
@@ -123,6 +123,15 @@ impl Default for IntegralGains {
     }
 }
 
+/// Checks an integral gain `Λ_I` (each component in [0, 1e4] 1/s²); the error names
+/// `integral_gain`, the option that sets it.
+pub fn check_integral_gain(ki: &Vec3) -> Result<()> {
+    for v in ki.iter() {
+        within("integral_gain", *v, 0.0, 1e4)?;
+    }
+    Ok(())
+}
+
 /// `sat(s/Φ)` for `Φ > 0`, the seed's `sign(s)` (with sign(0) = 0) for `Φ = 0`.
 fn switching(s: f64, boundary: f64) -> f64 {
     if boundary > 0.0 {
@@ -184,6 +193,17 @@ impl Law {
             }),
             _ => Err(Error::unknown("controller", name, &Self::NAMES)),
         }
+    }
+
+    /// This law with the integral gain `Λ_I` = `ki` (1/s², each in [0, 1e4]) where it has one
+    /// (`"smc_integral"`); the other laws are returned unchanged. The error names
+    /// `integral_gain`.
+    pub fn with_integral_gain(mut self, ki: Vec3) -> Result<Self> {
+        check_integral_gain(&ki)?;
+        if let Law::SmcIntegral { integral_gains, .. } = &mut self {
+            integral_gains.ki = ki;
+        }
+        Ok(self)
     }
 
     /// Clears internal state (the PID's integrator) for a new episode.

@@ -2,7 +2,7 @@
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
 use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
-use crate::controller::IntegralGains;
+use crate::controller::{check_integral_gain, IntegralGains};
 use crate::error::{finite, non_negative, positive, positive_at_most, within, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
@@ -417,9 +417,7 @@ impl EnvConfig {
         for v in self.residual_scale.iter() {
             non_negative("residual_scale", *v)?;
         }
-        for v in self.integral_gain.iter() {
-            within("integral_gain", *v, 0.0, 1e4)?;
-        }
+        check_integral_gain(&self.integral_gain)?;
         within("residual_rate", self.residual_rate, 0.0, 1e4)?;
         within("action_filter_time", self.action_filter_time, 0.0, 1e3)?;
         if self.action_filter_time > 0.0 && self.action == ActionMode::ResidualRate {

@@ -2,7 +2,7 @@
 //! mass, on either plant.
 
 use crate::closed_loop::{ClosedLoop, Command};
-use crate::controller::{BaseController, Law};
+use crate::controller::{BaseController, IntegralGains, Law};
 use crate::error::{positive, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
 use crate::params::RobotParams;
@@ -84,6 +84,9 @@ pub struct ExperimentConfig {
     pub controller: String,
     /// The plant's true mass, kg. Default 2.5 (the controller always assumes 2.5).
     pub mass: f64,
+    /// Integral gain `Λ_I` of the `"smc_integral"` controller ([`IntegralGains::ki`]), 1/s², for
+    /// x, y and φ; each in [0, 1e4]. Default `[40, 40, 40]`; the other controllers ignore it.
+    pub integral_gain: Vec3,
     /// The cable model (the controller models the same one). Default rigid.
     pub plant: PlantKind,
     /// Control period, s. Default 1e-3 (1 kHz).
@@ -105,6 +108,7 @@ impl ExperimentConfig {
             experiment,
             controller: "smc".to_string(),
             mass: 2.5,
+            integral_gain: IntegralGains::default().ki,
             plant: PlantKind::Rigid,
             control_dt: 1e-3,
             substeps: 2,
@@ -154,7 +158,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     let plant = Plant::new(nominal.with_mass(cfg.mass)?, cfg.plant)?;
     let tau_min = plant.params().tau_min;
     let controller = BaseController::new(
-        Law::by_name(&cfg.controller)?,
+        Law::by_name(&cfg.controller)?.with_integral_gain(cfg.integral_gain)?,
         Plant::new(nominal, cfg.plant.controller_model())?,
     );
     let mut robot = ClosedLoop::new(plant, Some(controller), cfg.control_dt, cfg.substeps);

@@ -92,6 +92,22 @@ fn invalid_mass_is_an_error_naming_the_field() {
     assert!(run(&cfg).unwrap_err().to_string().contains("mass"));
 }
 
+#[test]
+fn integral_gain_reaches_the_smc_integral_controller_and_no_other() {
+    let rmse = |controller: &str, gain: f64| {
+        let mut cfg = ExperimentConfig::new(Experiment::StepX);
+        cfg.controller = controller.into();
+        cfg.mass = 1.5;
+        cfg.integral_gain = cablegym_core::Vec3::repeat(gain);
+        run(&cfg).unwrap().metrics.rmse_pos_mm
+    };
+    assert!(rmse("smc_integral", 6.25) > 2.0 * rmse("smc_integral", 40.0));
+    assert_eq!(rmse("smc", 6.25), rmse("smc", 40.0));
+    let mut cfg = ExperimentConfig::new(Experiment::StepX);
+    cfg.integral_gain = cablegym_core::Vec3::new(40.0, f64::NAN, 40.0);
+    assert!(run(&cfg).unwrap_err().to_string().contains("integral_gain"));
+}
+
 /// What the integral term is for: the boundary-layer SMC keeps a steady error under a load
 /// mismatch (its switching term can only act through `S ≠ 0`), the integral SMC removes it.
 #[test]

@@ -67,7 +67,7 @@ fn get<'a, 'py, T: FromPyObject<'a, 'py>>(key: &str, v: &'a Bound<'py, PyAny>) -
     })
 }
 
-fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+pub fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
     if let Ok(x) = v.extract::<f64>() {
         return Ok(Vec3::repeat(x));
     }

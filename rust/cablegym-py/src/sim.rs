@@ -1,5 +1,6 @@
 //! Open-loop simulation and the seed's experiments.
 
+use crate::config::vec3;
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::metrics::Metrics;
@@ -134,7 +135,8 @@ fn simulate<'py>(
 /// Runs one of the seed's experiments; returns {"metrics", "infeasible_ticks", "diverged"} and,
 /// with `trace`, time series "time" (K,), "pose", "reference" (K, 3), "tension", "torque" (K, 4).
 #[pyfunction]
-#[pyo3(signature = (task, controller="smc", mass=2.5, plant="rigid", duration=None, trace=false))]
+#[pyo3(signature = (task, controller="smc", mass=2.5, plant="rigid", duration=None, trace=false, integral_gain=None))]
+#[allow(clippy::too_many_arguments)] // one per keyword of the Python function
 fn run_experiment<'py>(
     py: Python<'py>,
     task: &str,
@@ -143,10 +145,14 @@ fn run_experiment<'py>(
     plant: &str,
     duration: Option<f64>,
     trace: bool,
+    integral_gain: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut cfg = ExperimentConfig::new(Experiment::parse(task).map_err(to_py)?);
     cfg.controller = controller.to_string();
     cfg.mass = mass;
+    if let Some(ki) = integral_gain {
+        cfg.integral_gain = vec3("integral_gain", &ki)?;
+    }
     cfg.plant = PlantKind::parse(plant).map_err(to_py)?;
     if let Some(t) = duration {
         cfg.duration = t;
