@@ -47,6 +47,8 @@ class Candidate:
     cells_met: int
     cells: int
     worst_ratio: float
+    missed: tuple[str, ...] = ()
+    """The cells not met, each as ``TASK MASS kg: CHECKS`` (e.g. ``random 2.5 kg: pos``)."""
 
 
 def candidate_dirs(run: Path) -> list[tuple[str, Path]]:
@@ -87,8 +89,11 @@ def judge(
     judged = []
     for name, path, policy in named:
         mine = [r for r in rows if r["policy"] == policy.name]
-        met, cells = cells_met(rows, policy.name)
-        judged.append(Candidate(name, path, met, cells, worst_ratio(mine, target)))
+        met, cells = cells_met(mine, policy.name)
+        missed = tuple(
+            f"{r['task']} {r['mass']:g} kg: {', '.join(r['failed'])}" for r in mine if r["failed"]
+        )
+        judged.append(Candidate(name, path, met, cells, worst_ratio(mine, target), missed))
     return judged
 
 
@@ -127,12 +132,15 @@ def select(
 def selection_table(candidates: list[Candidate], chosen: Candidate) -> str:
     """The candidates as a markdown table, the chosen one marked."""
     lines = [
-        "| candidate | cells met | worst ratio to the bounds | chosen |",
-        "|---|---|---|---|",
+        "| candidate | cells met | worst ratio to the bounds | cells missed | chosen |",
+        "|---|---|---|---|---|",
     ]
     for c in candidates:
         mark = "yes" if c is chosen else ""
-        lines.append(f"| {c.name} | {c.cells_met} of {c.cells} | {c.worst_ratio:.4f} | {mark} |")
+        missed = "; ".join(c.missed)
+        lines.append(
+            f"| {c.name} | {c.cells_met} of {c.cells} | {c.worst_ratio:.4f} | {missed} | {mark} |"
+        )
     return "\n".join(lines) + "\n"
 
 

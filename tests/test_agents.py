@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from agents import evaluate, main, policies, select, targets, train
-from agents.baselines import BASELINES, IntegralSmc, get_policy
+from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
@@ -612,6 +612,33 @@ def test_select_worst_ratio_is_the_largest_ratio_to_either_bound():
     # Target (a)'s bound on the error is 1/20 of the SMC's: a ratio of 0.04 is 0.8 of it.
     rows = [{"pos_ratio": 0.04, "chatter_ratio": 1.0}]
     assert select.worst_ratio(rows, targets.TARGET_SMC) == pytest.approx(max(0.8, 1.0 / 1.05))
+
+
+def test_select_names_the_cells_a_candidate_misses_and_why():
+    def row(policy: str, task: str, mass: float, rmse: float, chattering: float) -> dict:
+        return {
+            "policy": policy,
+            "task": task,
+            "mass": mass,
+            "rmse_pos_mm": rmse,
+            "rmse_phi_mrad": 0.1,
+            "chattering": chattering,
+            "slack_events": 0,
+        }
+
+    summary = [
+        row("smc_integral", "random", 1.5, 1.0, 0.1),
+        row("smc_integral", "random", 2.5, 1.0, 0.1),
+        row("run/step_1", "random", 1.5, 0.8, 0.099),
+        row("run/step_1", "random", 2.5, 1.03, 0.1001),
+    ]
+    named = [("step_1", Path("run/step_1"), ZeroResidual("run/step_1", "smc", "a checkpoint"))]
+    (judged,) = select.judge(named, summary, targets.TARGET_REALISTIC)
+    assert (judged.cells_met, judged.cells) == (1, 2)
+    assert judged.missed == ("random 2.5 kg: pos, chattering",)
+    assert judged.worst_ratio == pytest.approx(1.03)
+    table = select.selection_table([judged], judged)
+    assert "| random 2.5 kg: pos, chattering | yes |" in table
 
 
 def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_path, capsys):
