@@ -8,6 +8,16 @@
 #                                 1-4 of 6 for the later ones): agents/zoo/ppo_integral_tuned_chatter
 #   chatter_weight 10             best 3 of 6 cells
 # On the 1000 test episodes per cell from seed 2000 the chosen checkpoint meets 4 of 6.
+# Session 8, fine-tuning agents/zoo/ppo_integral_tuned_chatter itself (--init-from) with one value
+# of this file changed, two runs at a time, judged the same way (best checkpoint's cells):
+#   learning_rate 1.0e-4, 12 min, seed 4                       3 of 6
+#   learning_rate 1.0e-4 and chatter_weight 5, 12 min, seed 4  3 of 6
+#   tension_weight 0.1, 10 min, seed 5                         4 of 6
+#   sigma_pos [0.0003, 0.003], 10 min, seed 6                  4 of 6 (worse after 3 M steps)
+#   sigma_pos [0.0005, 0.005], 10 min, seed 6                  4 of 6
+# and ppo_realistic_tuned.yml with chatter_weight 3 and tension_weight 0.1 from a zeroed actor
+# (10 min, seed 2): 3 of 6. Every checkpoint of every one misses random references at 2.5 kg on
+# error; none beats the 5 of 6 the shipped checkpoint met, so none is shipped.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
