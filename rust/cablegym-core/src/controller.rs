@@ -109,8 +109,8 @@ pub struct IntegralGains {
     /// error `S = Φ d/K` that the boundary layer leaves.
     pub ki: Vec3,
     /// Anti-windup bound on each component of `∫e`, m·s or rad·s. Default 0.05. A backstop: the
-    /// integral runs only while `|S| < Φ`, which near the surface holds `|Λ_I ∫e|` to about `Φ`
-    /// (5·10⁻⁴ m·s at the defaults), far inside this bound.
+    /// integral runs only while `|S| < Φ`, which near the surface holds `|Λ_I ∫e|` under `Φ`, so
+    /// `|∫e|` under `Φ/Λ_I` (5·10⁻⁴ m·s at the defaults), far inside this bound.
     pub integral_limit: Vec3,
 }
 

@@ -5,7 +5,7 @@
 //! Usage: `experiments [--plant rigid|paper|elastic] [--integral-gain KI]` (KI: the integral
 //! SMC's Λ_I, 1/s², default 40).
 
-use cablegym_core::controller::check_integral_gain;
+use cablegym_core::controller::{check_integral_gain, IntegralGains};
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
 use cablegym_core::metrics::Metrics;
 use cablegym_core::plant::PlantKind;
@@ -29,8 +29,8 @@ fn parse_args() -> Result<(PlantKind, Option<Vec3>), String> {
                 let ki: f64 = value
                     .parse()
                     .map_err(|_| format!("--integral-gain must be a number, got {value:?}"))?;
-                gain = Some(Vec3::repeat(ki));
                 check_integral_gain(&Vec3::repeat(ki)).map_err(|e| e.to_string())?;
+                gain = Some(Vec3::repeat(ki));
             }
             _ => return Err(USAGE.to_string()),
         }
@@ -88,9 +88,7 @@ fn main() -> ExitCode {
          Control 1 kHz, RK4 at 2 kHz, {} plant; controllers assume 2.5 kg and rigid cables; \
          smc_integral's integral gain {} 1/s².",
         PlantKind::NAMES[plant as usize],
-        integral_gain
-            .unwrap_or(ExperimentConfig::new(Experiment::StepX).integral_gain)
-            .x
+        integral_gain.unwrap_or(IntegralGains::default().ki).x
     );
     ExitCode::SUCCESS
 }
