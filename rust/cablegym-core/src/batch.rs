@@ -515,7 +515,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
         Some(name) => Some(BaseController::new(
-            Law::by_name(name)?.with_integral_gain(cfg.integral_gain)?,
+            Law::by_name(name)?.with_integral_gain(cfg.integral_gain),
             Plant::new(nominal.clone(), cfg.plant.controller_model())?,
         )),
         None => None,

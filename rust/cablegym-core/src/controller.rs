@@ -195,15 +195,14 @@ impl Law {
         }
     }
 
-    /// This law with the integral gain `Λ_I` = `ki` (1/s², each in [0, 1e4]) where it has one
-    /// (`"smc_integral"`); the other laws are returned unchanged. The error names
-    /// `integral_gain`.
-    pub fn with_integral_gain(mut self, ki: Vec3) -> Result<Self> {
-        check_integral_gain(&ki)?;
+    /// This law with the integral gain `Λ_I` = `ki` (1/s²; checked by the caller's config, see
+    /// [`check_integral_gain`]) where it has one (`"smc_integral"`); the other laws are returned
+    /// unchanged.
+    pub fn with_integral_gain(mut self, ki: Vec3) -> Self {
         if let Law::SmcIntegral { integral_gains, .. } = &mut self {
             integral_gains.ki = ki;
         }
-        Ok(self)
+        self
     }
 
     /// Clears internal state (the PID's integrator) for a new episode.

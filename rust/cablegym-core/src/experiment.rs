@@ -2,7 +2,7 @@
 //! mass, on either plant.
 
 use crate::closed_loop::{ClosedLoop, Command};
-use crate::controller::{BaseController, IntegralGains, Law};
+use crate::controller::{check_integral_gain, BaseController, IntegralGains, Law};
 use crate::error::{positive, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
 use crate::params::RobotParams;
@@ -151,6 +151,7 @@ pub struct ExperimentResult {
 pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     check_step("control_dt", cfg.control_dt, 0.1)?;
     positive("duration", cfg.duration)?;
+    check_integral_gain(&cfg.integral_gain)?;
     if cfg.substeps == 0 {
         return Err(Error::invalid("substeps", 0, "an integer >= 1"));
     }
@@ -158,7 +159,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     let plant = Plant::new(nominal.with_mass(cfg.mass)?, cfg.plant)?;
     let tau_min = plant.params().tau_min;
     let controller = BaseController::new(
-        Law::by_name(&cfg.controller)?.with_integral_gain(cfg.integral_gain)?,
+        Law::by_name(&cfg.controller)?.with_integral_gain(cfg.integral_gain),
         Plant::new(nominal, cfg.plant.controller_model())?,
     );
     let mut robot = ClosedLoop::new(plant, Some(controller), cfg.control_dt, cfg.substeps);
