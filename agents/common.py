@@ -44,6 +44,7 @@ POLICY_OPTION_KEYS = (
     "residual_torque_scale",
     "torque_scale",
     "integral_time",
+    "observe_base_command",
 )
 
 

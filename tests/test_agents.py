@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from agents import evaluate, main, policies, select, targets, train
 from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml
+from agents.common import CONFIG_DIR, POLICY_OPTION_KEYS, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
 from agents.references.rounded_square import CSV, reference_rows
@@ -17,7 +17,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym
 from cablegym import _core
-from cablegym.config import env_options
+from cablegym.config import OPTION_DEFAULTS, env_options
 from helpers import save_config_file, tiny_config
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -718,3 +718,17 @@ def test_a_policy_trained_over_the_old_integral_gain_is_evaluated_over_it():
         assert kwargs["base"] == "smc_integral" and kwargs["integral_gain"] == 6.25, name
     baseline = evaluate.eval_env_kwargs(get_policy("smc_integral"), "circle", 2.5)
     assert env_options(**baseline)["integral_gain"] == env_options()["integral_gain"]
+
+
+def test_every_switch_that_changes_the_observation_travels_with_a_policy():
+    # Regression: a policy trained with observe_base_command must be evaluated with it, or its
+    # network gets an observation three entries short.
+    shape = cablegym.CableRobotEnv().observation_space.shape
+    changing = [
+        name
+        for name, default in OPTION_DEFAULTS.items()
+        if isinstance(default, bool)
+        and cablegym.CableRobotEnv(**{name: not default}).observation_space.shape != shape
+    ]
+    assert "observe_base_command" in changing
+    assert set(changing) <= set(POLICY_OPTION_KEYS)

@@ -78,6 +78,36 @@ def test_spaces_follow_the_action_mode(action, base):
     assert env.observation_space.dtype == np.float32
 
 
+@pytest.mark.parametrize("base", ["smc", "smc_integral", "pid"])
+@pytest.mark.parametrize("mass", [1.5, 3.5])
+def test_observe_base_command_appends_the_laws_command_and_nothing_else_changes(base, mass):
+    options = {"task": "random", "plant": "elastic", "randomize": "full", "base": base}
+    options |= {"mass": mass, "mass_range": (mass, mass), "payload_change": 0.0}
+    plain = cablegym.CableRobotEnv(**options)
+    observed = cablegym.CableRobotEnv(**options, observe_base_command=True)
+    assert observed.observation_space.shape == (plain.observation_space.shape[0] + 3,)
+    a, _ = plain.reset(seed=4)
+    b, _ = observed.reset(seed=4)
+    np.testing.assert_array_equal(b, np.concatenate([a, np.zeros(3, np.float32)]))
+    rng = np.random.default_rng(0)
+    lift = []
+    for _ in range(200):
+        action = rng.uniform(-0.2, 0.2, 3).astype(np.float32)
+        a, ra, *_ = plain.step(action)
+        b, rb, *_ = observed.step(action)
+        np.testing.assert_array_equal(b[: a.size], a)
+        assert ra == rb
+        lift.append(b[a.size + 1])
+    # The nominal 2.5 kg model lifts too much of a light platform and too little of a heavy one,
+    # and every law makes up the difference in its y command.
+    assert np.sign(np.mean(lift[100:])) == np.sign(mass - 2.5)
+
+
+def test_observe_base_command_needs_a_base_controller():
+    with pytest.raises(cablegym.InvalidParameterError, match="observe_base_command"):
+        cablegym.CableRobotEnv(base="none", action="torque", observe_base_command=True)
+
+
 def test_gym_make_circle_gives_a_time_limited_cable_robot():
     env = gym.make("cablegym/CableRobot-v0", task="circle")
     assert isinstance(env.unwrapped, cablegym.CableRobotEnv)

@@ -53,6 +53,7 @@ def env_options(
     smooth_weight: float = 0.01,
     chatter_weight: float = 0.0,
     terminate_on_slack: bool = False,
+    observe_base_command: bool = False,
     workspace: Triple = (0.6, 0.7, 0.6),
     metrics_window_start: float = 1.0,
     cable_stiffness: Pair = 1e5,

@@ -45,8 +45,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `"residual_rate"`   | 3    | rate of change of the `"residual"` above: the residual r (±1 full scale, 0 at each reset) moves by `residual_rate·agent_dt·a` per step, so a constant load error is cancelled by integration and the residual stays smooth | `residual_rate` full scales/s (5) |
 
     ## Observation Space
-    `Box(-50, 50, (25 + action size,), float32)`; each block is divided by its scale and clipped
-    to ±50 (X̃ is the measured pose, with `pose_noise`):
+    `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command`; each block
+    is divided by its scale and clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
 
     | index | observation | unit | scale |
     |-------|-------------|------|-------|
@@ -59,6 +59,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
     | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − 30)/30 | N | 30 |
     | 25–   | previous action (`"residual_rate"`: the residual r in force; with `action_filter_time`: the filtered command) | — | 1 |
+
+    With `observe_base_command` three entries follow the previous action: the base controller's
+    own task-space acceleration command (its law's output before the residual: ẍ, ÿ, φ̈ in
+    m/s², m/s², rad/s², scale 1), averaged over the last step's control ticks (0 at a reset).
+    Residual policy learning gives the residual the base policy's action as an input (Silver et
+    al., 2018); here it carries the load error that the base's switching term is cancelling,
+    which the error alone does not show.
 
     ## Rewards
     Per step, with e the tracking error after the step:
@@ -127,6 +134,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, per N·m of torque variation per control tick, in [0, 1e6]. |
     | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
+    | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
     | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA, N, or a range drawn per episode. |
@@ -148,8 +156,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Version History
     * v0: initial version (unreleased; during development it gained `action_filter_time`,
-      `chatter_weight`, the error integral's use of the measured error and `integral_gain`, whose
-      default 40 replaced the 6.25 `smc_integral` used before).
+      `chatter_weight`, the error integral's use of the measured error, `integral_gain`, whose
+      default 40 replaced the 6.25 `smc_integral` used before, and `observe_base_command`).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}

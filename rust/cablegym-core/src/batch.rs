@@ -98,6 +98,9 @@ struct Robot {
     /// residual that the rates have integrated to, with `action_filter_time` the filtered
     /// action (the observation's last block).
     held: [f64; 4],
+    /// The base law's command averaged over the last step's control ticks (zero at reset), for
+    /// `observe_base_command`.
+    base_command: Vec3,
     last_u: Vec4,
     steps: usize,
     recorder: MetricsRecorder,
@@ -433,7 +436,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/4\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/5\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -481,6 +484,7 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         rng: ChaCha8Rng::seed_from_u64(seed),
         integral: Vec3::zeros(),
         held: [0.0; 4],
+        base_command: Vec3::zeros(),
         last_u: Vec4::zeros(),
         steps: 0,
         recorder: MetricsRecorder::new(0.0, cfg.task.settle_band(), nominal.tau_min),
@@ -528,6 +532,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.lp.hold_in_equilibrium();
     robot.integral = Vec3::zeros();
     robot.held = [0.0; 4];
+    robot.base_command = Vec3::zeros();
     robot.steps = 0;
     robot.recorder = MetricsRecorder::new(
         cfg.metrics_window_start,
@@ -578,6 +583,8 @@ struct Pending {
     penalty: f64,
     /// The motor torques' variation `Σ_i |Δu_i|` summed over the ticks so far, N·m.
     torque_variation: f64,
+    /// The base law's command summed over the ticks so far.
+    law_cmd_sum: Vec3,
     slack_ticks: u32,
     infeasible: u32,
     /// Whether the robot still ticks: it stops when its state becomes non-finite.
@@ -753,6 +760,7 @@ fn begin_step(
         before_time: robot.lp.time,
         penalty: 0.0,
         torque_variation: 0.0,
+        law_cmd_sum: Vec3::zeros(),
         slack_ticks: 0,
         infeasible: 0,
         ticking: true,
@@ -778,6 +786,7 @@ fn record_tick(
     );
     p.torque_variation += (tick.u - robot.last_u).abs().sum();
     robot.last_u = tick.u;
+    p.law_cmd_sum += tick.law_cmd;
     p.penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
     p.slack_ticks += u32::from(tick.tension.min() < 0.0);
     p.infeasible += u32::from(!tick.feasible);
@@ -802,6 +811,7 @@ fn end_step(
         before_time,
         penalty,
         torque_variation,
+        law_cmd_sum,
         slack_ticks,
         infeasible,
         ..
@@ -834,6 +844,9 @@ fn end_step(
             .sum(),
     };
     robot.held = held;
+    if !diverged {
+        robot.base_command = law_cmd_sum / ticks as f64;
+    }
     let tracking = if diverged {
         0.0
     } else {
@@ -962,7 +975,8 @@ fn write_reset_info(robot: &Robot, now: &Readout, info: &mut [f64]) {
 /// Observation layout (each block divided by its scale, then clipped to ±[`OBS_BOUND`]):
 /// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
-/// tensions (τ̃ − 30)/30, previous action.
+/// tensions (τ̃ − 30)/30, previous action, and with `observe_base_command` the base law's mean
+/// command over the last step (/1).
 fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
     let (r, s) = (&now.reference, &now.measured);
     let e = now.measured_error();
@@ -988,4 +1002,7 @@ fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
         .iter()
         .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
     robot.held[..cfg.action.dim()].iter().for_each(|a| put(*a));
+    if cfg.observe_base_command {
+        robot.base_command.iter().for_each(|v| put(v / ACC_SCALE));
+    }
 }

@@ -38,6 +38,9 @@ pub struct Tick {
     pub drum_speed: Vec4,
     /// Whether the tension distribution met its bounds (always true without a base controller).
     pub feasible: bool,
+    /// The base controller's law's task-space acceleration command, before any residual (zero
+    /// without a base controller), m/s², m/s², rad/s².
+    pub law_cmd: Vec3,
 }
 
 /// How an external disturbance wrench varies in time.
@@ -321,7 +324,7 @@ impl ClosedLoop {
         if shares && geometry.is_none() {
             *geometry = self.plant.rigid_geometry(&self.state);
         }
-        let (mut u, feasible) = match self.controller.as_mut() {
+        let (mut u, feasible, law_cmd) = match self.controller.as_mut() {
             Some(c) => {
                 let out = match geometry.as_ref().filter(|_| shares) {
                     Some(g) => c.compute_with(
@@ -337,9 +340,10 @@ impl ClosedLoop {
                 (
                     out.distribution.u + command.torque,
                     out.distribution.feasible,
+                    out.law_cmd,
                 )
             }
-            None => (command.torque, true),
+            None => (command.torque, true, Vec3::zeros()),
         };
         u = u.map(|v| v.max(-imp.torque_limit).min(imp.torque_limit));
         if let Some(prev) = self.previous_u {
@@ -352,6 +356,7 @@ impl ClosedLoop {
             reference: r,
             u,
             feasible,
+            law_cmd,
         }
     }
 
@@ -370,6 +375,7 @@ impl ClosedLoop {
             tension: eval.tension,
             drum_speed: eval.drum_speed,
             feasible: control.feasible,
+            law_cmd: control.law_cmd,
         };
         if !self.history.is_empty() {
             self.history[self.history_head] = self.state;
@@ -388,6 +394,7 @@ pub(crate) struct Control {
     /// The motor torques to hold over the tick, N·m.
     pub(crate) u: Vec4,
     feasible: bool,
+    law_cmd: Vec3,
 }
 
 /// Whether two robots have the same anchors and attachments, hence the same cable geometry at

@@ -267,6 +267,8 @@ pub struct BaseController {
 pub struct ControlOutput {
     /// The task-space acceleration command, after any residual.
     pub acc_cmd: Vec3,
+    /// The law's own command, before the residual.
+    pub law_cmd: Vec3,
     /// The distributed torques and predicted tensions.
     pub distribution: Distribution,
 }
@@ -302,10 +304,12 @@ impl BaseController {
     ) -> ControlOutput {
         let e = r.pose - state.pose;
         let edot = r.vel - state.vel;
-        let acc_cmd = self.law.command(&e, &edot, &r.acc, dt) + residual;
+        let law_cmd = self.law.command(&e, &edot, &r.acc, dt);
+        let acc_cmd = law_cmd + residual;
         let distribution = distribute(self.model.params(), j, jdx, &state.vel, &acc_cmd);
         ControlOutput {
             acc_cmd,
+            law_cmd,
             distribution,
         }
     }

@@ -290,6 +290,12 @@ pub struct EnvConfig {
     pub chatter_weight: f64,
     /// End the episode when any cable tension goes negative. Default false.
     pub terminate_on_slack: bool,
+    /// Append the base controller's own task-space acceleration command (its law's output
+    /// before the residual), averaged over the agent step's control ticks, m/s², m/s², rad/s²,
+    /// to the observation, after the previous action: a residual policy then sees what the base
+    /// is doing, the load error its switching term is cancelling included. Needs a base
+    /// controller. Default false.
+    pub observe_base_command: bool,
     /// Workspace half-widths `|x|, |y|, |φ|` beyond which the episode ends, m, m, rad.
     /// Default `[0.6, 0.7, 0.6]`.
     pub workspace: Vec3,
@@ -358,6 +364,7 @@ impl Default for EnvConfig {
             smooth_weight: 0.01,
             chatter_weight: 0.0,
             terminate_on_slack: false,
+            observe_base_command: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
             metrics_window_start: 1.0,
             cable_stiffness: Range::point(1e5),
@@ -529,6 +536,13 @@ impl EnvConfig {
                 ));
             }
         }
+        if self.observe_base_command && self.base == BaseKind::None {
+            return Err(Error::invalid(
+                "observe_base_command",
+                true,
+                "false with base=\"none\" (there is no base command to observe)",
+            ));
+        }
         match (self.base, self.action) {
             (BaseKind::None, ActionMode::Residual | ActionMode::ResidualRate) => Err(Error::invalid(
                 "base",
@@ -603,7 +617,7 @@ impl EnvConfig {
 
     /// Length of the observation vector.
     pub fn obs_dim(&self) -> usize {
-        OBS_BASE_DIM + self.action.dim()
+        OBS_BASE_DIM + self.action.dim() + if self.observe_base_command { 3 } else { 0 }
     }
 }
 

@@ -568,3 +568,70 @@ fn integral_gain_reaches_the_smc_integral_base_and_no_other() {
         other => panic!("expected an integral_gain error, got {:?}", other.err()),
     }
 }
+
+#[test]
+fn observe_base_command_appends_the_laws_command_and_changes_nothing_else() {
+    use cablegym_core::batch::INFO_TRACKING_ERROR;
+    use cablegym_core::controller::SmcGains;
+    // At rest on a step's target the SMC's command is K sat(Λe/Φ) (MODEL.md §8 with ė = 0 and
+    // Ẍ_d = 0): the switching term holding the mass the nominal model gets wrong.
+    let gains = SmcGains::boundary_layer();
+    for mass in [1.5, 3.5] {
+        let plain = EnvConfig {
+            task: Task::Seed(Experiment::StepX),
+            mass: Range::point(mass),
+            episode_time: 6.0,
+            ..Default::default()
+        };
+        let observed = EnvConfig {
+            observe_base_command: true,
+            ..plain.clone()
+        };
+        let d = plain.obs_dim();
+        assert_eq!(observed.obs_dim(), d + 3);
+        // A constant residual of 0.5 m/s² in y, which the observed command must leave out.
+        let residual = vec![0.0f32, 0.1, 0.0];
+        let (mut a, mut b) = (
+            Batch::new(plain.clone(), 1, 3, 1).unwrap(),
+            Batch::new(observed, 1, 3, 1).unwrap(),
+        );
+        let (mut out_a, mut out_b) = (a.buffers(), b.buffers());
+        for _ in 0..500 {
+            a.step_into(&residual, Autoreset::Disabled, &mut out_a)
+                .unwrap();
+            b.step_into(&residual, Autoreset::Disabled, &mut out_b)
+                .unwrap();
+            assert_eq!(&out_b.obs[..d], &out_a.obs[..]);
+            assert_eq!(out_b.reward, out_a.reward);
+            assert_eq!(out_b.info, out_a.info);
+        }
+        let e = &out_b.info[INFO_TRACKING_ERROR..INFO_TRACKING_ERROR + 3];
+        let command = &out_b.obs[d..];
+        for i in 0..3 {
+            let s = gains.lambda[i] * e[i] / gains.boundary[i];
+            let want = gains.k[i] * s.clamp(-1.0, 1.0);
+            assert!(
+                (f64::from(command[i]) - want).abs() < 1e-4,
+                "{mass} kg, axis {i}: {command:?} vs {want}"
+            );
+        }
+        // A light platform needs less lift than the nominal model gives, a heavy one more.
+        assert_eq!(f64::from(command[1]).signum(), (mass - 2.5f64).signum());
+        assert!(f64::from(command[1]).abs() > 1.0, "{command:?}");
+    }
+    let none = EnvConfig {
+        base: BaseKind::None,
+        action: ActionMode::Torque,
+        observe_base_command: true,
+        ..Default::default()
+    };
+    match Batch::new(none, 1, 0, 1) {
+        Err(cablegym_core::Error::InvalidParameter { field, .. }) => {
+            assert_eq!(field, "observe_base_command")
+        }
+        other => panic!(
+            "expected an observe_base_command error, got {:?}",
+            other.err()
+        ),
+    }
+}

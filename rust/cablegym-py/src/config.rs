@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 44] = [
+pub const KEYS: [&str; 45] = [
     "task",
     "reference",
     "plant",
@@ -41,6 +41,7 @@ pub const KEYS: [&str; 44] = [
     "smooth_weight",
     "chatter_weight",
     "terminate_on_slack",
+    "observe_base_command",
     "workspace",
     "metrics_window_start",
     "cable_stiffness",
@@ -161,6 +162,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "smooth_weight" => c.smooth_weight = get(&key, &v)?,
             "chatter_weight" => c.chatter_weight = get(&key, &v)?,
             "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
+            "observe_base_command" => c.observe_base_command = get(&key, &v)?,
             "workspace" => c.workspace = vec3(&key, &v)?,
             "metrics_window_start" => c.metrics_window_start = get(&key, &v)?,
             "cable_stiffness" => c.cable_stiffness = range(&key, &v)?,
@@ -228,6 +230,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("smooth_weight", c.smooth_weight)?;
     d.set_item("chatter_weight", c.chatter_weight)?;
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
+    d.set_item("observe_base_command", c.observe_base_command)?;
     d.set_item("workspace", v3(c.workspace))?;
     d.set_item("metrics_window_start", c.metrics_window_start)?;
     let r = |r: Range| (r.lo, r.hi);
