@@ -159,7 +159,12 @@ def test_the_reward_is_the_sum_of_its_documented_terms():
     # One control tick per agent step, so the chattering term is the change of the info's
     # torques from one step to the next; the tracking term is recomputed from the info's error
     # with the Rewards section's formula.
-    weights = {"tension_weight": 1.5, "smooth_weight": 0.5, "chatter_weight": 2.0}
+    weights = {
+        "tension_weight": 1.5,
+        "smooth_weight": 0.5,
+        "chatter_weight": 2.0,
+        "action_weight": 0.7,
+    }
     sigma_pos, sigma_phi = (0.002, 0.02), (0.004, 0.04)
     env = cablegym.CableRobotEnv(
         task="circle",
@@ -188,11 +193,13 @@ def test_the_reward_is_the_sum_of_its_documented_terms():
         assert info["reward_tracking"] == pytest.approx(tracking, rel=1e-9)
         assert info["reward_smooth"] == pytest.approx(np.sum((action - previous_action) ** 2))
         assert info["reward_chattering"] == pytest.approx(torque_change, rel=1e-9, abs=1e-15)
+        assert info["reward_action"] == pytest.approx(np.sum(action**2))
         expected = (
             tracking
             - weights["tension_weight"] * info["reward_tension"]
             - weights["smooth_weight"] * info["reward_smooth"]
             - weights["chatter_weight"] * info["reward_chattering"]
+            - weights["action_weight"] * info["reward_action"]
         )
         assert reward == pytest.approx(expected, rel=1e-6, abs=1e-6)
         previous_action, previous_torque = action, info["torque"]

@@ -79,6 +79,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "tension_weight": [1.0, 0.0, 10.0],
     "smooth_weight": [0.01, 0.0, 1.0],
     "chatter_weight": [0.0, 1.0, 30.0],
+    "action_weight": [0.0, 0.1, 10.0],
     "terminate_on_slack": [False, True],
     "observe_base_command": [False, True],
     "workspace": [(0.6, 0.7, 0.6), 0.05, (0.3, 0.3, 0.2)],

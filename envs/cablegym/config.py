@@ -52,6 +52,7 @@ def env_options(
     tension_weight: float = 1.0,
     smooth_weight: float = 0.01,
     chatter_weight: float = 0.0,
+    action_weight: float = 0.0,
     terminate_on_slack: bool = False,
     observe_base_command: bool = False,
     workspace: Triple = (0.6, 0.7, 0.6),

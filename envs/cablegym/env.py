@@ -69,17 +69,21 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Rewards
     Per step, with e the tracking error after the step:
-    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|² − w_c·C`
+    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|² − w_c·C − w_a·|c|²`
     where (σ₁, σ₂) = `sigma_pos`, (ς₁, ς₂) = `sigma_phi` (a narrow and a wide width, so the reward
     has a gradient far from and close to the reference), P is the mean over the step's control
     ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
     w_s = `smooth_weight` (with `action="residual_rate"` the penalty is w_s·|a|², the residual's
     change per unit of `residual_rate`; with `action_filter_time` it is the filtered command's
     change), C is the mean over the step's control ticks of the motor torques' variation
-    Σᵢ |uᵢ(t) − uᵢ(t − Δt)| (N·m, the `chattering` metric over one step) and w_c =
-    `chatter_weight`. The components are in `info` (`reward_tracking`, `reward_tension`,
-    `reward_smooth`, `reward_chattering`: P, the smoothness term's |·|² and C, unweighted). A
-    diverged step scores P = 4, C = 0 and no tracking reward.
+    Σᵢ |uᵢ(t) − uᵢ(t − Δt)| (N·m, the `chattering` metric over one step), w_c =
+    `chatter_weight`, c is the command in force per unit action (the action; with
+    `"residual_rate"` the integrated residual r; with `action_filter_time` the filtered command:
+    the observation's previous-action block) and w_a = `action_weight`, which keeps a residual at
+    zero where correcting the base does not pay. The components are in `info`
+    (`reward_tracking`, `reward_tension`, `reward_smooth`, `reward_chattering`,
+    `reward_action`: P, the smoothness term's |·|², C and |c|², unweighted). A diverged step
+    scores P = 4, C = 0 and no tracking reward.
 
     ## Starting State
     At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
@@ -133,6 +137,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `tension_weight` | float | `1.0` | weight of the tension-floor penalty. |
     | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, per N·m of torque variation per control tick, in [0, 1e6]. |
+    | `action_weight` | float | `0.0` | weight of the action-magnitude penalty (the squared command in force, see Rewards), in [0, 1e6]. |
     | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
@@ -157,7 +162,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ## Version History
     * v0: initial version (unreleased; during development it gained `action_filter_time`,
       `chatter_weight`, the error integral's use of the measured error, `integral_gain`, whose
-      default 40 replaced the 6.25 `smc_integral` used before, and `observe_base_command`).
+      default 40 replaced the 6.25 `smc_integral` used before, `observe_base_command` and
+      `action_weight`).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}

@@ -55,22 +55,22 @@ pub const INFO_TENSION: usize = 0;
 /// Column of the tracking error (3 values).
 pub const INFO_TRACKING_ERROR: usize = 4;
 /// Columns of the reward components: tracking, tension penalty, smoothness penalty, chattering
-/// penalty (4).
+/// penalty, action-magnitude penalty (5).
 pub const INFO_REWARD_TERMS: usize = 7;
 /// Column of the termination [`Reason`] code.
-pub const INFO_REASON: usize = 11;
+pub const INFO_REASON: usize = 12;
 /// Column of the count of control ticks in the step with a negative tension.
-pub const INFO_SLACK_TICKS: usize = 12;
+pub const INFO_SLACK_TICKS: usize = 13;
 /// Column of the count of control ticks in the step whose tension distribution saturated.
-pub const INFO_INFEASIBLE_TICKS: usize = 13;
+pub const INFO_INFEASIBLE_TICKS: usize = 14;
 /// Column of the episode time after the step, s.
-pub const INFO_TIME: usize = 14;
+pub const INFO_TIME: usize = 15;
 /// Column of the episode's true mass, kg.
-pub const INFO_MASS: usize = 15;
+pub const INFO_MASS: usize = 16;
 /// Columns of the motor torques applied during the step's last control tick (4), N·m.
-pub const INFO_TORQUE: usize = 16;
+pub const INFO_TORQUE: usize = 17;
 /// Length of an info row.
-pub const INFO_DIM: usize = 20;
+pub const INFO_DIM: usize = 21;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -843,6 +843,7 @@ fn end_step(
             .map(|(a, b)| (a - b).powi(2))
             .sum(),
     };
+    let magnitude: f64 = held[..cfg.action.dim()].iter().map(|r| r * r).sum();
     robot.held = held;
     if !diverged {
         robot.base_command = law_cmd_sum / ticks as f64;
@@ -861,7 +862,8 @@ fn end_step(
     let reward = tracking
         - cfg.tension_weight * penalty
         - cfg.smooth_weight * smooth
-        - cfg.chatter_weight * chatter;
+        - cfg.chatter_weight * chatter
+        - cfg.action_weight * magnitude;
     *row.reward = reward.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
     let pose = robot.lp.state.pose;
     let w = cfg.workspace;
@@ -883,6 +885,7 @@ fn end_step(
     info[INFO_REWARD_TERMS + 1] = penalty;
     info[INFO_REWARD_TERMS + 2] = smooth;
     info[INFO_REWARD_TERMS + 3] = chatter;
+    info[INFO_REWARD_TERMS + 4] = magnitude;
     info[INFO_REASON] = f64::from(reason as u8);
     info[INFO_SLACK_TICKS] = f64::from(slack_ticks);
     info[INFO_INFEASIBLE_TICKS] = f64::from(infeasible);

@@ -288,6 +288,11 @@ pub struct EnvConfig {
     /// torques' variation `Σ_i |u_i(t) − u_i(t − Δt)|`, N·m per tick (MODEL.md §10's
     /// `chattering`, over one agent step). Default 0.
     pub chatter_weight: f64,
+    /// Weight of the action-magnitude penalty `|r|²`, `r` the command in force per unit action
+    /// (the action; with `residual_rate` the integrated residual; with `action_filter_time` the
+    /// filtered command): it keeps a residual at zero where correcting the base does not pay.
+    /// Default 0.
+    pub action_weight: f64,
     /// End the episode when any cable tension goes negative. Default false.
     pub terminate_on_slack: bool,
     /// Append the base controller's own task-space acceleration command (its law's output
@@ -363,6 +368,7 @@ impl Default for EnvConfig {
             tension_weight: 1.0,
             smooth_weight: 0.01,
             chatter_weight: 0.0,
+            action_weight: 0.0,
             terminate_on_slack: false,
             observe_base_command: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
@@ -467,6 +473,7 @@ impl EnvConfig {
         within("tension_weight", self.tension_weight, 0.0, 1e6)?;
         within("smooth_weight", self.smooth_weight, 0.0, 1e6)?;
         within("chatter_weight", self.chatter_weight, 0.0, 1e6)?;
+        within("action_weight", self.action_weight, 0.0, 1e6)?;
         for v in self.workspace.iter() {
             positive("workspace", *v)?;
         }

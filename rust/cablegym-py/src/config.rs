@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 45] = [
+pub const KEYS: [&str; 46] = [
     "task",
     "reference",
     "plant",
@@ -40,6 +40,7 @@ pub const KEYS: [&str; 45] = [
     "tension_weight",
     "smooth_weight",
     "chatter_weight",
+    "action_weight",
     "terminate_on_slack",
     "observe_base_command",
     "workspace",
@@ -161,6 +162,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "tension_weight" => c.tension_weight = get(&key, &v)?,
             "smooth_weight" => c.smooth_weight = get(&key, &v)?,
             "chatter_weight" => c.chatter_weight = get(&key, &v)?,
+            "action_weight" => c.action_weight = get(&key, &v)?,
             "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
             "observe_base_command" => c.observe_base_command = get(&key, &v)?,
             "workspace" => c.workspace = vec3(&key, &v)?,
@@ -229,6 +231,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("tension_weight", c.tension_weight)?;
     d.set_item("smooth_weight", c.smooth_weight)?;
     d.set_item("chatter_weight", c.chatter_weight)?;
+    d.set_item("action_weight", c.action_weight)?;
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
     d.set_item("observe_base_command", c.observe_base_command)?;
     d.set_item("workspace", v3(c.workspace))?;
