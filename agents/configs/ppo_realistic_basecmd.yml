@@ -1,24 +1,28 @@
 # agents/configs/ppo_realistic_tuned_chatter.yml's residual, trained from a zeroed actor, with the
 # base controller's own command in the observation (observe_base_command) and a penalty on the
 # residual's magnitude (action_weight 0.3; session 9):
-#   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_basecmd.yml --seed 2 \
+#   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_basecmd.yml --seed 4 \
 #       --max-minutes 12
-# Pilots from a zeroed actor, two at a time, 12-15 min each, every checkpoint judged by
-# agents.select on 300 episodes per cell from seed 5000 (target (b) against the tuned integral
-# SMC; best checkpoint's cells):
+# Pilots, two at a time, 8-15 min each, every checkpoint judged by agents.select on 300 episodes
+# per cell from seed 5000 (target (b) against the tuned integral SMC; best checkpoint's cells and
+# its worst ratio to the bounds), from a zeroed actor unless said:
 #   observe_base_command, no chatter_weight, 15 min, seed 2          3 of 6
 #   observe_base_command, chatter_weight 3, 15 min, seed 2           3 of 6
-#   and with action_weight 0.3 (this file), 12 min, seed 2           5 of 6 (the 5.0M-step
-#       checkpoint, worst ratio 1.0044): agents/zoo/ppo_integral_basecmd
-#   action_weight 0.1, 12 min, seed 2                                5 of 6 (worst ratio 1.0205)
+#   and action_weight 0.1, 12 min, seed 2                            5 of 6 (1.0205)
+#   action_weight 0.3 (this file), 12 min, seed 2                    5 of 6 (1.0044)
 #   action_weight 0.5, 12 min, seed 2                                3 of 6
 #   action_weight 1.0, 12 min, seed 2                                4 of 6
 #   action_weight 3.0, 12 min, seed 2                                3 of 6
 #   action_weight 0.3 (this file), 12 min, seed 3                    3 of 6 (its checkpoints at
 #       2-5M steps win random references at 2.5 kg, which no checkpoint judged against the
 #       tuned integral SMC had won, and lose both circle cells at 2.5 and 3.5 kg instead)
-# On the 1000 test episodes per cell from seed 2000 the chosen checkpoint meets 5 of 6 (it misses
-# random references at 2.5 kg by 0.2 +- 0.23 % more error).
+#   action_weight 0.3 (this file), 12 min, seed 4                    5 of 6 (1.0000: it misses
+#       random references at 3.5 kg by less than 0.005 % more chattering): the 5.0M-step checkpoint,
+#       agents/zoo/ppo_integral_basecmd
+#   action_weight 0.5, fine-tuning seed 2's 5.0M-step checkpoint (--init-from), 8 min, seed 4
+#                                                                    4 of 6
+# On the 1000 test episodes per cell from seed 2000, seed 4's chosen checkpoint meets 6 of 6 and
+# seed 2's 5 of 6 (it misses random references at 2.5 kg by 0.2 +- 0.23 % more error).
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget

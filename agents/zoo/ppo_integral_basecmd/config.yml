@@ -38,4 +38,4 @@ hyperparameters:
       pi: [64, 64]
       vf: [64, 64]
     activation_fn: tanh
-seed: 2
+seed: 4
