@@ -20,6 +20,10 @@ continues an interrupted run from its latest complete checkpoint, exactly as it 
 fine-tunes a trained policy directory under a (possibly different) config: a new run whose
 network, optimiser state and normalisation statistics start from that directory's, recorded as
 ``init_from`` in its config.yml.
+
+The config's ``learning_rate`` and ``clip_range`` are numbers or, as in rl-baselines3-zoo,
+``"lin_<start>"``: a linear decay from start to 0 over ``total_timesteps`` (with a
+``--max-minutes`` budget, set total_timesteps to what the budget reaches).
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml, set_torch_threads
@@ -57,6 +62,10 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "relu": torch.nn.ReLU,
     "elu": torch.nn.ELU,
 }
+# Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
+# as rl-baselines3-zoo does, "lin_<start>": from start at the first step to 0 at total_timesteps.
+SCHEDULED_HYPERPARAMETERS = ("learning_rate", "clip_range")
+LINEAR_PREFIX = "lin_"
 LOGGED_METRICS = ("rmse_pos_mm", "rmse_phi_mrad", "chattering", "min_tension_n", "slack_events")
 
 
@@ -150,6 +159,9 @@ def build_model(
     """The SB3 model of ``config`` on ``env``, its actor's last layer zeroed."""
     algo = config["algo"]
     hyper = copy.deepcopy(config["hyperparameters"])
+    for name in SCHEDULED_HYPERPARAMETERS:
+        if name in hyper:
+            hyper[name] = schedule(name, hyper[name])
     policy_kwargs = hyper.pop("policy_kwargs", {})
     if "activation_fn" in policy_kwargs:
         policy_kwargs["activation_fn"] = ACTIVATIONS[policy_kwargs["activation_fn"]]
@@ -169,6 +181,24 @@ def build_model(
     )
     zero_init_actor(model, config.get("init_log_std"))
     return model
+
+
+def schedule(name: str, value: Any) -> float | LinearSchedule:
+    """The hyperparameter ``name`` as SB3 takes it: a number stays, ``"lin_<start>"`` becomes a
+    linear decay from start to 0 over the run's total_timesteps."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, str) and value.startswith(LINEAR_PREFIX):
+        try:
+            start = float(value[len(LINEAR_PREFIX) :])
+        except ValueError:
+            start = float("nan")
+        if np.isfinite(start) and start > 0:
+            return LinearSchedule(start, 0.0, 1.0)
+    raise ValueError(
+        f"hyperparameters.{name}: expected a number or 'lin_<start>' with start a positive "
+        f"number (linear decay to 0 over total_timesteps), got {value!r}"
+    )
 
 
 def build_from_policy_dir(

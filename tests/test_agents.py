@@ -107,6 +107,26 @@ def test_zero_initialised_actor_starts_from_the_base_controller(algo, tmp_path):
     np.testing.assert_array_equal(actions, np.zeros((6, 3)))
 
 
+def test_a_lin_hyperparameter_decays_linearly_to_zero_over_the_run(tmp_path):
+    config = tiny_config("ppo")
+    config["hyperparameters"].update(learning_rate="lin_1e-3", clip_range="lin_0.2")
+    model = train.train(config, tmp_path / "run", "test", progress_bar=False).model
+    assert model.lr_schedule(1.0) == pytest.approx(1e-3)
+    assert model.lr_schedule(0.25) == pytest.approx(2.5e-4)
+    assert model.clip_range(0.5) == pytest.approx(0.1)
+    # The last update ran at the end of the run, where the schedule reaches zero.
+    assert model._current_progress_remaining == pytest.approx(0.0)
+    assert model.policy.optimizer.param_groups[0]["lr"] == pytest.approx(0.0)
+    saved = load_yaml(tmp_path / "run" / "config.yml")["hyperparameters"]
+    assert saved["learning_rate"] == "lin_1e-3" and saved["clip_range"] == "lin_0.2"
+
+
+@pytest.mark.parametrize("value", ["lin_", "lin_fast", "lin_-1e-3", "lin_nan", "cos_1e-3", True])
+def test_a_hyperparameter_schedule_other_than_a_number_or_lin_is_refused(value):
+    with pytest.raises(ValueError, match=r"hyperparameters\.learning_rate: expected a number"):
+        train.schedule("learning_rate", value)
+
+
 def test_training_saves_a_policy_dir_that_reproduces_its_actions(trained, tmp_path):
     for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt"):
         assert (trained / f).is_file(), f

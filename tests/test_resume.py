@@ -41,7 +41,11 @@ train.main(sys.argv[1:])
 # (algo, config changes, first checkpoint, second checkpoint)
 RUNS = {
     # 2 envs x 32 steps per rollout; checkpoints at 128, 256 and 384 of 512 steps.
-    "ppo": ({"total_timesteps": 512, "checkpoint_every": 128}, {"n_steps": 32, "batch_size": 32}),
+    # Its learning rate decays with the step count, which the resumed run must carry on.
+    "ppo": (
+        {"total_timesteps": 512, "checkpoint_every": 128},
+        {"n_steps": 32, "batch_size": 32, "learning_rate": "lin_3e-4"},
+    ),
     # One vector step (2 agent steps) per rollout; checkpoints at 64, 128 and 192 of 256 steps.
     "sac": ({"total_timesteps": 256, "checkpoint_every": 64}, {}),
     "td3": ({"total_timesteps": 256, "checkpoint_every": 64}, {}),
