@@ -11,7 +11,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from cablegym._core import BatchCore
+from cablegym._core import validate_config
 from cablegym.config import env_options
 
 RESIDUAL_DIM = 3
@@ -106,9 +106,9 @@ class IntegralSmc(ZeroResidual):
         )
         self.gain = gain
         self.env_kwargs["integral_gain"] = gain
-        # The Rust config holds the valid range: building one robot checks the gain here, when
-        # the policy is named, rather than at the first evaluation.
-        BatchCore(1, 0, env_options(**self.env_kwargs))
+        # The Rust config holds the valid range: checking it here gives the error when the policy
+        # is named, rather than at the first evaluation.
+        validate_config(env_options(**self.env_kwargs))
 
     @classmethod
     def parse(cls, spec: str) -> IntegralSmc:

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import cablegym
-from cablegym import InvalidParameterError, InvalidShapeError, UnknownChoiceError
-from cablegym.config import OPTION_NAMES
+from cablegym import InvalidParameterError, InvalidShapeError, UnknownChoiceError, _core
+from cablegym.config import OPTION_NAMES, env_options
 from cablegym.sb3 import CableRobotVecEnv
 
 ENV_CLASSES = {
@@ -88,39 +88,50 @@ def test_unknown_keyword_lists_the_valid_ones(kind):
     assert all(name in message for name in OPTION_NAMES)
 
 
-@pytest.mark.parametrize(
-    ("kwargs", "error"),
-    [
-        ({"mass": -1.0}, InvalidParameterError),
-        ({"mass": 0.0}, InvalidParameterError),
-        ({"mass": float("nan")}, InvalidParameterError),
-        ({"mass_range": (3.0, 2.0)}, InvalidParameterError),
-        ({"inertia_range": (-0.1, 0.1)}, InvalidParameterError),
-        ({"task": "square"}, UnknownChoiceError),
-        ({"action": "force"}, UnknownChoiceError),
-        ({"base": "lqr"}, UnknownChoiceError),
-        ({"plant": "elastic_rope"}, UnknownChoiceError),
-        ({"physics_dt": 0.0003}, InvalidParameterError),
-        ({"control_dt": 0.003}, InvalidParameterError),
-        ({"agent_dt": -0.01}, InvalidParameterError),
-        ({"episode_time": float("inf")}, InvalidParameterError),
-        ({"init_pose_noise": 0.5}, InvalidParameterError),
-        ({"residual_scale": (1.0, 2.0)}, InvalidShapeError),
-        ({"sigma_pos": (0.1, 0.2, 0.3)}, InvalidShapeError),
-        ({"base": "none"}, InvalidParameterError),  # residual needs a base controller
-        ({"action": "torque"}, InvalidParameterError),  # torque needs base="none"
-        ({"task": "custom"}, InvalidParameterError),  # without a reference
-        ({"reference": np.zeros((2, 4))}, InvalidParameterError),  # not with task="circle"
-        ({"task": "custom", "reference": np.zeros((2, 4))}, InvalidParameterError),  # t repeats
-        ({"task": "custom", "reference": np.zeros((2, 3))}, ValueError),
-    ],
-)
+BAD_OPTIONS = [
+    ({"mass": -1.0}, InvalidParameterError),
+    ({"mass": 0.0}, InvalidParameterError),
+    ({"mass": float("nan")}, InvalidParameterError),
+    ({"mass_range": (3.0, 2.0)}, InvalidParameterError),
+    ({"inertia_range": (-0.1, 0.1)}, InvalidParameterError),
+    ({"task": "square"}, UnknownChoiceError),
+    ({"action": "force"}, UnknownChoiceError),
+    ({"base": "lqr"}, UnknownChoiceError),
+    ({"plant": "elastic_rope"}, UnknownChoiceError),
+    ({"physics_dt": 0.0003}, InvalidParameterError),
+    ({"control_dt": 0.003}, InvalidParameterError),
+    ({"agent_dt": -0.01}, InvalidParameterError),
+    ({"episode_time": float("inf")}, InvalidParameterError),
+    ({"init_pose_noise": 0.5}, InvalidParameterError),
+    ({"residual_scale": (1.0, 2.0)}, InvalidShapeError),
+    ({"sigma_pos": (0.1, 0.2, 0.3)}, InvalidShapeError),
+    ({"base": "none"}, InvalidParameterError),  # residual needs a base controller
+    ({"action": "torque"}, InvalidParameterError),  # torque needs base="none"
+    ({"task": "custom"}, InvalidParameterError),  # without a reference
+    ({"reference": np.zeros((2, 4))}, InvalidParameterError),  # not with task="circle"
+    ({"task": "custom", "reference": np.zeros((2, 4))}, InvalidParameterError),  # t repeats
+    ({"task": "custom", "reference": np.zeros((2, 3))}, ValueError),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "error"), BAD_OPTIONS)
 @pytest.mark.parametrize("kind", ENV_CLASSES)
 def test_out_of_range_option_raises_its_error_class(kind, kwargs, error):
     env, twin = twins()
     with pytest.raises(error):
         ENV_CLASSES[kind](**kwargs)
     assert_steps_alike(env, twin)  # an existing env is unaffected
+
+
+@pytest.mark.parametrize(("kwargs", "error"), BAD_OPTIONS)
+def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
+    with pytest.raises(error):  # a reference of the wrong shape fails in env_options already
+        _core.validate_config(env_options(**kwargs))
+
+
+def test_validate_config_accepts_every_default_and_returns_nothing():
+    assert _core.validate_config(env_options()) is None
+    assert _core.validate_config(env_options(task="random", mass_range=(1.0, 4.0))) is None
 
 
 def test_error_classes_are_value_errors():

@@ -32,6 +32,7 @@ __all__ = [
     "default_config",
     "run_experiment",
     "simulate",
+    "validate_config",
 ]
 
 class InvalidParameterError(ValueError):
@@ -87,6 +88,7 @@ class BatchCore:
     def restore(self, state: bytes) -> None: ...
 
 def default_config() -> dict[str, Any]: ...
+def validate_config(config: dict[str, Any]) -> None: ...
 def simulate(
     torques: npt.NDArray[np.float64],
     dt: float,

@@ -257,7 +257,15 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// Checks a configuration dict as `BatchCore` does, without building robots: raises the error
+/// of its first invalid entry.
+#[pyfunction]
+fn validate_config(config: &Bound<'_, PyDict>) -> PyResult<()> {
+    config_from_dict(config).map(drop)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     Ok(())
 }
