@@ -129,7 +129,7 @@ def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
         _core.validate_config(env_options(**kwargs))
 
 
-def test_validate_config_accepts_every_default_and_returns_nothing():
+def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
     assert _core.validate_config(env_options(task="random", mass_range=(1.0, 4.0))) is None
 
