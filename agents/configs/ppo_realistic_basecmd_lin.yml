@@ -1,18 +1,21 @@
 # agents/configs/ppo_realistic_basecmd.yml with the learning rate decayed linearly from 3e-4 to 0
-# over 6 M agent steps (session 10), which the run reaches in about 8 minutes beside another:
+# over 6 M agent steps (session 10), which a run reaches in 7-7.5 minutes beside another:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_basecmd_lin.yml \
 #       --seed 4 --max-minutes 14
 # With a constant rate, the checkpoints of one run moved between 4 and 5 of 6 cells from one
-# million steps to the next (ppo_realistic_basecmd.yml); a decaying rate lets the late
-# checkpoints settle (OpenAI Baselines' PPO2 MuJoCo defaults decay 3e-4 linearly to 0 too).
+# million steps to the next (ppo_realistic_basecmd.yml); a decaying rate is meant to let the
+# late checkpoints settle (OpenAI Baselines' PPO2 MuJoCo defaults decay 3e-4 linearly to 0 too).
 # Pilots, two at a time, every checkpoint judged by agents.select on 300 episodes per cell from
 # seed 5000 (target (b) against the tuned integral SMC; best checkpoint's cells and its worst
-# ratio to the bounds), 6.0 M steps each (7.4-8 min):
+# ratio to the bounds), 6.0 M steps each (7-7.5 min):
 #   seed 2    3 of 6 (1.0222; every checkpoint misses circle 2.5 and 3.5 kg and random 2.5 kg)
 #   seed 3    6 of 6 (0.9996: its 5.0 M-step checkpoint and final model)
 #   seed 4    6 of 6 (0.9970: its 4.0 and 5.0 M-step checkpoints and final model): the final
 #             model, agents/zoo/ppo_integral_basecmd_lin
 #   seed 5    5 of 6 (1.0093: its 1.0 M-step checkpoint; later ones 3-4 of 6)
+#   seed 6    4 of 6 (1.0249: its 2.0 M-step checkpoint; later ones 3-4), after shipping
+#   seed 7    5 of 6 (1.0334: its 1.0 M-step checkpoint; later ones 2-4), after shipping
+# So the decay settles some runs (seeds 3 and 4) and not others.
 # On the 1000 test episodes per cell from seed 2000, seed 4's final model meets 6 of 6.
 algo: ppo
 policy: MlpPolicy
