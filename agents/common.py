@@ -45,6 +45,10 @@ POLICY_OPTION_KEYS = (
     "torque_scale",
     "integral_time",
     "observe_base_command",
+    "tension_min",
+    "pretension",
+    "tension_feedback_gain",
+    "tension_feedback_time",
 )
 
 

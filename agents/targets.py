@@ -23,8 +23,9 @@ MASSES = (1.5, 2.5, 3.5)  # kg, the true masses of every part of the report
 class Target:
     """A research target: against ``baseline``, rmse_pos_mm at most ``pos_ratio`` times the
     baseline's (strictly less where ``strict``), chattering at most ``chatter_margin`` times its,
-    rmse_phi_mrad no worse (where ``phi``) and no slack, on each of ``tasks`` at each of
-    `MASSES` under the benchmark ``condition`` (`agents.common.CONDITIONS`)."""
+    rmse_phi_mrad no worse (where ``phi``) and no slack episode (MODEL.md §10), on each of
+    ``tasks`` at each of `MASSES` under the benchmark ``condition``
+    (`agents.common.CONDITIONS`)."""
 
     baseline: str
     pos_ratio: float
@@ -105,7 +106,7 @@ def target_rows(
             # A target that leaves φ out passes it.
             "phi": not target.phi or r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
             "chattering": chatter <= target.chatter_margin,
-            "slack": r["slack_events"] == 0,
+            "slack": r["slack_episodes"] == 0,
         }
         rows.append(
             {
@@ -118,7 +119,7 @@ def target_rows(
                 "phi_base": b["rmse_phi_mrad"],
                 "chatter_ratio": chatter,
                 "chatter_spread": spread(r, "chattering"),
-                "slack_events": r["slack_events"],
+                "slack_episodes": r["slack_episodes"],
                 "failed": [k for k, ok in checks.items() if not ok],
             }
         )
@@ -155,7 +156,7 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
     lines = [
         f"| policy | task | mass (kg) | rmse_pos / {target.baseline} ({less} {target.pos_ratio:g}) "
         f"| {phi} | chattering / {target.baseline} (≤ {target.chatter_margin:g}) "
-        "| slack_events | target |",
+        "| slack episodes | target |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -165,6 +166,6 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
             f"{with_spread(r['pos_ratio'], r.get('pos_spread'), target.pos_ratio)} | "
             f"{r['phi']:.3g} ({r['phi_base']:.3g}) | "
             f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'), target.chatter_margin)} | "
-            f"{r['slack_events']:g} | {verdict} |"
+            f"{r['slack_episodes']:.1%} | {verdict} |"
         )
     return "\n".join(lines) + "\n"

@@ -44,6 +44,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `"torque"`          | 4    | motor torques, no base controller (`base="none"`); positive winds in | `torque_scale` N·m (2.1) |
     | `"residual_rate"`   | 3    | rate of change of the `"residual"` above: the residual r (±1 full scale, 0 at each reset) moves by `residual_rate·agent_dt·a` per step, so a constant load error is cancelled by integration and the residual stays smooth | `residual_rate` full scales/s (5) |
 
+    With `pretension` > 0, `"residual"` and `"residual_rate"` take a fourth entry a_p (with
+    `"residual_rate"`, its rate): the base controller's planning floor is raised from
+    `tension_min` to `tension_min + pretension·max(a_p, 0)` for the step, which adds internal
+    tension along the null space of Jᵀ (MODEL.md §7's λ) without changing the wrench; a_p ≤ 0
+    adds none, so a zero action leaves the base controller as it is. `tension_min + pretension`
+    is at most τ_max = 60 N, so the raised floor never exceeds the distribution's upper bound.
+
     ## Observation Space
     `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command`; each block
     is divided by its scale and clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
@@ -69,10 +76,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Rewards
     Per step, with e the tracking error after the step:
-    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|² − w_c·C − w_a·|c|²`
+    `r = ½[exp(−|e_xy|²/σ₁² − e_φ²/ς₁²) + exp(−|e_xy|²/σ₂² − e_φ²/ς₂²)] − w_t·P − w_s·|a − a_prev|² − w_c·C − w_a·|c|² − w_k·S`
     where (σ₁, σ₂) = `sigma_pos`, (ς₁, ς₂) = `sigma_phi` (a narrow and a wide width, so the reward
     has a gradient far from and close to the reference), P is the mean over the step's control
-    ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = 5 N, w_t = `tension_weight`,
+    ticks of Σᵢ relu(τ_min − τᵢ)/τ_min with τ_min = `tension_min`, w_t = `tension_weight`,
     w_s = `smooth_weight` (with `action="residual_rate"` the penalty is w_s·|a|², the residual's
     change per unit of `residual_rate`; with `action_filter_time` it is the filtered command's
     change), C is the mean over the step's control ticks of the motor torques' variation
@@ -80,10 +87,12 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `chatter_weight`, c is the command in force per unit action (the action; with
     `"residual_rate"` the integrated residual r; with `action_filter_time` the filtered command:
     the observation's previous-action block) and w_a = `action_weight`, which keeps a residual at
-    zero where correcting the base does not pay. The components are in `info`
+    zero where correcting the base does not pay (the pretension entry is not part of c), S is
+    the share of the step's physics steps with any cable slack (τᵢ ≤ 0, MODEL.md §10) and
+    w_k = `slack_weight`. The components are in `info`
     (`reward_tracking`, `reward_tension`, `reward_smooth`, `reward_chattering`,
-    `reward_action`: P, the smoothness term's |·|², C and |c|², unweighted). A diverged step
-    scores P = 4, C = 0 and no tracking reward.
+    `reward_action`, `reward_slack`: P, the smoothness term's |·|², C, |c|² and S, unweighted). A
+    diverged step scores P = 4, C = 0, S = 1 and no tracking reward.
 
     ## Starting State
     At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
@@ -97,14 +106,16 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Episode End
     Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
-    (`workspace`), when a cable tension goes negative and `terminate_on_slack`, or when the state
+    (`workspace`), when a cable goes slack and `terminate_on_slack`, or when the state
     stops being finite (the observation then holds the last finite state); `info["termination_reason"]`
     says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
     (10 s, 1000 steps). `info` always has `"tension"` (4 true tensions, N), `"tracking_error"`
     (x, y in m, φ in rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m),
-    `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_ticks"` and `"infeasible_ticks"` (control
-    ticks with a negative tension or a saturated tension distribution), and, at the end of an
-    episode, `"episode_metrics"` (MODEL.md §10).
+    `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
+    step's entries of a cable into slack, τᵢ ≤ 0, counted at every physics step and summed over
+    cables), `"slack_time_s"` (the step's time with any cable slack, s), `"infeasible_ticks"`
+    (control ticks with a saturated tension distribution), and, at the end of an episode,
+    `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode).
 
     ## Arguments
     | Parameter | Type | Default | Description |
@@ -138,7 +149,12 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, per N·m of torque variation per control tick, in [0, 1e6]. |
     | `action_weight` | float | `0.0` | weight of the action-magnitude penalty (the squared command in force, see Rewards), in [0, 1e6]. |
-    | `terminate_on_slack` | bool | `False` | end the episode when a tension goes negative. |
+    | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0), in [0, 1e6]. |
+    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min, N, in (0, 60): the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction`. |
+    | `pretension` | float | `0.0` | pretension action, N, in [0, 60 − `tension_min`]: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only. |
+    | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback, 1/s, in [0, 1e4]: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off. |
+    | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise, s, in (0, 1e3]. |
+    | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |

@@ -8,7 +8,7 @@ Random residual actions drive the training task (random references, masses drawn
 the robots is reset through ``reset_mask``. Every ``--report-every`` robot-steps it prints the
 resident set size (VmRSS of /proc/self/status) and the running counts; at the end, the count of
 non-finite observations, rewards and info values, the slack events (the sum of
-``info["slack_ticks"]``), and the episode ends by termination reason. It exits with status 1 when
+``info["slack_events"]``), and the episode ends by termination reason. It exits with status 1 when
 the RSS grew by more than ``--rss-tolerance`` MiB between the end of the warm-up and the end, or
 when any non-finite value appeared; 0 otherwise.
 """
@@ -46,7 +46,7 @@ class Tally:
     non_finite_obs: int = 0
     non_finite_reward: int = 0
     non_finite_info: int = 0
-    slack_ticks: int = 0
+    slack_events: int = 0
     infeasible_ticks: int = 0
     truncations: int = 0
     masked_resets: int = 0
@@ -68,7 +68,7 @@ class Tally:
         self.non_finite_obs += int(np.count_nonzero(~np.isfinite(obs)))
         self.non_finite_reward += int(np.count_nonzero(~np.isfinite(reward)))
         self.add_info(info)
-        self.slack_ticks += int(info["slack_ticks"].sum())
+        self.slack_events += int(info["slack_events"].sum())
         self.infeasible_ticks += int(info["infeasible_ticks"].sum())
         self.truncations += int(np.count_nonzero(truncated & ~terminated))
         if terminated.any():
@@ -138,7 +138,7 @@ def report_line(tally: Tally, elapsed: float, rss: float) -> str:
     rate = tally.robot_steps / elapsed if elapsed > 0 else 0.0
     return (
         f"| {tally.robot_steps:>13,} | {elapsed:>8.1f} | {rate:>12,.0f} | {rss:>8.1f} "
-        f"| {tally.non_finite:>10} | {tally.slack_ticks:>12,} "
+        f"| {tally.non_finite:>10} | {tally.slack_events:>12,} "
         f"| {sum(tally.terminations.values()):>11,} | {tally.truncations:>11,} |"
     )
 
@@ -208,7 +208,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"non-finite values     {tally.non_finite} (observations {tally.non_finite_obs}, "
         f"rewards {tally.non_finite_reward}, info {tally.non_finite_info})"
     )
-    print(f"slack events          {tally.slack_ticks:,} control ticks with a negative tension")
+    print(
+        f"slack events          {tally.slack_events:,} entries of a cable into slack (tension <= 0)"
+    )
     print(f"infeasible ticks      {tally.infeasible_ticks:,}")
     print(f"masked resets         {tally.masked_resets:,} robots")
     print(f"truncations           {tally.truncations:,}")

@@ -2,7 +2,7 @@
 //! from (seed, index), so results never depend on the batch size or the thread count.
 
 use crate::closed_loop::{ClosedLoop, Command, Control, Tick};
-use crate::controller::{BaseController, Law};
+use crate::controller::{BaseController, Law, TensionFeedback};
 use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
 use crate::error::{Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
@@ -37,7 +37,7 @@ pub enum Autoreset {
 pub enum Reason {
     /// Not terminated.
     None = 0,
-    /// A cable tension went negative with `terminate_on_slack`.
+    /// A cable went slack (`τ_i ≤ 0` at a physics step) with `terminate_on_slack`.
     Slack = 1,
     /// The platform left the workspace box.
     Workspace = 2,
@@ -55,22 +55,25 @@ pub const INFO_TENSION: usize = 0;
 /// Column of the tracking error (3 values).
 pub const INFO_TRACKING_ERROR: usize = 4;
 /// Columns of the reward components: tracking, tension penalty, smoothness penalty, chattering
-/// penalty, action-magnitude penalty (5).
+/// penalty, action-magnitude penalty, slack penalty (6).
 pub const INFO_REWARD_TERMS: usize = 7;
 /// Column of the termination [`Reason`] code.
-pub const INFO_REASON: usize = 12;
-/// Column of the count of control ticks in the step with a negative tension.
-pub const INFO_SLACK_TICKS: usize = 13;
+pub const INFO_REASON: usize = 13;
+/// Column of the step's entries into slack (MODEL.md §10: a cable going from taut to `τ_i ≤ 0`,
+/// at physics-step resolution, summed over cables).
+pub const INFO_SLACK_EVENTS: usize = 14;
+/// Column of the step's time with any cable slack, s.
+pub const INFO_SLACK_TIME: usize = 15;
 /// Column of the count of control ticks in the step whose tension distribution saturated.
-pub const INFO_INFEASIBLE_TICKS: usize = 14;
+pub const INFO_INFEASIBLE_TICKS: usize = 16;
 /// Column of the episode time after the step, s.
-pub const INFO_TIME: usize = 15;
+pub const INFO_TIME: usize = 17;
 /// Column of the episode's true mass, kg.
-pub const INFO_MASS: usize = 16;
+pub const INFO_MASS: usize = 18;
 /// Columns of the motor torques applied during the step's last control tick (4), N·m.
-pub const INFO_TORQUE: usize = 17;
+pub const INFO_TORQUE: usize = 19;
 /// Length of an info row.
-pub const INFO_DIM: usize = 21;
+pub const INFO_DIM: usize = 23;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -269,7 +272,7 @@ impl Batch {
         truncated: &mut [bool],
         info: &mut [f64],
     ) -> Result<()> {
-        let (d, a, n) = (self.cfg.obs_dim(), self.cfg.action.dim(), self.robots.len());
+        let (d, a, n) = (self.cfg.obs_dim(), self.cfg.action_dim(), self.robots.len());
         check_len("actions", actions.len(), n * a)?;
         check_len("observation buffer", obs.len(), n * d)?;
         check_len("final observation buffer", final_obs.len(), n * d)?;
@@ -518,10 +521,16 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
     robot.reference = cfg.task.reference(rng);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
-        Some(name) => Some(BaseController::new(
-            Law::by_name(name)?.with_integral_gain(cfg.integral_gain),
-            Plant::new(nominal.clone(), cfg.plant.controller_model())?,
-        )),
+        Some(name) => {
+            let mut c = BaseController::new(
+                Law::by_name(name)?.with_integral_gain(cfg.integral_gain),
+                Plant::new(nominal.clone(), cfg.plant.controller_model())?,
+            );
+            c.tension_feedback = (cfg.tension_feedback_gain > 0.0).then(|| {
+                TensionFeedback::new(cfg.tension_feedback_gain, cfg.tension_feedback_time)
+            });
+            Some(c)
+        }
         None => None,
     };
     robot.lp.restart(
@@ -557,14 +566,18 @@ fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
             residual_acc: Vec3::new(action[0], action[1], action[2])
                 .component_mul(&cfg.residual_scale),
             torque: Vec4::zeros(),
+            // The fourth entry exists only with `pretension` (which is 0 otherwise).
+            pretension: cfg.pretension * action[3].max(0.0),
         },
         ActionMode::ResidualTorque => Command {
             residual_acc: Vec3::zeros(),
             torque: Vec4::from(*action) * cfg.residual_torque_scale,
+            pretension: 0.0,
         },
         ActionMode::Torque => Command {
             residual_acc: Vec3::zeros(),
             torque: Vec4::from(*action) * cfg.torque_scale,
+            pretension: 0.0,
         },
     }
 }
@@ -585,7 +598,11 @@ struct Pending {
     torque_variation: f64,
     /// The base law's command summed over the ticks so far.
     law_cmd_sum: Vec3,
-    slack_ticks: u32,
+    /// Entries into slack so far.
+    slack_events: u32,
+    /// Physics steps with a slack cable, and physics steps, so far.
+    slack_steps: u32,
+    physics_steps: u32,
     infeasible: u32,
     /// Whether the robot still ticks: it stops when its state becomes non-finite.
     ticking: bool,
@@ -602,7 +619,7 @@ fn step_group(
     autoreset: Autoreset,
     mut rows: Rows<'_>,
 ) -> Result<()> {
-    let a = cfg.action.dim();
+    let a = cfg.action_dim();
     let mut pending: [Option<Pending>; LANES] = [const { None }; LANES];
     for (k, (robot, act)) in robots.iter_mut().zip(actions.chunks(a)).enumerate() {
         pending[k] = begin_step(robot, cfg, nominal, act, autoreset, rows.row(k))?;
@@ -761,7 +778,9 @@ fn begin_step(
         penalty: 0.0,
         torque_variation: 0.0,
         law_cmd_sum: Vec3::zeros(),
-        slack_ticks: 0,
+        slack_events: 0,
+        slack_steps: 0,
+        physics_steps: 0,
         infeasible: 0,
         ticking: true,
     }))
@@ -776,19 +795,13 @@ fn record_tick(
     t: f64,
     tick: &Tick,
 ) {
-    robot.recorder.record(
-        t,
-        cfg.control_dt,
-        &tick.error,
-        &tick.tension,
-        &tick.u,
-        &tick.drum_speed,
-    );
+    p.slack_events += robot.recorder.record(t, cfg.control_dt, tick);
+    p.slack_steps += tick.slack.slack_steps;
+    p.physics_steps += tick.slack.steps;
     p.torque_variation += (tick.u - robot.last_u).abs().sum();
     robot.last_u = tick.u;
     p.law_cmd_sum += tick.law_cmd;
     p.penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
-    p.slack_ticks += u32::from(tick.tension.min() < 0.0);
     p.infeasible += u32::from(!tick.feasible);
     p.ticking = robot.lp.state.is_finite();
 }
@@ -812,7 +825,9 @@ fn end_step(
         penalty,
         torque_variation,
         law_cmd_sum,
-        slack_ticks,
+        slack_events,
+        slack_steps,
+        physics_steps,
         infeasible,
         ..
     } = p;
@@ -854,16 +869,23 @@ fn end_step(
         tracking_reward(cfg, &e)
     };
     // A diverged step's torques are not the plant's, and its penalty P = 4 already says enough.
-    let (penalty, chatter) = if diverged {
-        (4.0, 0.0)
+    // The slack penalty is the share of the step's physics steps with a slack cable (1 for a
+    // diverged step).
+    let (penalty, chatter, slack_share) = if diverged {
+        (4.0, 0.0, 1.0)
     } else {
-        (penalty / ticks as f64, torque_variation / ticks as f64)
+        (
+            penalty / ticks as f64,
+            torque_variation / ticks as f64,
+            f64::from(slack_steps) / f64::from(physics_steps.max(1)),
+        )
     };
     let reward = tracking
         - cfg.tension_weight * penalty
         - cfg.smooth_weight * smooth
         - cfg.chatter_weight * chatter
-        - cfg.action_weight * magnitude;
+        - cfg.action_weight * magnitude
+        - cfg.slack_weight * slack_share;
     *row.reward = reward.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
     let pose = robot.lp.state.pose;
     let w = cfg.workspace;
@@ -871,7 +893,7 @@ fn end_step(
         Reason::NonFinite
     } else if pose.x.abs() > w.x || pose.y.abs() > w.y || pose.z.abs() > w.z {
         Reason::Workspace
-    } else if cfg.terminate_on_slack && slack_ticks > 0 {
+    } else if cfg.terminate_on_slack && slack_steps > 0 {
         Reason::Slack
     } else {
         Reason::None
@@ -886,8 +908,10 @@ fn end_step(
     info[INFO_REWARD_TERMS + 2] = smooth;
     info[INFO_REWARD_TERMS + 3] = chatter;
     info[INFO_REWARD_TERMS + 4] = magnitude;
+    info[INFO_REWARD_TERMS + 5] = slack_share;
     info[INFO_REASON] = f64::from(reason as u8);
-    info[INFO_SLACK_TICKS] = f64::from(slack_ticks);
+    info[INFO_SLACK_EVENTS] = f64::from(slack_events);
+    info[INFO_SLACK_TIME] = f64::from(slack_steps) * cfg.physics_dt;
     info[INFO_INFEASIBLE_TICKS] = f64::from(infeasible);
     if *row.terminated || *row.truncated {
         robot.finished = Some(robot.recorder.finish());
@@ -1004,7 +1028,7 @@ fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
     now.measured_tension
         .iter()
         .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
-    robot.held[..cfg.action.dim()].iter().for_each(|a| put(*a));
+    robot.held[..cfg.action_dim()].iter().for_each(|a| put(*a));
     if cfg.observe_base_command {
         robot.base_command.iter().for_each(|v| put(v / ACC_SCALE));
     }

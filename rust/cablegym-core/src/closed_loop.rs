@@ -5,7 +5,7 @@
 use crate::controller::BaseController;
 use crate::error::{Error, Result};
 use crate::params::RobotParams;
-use crate::plant::{Evaluation, Geometry, Plant, PlantKind, State};
+use crate::plant::{Evaluation, Geometry, Plant, PlantKind, SlackSteps, State};
 use crate::reference::{RefSample, Reference};
 use crate::tension::distribute;
 use crate::{Vec3, Vec4};
@@ -21,6 +21,9 @@ pub struct Command {
     pub residual_acc: Vec3,
     /// Motor torques added after distribution (the whole command without a base controller), N·m.
     pub torque: Vec4,
+    /// Pretension added to the base controller's planning floor, N (≥ 0; ignored without a base
+    /// controller).
+    pub pretension: f64,
 }
 
 /// What happened during one tick.
@@ -36,6 +39,8 @@ pub struct Tick {
     pub tension: Vec4,
     /// Drum speeds at the start of the tick, rad/s.
     pub drum_speed: Vec4,
+    /// Which cables were slack at the tick's physics steps.
+    pub slack: SlackSteps,
     /// Whether the tension distribution met its bounds (always true without a base controller).
     pub feasible: bool,
     /// The base controller's law's task-space acceleration command, before any residual (zero
@@ -207,6 +212,9 @@ impl ClosedLoop {
         self.payload_changed = false;
         self.noise = ChaCha8Rng::seed_from_u64(noise_seed);
         self.imperfections = imperfections;
+        if let Some(c) = self.controller.as_mut() {
+            c.restart();
+        }
         self.plant.set_external_wrench(Vec3::zeros());
     }
 
@@ -326,6 +334,7 @@ impl ClosedLoop {
         }
         let (mut u, feasible, law_cmd) = match self.controller.as_mut() {
             Some(c) => {
+                c.floor_raise = command.pretension;
                 let out = match geometry.as_ref().filter(|_| shares) {
                     Some(g) => c.compute_with(
                         &measured,
@@ -374,9 +383,13 @@ impl ClosedLoop {
             u: control.u,
             tension: eval.tension,
             drum_speed: eval.drum_speed,
+            slack: eval.slack,
             feasible: control.feasible,
             law_cmd: control.law_cmd,
         };
+        if let Some(c) = self.controller.as_mut() {
+            c.observe_tension(&eval.tension, self.control_dt);
+        }
         if !self.history.is_empty() {
             self.history[self.history_head] = self.state;
             self.history_head = (self.history_head + 1) % self.history.len();

@@ -6,7 +6,7 @@ use crate::error::{non_negative, positive, within, Error, Result};
 use crate::params::RobotParams;
 use crate::plant::{Plant, State};
 use crate::reference::RefSample;
-use crate::tension::{distribute, Distribution};
+use crate::tension::{distribute_with_floor, Distribution};
 use crate::{Jacobian, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
@@ -253,6 +253,44 @@ impl Law {
     }
 }
 
+/// Tension feedback on the distribution's floor: from the measured tensions, the floor the
+/// distribution plans for is raised by `ρ ≥ 0` (N), with
+/// `ρ̇ = g · (τ_min − min_i τ̃_i) − ρ / T`, kept in `[0, τ_max − τ_min]`: a cable measured below
+/// the planned floor raises every cable's pretension along the null space, and the raise decays
+/// with time constant `T` once the cables are taut again. The measured tensions are those at the
+/// start of the last control tick (one tick old, without noise).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TensionFeedback {
+    /// Gain `g`, 1/s (N of floor raise per second per N of deficit).
+    pub gain: f64,
+    /// Decay time `T`, s.
+    pub time: f64,
+    /// The current raise `ρ`, N.
+    pub raise: f64,
+}
+
+impl TensionFeedback {
+    /// Feedback with gain `gain` (1/s) and decay time `time` (s), starting at no raise.
+    pub fn new(gain: f64, time: f64) -> Self {
+        TensionFeedback {
+            gain,
+            time,
+            raise: 0.0,
+        }
+    }
+
+    /// Integrates the raise over `dt` after the tensions `measured` were seen, for the planning
+    /// floor `tau_min` and the limit `tau_max` (exact for the decay, Euler for the deficit).
+    pub fn observe(&mut self, measured: &Vec4, tau_min: f64, tau_max: f64, dt: f64) {
+        let deficit = (tau_min - measured.min()).max(0.0);
+        let decayed = self.raise * (-dt / self.time).exp();
+        // max/min, not clamp: a NaN tension (a diverged tick) must not panic.
+        self.raise = (decayed + self.gain * deficit * dt)
+            .min(tau_max - tau_min)
+            .max(0.0);
+    }
+}
+
 /// A base controller: a feedback law on the nominal model, followed by tension distribution.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BaseController {
@@ -260,6 +298,13 @@ pub struct BaseController {
     pub law: Law,
     /// The controller's model of the robot (nominal parameters and the plant's cable model).
     pub model: Plant,
+    /// N added to the model's `τ_min` for the distributions that follow (a policy's pretension
+    /// action sets it every tick); 0 by default.
+    #[serde(default)]
+    pub floor_raise: f64,
+    /// Tension feedback on the floor (none by default).
+    #[serde(default)]
+    pub tension_feedback: Option<TensionFeedback>,
 }
 
 /// What the base controller decided at one tick.
@@ -276,7 +321,12 @@ pub struct ControlOutput {
 impl BaseController {
     /// A controller with `law` on the nominal parameters `model` (validated).
     pub fn new(law: Law, model: Plant) -> Self {
-        BaseController { law, model }
+        BaseController {
+            law,
+            model,
+            floor_raise: 0.0,
+            tension_feedback: None,
+        }
     }
 
     /// The controller's output for the measured `state` and reference `r`, adding a task-space
@@ -306,11 +356,31 @@ impl BaseController {
         let edot = r.vel - state.vel;
         let law_cmd = self.law.command(&e, &edot, &r.acc, dt);
         let acc_cmd = law_cmd + residual;
-        let distribution = distribute(self.model.params(), j, jdx, &state.vel, &acc_cmd);
+        let model = self.model.params();
+        let feedback = self.tension_feedback.map_or(0.0, |f| f.raise);
+        // The raised floor stays below τ_max, where the distribution can still meet it.
+        let floor = (model.tau_min + self.floor_raise + feedback).min(model.tau_max);
+        let distribution = distribute_with_floor(model, j, jdx, &state.vel, &acc_cmd, floor);
         ControlOutput {
             acc_cmd,
             law_cmd,
             distribution,
+        }
+    }
+
+    /// Feeds the tensions measured at the last tick (over `dt`) to the tension feedback, if any.
+    pub fn observe_tension(&mut self, measured: &Vec4, dt: f64) {
+        let (lo, hi) = (self.model.params().tau_min, self.model.params().tau_max);
+        if let Some(f) = self.tension_feedback.as_mut() {
+            f.observe(measured, lo, hi, dt);
+        }
+    }
+
+    /// Starts an episode: no floor raise.
+    pub fn restart(&mut self) {
+        self.floor_raise = 0.0;
+        if let Some(f) = self.tension_feedback.as_mut() {
+            f.raise = 0.0;
         }
     }
 

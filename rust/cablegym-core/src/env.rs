@@ -293,7 +293,25 @@ pub struct EnvConfig {
     /// filtered command): it keeps a residual at zero where correcting the base does not pay.
     /// Default 0.
     pub action_weight: f64,
-    /// End the episode when any cable tension goes negative. Default false.
+    /// Weight of the slack penalty: the share of the agent step's physics steps with any cable
+    /// slack (`τ_i ≤ 0`, MODEL.md §10), 1 for a step that diverged. Default 0.
+    pub slack_weight: f64,
+    /// The base controller's planning floor `τ_min` (MODEL.md §7), N, in (0, 60): the tension
+    /// the distribution puts the slackest cable at. Also the floor of the tension penalty and of
+    /// `slack_fraction`. Default 5.
+    pub tension_min: f64,
+    /// Pretension action, N: with a value > 0 the action gets one more entry `a_p`, and the base
+    /// controller's planning floor is raised by `pretension · max(a_p, 0)` at that step (more
+    /// internal tension along the null space; `a_p ≤ 0` adds none). For `action="residual"` or
+    /// `"residual_rate"` (whose rate then moves `a_p` too); `tension_min + pretension` at most
+    /// 60 N. Default 0 (no entry).
+    pub pretension: f64,
+    /// Gain of the base controller's tension feedback on its planning floor, 1/s (see
+    /// [`crate::controller::TensionFeedback`]); 0 turns it off. Default 0.
+    pub tension_feedback_gain: f64,
+    /// Decay time of the tension feedback's floor raise, s. Default 0.5.
+    pub tension_feedback_time: f64,
+    /// End the episode when any cable goes slack (`τ_i ≤ 0` at a physics step). Default false.
     pub terminate_on_slack: bool,
     /// Append the base controller's own task-space acceleration command (its law's output
     /// before the residual), averaged over the agent step's control ticks, m/s², m/s², rad/s²,
@@ -369,6 +387,11 @@ impl Default for EnvConfig {
             smooth_weight: 0.01,
             chatter_weight: 0.0,
             action_weight: 0.0,
+            slack_weight: 0.0,
+            tension_min: 5.0,
+            pretension: 0.0,
+            tension_feedback_gain: 0.0,
+            tension_feedback_time: 0.5,
             terminate_on_slack: false,
             observe_base_command: false,
             workspace: Vec3::new(0.6, 0.7, 0.6),
@@ -474,6 +497,44 @@ impl EnvConfig {
         within("smooth_weight", self.smooth_weight, 0.0, 1e6)?;
         within("chatter_weight", self.chatter_weight, 0.0, 1e6)?;
         within("action_weight", self.action_weight, 0.0, 1e6)?;
+        within("slack_weight", self.slack_weight, 0.0, 1e6)?;
+        let tau_max = RobotParams::default().tau_max;
+        if !(self.tension_min > 0.0 && self.tension_min < tau_max) {
+            return Err(Error::invalid(
+                "tension_min",
+                self.tension_min,
+                &format!("a floor in (0, {tau_max}) N"),
+            ));
+        }
+        within(
+            "pretension",
+            self.pretension,
+            0.0,
+            tau_max - self.tension_min,
+        )?;
+        if self.pretension > 0.0
+            && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
+        {
+            return Err(Error::invalid(
+                "pretension",
+                self.pretension,
+                "0 unless action is \"residual\" or \"residual_rate\"",
+            ));
+        }
+        within(
+            "tension_feedback_gain",
+            self.tension_feedback_gain,
+            0.0,
+            1e4,
+        )?;
+        positive_at_most("tension_feedback_time", self.tension_feedback_time, 1e3)?;
+        if self.tension_feedback_gain > 0.0 && self.base == BaseKind::None {
+            return Err(Error::invalid(
+                "tension_feedback_gain",
+                self.tension_feedback_gain,
+                "0 with base=\"none\" (no controller plans tensions)",
+            ));
+        }
         for v in self.workspace.iter() {
             positive("workspace", *v)?;
         }
@@ -570,6 +631,7 @@ impl EnvConfig {
         RobotParams {
             cable_stiffness: 0.5 * (self.cable_stiffness.lo + self.cable_stiffness.hi),
             cable_damping: self.cable_damping,
+            tau_min: self.tension_min,
             ..RobotParams::default()
         }
     }
@@ -622,9 +684,14 @@ impl EnvConfig {
         (self.episode_time / self.agent_dt).round().max(1.0) as usize
     }
 
+    /// Length of the action: the action mode's, plus one entry with `pretension`.
+    pub fn action_dim(&self) -> usize {
+        self.action.dim() + usize::from(self.pretension > 0.0)
+    }
+
     /// Length of the observation vector.
     pub fn obs_dim(&self) -> usize {
-        OBS_BASE_DIM + self.action.dim() + if self.observe_base_command { 3 } else { 0 }
+        OBS_BASE_DIM + self.action_dim() + if self.observe_base_command { 3 } else { 0 }
     }
 }
 

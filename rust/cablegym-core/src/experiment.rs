@@ -184,14 +184,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
         let pose = robot.state.pose;
         let tick = robot.tick(&reference, &Command::default());
         infeasible_ticks += u64::from(!tick.feasible);
-        recorder.record(
-            t,
-            cfg.control_dt,
-            &tick.error,
-            &tick.tension,
-            &tick.u,
-            &tick.drum_speed,
-        );
+        recorder.record(t, cfg.control_dt, &tick);
         if let Some(tr) = trace.as_mut() {
             tr.time.push(t);
             tr.pose.push(pose);

@@ -1,6 +1,7 @@
 //! The evaluation metrics of MODEL.md §10, accumulated tick by tick.
 
-use crate::{Vec3, Vec4};
+use crate::closed_loop::Tick;
+use crate::Vec4;
 use serde::{Deserialize, Serialize};
 
 /// Tolerance on the tension floor, N: see [`Metrics::slack_fraction`].
@@ -25,8 +26,12 @@ pub struct Metrics {
     /// Share of control ticks with any `τ_i < τ_min − 1 µN` (the tolerance keeps a cable that the
     /// distribution put exactly at the floor from counting through rounding).
     pub slack_fraction: f64,
-    /// Count of control ticks with any `τ_i < 0` (the rigid model's slack events).
+    /// Entries into slack (MODEL.md §10): the number of times a cable goes from taut to slack
+    /// (`τ_i ≤ 0`), counted at every physics (RK4) step and summed over the cables. A run with
+    /// `slack_events > 0` is a *slack episode*.
     pub slack_events: u64,
+    /// Time with any cable slack, s (physics steps with any `τ_i ≤ 0` times their length).
+    pub slack_time_s: f64,
     /// Mean over ticks of `Σ_i |u_i(t) − u_i(t−Δt)|`, N·m per tick.
     pub chattering: f64,
     /// `∫ Σ |u_i q̇_i| dt`, J.
@@ -35,7 +40,7 @@ pub struct Metrics {
 
 impl Metrics {
     /// The metric names of MODEL.md §10, in the order of [`Metrics::values`].
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "rmse_pos_mm",
         "rmse_phi_mrad",
         "max_err_pos_mm",
@@ -44,12 +49,13 @@ impl Metrics {
         "max_tension_n",
         "slack_fraction",
         "slack_events",
+        "slack_time_s",
         "chattering",
         "energy_j",
     ];
 
     /// The values in the order of [`Metrics::NAMES`].
-    pub fn values(&self) -> [f64; 10] {
+    pub fn values(&self) -> [f64; 11] {
         [
             self.rmse_pos_mm,
             self.rmse_phi_mrad,
@@ -59,6 +65,7 @@ impl Metrics {
             self.max_tension_n,
             self.slack_fraction,
             self.slack_events as f64,
+            self.slack_time_s,
             self.chattering,
             self.energy_j,
         ]
@@ -91,6 +98,9 @@ pub struct MetricsRecorder {
     max_tension: f64,
     below_min_ticks: u64,
     slack_events: u64,
+    slack_time: f64,
+    /// The cables slack at the last physics step recorded (none before the first).
+    slack_last: u8,
     torque_variation: f64,
     previous_u: Option<Vec4>,
     energy: f64,
@@ -114,23 +124,26 @@ impl MetricsRecorder {
             max_tension: f64::NEG_INFINITY,
             below_min_ticks: 0,
             slack_events: 0,
+            slack_time: 0.0,
+            slack_last: 0,
             torque_variation: 0.0,
             previous_u: None,
             energy: 0.0,
         }
     }
 
-    /// Records one control tick at time `t` lasting `dt`: tracking error `e`, true tensions,
-    /// applied torques `u` and drum speeds `q̇`.
-    pub fn record(
-        &mut self,
-        t: f64,
-        dt: f64,
-        e: &Vec3,
-        tension: &Vec4,
-        u: &Vec4,
-        drum_speed: &Vec4,
-    ) {
+    /// Records one control tick that started at time `t` and lasted `dt`: its tracking error,
+    /// true tensions, applied torques, drum speeds and the slack at its physics steps. Returns
+    /// the tick's entries into slack.
+    pub fn record(&mut self, t: f64, dt: f64, tick: &Tick) -> u32 {
+        let Tick {
+            error: e,
+            tension,
+            u,
+            drum_speed,
+            slack,
+            ..
+        } = tick;
         self.ticks += 1;
         let pos = e.xy().norm();
         if t >= self.window_start {
@@ -147,14 +160,18 @@ impl MetricsRecorder {
         if tension.min() < self.tau_min - FLOOR_TOLERANCE {
             self.below_min_ticks += 1;
         }
-        if tension.min() < 0.0 {
-            self.slack_events += 1;
+        let entries = slack.entries_after(self.slack_last);
+        self.slack_events += u64::from(entries);
+        if slack.steps > 0 {
+            self.slack_time += f64::from(slack.slack_steps) * dt / f64::from(slack.steps);
+            self.slack_last = slack.last;
         }
         if let Some(prev) = self.previous_u {
             self.torque_variation += (u - prev).abs().sum();
         }
         self.previous_u = Some(*u);
         self.energy += u.component_mul(drum_speed).abs().sum() * dt;
+        entries
     }
 
     /// The metrics so far.
@@ -169,6 +186,7 @@ impl MetricsRecorder {
             max_tension_n: self.max_tension,
             slack_fraction: self.below_min_ticks as f64 / self.ticks.max(1) as f64,
             slack_events: self.slack_events,
+            slack_time_s: self.slack_time,
             chattering: self.torque_variation / self.ticks.saturating_sub(1).max(1) as f64,
             energy_j: self.energy,
         }

@@ -88,6 +88,60 @@ impl State {
     }
 }
 
+/// Which cables were slack at the physics steps (RK4 steps) of one advance: MODEL.md §10's
+/// definition, a cable is slack at a physics step when its tension at the step's start is
+/// `τ_i ≤ 0` (on the rigid plants the tension the dynamics need, on the elastic plant the
+/// spring–damper's, which is exactly 0 when slack). Summaries of consecutive advances compose
+/// through [`SlackSteps::entries_after`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SlackSteps {
+    /// Cables slack at the first physics step, one bit per cable (bit i: cable i).
+    pub first: u8,
+    /// Cables slack at the last physics step.
+    pub last: u8,
+    /// Entries into slack after the first step: a cable slack at a step and taut at the step
+    /// before, summed over cables.
+    pub entries: u32,
+    /// Physics steps with any cable slack.
+    pub slack_steps: u32,
+    /// Physics steps observed.
+    pub steps: u32,
+}
+
+impl SlackSteps {
+    /// The cables slack under `tension`, one bit per cable.
+    #[inline(always)]
+    pub fn mask(tension: &[f64; 4]) -> u8 {
+        // A NaN tension (a diverged state) counts as slack.
+        tension
+            .iter()
+            .enumerate()
+            .fold(0, |m, (i, t)| m | (u8::from(t.is_nan() || *t <= 0.0) << i))
+    }
+
+    /// Adds the next physics step, whose slack cables are `mask`.
+    #[inline(always)]
+    pub fn push(&mut self, mask: u8) {
+        if self.steps == 0 {
+            self.first = mask;
+        } else {
+            self.entries += (mask & !self.last).count_ones();
+        }
+        self.last = mask;
+        self.slack_steps += u32::from(mask != 0);
+        self.steps += 1;
+    }
+
+    /// The entries into slack of these steps when the step before them had the cables `previous`
+    /// slack.
+    pub fn entries_after(&self, previous: u8) -> u32 {
+        if self.steps == 0 {
+            return 0;
+        }
+        self.entries + (self.first & !previous).count_ones()
+    }
+}
+
 /// What the plant computes at one instant.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Evaluation {
@@ -100,6 +154,9 @@ pub struct Evaluation {
     pub drum_speed: Vec4,
     /// Drum angular accelerations `q̈`, rad/s² (elastic plant; zero for the rigid ones).
     pub drum_acc: Vec4,
+    /// The advance's slack at each physics step from this instant on ([`Plant::evaluate`] leaves
+    /// it empty; the `evaluate_and_advance` functions fill it).
+    pub slack: SlackSteps,
 }
 
 /// A plant: the true parameters of one robot and its cable model.
@@ -247,6 +304,7 @@ impl Plant {
             tension,
             drum_speed: state.drum_vel,
             drum_acc,
+            slack: SlackSteps::default(),
         }
     }
 
@@ -322,11 +380,21 @@ impl Plant {
                 drum: state.drum_vel,
                 drum_vel: eval.drum_acc,
             };
+            let mut slack = SlackSteps::default();
+            slack.push(SlackSteps::mask(&array4(&eval.tension)));
             let first = self.elastic_rk4(state, u, h, k1);
             let next = (1..substeps).fold(first, |s, _| {
-                self.elastic_rk4(&s, u, h, self.elastic_derivative(&s, u))
+                let e = self.elastic(&s, u);
+                slack.push(SlackSteps::mask(&array4(&e.tension)));
+                let k1 = State {
+                    pose: s.vel,
+                    vel: e.acc,
+                    drum: s.drum_vel,
+                    drum_vel: e.drum_acc,
+                };
+                self.elastic_rk4(&s, u, h, k1)
             });
-            return (eval, next);
+            return (Evaluation { slack, ..eval }, next);
         }
         let rigid = Rigid::new(self);
         rigid.evaluate_and_advance(state, u, h, substeps, &rigid.geometry(state))
@@ -648,9 +716,13 @@ fn lanes_evaluate_and_advance<V: Pack>(
         jdx: gather4(lanes, |l, i| l.geometry.terms.jdx[i]),
     };
     let (acc, tension, drum_speed) = rigid.evaluation(&terms, &vel, &u);
+    let mut slack = [SlackSteps::default(); 4];
+    push_lane_masks(&mut slack, &tension);
     let (mut p, mut v) = rigid.step_from(&pose, &vel, &u, h, trig, acc);
     for _ in 1..substeps {
-        (p, v) = rigid.step(&p, &v, &u, h);
+        let (next, tension) = rigid.step_with_tension(&p, &v, &u, h);
+        push_lane_masks(&mut slack, &tension);
+        (p, v) = next;
     }
     let (acc, tension, drum_speed) = (unpack3(&acc), unpack4(&tension), unpack4(&drum_speed));
     let (p, v) = (unpack3(&p), unpack3(&v));
@@ -663,6 +735,7 @@ fn lanes_evaluate_and_advance<V: Pack>(
                 tension: cables(&tension),
                 drum_speed: cables(&drum_speed),
                 drum_acc: Vec4::zeros(),
+                slack: slack[k],
             },
             State {
                 pose: lane(&p),
@@ -670,6 +743,15 @@ fn lanes_evaluate_and_advance<V: Pack>(
                 ..*lanes[k].state
             },
         );
+    }
+}
+
+/// Adds each lane's slack cables under `tension` (one pack per cable) to its summary.
+#[inline(always)]
+fn push_lane_masks<V: Pack>(slack: &mut [SlackSteps; 4], tension: &[V; 4]) {
+    let t = unpack4(tension);
+    for (k, s) in slack.iter_mut().enumerate() {
+        s.push(SlackSteps::mask(&[t[0][k], t[1][k], t[2][k], t[3][k]]));
     }
 }
 
@@ -811,6 +893,7 @@ impl Rigid<f64> {
             tension: Vec4::from(tension),
             drum_speed: Vec4::from(drum_speed),
             drum_acc: Vec4::zeros(),
+            slack: SlackSteps::default(),
         }
     }
 
@@ -834,7 +917,8 @@ impl Rigid<f64> {
         substeps: usize,
         geometry: &Geometry,
     ) -> (Evaluation, State) {
-        let eval = self.evaluate(&geometry.terms, &state.vel, u);
+        let mut eval = self.evaluate(&geometry.terms, &state.vel, u);
+        eval.slack.push(SlackSteps::mask(&array4(&eval.tension)));
         let (pose, vel) = self.step_from(
             &array3(&state.pose),
             &array3(&state.vel),
@@ -848,7 +932,17 @@ impl Rigid<f64> {
             vel: Vec3::from(vel),
             ..*state
         };
-        let next = (1..substeps).fold(first, |s, _| self.step_state(&s, u, h));
+        let u4 = array4(u);
+        let next = (1..substeps).fold(first, |s, _| {
+            let ((pose, vel), tension) =
+                self.step_with_tension(&array3(&s.pose), &array3(&s.vel), &u4, h);
+            eval.slack.push(SlackSteps::mask(&tension));
+            State {
+                pose: Vec3::from(pose),
+                vel: Vec3::from(vel),
+                ..s
+            }
+        });
         (eval, next)
     }
 }
@@ -977,6 +1071,21 @@ impl<T: Lane> Rigid<T> {
         let trig = self.trig(pose[2]);
         let acc = self.acceleration(pose, vel, trig, u);
         self.step_from(pose, vel, u, h, trig, acc)
+    }
+
+    /// [`Rigid::step`], which also returns the tensions at its start (the physics step's slack
+    /// check needs them; they cost four dot products beyond the acceleration).
+    #[inline(always)]
+    fn step_with_tension(
+        &self,
+        pose: &[T; 3],
+        vel: &[T; 3],
+        u: &[T; 4],
+        h: f64,
+    ) -> (([T; 3], [T; 3]), [T; 4]) {
+        let trig = self.trig(pose[2]);
+        let (acc, tension, _) = self.evaluation(&self.terms(pose, vel, trig), vel, u);
+        (self.step_from(pose, vel, u, h, trig, acc), tension)
     }
 
     /// One RK4 step of length `h` from `(p0, v0)`, whose `(sin φ, cos φ)` and acceleration are

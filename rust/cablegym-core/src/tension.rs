@@ -78,6 +78,19 @@ pub fn distribute(
     vel: &Vec3,
     acc_cmd: &Vec3,
 ) -> Distribution {
+    distribute_with_floor(model, j, jdx, vel, acc_cmd, model.tau_min)
+}
+
+/// [`distribute`] with the floor `floor` (N) in place of the model's `τ_min`: a raised floor
+/// adds pretension along the null space.
+pub fn distribute_with_floor(
+    model: &RobotParams,
+    j: &Jacobian,
+    jdx: &Vec4,
+    vel: &Vec3,
+    acc_cmd: &Vec3,
+    floor: f64,
+) -> Distribution {
     let wrench = Vec3::new(
         model.mass * acc_cmd.x,
         model.mass * acc_cmd.y + model.mass * model.g(),
@@ -85,7 +98,7 @@ pub fn distribute(
     );
     // (Jᵀ)⁺ = J (JᵀJ)⁻¹; JᵀJ is invertible wherever the cables span the plane's wrenches.
     let tau_p = -(j * solve_normal(j, &wrench));
-    let (lo, hi) = (model.tau_min, model.tau_max);
+    let (lo, hi) = (floor, model.tau_max);
     let (tension, feasible) = match positive_null_direction(j) {
         Some(n) => {
             let lambda_lo = (0..4)

@@ -13,7 +13,7 @@ fn rollout(
     mode: Autoreset,
 ) -> Vec<StepBuffers> {
     let mut batch = Batch::new(cfg.clone(), n, 7, threads).unwrap();
-    let a = cfg.action.dim();
+    let a = cfg.action_dim();
     let mut out = Vec::new();
     for k in 0..steps {
         // Deterministic, varied actions per robot and step.
@@ -450,7 +450,7 @@ fn lane_rollout(
     mode: Autoreset,
 ) -> Vec<StepBuffers> {
     let mut batch = Batch::new(cfg.clone(), n, 11 + first as u64, 2).unwrap();
-    let a = cfg.action.dim();
+    let a = cfg.action_dim();
     (0..steps)
         .map(|k| {
             let actions: Vec<f32> = (0..n * a)

@@ -82,7 +82,7 @@ impl BatchCore {
     /// Length of an action.
     #[getter]
     fn action_dim(&self) -> usize {
-        self.inner.config().action.dim()
+        self.inner.config().action_dim()
     }
 
     /// Agent steps per episode.
@@ -289,7 +289,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INFO_TRACKING_ERROR", batch::INFO_TRACKING_ERROR)?;
     m.add("INFO_REWARD_TERMS", batch::INFO_REWARD_TERMS)?;
     m.add("INFO_REASON", batch::INFO_REASON)?;
-    m.add("INFO_SLACK_TICKS", batch::INFO_SLACK_TICKS)?;
+    m.add("INFO_SLACK_EVENTS", batch::INFO_SLACK_EVENTS)?;
+    m.add("INFO_SLACK_TIME", batch::INFO_SLACK_TIME)?;
     m.add("INFO_INFEASIBLE_TICKS", batch::INFO_INFEASIBLE_TICKS)?;
     m.add("INFO_TIME", batch::INFO_TIME)?;
     m.add("INFO_MASS", batch::INFO_MASS)?;

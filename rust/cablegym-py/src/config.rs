@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 46] = [
+pub const KEYS: [&str; 51] = [
     "task",
     "reference",
     "plant",
@@ -41,6 +41,11 @@ pub const KEYS: [&str; 46] = [
     "smooth_weight",
     "chatter_weight",
     "action_weight",
+    "slack_weight",
+    "tension_min",
+    "pretension",
+    "tension_feedback_gain",
+    "tension_feedback_time",
     "terminate_on_slack",
     "observe_base_command",
     "workspace",
@@ -163,6 +168,11 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             "smooth_weight" => c.smooth_weight = get(&key, &v)?,
             "chatter_weight" => c.chatter_weight = get(&key, &v)?,
             "action_weight" => c.action_weight = get(&key, &v)?,
+            "slack_weight" => c.slack_weight = get(&key, &v)?,
+            "tension_min" => c.tension_min = get(&key, &v)?,
+            "pretension" => c.pretension = get(&key, &v)?,
+            "tension_feedback_gain" => c.tension_feedback_gain = get(&key, &v)?,
+            "tension_feedback_time" => c.tension_feedback_time = get(&key, &v)?,
             "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
             "observe_base_command" => c.observe_base_command = get(&key, &v)?,
             "workspace" => c.workspace = vec3(&key, &v)?,
@@ -232,6 +242,11 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("smooth_weight", c.smooth_weight)?;
     d.set_item("chatter_weight", c.chatter_weight)?;
     d.set_item("action_weight", c.action_weight)?;
+    d.set_item("slack_weight", c.slack_weight)?;
+    d.set_item("tension_min", c.tension_min)?;
+    d.set_item("pretension", c.pretension)?;
+    d.set_item("tension_feedback_gain", c.tension_feedback_gain)?;
+    d.set_item("tension_feedback_time", c.tension_feedback_time)?;
     d.set_item("terminate_on_slack", c.terminate_on_slack)?;
     d.set_item("observe_base_command", c.observe_base_command)?;
     d.set_item("workspace", v3(c.workspace))?;

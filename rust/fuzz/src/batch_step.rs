@@ -299,7 +299,7 @@ impl BatchInput {
             payload_time: range(&self.payload_time, &Range::point(0.05)),
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
-        let dim = cfg.action.dim();
+        let dim = cfg.action_dim();
         let ops: Vec<Op> = self.ops[..self.ops.len().min(MAX_OPS)]
             .iter()
             .map(|op| op.op(robots, dim, self.seed))

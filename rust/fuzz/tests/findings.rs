@@ -14,7 +14,7 @@ use cablegym_fuzz::batch_step::{check, BatchCase, Op};
 /// One robot with `cfg`, stepped `steps` times with all actions at `action`, no autoreset (as
 /// `CableRobotEnv` steps it).
 fn run(cfg: EnvConfig, steps: usize, action: f32) {
-    let dim = cfg.action.dim();
+    let dim = cfg.action_dim();
     check(&BatchCase {
         cfg,
         robots: 1,

@@ -1,0 +1,144 @@
+"""Slack on every plant (MODEL.md §10: a cable is slack at a physics step when τ ≤ 0), the
+tension-aware options (`tension_min`, `pretension`, the tension feedback) and the slack reward."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import cablegym
+from cablegym import _core
+from cablegym.vector_env import CableRobotVectorEnv
+
+
+def run_batch(n: int, seed: int, **kwargs):
+    """Zero-residual episodes side by side to their end: per-step infos and final metrics."""
+    env = CableRobotVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
+    env.reset(seed=seed)
+    actions = np.zeros((n, env.single_action_space.shape[0]), dtype=np.float32)
+    infos, metrics = [], {}
+    done = np.zeros(n, dtype=bool)
+    while not done.all():
+        _, _, terminated, truncated, info = env.step(actions)
+        infos.append({k: np.array(info[k]) for k in ("tension", "slack_events", "slack_time_s")})
+        ended = (terminated | truncated) & ~done
+        for k, v in info.get("episode_metrics", {}).items():
+            metrics.setdefault(k, np.zeros(n))[ended] = np.asarray(v)[ended]
+        done |= terminated | truncated
+    env.close()
+    return infos, metrics
+
+
+def test_slack_metrics_agree_with_the_per_step_tensions_on_the_realistic_plant():
+    # Random references on the realistic plant under the integral SMC, from reset(seed=5): the
+    # example on which an agent-step tension reading of exactly 0 N showed slack that a count of
+    # negative tensions could not see.
+    n = 64
+    infos, m = run_batch(
+        n, 5, plant="elastic", randomize="full", task="random", base="smc_integral"
+    )
+    step_events = sum(i["slack_events"] for i in infos)
+    step_time = sum(i["slack_time_s"] for i in infos)
+    np.testing.assert_array_equal(step_events, m["slack_events"])
+    np.testing.assert_allclose(step_time, m["slack_time_s"], atol=1e-12)
+    slack_episode = m["slack_events"] > 0
+    # Every tension reading of 0 N before the last step is the state at the next step's first
+    # physics step, so it is counted as slack.
+    zero_read = np.any([(i["tension"] <= 0).any(axis=1) for i in infos[:-1]], axis=0)
+    assert zero_read.any()
+    assert not (zero_read & ~slack_episode).any()
+    # The metric's own minimum tension of 0 N (at a control tick) is a slack episode too, and
+    # slack time goes with the events.
+    assert not ((m["min_tension_n"] <= 0) & ~slack_episode).any()
+    assert ((m["slack_time_s"] > 0) == slack_episode).all()
+    assert 0 < slack_episode.sum() < n
+
+
+def test_a_rigid_cable_asked_to_push_is_slack_and_ends_the_episode_on_request():
+    env = cablegym.CableRobotEnv(action="torque", base="none", terminate_on_slack=True)
+    env.reset(seed=0)
+    # Full unwinding torque on motor 0 while the others hold: the rigid model needs τ_0 < 0.
+    _, _, terminated, _, info = env.step(np.array([-1.0, 0.3, 0.3, 0.3], dtype=np.float32))
+    assert info["tension"][0] < 0 or info["slack_events"] > 0
+    assert info["slack_events"] >= 1 and info["slack_time_s"] > 0
+    assert terminated and info["termination_reason"] == "slack"
+    assert info["episode_metrics"]["slack_events"] >= 1
+
+
+def test_the_slack_reward_is_the_share_of_slack_physics_steps():
+    env = cablegym.CableRobotEnv(
+        plant="elastic", action="torque", base="none", slack_weight=3.0, tension_weight=0.0
+    )
+    env.reset(seed=0)
+    shares = []
+    for _ in range(5):
+        _, reward, _, _, info = env.step(np.array([-1.0, 0.5, 0.5, 0.5], dtype=np.float32))
+        share = info["reward_slack"]
+        assert share == pytest.approx(info["slack_time_s"] / 0.01, abs=1e-12)
+        expected = info["reward_tracking"] - 0.01 * info["reward_smooth"] - 3.0 * share
+        assert reward == pytest.approx(expected, rel=1e-5, abs=1e-5)
+        shares.append(share)
+    assert 0 < max(shares) <= 1
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, 60.0, 75.0, float("nan")])
+def test_tension_min_outside_its_range_is_an_error_naming_it(value):
+    with pytest.raises(_core.InvalidParameterError, match=r"tension_min.*\(0, 60\)"):
+        cablegym.CableRobotEnv(tension_min=value)
+
+
+def test_a_higher_planning_floor_raises_the_tensions():
+    def min_tension(floor: float) -> float:
+        env = cablegym.CableRobotEnv(task="circle", tension_min=floor)
+        env.reset(seed=0)
+        low = np.inf
+        for _ in range(300):
+            _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+            low = min(low, info["tension"].min())
+        return low
+
+    # On the rigid plant at the nominal mass the slackest cable sits at the floor.
+    assert min_tension(5.0) == pytest.approx(5.0, abs=0.5)
+    assert min_tension(15.0) == pytest.approx(15.0, abs=0.5)
+
+
+def test_the_pretension_action_adds_internal_tension_without_moving_the_platform():
+    kwargs = {"task": "step_x", "pretension": 20.0}
+    env = cablegym.CableRobotEnv(**kwargs)
+    assert env.action_space.shape == (4,)
+    assert env.observation_space.shape == (25 + 4,)
+    rows = {}
+    for a_p in (-1.0, 0.0, 0.5):
+        env.reset(seed=0)
+        for _ in range(200):
+            _, _, _, _, info = env.step(np.array([0, 0, 0, a_p], dtype=np.float32))
+        rows[a_p] = (info["tension"].copy(), info["tracking_error"].copy())
+    # a_p <= 0 adds nothing: the same run; a_p = 0.5 raises the floor by 10 N.
+    np.testing.assert_array_equal(rows[-1.0][0], rows[0.0][0])
+    assert rows[0.5][0].min() == pytest.approx(rows[0.0][0].min() + 10.0, abs=0.5)
+    np.testing.assert_allclose(rows[0.5][1], rows[0.0][1], atol=2e-4)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"pretension": -1.0}, "pretension"),
+        ({"pretension": 56.0}, "pretension"),
+        ({"pretension": 50.0, "tension_min": 15.0}, "pretension"),
+        ({"pretension": 5.0, "action": "residual_torque"}, "pretension"),
+        ({"tension_feedback_gain": -1.0}, "tension_feedback_gain"),
+        ({"tension_feedback_time": 0.0}, "tension_feedback_time"),
+    ],
+)
+def test_bad_tension_options_are_errors_naming_them(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        cablegym.CableRobotEnv(**kwargs)
+
+
+def test_tension_feedback_cuts_slack_on_the_realistic_plant():
+    kwargs = {"plant": "elastic", "randomize": "full", "task": "random", "base": "smc_integral"}
+    _, plain = run_batch(32, 5, **kwargs)
+    _, fed = run_batch(32, 5, tension_feedback_gain=200.0, **kwargs)
+    assert plain["slack_time_s"].sum() > 0
+    assert fed["slack_time_s"].sum() < 0.5 * plain["slack_time_s"].sum()
