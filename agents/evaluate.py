@@ -48,6 +48,7 @@ from agents.plots import (
     plot_tension,
 )
 from agents.policies import resolve_policies
+from agents.policy_format import PICKLE_RISK
 from agents.targets import SPREAD_NOTE, TARGETS, cells_met, target_rows, target_table
 
 TABLE_METRICS = (
@@ -362,6 +363,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "(a), realistic is (b)) and write target.md",
     )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="let a policy directory given by path load from SB3's model.zip and "
+        f"vecnormalize.pkl where it lacks the safe format. RISK: {PICKLE_RISK}; use it only "
+        "for a directory you trust (your own training run)",
+    )
     args = parser.parse_args(argv)
     if args.target is not None:
         target = TARGETS[args.target]
@@ -396,7 +404,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)
     try:
-        policies = resolve_policies(args.policies)
+        policies = resolve_policies(args.policies, trust_pickle=args.trust_pickle)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
     target = None if args.target is None else TARGETS[args.target]

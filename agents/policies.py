@@ -1,9 +1,15 @@
 """Learned policies saved as a policy directory, and the ``--policies`` names of evaluation.
 
-A policy directory (what `agents.train` writes, and what agents/zoo/NAME/ holds) contains
-``model.zip`` (the SB3 model), ``vecnormalize.pkl`` (its observation statistics),
-``config.yml`` (the resolved training configuration; its ``algo`` and ``env`` are read here) and
-``command.txt`` (how it was trained). See agents/zoo/README.md.
+A policy directory holds a policy in the safe format of `agents.policy_format`
+(``policy.safetensors``, ``vecnormalize.json``, ``config.yml``), which loads without running
+any code from the files; ``command.txt`` says how it was trained. `agents.train` writes it into
+every run and checkpoint, beside SB3's own ``model.zip`` and ``vecnormalize.pkl`` (which
+``--resume`` and ``--init-from`` read); agents/zoo/NAME/ holds only the safe files and a model
+card (agents/zoo/README.md).
+
+SB3's files unpickle when loaded, and a crafted one runs arbitrary code: they are read only with
+``trust_pickle=True`` (the programs' ``--trust-pickle``), for directories one trusts;
+``python -m agents.export`` converts such a directory to the safe format.
 """
 
 from __future__ import annotations
@@ -12,35 +18,47 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3 import PPO, SAC, TD3
-from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.policies import BasePolicy
 
 from agents.baselines import BASELINES, ConstantResidual, IntegralSmc, Policy
-from agents.common import ZOO_DIR, load_yaml, make_sb3_env
+from agents.common import ZOO_DIR
+from agents.policy_format import (
+    ALGOS,
+    PICKLE_FILES,
+    PICKLE_RISK,
+    SAFE_FILES,
+    SB3_FILES,
+    ObsNormalizer,
+    UnsafePolicyError,
+    load_safe,
+    load_sb3,
+    missing,
+)
 
-ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
-POLICY_FILES = ("model.zip", "vecnormalize.pkl", "config.yml")
+__all__ = ["ALGOS", "POLICY_FILES", "LearnedPolicy", "UnsafePolicyError", "load_policy_dir"]
+POLICY_FILES = SAFE_FILES
 
 
 class LearnedPolicy:
-    """An SB3 model with its frozen VecNormalize statistics, acting on raw observations.
+    """An SB3 policy network with its frozen VecNormalize statistics, acting on raw observations.
 
-    ``predict`` normalises the observation with the saved statistics (``training=False``,
-    ``norm_reward=False``) and calls the model; ``env_kwargs`` are the training env's options.
+    ``predict`` normalises the observation with the saved statistics (as VecNormalize does with
+    ``training=False``) and calls the network's ``predict``, as SB3's model ``predict`` does;
+    ``env_kwargs`` are the training env's options, ``config`` the training configuration.
     """
 
     def __init__(
         self,
         name: str,
-        model: BaseAlgorithm,
-        vecnormalize: VecNormalize,
-        env_kwargs: dict[str, Any],
+        policy: BasePolicy,
+        normalizer: ObsNormalizer,
+        config: dict[str, Any],
     ) -> None:
         self.name = name
-        self.model = model
-        self.vecnormalize = vecnormalize
-        self.env_kwargs = env_kwargs
+        self.policy = policy
+        self.normalizer = normalizer
+        self.config = config
+        self.env_kwargs: dict[str, Any] = dict(config.get("env", {}))
 
     def predict(
         self,
@@ -49,50 +67,67 @@ class LearnedPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        """The model's action for raw (unnormalised) observations ``obs``."""
-        normalised = self.vecnormalize.normalize_obs(np.asarray(obs, dtype=np.float32))
-        actions, _ = self.model.predict(normalised, state, episode_start, deterministic)
+        """The policy's action for raw (unnormalised) observations ``obs``."""
+        normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
+        actions, _ = self.policy.predict(normalised, state, episode_start, deterministic)
         return actions, None
 
 
-def is_policy_dir(path: Path) -> bool:
-    """Whether ``path`` is a directory with every file of a saved policy."""
-    return path.is_dir() and all((path / f).is_file() for f in POLICY_FILES)
+def is_policy_dir(path: Path, trust_pickle: bool = False) -> bool:
+    """Whether ``path`` is a directory with every file of a safe-format policy (or, with
+    ``trust_pickle``, of SB3's pickled format)."""
+    if not path.is_dir():
+        return False
+    return not missing(path, SAFE_FILES) or (trust_pickle and not missing(path, SB3_FILES))
 
 
-def load_policy_dir(path: Path | str, name: str | None = None) -> LearnedPolicy:
-    """The policy saved in directory ``path`` (named ``name``, default the directory's name)."""
+def load_policy_dir(
+    path: Path | str, name: str | None = None, *, trust_pickle: bool = False
+) -> LearnedPolicy:
+    """The policy saved in directory ``path`` (named ``name``, default the directory's name).
+
+    The safe format is read whenever it is there; SB3's model.zip and vecnormalize.pkl only
+    where it is not and ``trust_pickle`` is set. Raises `UnsafePolicyError` for a directory that
+    holds only the pickled files, FileNotFoundError for an incomplete one.
+    """
     path = Path(path)
-    missing = [f for f in POLICY_FILES if not (path / f).is_file()]
-    if missing:
-        raise FileNotFoundError(f"{path} is not a policy directory: missing {', '.join(missing)}")
-    config = load_yaml(path / "config.yml")
-    algo = str(config.get("algo", "")).lower()
-    if algo not in ALGOS:
-        raise ValueError(f"{path / 'config.yml'}: algo must be one of {', '.join(ALGOS)}")
-    env_kwargs = dict(config.get("env", {}))
-    model = ALGOS[algo].load(path / "model.zip", device="cpu")
-    vecnormalize = VecNormalize.load(str(path / "vecnormalize.pkl"), make_sb3_env(1, **env_kwargs))
-    vecnormalize.training = False
-    vecnormalize.norm_reward = False
-    return LearnedPolicy(name or path.resolve().name, model, vecnormalize, env_kwargs)
+    name = name or path.resolve().name
+    if not missing(path, SAFE_FILES) or not trust_pickle:
+        if missing(path, SAFE_FILES) and not missing(path, SB3_FILES):
+            raise UnsafePolicyError(
+                f"{path} holds a policy only as {' and '.join(PICKLE_FILES)}, which this refuses "
+                f"to load: {PICKLE_RISK}. If you trust the directory (your own training run), "
+                f"convert it with `python -m agents.export {path} OUT_DIR --trust-pickle` or "
+                "pass --trust-pickle"
+            )
+        policy, normalizer, config = load_safe(path)
+        return LearnedPolicy(name, policy, normalizer, config)
+    model, vecnormalize, config = load_sb3(path)
+    return LearnedPolicy(name, model.policy, ObsNormalizer.from_vecnormalize(vecnormalize), config)
 
 
 def zoo_dirs(zoo: Path | None = None) -> list[Path]:
-    """The policy directories under ``zoo`` (default agents/zoo/), sorted by name."""
+    """The policy directories under ``zoo`` (default agents/zoo/), sorted by name: those with
+    the safe format's files and those with SB3's (which `load_policy_dir` then refuses)."""
     zoo = ZOO_DIR if zoo is None else zoo
-    return sorted(p for p in zoo.iterdir() if is_policy_dir(p)) if zoo.is_dir() else []
+    if not zoo.is_dir():
+        return []
+    return sorted(p for p in zoo.iterdir() if is_policy_dir(p, trust_pickle=True))
 
 
-def resolve_policies(specs: list[str], zoo: Path | None = None) -> list[Policy]:
+def resolve_policies(
+    specs: list[str], zoo: Path | None = None, *, trust_pickle: bool = False
+) -> list[Policy]:
     """The policies named by ``--policies`` items.
 
     An item is a baseline name, ``zoo`` (every policy under ``zoo``, default agents/zoo/),
     ``zoo:NAME``, the path of a policy directory, ``const:BASE:AX/AY/APHI`` (a constant
     residual over a baseline's controller, `agents.baselines.ConstantResidual`) or
     ``smc_integral:KI`` (the integral SMC with integral gain KI,
-    `agents.baselines.IntegralSmc`). Raises ValueError for an unknown item, an empty zoo or a
-    repeated name, FileNotFoundError for an incomplete policy directory.
+    `agents.baselines.IntegralSmc`). Every policy directory loads in the safe format; a path's
+    may load from SB3's pickled files where ``trust_pickle`` is set, the zoo's never. Raises
+    ValueError for an unknown item, an empty zoo or a repeated name (`UnsafePolicyError` for a
+    directory with only pickled files), FileNotFoundError for an incomplete policy directory.
     """
     zoo = ZOO_DIR if zoo is None else zoo
     policies: list[Policy] = []
@@ -114,12 +149,12 @@ def resolve_policies(specs: list[str], zoo: Path | None = None) -> list[Policy]:
         elif spec.startswith("zoo:"):
             policies.append(load_policy_dir(zoo / spec.removeprefix("zoo:")))
         elif Path(spec).is_dir():
-            policies.append(load_policy_dir(spec))
+            policies.append(load_policy_dir(spec, trust_pickle=trust_pickle))
         else:
             raise ValueError(
                 f"unknown policy {spec!r}: use {', '.join(BASELINES)}, zoo, zoo:NAME, "
-                "const:BASE:AX/AY/APHI, smc_integral:KI or the path of a directory with model.zip, "
-                "vecnormalize.pkl and config.yml"
+                "const:BASE:AX/AY/APHI, smc_integral:KI or the path of a policy directory "
+                f"({', '.join(POLICY_FILES)})"
             )
     names = [p.name for p in policies]
     repeated = sorted({n for n in names if names.count(n) > 1})

@@ -1,7 +1,7 @@
 """Choose a training run's checkpoint by a research target, on validation episodes.
 
-    python -m agents.select runs/ppo_integral_full_1 --target realistic --episodes 300 \\
-        --seed 5000 [--every 2] [--copy-to agents/zoo/NAME]
+    python -m agents.select runs/ppo_realistic_0 --target realistic --episodes 300 \\
+        --seed 5000 [--every 2] [--copy-to agents/zoo/NAME] [--trust-pickle]
 
 Every checkpoint under ``RUN/checkpoints/`` and the run's final model are evaluated with the
 target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.targets`'
@@ -14,9 +14,14 @@ cells wins; a tie goes to the one whose worst cell is nearest its bounds (the sm
 ratio of rmse_pos and chattering to the target's bounds; see `worst_ratio`), then to the later
 one.
 
-Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` copies the
-winner's policy files (and its command.txt) into DIR, with the table and the command beside
-them in ``DIR/selection.md``.
+Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` writes the
+winner into DIR in the safe format (policy.safetensors, vecnormalize.json, config.yml;
+`agents.policy_format`) with its command.txt, and the table and the command in
+``DIR/selection.md``.
+
+Candidates load from the safe files that `agents.train` writes into every checkpoint; a run
+written without them holds only SB3's model.zip and vecnormalize.pkl, which unpickle (a crafted
+file runs arbitrary code as it loads) and load only with ``--trust-pickle``.
 """
 
 from __future__ import annotations
@@ -32,7 +37,8 @@ from typing import Any
 from agents.baselines import BASELINES, Policy
 from agents.common import set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
-from agents.policies import POLICY_FILES, is_policy_dir, load_policy_dir
+from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
+from agents.policy_format import PICKLE_RISK, save_safe
 from agents.targets import MASSES, TARGETS, Target, cells_met, target_rows
 
 DEFAULT_SEED = 5000
@@ -51,22 +57,25 @@ class Candidate:
     """The cells not met, each as ``TASK MASS kg: CHECKS`` (e.g. ``random 2.5 kg: pos``)."""
 
 
-def candidate_dirs(run: Path) -> list[tuple[str, Path]]:
-    """(name, directory) of the run's complete checkpoints in step order, then its final model.
+def candidate_dirs(run: Path, trust_pickle: bool = False) -> list[tuple[str, Path]]:
+    """(name, directory) of the run's complete checkpoints in step order, then its final model
+    (with ``trust_pickle``, also those with only SB3's pickled files).
 
     Raises ValueError when the run holds neither.
     """
     checkpoints = sorted(
-        (p for p in (run / "checkpoints").glob("step_*") if is_policy_dir(p)),
+        (p for p in (run / "checkpoints").glob("step_*") if is_policy_dir(p, trust_pickle)),
         key=lambda p: int(p.name.removeprefix("step_")),
     )
     found = [(p.name, p) for p in checkpoints]
-    if is_policy_dir(run):
+    if is_policy_dir(run, trust_pickle):
         found.append(("final", run))
     if not found:
         raise ValueError(
             f"{run} holds no checkpoint (checkpoints/step_<N>/) and no final model "
-            f"({', '.join(POLICY_FILES)})"
+            f"({', '.join(POLICY_FILES)}"
+            + ("" if trust_pickle else "; or SB3's model.zip and vecnormalize.pkl: --trust-pickle")
+            + ")"
         )
     return found
 
@@ -111,11 +120,16 @@ def select(
     every: int = 1,
     episode_time: float | None = None,
     show_progress: bool = True,
+    trust_pickle: bool = False,
 ) -> list[Candidate]:
-    """Every ``every``-th checkpoint of ``run`` (and its final model), judged by ``target``."""
-    dirs = candidate_dirs(run)
+    """Every ``every``-th checkpoint of ``run`` (and its final model), judged by ``target``
+    (``trust_pickle``: see `candidate_dirs` and `agents.policies.load_policy_dir`)."""
+    dirs = candidate_dirs(run, trust_pickle)
     kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
-    named = [(name, path, load_policy_dir(path, f"{run.name}/{name}")) for name, path in kept]
+    named = [
+        (name, path, load_policy_dir(path, f"{run.name}/{name}", trust_pickle=trust_pickle))
+        for name, path in kept
+    ]
     scenario = Scenario(episode_time=episode_time, condition=target.condition)
     records = evaluate(
         [BASELINES[target.baseline], *(p for *_, p in named)],
@@ -144,12 +158,13 @@ def selection_table(candidates: list[Candidate], chosen: Candidate) -> str:
     return "\n".join(lines) + "\n"
 
 
-def copy_policy(source: Path, dest: Path) -> None:
-    """Copy a policy directory's files (and its command.txt, if any) into ``dest``."""
-    dest.mkdir(parents=True, exist_ok=True)
-    for name in (*POLICY_FILES, "command.txt"):
-        if (source / name).is_file():
-            shutil.copy2(source / name, dest / name)
+def copy_policy(source: Path, dest: Path, trust_pickle: bool = False) -> None:
+    """Write the policy of directory ``source`` into ``dest`` in the safe format, with its
+    command.txt (if any)."""
+    policy: LearnedPolicy = load_policy_dir(source, trust_pickle=trust_pickle)
+    save_safe(dest, policy.policy, policy.normalizer, policy.config)
+    if (source / "command.txt").is_file():
+        shutil.copy2(source / "command.txt", dest / "command.txt")
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -186,7 +201,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="episode length, s, for a quick smoke run (default: each task's own)",
     )
     parser.add_argument(
-        "--copy-to", type=Path, default=None, help="copy the chosen policy into this directory"
+        "--copy-to",
+        type=Path,
+        default=None,
+        help="write the chosen policy into this directory in the safe format",
+    )
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="load candidates that have only SB3's model.zip and vecnormalize.pkl. RISK: "
+        f"{PICKLE_RISK}; use it only for a run you trained yourself",
     )
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -202,7 +226,13 @@ def main(argv: list[str] | None = None) -> None:
     target = TARGETS[args.target]
     try:
         candidates = select(
-            args.run, target, args.episodes, args.seed, args.every, args.episode_time
+            args.run,
+            target,
+            args.episodes,
+            args.seed,
+            args.every,
+            args.episode_time,
+            trust_pickle=args.trust_pickle,
         )
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
@@ -219,7 +249,7 @@ def main(argv: list[str] | None = None) -> None:
     print(table + f"chosen: {chosen.name} ({chosen.path})")
     (args.run / "selection.md").write_text(text)
     if args.copy_to is not None:
-        copy_policy(chosen.path, args.copy_to)
+        copy_policy(chosen.path, args.copy_to, args.trust_pickle)
         (args.copy_to / "selection.md").write_text(
             f"Chosen: `{chosen.name}` of `{args.run}`.\n\n" + text
         )

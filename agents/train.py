@@ -5,21 +5,23 @@
 The env is `cablegym.sb3.CableRobotVecEnv` (options from the config's ``env``) under VecMonitor
 and VecNormalize. The actor's last layer starts at zero, so training starts from the base
 controller (PPO also starts with a small ``init_log_std``). The output directory (default
-``runs/<algo>_<task>_<seed>/``) gets a policy directory (model.zip, vecnormalize.pkl, config.yml
-with the full resolved configuration, command.txt), ``checkpoints/step_<N>/`` every
-``checkpoint_every`` steps (policy directories that also hold what resuming needs), and
-TensorBoard logs in ``tb/``.
+``runs/<algo>_<task>_<seed>/``) gets a policy directory (the safe format of
+`agents.policy_format`: policy.safetensors, vecnormalize.json, config.yml with the full resolved
+configuration; SB3's model.zip and vecnormalize.pkl, which resuming reads; command.txt),
+``checkpoints/step_<N>/`` every ``checkpoint_every`` steps (policy directories that also hold
+what resuming needs), and TensorBoard logs in ``tb/``.
 
     python -m agents.train --resume runs/ppo_random_0
 
 continues an interrupted run from its latest complete checkpoint, exactly as it would have gone.
 
-    python -m agents.train --algo ppo --config agents/configs/ppo_realistic.yml --seed 2 \
-        --init-from agents/zoo/ppo_integral_full
+    python -m agents.train --algo ppo --config agents/configs/ppo_realistic_tuned_chatter.yml \
+        --seed 3 --init-from runs/ppo_random_0 --trust-pickle
 
-fine-tunes a trained policy directory under a (possibly different) config: a new run whose
-network, optimiser state and normalisation statistics start from that directory's, recorded as
-``init_from`` in its config.yml.
+fine-tunes a trained run under a (possibly different) config: a new run whose network,
+optimiser state and normalisation statistics start from that run's model.zip and
+vecnormalize.pkl, recorded as ``init_from`` in its config.yml. Those two files unpickle, which
+runs any code a crafted file holds, hence ``--trust-pickle``: give it only a run of one's own.
 
 The config's ``learning_rate`` and ``clip_range`` are numbers or, as in rl-baselines3-zoo,
 ``"lin_<start>"``: a linear decay from start to 0 over ``total_timesteps`` (with a
@@ -54,14 +56,9 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml, set_torch_threads
-from agents.policies import ALGOS
+from agents.policy_format import ACTIVATIONS, ALGOS, PICKLE_RISK, ObsNormalizer, save_safe
 from cablegym.sb3 import CableRobotVecEnv
 
-ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
-    "tanh": torch.nn.Tanh,
-    "relu": torch.nn.ReLU,
-    "elu": torch.nn.ELU,
-}
 # Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
 # as rl-baselines3-zoo does, "lin_<start>": from start at the first step to 0 at total_timesteps.
 SCHEDULED_HYPERPARAMETERS = ("learning_rate", "clip_range")
@@ -260,7 +257,8 @@ REPLAY_BUFFER_FILE = "replay_buffer.pkl"
 
 
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
-    """Write a policy directory: model.zip, vecnormalize.pkl, config.yml, command.txt.
+    """Write a policy directory: model.zip, vecnormalize.pkl, config.yml, command.txt, then the
+    safe format's policy.safetensors and vecnormalize.json (`agents.policy_format.save_safe`).
 
     Each file is written under a temporary name and renamed into place, so an interrupted run
     leaves every file either complete or absent (never truncated).
@@ -279,6 +277,7 @@ def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], co
         # SB3 appends ".zip" to a model path without it.
         written = temporary if temporary.exists() else temporary.with_name(temporary.name + ".zip")
         os.replace(written, path / name)
+    save_safe(path, model.policy, ObsNormalizer.from_vecnormalize(vecnormalize), config)
 
 
 def save_checkpoint(
@@ -508,7 +507,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         type=Path,
         default=None,
         metavar="DIR",
-        help="start from the policy directory DIR (fine-tuning) instead of a zeroed actor",
+        help="start from the run DIR's model.zip and vecnormalize.pkl (fine-tuning: weights, "
+        "optimiser state, statistics) instead of a zeroed actor; needs --trust-pickle",
+    )
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help=f"let --init-from unpickle DIR's files. RISK: {PICKLE_RISK}; use it only for a "
+        "run you trained yourself",
     )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
     args = parser.parse_args(argv)
@@ -536,6 +542,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         missing = [name for name in POLICY_FILES if not (args.init_from / name).is_file()]
         if missing:
             parser.error(f"--init-from: {args.init_from} is no policy directory (no {missing[0]})")
+        if not args.trust_pickle:
+            parser.error(
+                f"--init-from reads {args.init_from}'s model.zip and vecnormalize.pkl: "
+                f"{PICKLE_RISK}; pass --trust-pickle if it is a run of your own"
+            )
     return args
 
 

@@ -1,12 +1,14 @@
 """Tests of the agents package: baselines, training, policy directories, evaluation, main."""
 
 import json
+import shlex
 import shutil
 import statistics
 from pathlib import Path
 
 import numpy as np
 import pytest
+import safetensors
 from agents import evaluate, main, policies, select, targets, train
 from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
 from agents.common import CONFIG_DIR, POLICY_OPTION_KEYS, load_yaml, make_sb3_env, save_yaml
@@ -128,10 +130,11 @@ def test_a_hyperparameter_schedule_other_than_a_number_or_lin_is_refused(value):
 
 
 def test_training_saves_a_policy_dir_that_reproduces_its_actions(trained, tmp_path):
-    for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt"):
+    for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", *policies.POLICY_FILES):
         assert (trained / f).is_file(), f
     assert (trained / "tb").is_dir()
-    assert (trained / "checkpoints" / "step_128" / "model.zip").is_file()
+    for f in ("model.zip", *policies.POLICY_FILES):
+        assert (trained / "checkpoints" / "step_128" / f).is_file(), f
     config = load_yaml(trained / "config.yml")
     assert config["algo"] == "ppo" and config["seed"] == 3
     assert config["env"]["task"] == "random" and config["env"]["mass_range"] == [1.5, 3.5]
@@ -280,14 +283,14 @@ def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, t
     out = tmp_path / "fine_tuned"
     config_path = fine_tune_config(tmp_path, chatter_weight=1.0)
     common = ["--algo", "ppo", "--config", str(config_path), "--seed", "4", "--no-progress-bar"]
-    train.main([*common, "--init-from", str(trained), "--out", str(out)])
+    train.main([*common, "--init-from", str(trained), "--trust-pickle", "--out", str(out)])
 
     config = load_yaml(out / "config.yml")
     assert config["init_from"] == str(trained) and config["env"]["chatter_weight"] == 1.0
-    source, tuned = (load_policy_dir(d).model for d in (trained, out))
-    assert tuned.num_timesteps == 256
-    assert source.policy.action_net.weight.abs().max() > 0
-    source_params, tuned_params = source.policy.state_dict(), tuned.policy.state_dict()
+    source, tuned = (load_policy_dir(d).policy for d in (trained, out))
+    assert policies.ALGOS["ppo"].load(out / "model.zip", device="cpu").num_timesteps == 256
+    assert source.action_net.weight.abs().max() > 0
+    source_params, tuned_params = source.state_dict(), tuned.state_dict()
     assert source_params.keys() == tuned_params.keys()
     for name, value in source_params.items():
         np.testing.assert_array_equal(tuned_params[name].numpy(), value.numpy(), err_msg=name)
@@ -299,12 +302,14 @@ def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, t
 
     fresh = tmp_path / "fresh"
     train.main([*common, "--out", str(fresh)])
-    assert load_policy_dir(fresh).model.policy.action_net.weight.abs().max() == 0
+    assert load_policy_dir(fresh).policy.action_net.weight.abs().max() == 0
 
 
-def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(trained, tmp_path):
+def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(
+    trained, tmp_path, capsys
+):
     other_spaces = fine_tune_config(tmp_path, action="residual_torque")
-    args = ["--algo", "ppo", "--config", str(other_spaces), "--no-progress-bar"]
+    args = ["--algo", "ppo", "--config", str(other_spaces), "--no-progress-bar", "--trust-pickle"]
     with pytest.raises(
         ValueError, match=r"init_from: .* observation shape \(28,\), this config's env has \(29,\)"
     ):
@@ -318,6 +323,10 @@ def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(t
         train.parse_args(["--algo", "ppo", "--init-from", str(tmp_path)])
     with pytest.raises(SystemExit):
         train.parse_args(["--resume", str(trained), "--init-from", str(trained)])
+    capsys.readouterr()
+    with pytest.raises(SystemExit):  # it unpickles the source: only under --trust-pickle
+        train.parse_args(["--algo", "ppo", "--init-from", str(trained)])
+    assert "pass --trust-pickle if it is a run of your own" in capsys.readouterr().err
 
 
 def test_policy_dir_runs_through_policies_path(trained, tmp_path):
@@ -386,9 +395,55 @@ def test_a_shipped_policy_loads_tracks_and_says_how_it_was_trained(path):
     )
     assert record["slack_events"] == 0 and record["rmse_pos_mm"] < 5.0, record
     assert (path / "command.txt").read_text().startswith("python -m agents.train ")
-    init_from = load_yaml(path / "config.yml").get("init_from")
-    if init_from is not None:  # a fine-tuned policy's source must ship too
-        assert policies.is_policy_dir(ROOT / init_from), init_from
+    assert not [f for f in ("model.zip", "vecnormalize.pkl") if (path / f).exists()]
+    card = (path / "README.md").read_text()
+    for heading in ("## Training", "## Selection", "## Results", "## Where it loses"):
+        assert heading in card, heading
+
+
+def command_options(line: str) -> dict[str, str]:
+    """The ``--flag value`` pairs (``--flag``: "") of one command line."""
+    tokens = shlex.split(line)
+    options: dict[str, str] = {}
+    for i, token in enumerate(tokens):
+        if token.startswith("--"):
+            value = tokens[i + 1] if i + 1 < len(tokens) else ""
+            options[token] = "" if value.startswith("--") else value
+    return options
+
+
+@pytest.mark.parametrize("path", policies.zoo_dirs(), ids=lambda p: p.name)
+def test_a_shipped_policys_command_is_bounded_by_steps_and_gives_its_config(path):
+    # Every training command names committed configs only and stops at a step count, so that
+    # it trains the same steps on any machine; a fine-tuning's source is trained by an earlier
+    # line of the same file; the last line's resolved config is the shipped config.yml.
+    lines = [
+        line
+        for line in (path / "command.txt").read_text().splitlines()
+        if line.startswith("python -m agents.train ")
+    ]
+    assert lines
+    outputs: list[str] = []
+    for line in lines:
+        options = command_options(line)
+        assert "--max-minutes" not in options, line
+        config_path = Path(options["--config"])
+        assert not config_path.is_absolute() and (ROOT / config_path).is_file(), line
+        assert str(config_path).startswith("agents/configs/"), line
+        if "--init-from" in options:
+            assert options["--init-from"] in outputs, line
+        outputs.append(options["--out"])
+        total = options.get("--total-timesteps")
+        resolved = train.resolve_config(
+            load_yaml(ROOT / config_path),
+            options["--algo"],
+            int(options["--seed"]),
+            options.get("--task"),
+            None if total is None else int(total),
+        )
+        if "--init-from" in options:
+            resolved["init_from"] = options["--init-from"]
+    assert resolved == load_yaml(path / "config.yml")
 
 
 @pytest.mark.parametrize("path", sorted(CONFIG_DIR.glob("*.yml")), ids=lambda p: p.name)
@@ -674,8 +729,14 @@ def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_p
     chosen = [line.split("|")[1].strip() for line in table.splitlines() if "| yes |" in line]
     assert len(chosen) == 1
     source = run if chosen[0] == "final" else run / "checkpoints" / chosen[0]
-    for name in policies.POLICY_FILES:
-        assert (dest / name).read_bytes() == (source / name).read_bytes()
+    for name in ("vecnormalize.json", "config.yml", "command.txt"):
+        assert (dest / name).read_bytes() == (source / name).read_bytes(), name
+    # The weights: the same tensors and metadata (the header's key order may differ).
+    weights = [safetensors.safe_open(d / "policy.safetensors", "pt") for d in (dest, source)]
+    assert weights[0].metadata() == weights[1].metadata()
+    assert sorted(weights[0].keys()) == sorted(weights[1].keys())
+    for key in weights[0].keys():
+        assert weights[0].get_tensor(key).equal(weights[1].get_tensor(key)), key
     assert (dest / "selection.md").read_text().startswith(f"Chosen: `{chosen[0]}`")
     assert f"chosen: {chosen[0]}" in capsys.readouterr().out
     load_policy_dir(dest)
@@ -730,12 +791,17 @@ def test_ratios_print_off_their_bound_and_a_spread_below_rounding_as_zero():
     assert targets.with_spread(1.00004, None, bound=1.05) == "1"
 
 
-def test_a_policy_trained_over_the_old_integral_gain_is_evaluated_over_it():
-    # Regression: the default integral gain changed (6.25 -> 40) after these were trained.
-    for name in ("ppo_integral_full", "ppo_integral_full_chatter"):
-        (policy,) = resolve_policies([f"zoo:{name}"])
-        kwargs = evaluate.eval_env_kwargs(policy, "circle", 2.5, Scenario(condition="full"))
-        assert kwargs["base"] == "smc_integral" and kwargs["integral_gain"] == 6.25, name
+def test_a_policy_trained_over_another_integral_gain_is_evaluated_over_it(trained, tmp_path):
+    # Regression: the default integral gain changed (6.25 -> 40); a policy whose config pins
+    # the gain it was trained over must be evaluated over that gain.
+    folder = tmp_path / "pinned"
+    shutil.copytree(trained, folder, ignore=shutil.ignore_patterns("tb", "checkpoints"))
+    config = load_yaml(folder / "config.yml")
+    config["env"] |= {"base": "smc_integral", "integral_gain": 6.25}
+    save_yaml(config, folder / "config.yml")
+    (policy,) = resolve_policies([str(folder)])
+    kwargs = evaluate.eval_env_kwargs(policy, "circle", 2.5, Scenario(condition="full"))
+    assert kwargs["base"] == "smc_integral" and kwargs["integral_gain"] == 6.25
     baseline = evaluate.eval_env_kwargs(get_policy("smc_integral"), "circle", 2.5)
     assert env_options(**baseline)["integral_gain"] == env_options()["integral_gain"]
 

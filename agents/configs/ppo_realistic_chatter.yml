@@ -1,7 +1,10 @@
-# Fine-tuning of agents/zoo/ppo_integral_full with the chattering penalty: this file is
-# agents/configs/ppo_realistic.yml plus env.chatter_weight 10. Train it from that policy:
+# Fine-tuning of a run of agents/configs/ppo_realistic.yml with the chattering penalty: this
+# file is agents/configs/ppo_realistic.yml plus env.chatter_weight 10. Train it from such a run
+# (seed 1's checkpoint at step 10002432 is the policy called ppo_integral_full below):
+#   python -m agents.train --algo ppo --task random --config agents/configs/ppo_realistic.yml \
+#       --seed 1 --total-timesteps 10002432 --out runs/ppo_integral_full
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_chatter.yml \
-#       --seed 2 --init-from agents/zoo/ppo_integral_full --max-minutes 10
+#       --seed 2 --init-from runs/ppo_integral_full --trust-pickle --max-minutes 10
 # How this was chosen (session 6): ppo_integral_full meets target (b) in 4 of 6 cells even on
 # 1000 episodes per cell, missing both 3.5 kg cells by 0.1-0.2 % more chattering than
 # smc_integral. Fine-tuning it 10 min (two runs at a time, torch_threads 1) with

@@ -1,7 +1,8 @@
 # agents/configs/ppo_realistic_tuned.yml with the chattering penalty chatter_weight 3, for
-# fine-tuning agents/zoo/ppo_integral_tuned (agents.train --init-from; session 7):
+# fine-tuning a run of agents/configs/ppo_realistic_tuned.yml (agents.train --init-from; the two
+# commands of agents/zoo/ppo_integral_tuned_chatter/command.txt):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_tuned_chatter.yml \
-#       --seed 3 --init-from agents/zoo/ppo_integral_tuned --max-minutes 10
+#       --seed 3 --init-from runs/ppo_integral_tuned --trust-pickle --total-timesteps 2002944
 # Pilots, 10 min each side by side (seed 3), every checkpoint judged by agents.select on 300
 # episodes per cell from seed 5000 (target (b) against the tuned integral SMC):
 #   chatter_weight 3 (this file)  best 5 of 6 cells (the 2.0M-step checkpoint, 2.5 min in;

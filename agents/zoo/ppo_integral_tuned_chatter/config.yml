@@ -1,6 +1,6 @@
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 20000000
+total_timesteps: 2002944
 n_envs: 16
 torch_threads: 1
 init_log_std: -2.5
@@ -37,4 +37,4 @@ hyperparameters:
       vf: [64, 64]
     activation_fn: tanh
 seed: 3
-init_from: agents/zoo/ppo_integral_tuned
+init_from: runs/ppo_integral_tuned

@@ -1,0 +1,120 @@
+"""Convert a policy directory in SB3's pickled format to the safe format, and check it.
+
+    python -m agents.export runs/ppo_random_0 agents/zoo/NAME --trust-pickle
+
+Reads SRC's model.zip, vecnormalize.pkl and config.yml (this UNPICKLES them: a crafted file
+runs arbitrary code as it loads, so convert only a directory one trusts, such as one's own
+training run; hence the required ``--trust-pickle``) and writes OUT's policy.safetensors,
+vecnormalize.json and config.yml (`agents.policy_format`), copying command.txt, selection.md and
+README.md beside them where SRC has them. OUT may be SRC. It then loads OUT the safe way and
+compares its actions with those of SB3's model (``model.predict`` on ``VecNormalize.normalize_obs``)
+on the observations of ``--envs`` sub-envs of the policy's own training env (seeded from
+``--seed``) over ``--steps`` agent steps under the policy's actions: they must be equal bit for
+bit, or it exits with an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from agents.common import make_sb3_env, set_torch_threads
+from agents.policies import LearnedPolicy
+from agents.policy_format import PICKLE_RISK, ObsNormalizer, load_safe, load_sb3, save_safe
+
+PROVENANCE_FILES = ("command.txt", "selection.md", "README.md")
+
+
+def observation_batch(policy: LearnedPolicy, envs: int, steps: int, seed: int) -> np.ndarray:
+    """(envs * (steps + 1), obs_dim) raw observations of ``policy``'s own training env, run by
+    ``policy``'s deterministic actions: sub-env i seeded ``seed`` + i."""
+    env = make_sb3_env(envs, **policy.env_kwargs)
+    env.seed(seed)
+    obs = env.reset()
+    batch = [obs]
+    for _ in range(steps):
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, *_ = env.step(actions)
+        batch.append(obs)
+    env.close()
+    return np.concatenate(batch)
+
+
+def differing_rows(a: np.ndarray, b: np.ndarray) -> int:
+    """How many rows of two action batches differ in any bit (all of them if the shapes or
+    dtypes differ)."""
+    if a.dtype != b.dtype or a.shape != b.shape:
+        return len(a)
+    return int(np.count_nonzero(np.any(a.view(np.uint8) != b.view(np.uint8), axis=-1)))
+
+
+def export(source: Path, dest: Path, envs: int = 64, steps: int = 20, seed: int = 0) -> int:
+    """Write ``source``'s pickled policy to ``dest`` in the safe format (see the module's
+    docstring); return the number of observations compared. Raises ValueError if the safe
+    copy acts differently from SB3's model on any of them."""
+    model, vecnormalize, config = load_sb3(source)
+    normalizer = ObsNormalizer.from_vecnormalize(vecnormalize)
+    save_safe(dest, model.policy, normalizer, config)
+    if dest.resolve() != source.resolve():
+        for name in PROVENANCE_FILES:
+            if (source / name).is_file():
+                shutil.copy2(source / name, dest / name)
+    policy, safe_normalizer, safe_config = load_safe(dest)
+    copy = LearnedPolicy(dest.name, policy, safe_normalizer, safe_config)
+    obs = observation_batch(copy, envs, steps, seed)
+    expected, _ = model.predict(vecnormalize.normalize_obs(obs), deterministic=True)
+    actions, _ = copy.predict(obs, deterministic=True)
+    different = differing_rows(np.asarray(expected), actions)
+    if different:
+        raise ValueError(
+            f"{dest}: the safe copy's actions differ from {source}'s SB3 model's on "
+            f"{different} of {len(obs)} observations"
+        )
+    return len(obs)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.export",
+        description="Convert an SB3 policy directory (model.zip, vecnormalize.pkl, config.yml) "
+        "to the safe format (policy.safetensors, vecnormalize.json, config.yml) and check that "
+        "the copy acts bit for bit as the original.",
+    )
+    parser.add_argument("source", type=Path, help="the SB3 policy directory (a run, a checkpoint)")
+    parser.add_argument("dest", type=Path, help="the directory to write (may be SOURCE)")
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help=f"required: SOURCE is unpickled. RISK: {PICKLE_RISK}; convert only a directory "
+        "you trust (your own training run)",
+    )
+    parser.add_argument(
+        "--envs", type=int, default=64, help="sub-envs of the check (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--steps", type=int, default=20, help="agent steps of the check (default: %(default)s)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the check's sub-env 0")
+    args = parser.parse_args(argv)
+    if not args.trust_pickle:
+        parser.error(f"--trust-pickle is required: {PICKLE_RISK}")
+    if args.envs < 1 or args.steps < 0:
+        parser.error("--envs must be at least 1 and --steps at least 0")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    set_torch_threads(1)
+    try:
+        n = export(args.source, args.dest, args.envs, args.steps, args.seed)
+    except (ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"error: {err}") from None
+    print(f"wrote {args.dest}: actions equal to {args.source}'s bit for bit on {n} observations")
+
+
+if __name__ == "__main__":
+    main()
