@@ -143,7 +143,10 @@ def main(argv: list[str] | None = None) -> None:
         "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n",
     ]
 
-    learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
+    try:
+        learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
+    except (ValueError, FileNotFoundError) as err:  # e.g. a zoo folder with only pickled files
+        raise SystemExit(f"error: {err}") from None
     if not learned:
         note = "agents/zoo/ holds no shipped policy (see agents/zoo/README.md)."
         print(note)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from agents import evaluate, export, policies, select, train
+from agents import evaluate, export, main, policies, select, train
 from agents.common import load_yaml, make_sb3_env, save_yaml
 from agents.policies import UnsafePolicyError, load_policy_dir, resolve_policies
 from agents.policy_format import (
@@ -150,7 +150,7 @@ def crafted_model_zip(source: Path, dest: Path, marker: Path) -> None:
 
 @pytest.mark.parametrize("crafted", PICKLE_FILES)
 def test_a_crafted_pickle_is_refused_without_the_flag_and_never_runs(
-    runs, crafted, tmp_path, capsys
+    runs, crafted, tmp_path, capsys, monkeypatch
 ):
     marker = tmp_path / "payload_ran"
     folder = pickle_only(runs / "ppo", tmp_path / "ppo_crafted")
@@ -178,6 +178,9 @@ def test_a_crafted_pickle_is_refused_without_the_flag_and_never_runs(
         resolve_policies(["zoo"], zoo=zoo)
     with pytest.raises(UnsafePolicyError):
         resolve_policies(["zoo:crafted"], zoo=zoo, trust_pickle=True)  # the zoo: never
+    monkeypatch.setattr(policies, "ZOO_DIR", zoo)
+    with pytest.raises(SystemExit, match="--trust-pickle"):
+        main.main(["--out", str(tmp_path / "results"), "--episodes", "1"])
     run = tmp_path / "run"
     shutil.copytree(folder, run / "checkpoints" / "step_128")
     with pytest.raises(SystemExit, match="--trust-pickle"):
