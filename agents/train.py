@@ -14,6 +14,9 @@ what resuming needs), and TensorBoard logs in ``tb/``.
     python -m agents.train --resume runs/ppo_random_0
 
 continues an interrupted run from its latest complete checkpoint, exactly as it would have gone.
+``--stop-after STEPS`` trains only a run's first STEPS steps, with the schedules of the whole
+run: it ends where the whole run's checkpoint at that step stands (tests/test_provenance.py
+retrains a shipped policy's command this way and compares the weights bit for bit).
 
     python -m agents.train --algo ppo --config agents/configs/ppo_realistic_tuned_chatter.yml \
         --seed 3 --init-from runs/ppo_random_0 --trust-pickle
@@ -91,6 +94,32 @@ class TimeBudget(BaseCallback):
 
     def _on_step(self) -> bool:
         return time.perf_counter() - self.start < self.seconds
+
+
+class StepBudget(BaseCallback):
+    """Stops training at the first rollout that starts at or after step ``steps``.
+
+    The schedules still run over the config's total_timesteps, so the model holds what the
+    unbounded run holds as that rollout starts (its checkpoint there). SB3 stops only from
+    ``_on_step``, one env step into the next rollout; the VecNormalize statistics of the
+    rollout's start are kept here and put back by `train`.
+    """
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+        self.stats: tuple[Any, Any] | None = None
+
+    def _on_step(self) -> bool:
+        return self.stats is None
+
+    def _on_rollout_start(self) -> None:
+        if self.stats is None and self.num_timesteps >= self.steps:
+            venv = self.model.get_vec_normalize_env()
+            if venv is not None:
+                self.stats = (copy.deepcopy(venv.obs_rms), copy.deepcopy(venv.ret_rms))
+            else:
+                self.stats = (None, None)
 
 
 class Checkpoints(BaseCallback):
@@ -407,13 +436,16 @@ def train(
     progress_bar: bool = True,
     max_seconds: float | None = None,
     resume_from: Path | None = None,
+    stop_after: int | None = None,
 ) -> TrainResult:
     """Train the resolved ``config`` and save it under ``out``.
 
     Training ends after ``total_timesteps`` or ``max_seconds`` of wall time, whichever comes
-    first; ``seconds`` is the wall time of learning. With ``resume_from`` (a checkpoint written
-    by a run of the same ``config``), it continues from there with the checkpoint's step count,
-    envs and random state, as the interrupted run would have. A new run whose config names
+    first; ``seconds`` is the wall time of learning. ``stop_after`` ends it at the first rollout
+    that starts at or after that step, with the schedules of the whole run (`StepBudget`).
+    With ``resume_from`` (a checkpoint written by a run of the same ``config``), it continues
+    from there with the checkpoint's step count, envs and random state, as the interrupted run
+    would have. A new run whose config names
     ``init_from`` (a policy directory of the same algorithm, observation and action spaces)
     starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
     """
@@ -448,6 +480,9 @@ def train(
         callbacks.append(Checkpoints(every, out, config, command, next_checkpoint))
     if max_seconds is not None:
         callbacks.append(TimeBudget(max_seconds))
+    budget = None if stop_after is None else StepBudget(stop_after)
+    if budget is not None:
+        callbacks.append(budget)
     start_step = int(model.num_timesteps)
     start = time.perf_counter()
     model.learn(
@@ -459,8 +494,14 @@ def train(
         reset_num_timesteps=resume_from is None,
     )
     seconds = time.perf_counter() - start
+    end_step = int(model.num_timesteps)
+    if budget is not None and budget.stats is not None:
+        venv = model.get_vec_normalize_env()
+        if venv is not None:
+            venv.obs_rms, venv.ret_rms = budget.stats
+        end_step -= model.n_envs  # the step into the next rollout that stopped it
     save_policy_dir(out, model, config, command)
-    return TrainResult(model, int(model.num_timesteps) - start_step, seconds)
+    return TrainResult(model, end_step - start_step, seconds)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -482,6 +523,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         type=int,
         default=None,
         help="agent steps to train, overriding the config's total_timesteps",
+    )
+    parser.add_argument(
+        "--stop-after",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="train only the run's first STEPS agent steps (to the first rollout that starts at "
+        "or after STEPS): a prefix of the full run, whose learning-rate and clip-range schedules "
+        "still run over the config's total_timesteps; it ends with the weights and statistics of "
+        "the full run's checkpoint at that step",
     )
     parser.add_argument(
         "--max-minutes",
@@ -538,6 +589,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             )
     elif args.algo is None:
         parser.error("--algo is required (unless --resume DIR)")
+    if args.stop_after is not None and args.stop_after < 1:
+        parser.error(f"--stop-after must be at least 1, not {args.stop_after}")
     if args.init_from is not None:
         missing = [name for name in POLICY_FILES if not (args.init_from / name).is_file()]
         if missing:
@@ -580,6 +633,7 @@ def main(argv: list[str] | None = None) -> None:
         progress_bar=not args.no_progress_bar,
         max_seconds=max_seconds,
         resume_from=resume_from,
+        stop_after=args.stop_after,
     )
     print(
         f"trained {result.timesteps} steps in {result.seconds:.1f} s "
