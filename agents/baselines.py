@@ -123,6 +123,47 @@ class IntegralSmc(ZeroResidual):
         return cls(value)
 
 
+class TensionAwareSmc(ZeroResidual):
+    """The integral SMC with a tension-aware distribution, for tuning and as a baseline:
+    ``smc_integral_floor:T`` plans the slackest cable at ``T`` N (``tension_min``) instead of
+    5 N; ``smc_integral_tfb:G`` keeps the 5 N floor and raises it by tension feedback from the
+    measured tensions with gain ``G`` 1/s (``tension_feedback_gain``, decay 0.5 s).
+    Raises the env's InvalidParameterError (a ValueError) for a value out of its range.
+    """
+
+    KINDS = {
+        "smc_integral_floor": ("tension_min", "planning floor {v:g} N"),
+        "smc_integral_tfb": ("tension_feedback_gain", "tension feedback, gain {v:g} 1/s"),
+    }
+
+    def __init__(self, kind: str, value: float, name: str | None = None) -> None:
+        if kind not in self.KINDS:
+            raise ValueError(f"a tension-aware SMC is one of {', '.join(self.KINDS)}, got {kind!r}")
+        option, text = self.KINDS[kind]
+        super().__init__(
+            name or f"{kind}:{value:g}",
+            "smc_integral",
+            "SMC with an integral sliding surface, " + text.format(v=value),
+        )
+        self.env_kwargs[option] = float(value)
+        validate_config(env_options(**self.env_kwargs))
+
+    @classmethod
+    def parse(cls, spec: str) -> TensionAwareSmc:
+        """``smc_integral_floor:T`` or ``smc_integral_tfb:G``."""
+        kind, _, value = spec.partition(":")
+        try:
+            number = float(value)
+        except ValueError:
+            raise ValueError(f"{kind}: the value must be a number, got {value!r}") from None
+        return cls(kind, number)
+
+
+# The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule
+# (docs/tension.md has the table and the command).
+FLOOR_TENSION_MIN = 12.5
+FEEDBACK_GAIN = 500.0
+
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
     for p in (
@@ -130,12 +171,14 @@ BASELINES: dict[str, ZeroResidual] = {
         ZeroResidual("smc_sign", "smc_sign", "the seed's pure sign(S) sliding mode control"),
         ZeroResidual("pid", "pid", "robust task-space PID with gravity compensation"),
         ZeroResidual("smc_integral", "smc_integral", "SMC with an integral sliding surface"),
+        TensionAwareSmc("smc_integral_floor", FLOOR_TENSION_MIN, name="smc_integral_floor"),
+        TensionAwareSmc("smc_integral_tfb", FEEDBACK_GAIN, name="smc_integral_tfb"),
     )
 }
 
 
 def get_policy(name: str) -> ZeroResidual:
-    """The baseline called ``name`` (``smc``, ``smc_sign``, ``pid`` or ``smc_integral``)."""
+    """The baseline called ``name`` (a key of `BASELINES`)."""
     try:
         return BASELINES[name]
     except KeyError:

@@ -56,8 +56,10 @@ TABLE_METRICS = (
     "rmse_phi_mrad",
     "max_err_pos_mm",
     "min_tension_n",
-    "slack_events",
+    "slack_episodes",
+    "slack_time_s",
     "chattering",
+    "energy_j",
 )
 NOMINAL_MASS = 2.5
 WINDOW_START = 1.0  # s, the env's default metrics_window_start (MODEL.md §10's "after 1 s")
@@ -201,7 +203,8 @@ RECORD_KEYS = ("policy", "task", "mass", "condition", "episode")
 
 
 def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Means over episodes per (policy, task, mass), in the records' order."""
+    """Means over episodes per (policy, task, mass), in the records' order, and
+    ``slack_episodes``: the share of slack episodes (``slack_events > 0``, MODEL.md §10)."""
     groups: dict[tuple[str, str, float], list[dict[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["policy"], r["task"], r["mass"]), []).append(r)
@@ -213,6 +216,7 @@ def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "mass": m,
             "episodes": len(rs),
             **{k: float(np.mean([r[k] for r in rs])) for k in metric_names},
+            "slack_episodes": float(np.mean([r["slack_events"] > 0 for r in rs])),
         }
         for (p, t, m), rs in groups.items()
     ]
@@ -408,9 +412,11 @@ def main(argv: list[str] | None = None) -> None:
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
     target = None if args.target is None else TARGETS[args.target]
-    if target is not None and target.baseline not in [p.name for p in policies]:
+    missing = [] if target is None else [b for b in target.baselines if b not in args.policies]
+    if target is not None and missing:
         raise SystemExit(
-            f"error: --target {args.target} compares with {target.baseline}: add it to --policies"
+            f"error: --target {args.target} compares with {', '.join(target.baselines)}: "
+            f"add {', '.join(missing)} to --policies"
         )
     scenario = Scenario(args.reference, args.episode_time, args.condition, args.window_start)
     records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed, scenario)
@@ -428,7 +434,7 @@ def main(argv: list[str] | None = None) -> None:
     print(table)
     written = [str(args.json or args.out / "metrics.json"), str(args.out / "table.md")]
     if target is not None:
-        others = [p.name for p in policies if p.name != target.baseline]
+        others = [p.name for p in policies if p.name not in target.baselines]
         rows = target_rows(summary, others, target, records)
         tally = "".join(
             "\n{}: met in {} of {} cells".format(name, *cells_met(rows, name)) for name in others

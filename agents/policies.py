@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.policies import BasePolicy
 
-from agents.baselines import BASELINES, ConstantResidual, IntegralSmc, Policy
+from agents.baselines import BASELINES, ConstantResidual, IntegralSmc, Policy, TensionAwareSmc
 from agents.common import ZOO_DIR
 from agents.policy_format import (
     ALGOS,
@@ -124,7 +124,8 @@ def resolve_policies(
     ``zoo:NAME``, the path of a policy directory, ``const:BASE:AX/AY/APHI`` (a constant
     residual over a baseline's controller, `agents.baselines.ConstantResidual`) or
     ``smc_integral:KI`` (the integral SMC with integral gain KI,
-    `agents.baselines.IntegralSmc`). Every policy directory loads in the safe format; a path's
+    `agents.baselines.IntegralSmc`), ``smc_integral_floor:T`` or ``smc_integral_tfb:G``
+    (`agents.baselines.TensionAwareSmc`). Every policy directory loads in the safe format; a path's
     may load from SB3's pickled files where ``trust_pickle`` is set, the zoo's never. Raises
     ValueError for an unknown item, an empty zoo or a repeated name (`UnsafePolicyError` for a
     directory with only pickled files), FileNotFoundError for an incomplete policy directory.
@@ -146,6 +147,8 @@ def resolve_policies(
             policies.append(ConstantResidual.parse(spec))
         elif spec.startswith("smc_integral:"):
             policies.append(IntegralSmc.parse(spec))
+        elif spec.startswith(tuple(f"{k}:" for k in TensionAwareSmc.KINDS)):
+            policies.append(TensionAwareSmc.parse(spec))
         elif spec.startswith("zoo:"):
             policies.append(load_policy_dir(zoo / spec.removeprefix("zoo:")))
         elif Path(spec).is_dir():

@@ -132,7 +132,7 @@ def select(
     ]
     scenario = Scenario(episode_time=episode_time, condition=target.condition)
     records = evaluate(
-        [BASELINES[target.baseline], *(p for *_, p in named)],
+        [*(BASELINES[b] for b in target.baselines), *(p for *_, p in named)],
         target.tasks,
         list(MASSES),
         episodes,

@@ -34,6 +34,17 @@ class Target:
     tasks: tuple[str, ...]
     condition: str
     strict: bool = False
+    # energy_j at most ``energy_margin`` times ``energy_baseline``'s (not checked where None),
+    # and the peak tension at most ``tension_max`` N (not checked where None).
+    energy_baseline: str | None = None
+    energy_margin: float = float("inf")
+    tension_max: float | None = None
+
+    @property
+    def baselines(self) -> tuple[str, ...]:
+        """The policies the check compares with."""
+        extra = () if self.energy_baseline in (None, self.baseline) else (self.energy_baseline,)
+        return (self.baseline, *extra)
 
 
 # (a): the seed's SMC on the seed's rigid plant; (b): the integral SMC on the realistic plant.
@@ -54,7 +65,22 @@ TARGET_REALISTIC = Target(
     condition="full",
     strict=True,
 )
-TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC}  # the CLIs' --target names
+# The tension target: half the error of the tension-aware classical baseline that keeps every
+# cable taut on validation (agents.tune_tension), no slack episode, at most 10 % more energy
+# than the plain integral SMC, the peak tension within τ_max.
+TARGET_TAUT = Target(
+    "smc_integral_floor",
+    pos_ratio=0.5,
+    chatter_margin=1.0,
+    phi=True,
+    tasks=("circle", "random"),
+    condition="full",
+    energy_baseline="smc_integral",
+    energy_margin=1.10,
+    tension_max=60.0,
+)
+# The CLIs' --target names.
+TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC, "taut": TARGET_TAUT}
 SPREAD_NOTE = (
     "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "
     "differences (every policy runs the same episodes).\n\n"
@@ -85,14 +111,20 @@ def target_rows(
     means of ``summary``; with the per-episode ``records`` behind it, each ratio also gets its
     `paired_spread` (``pos_spread``, ``chatter_spread``; None without records)."""
     base = {(r["task"], r["mass"]): r for r in summary if r["policy"] == target.baseline}
+    energy_base = {
+        (r["task"], r["mass"]): r for r in summary if r["policy"] == target.energy_baseline
+    }
     episodes: dict[tuple[str, str, float], dict[int, dict[str, Any]]] = {}
     for rec in records or []:
         episodes.setdefault((rec["policy"], rec["task"], rec["mass"]), {})[rec["episode"]] = rec
 
-    def spread(r: dict[str, Any], metric: str) -> float | None:
+    def spread(r: dict[str, Any], metric: str, baseline: str = target.baseline) -> float | None:
         mine = episodes.get((r["policy"], r["task"], r["mass"]), {})
-        theirs = episodes.get((target.baseline, r["task"], r["mass"]), {})
+        theirs = episodes.get((baseline, r["task"], r["mass"]), {})
         return paired_spread(mine, theirs, metric)
+
+    def energy_spread(r: dict[str, Any], metric: str) -> float | None:
+        return spread(r, metric, target.energy_baseline or target.baseline)
 
     rows = []
     for r in summary:
@@ -108,6 +140,13 @@ def target_rows(
             "chattering": chatter <= target.chatter_margin,
             "slack": r["slack_episodes"] == 0,
         }
+        energy = None
+        if target.energy_baseline is not None:
+            e = energy_base.get((r["task"], r["mass"]))
+            energy = None if e is None else r["energy_j"] / max(e["energy_j"], 1e-12)
+            checks["energy"] = energy is not None and energy <= target.energy_margin
+        if target.tension_max is not None:
+            checks["peak tension"] = r["max_tension_n"] <= target.tension_max
         rows.append(
             {
                 "policy": r["policy"],
@@ -120,6 +159,8 @@ def target_rows(
                 "chatter_ratio": chatter,
                 "chatter_spread": spread(r, "chattering"),
                 "slack_episodes": r["slack_episodes"],
+                "energy_ratio": energy,
+                "energy_spread": None if energy is None else energy_spread(r, "energy_j"),
                 "failed": [k for k, ok in checks.items() if not ok],
             }
         )
@@ -153,19 +194,33 @@ def target_table(rows: list[dict[str, Any]], target: Target = TARGET_SMC) -> str
     phi = "rmse_phi_mrad" + (
         f" (≤ {target.baseline}'s)" if target.phi else f" ({target.baseline}'s)"
     )
+    energy = target.energy_baseline is not None
+    energy_head = (
+        f"| energy_j / {target.energy_baseline} (≤ {target.energy_margin:g}) " if energy else ""
+    )
     lines = [
         f"| policy | task | mass (kg) | rmse_pos / {target.baseline} ({less} {target.pos_ratio:g}) "
         f"| {phi} | chattering / {target.baseline} (≤ {target.chatter_margin:g}) "
-        "| slack episodes | target |",
-        "|---|---|---|---|---|---|---|---|",
+        + energy_head
+        + "| slack episodes | target |",
+        "|---|---|---|---|---|---|---|" + ("---|" if energy else "") + "---|",
     ]
     for r in rows:
         verdict = "met" if not r["failed"] else "missed: " + ", ".join(r["failed"])
+        energy_cell = ""
+        if energy:
+            ratio = r.get("energy_ratio")
+            energy_cell = (
+                "n/a | "
+                if ratio is None
+                else f"{with_spread(ratio, r.get('energy_spread'), target.energy_margin)} | "
+            )
         lines.append(
             f"| {r['policy']} | {r['task']} | {r['mass']:g} | "
             f"{with_spread(r['pos_ratio'], r.get('pos_spread'), target.pos_ratio)} | "
             f"{r['phi']:.3g} ({r['phi_base']:.3g}) | "
             f"{with_spread(r['chatter_ratio'], r.get('chatter_spread'), target.chatter_margin)} | "
-            f"{r['slack_episodes']:.1%} | {verdict} |"
+            + energy_cell
+            + f"{r['slack_episodes']:.1%} | {verdict} |"
         )
     return "\n".join(lines) + "\n"

@@ -66,7 +66,14 @@ from cablegym.sb3 import CableRobotVecEnv
 # as rl-baselines3-zoo does, "lin_<start>": from start at the first step to 0 at total_timesteps.
 SCHEDULED_HYPERPARAMETERS = ("learning_rate", "clip_range")
 LINEAR_PREFIX = "lin_"
-LOGGED_METRICS = ("rmse_pos_mm", "rmse_phi_mrad", "chattering", "min_tension_n", "slack_events")
+LOGGED_METRICS = (
+    "rmse_pos_mm",
+    "rmse_phi_mrad",
+    "chattering",
+    "min_tension_n",
+    "slack_events",
+    "slack_time_s",
+)
 
 
 class EpisodeMetrics(BaseCallback):

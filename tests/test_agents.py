@@ -64,7 +64,12 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
     obs = sample_obs(5)
     for name, policy in BASELINES.items():
         assert get_policy(name) is policy
-        assert policy.env_kwargs == {"base": name, "action": "residual"}
+        # The tension-aware baselines are the integral SMC with one tension option more.
+        base = "smc_integral" if name.startswith("smc_integral_") else name
+        extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}
+        assert policy.env_kwargs["base"] == base and policy.env_kwargs["action"] == "residual"
+        assert set(extra) <= {"tension_min", "tension_feedback_gain"}
+        assert len(extra) == (0 if base == name else 1)
         actions, state = policy.predict(obs, deterministic=True)
         assert state is None
         assert actions.shape == (5, 3) and actions.dtype == np.float32
@@ -74,7 +79,11 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
         get_policy("lqr")
 
 
-@pytest.mark.parametrize("name", list(BASELINES))
+# The baselines that are a controller law alone (run_experiment knows the laws by name).
+LAW_BASELINES = [n for n, p in BASELINES.items() if set(p.env_kwargs) == {"base", "action"}]
+
+
+@pytest.mark.parametrize("name", LAW_BASELINES)
 @pytest.mark.parametrize(
     ("task", "mass"), [("step_x", 1.5), ("step_phi", 3.5), ("circle", 2.5), ("circle", 3.5)]
 )
@@ -249,7 +258,7 @@ def test_evaluate_refuses_a_target_outside_its_condition_or_tasks(args, message,
 
 
 def test_evaluate_refuses_a_target_without_its_baseline():
-    with pytest.raises(SystemExit, match="compares with smc_integral: add it to --policies"):
+    with pytest.raises(SystemExit, match="compares with smc_integral: add smc_integral to --policies"):
         evaluate.main(
             ["--policies", "smc", "--tasks", "circle", "--condition", "full"]
             + ["--target", "realistic", "--no-figures"]
@@ -557,7 +566,7 @@ def test_target_rows_flag_each_criterion():
             "rmse_pos_mm": 2.0,
             "rmse_phi_mrad": 1.0,
             "chattering": 1e-3,
-            "slack_events": 0,
+            "slack_episodes": 0.0,
         },
         {
             "policy": "good",
@@ -566,7 +575,7 @@ def test_target_rows_flag_each_criterion():
             "rmse_pos_mm": 0.1,
             "rmse_phi_mrad": 1.0,
             "chattering": 1.05e-3,
-            "slack_events": 0,
+            "slack_episodes": 0.0,
         },
         {
             "policy": "bad",
@@ -575,7 +584,7 @@ def test_target_rows_flag_each_criterion():
             "rmse_pos_mm": 0.11,
             "rmse_phi_mrad": 1.1,
             "chattering": 1.1e-3,
-            "slack_events": 2,
+            "slack_episodes": 0.25,
         },
     ]
     rows = targets.target_rows(summary, ["good", "bad"])
@@ -598,6 +607,7 @@ def metrics_record(
         "rmse_phi_mrad": phi,
         "chattering": chattering,
         "slack_events": 0,
+        "slack_episodes": 0.0,
     }
 
 
@@ -699,6 +709,7 @@ def test_select_names_the_cells_a_candidate_misses_and_why():
             "rmse_phi_mrad": 0.1,
             "chattering": chattering,
             "slack_events": 0,
+            "slack_episodes": 0.0,
         }
 
     summary = [

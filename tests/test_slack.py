@@ -5,10 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from agents import ablation
+from agents.targets import TARGETS, target_rows, target_table
+from agents.tune_tension import choose
 from gymnasium.vector import AutoresetMode
 
 import cablegym
 from cablegym import _core
+from cablegym.config import RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
 
@@ -142,3 +146,66 @@ def test_tension_feedback_cuts_slack_on_the_realistic_plant():
     _, fed = run_batch(32, 5, tension_feedback_gain=200.0, **kwargs)
     assert plain["slack_time_s"].sum() > 0
     assert fed["slack_time_s"].sum() < 0.5 * plain["slack_time_s"].sum()
+
+
+def test_the_ablation_covers_the_full_preset_and_counts_slack_by_window():
+    conditions = ablation.conditions()
+    assert conditions["elastic cables alone"] == {}
+    assert conditions["full"] == RANDOMIZE_PRESETS["full"]
+    for group, keys in ablation.GROUPS.items():
+        assert set(conditions[f"+ {group}"]) == set(keys)
+        assert not set(conditions[f"full − {group}"]) & set(keys)
+    base = {"base": "smc_integral", "action": "residual"}
+    r = ablation.run_condition(base, conditions["full"], 16, 5, 1.0, 10.0)
+    assert r["slack_episodes"] > 0
+    assert max(r["slack_early"], r["slack_late"]) <= r["slack_episodes"]
+    assert r["slack_episodes"] <= r["slack_early"] + r["slack_late"]
+    assert r["slack_time_ms"] > 0
+
+
+def test_the_tension_tuning_rule_prefers_no_slack_then_least_energy():
+    scores = {
+        "a": {"slack_episodes": 0.0, "energy_j": 5.0},
+        "b": {"slack_episodes": 0.0, "energy_j": 4.0},
+        "c": {"slack_episodes": 2.0, "energy_j": 1.0},
+    }
+    assert choose(scores) == "b"
+    assert choose({"c": scores["c"], "d": {"slack_episodes": 1.0, "energy_j": 9.0}}) == "d"
+
+
+def test_the_taut_target_checks_energy_against_the_plain_integral_smc_and_the_peak():
+    def row(policy, rmse=1.0, energy=50.0, slack=0.0, peak=50.0):
+        return {
+            "policy": policy,
+            "task": "random",
+            "mass": 2.5,
+            "rmse_pos_mm": rmse,
+            "rmse_phi_mrad": 1.0,
+            "chattering": 1e-3,
+            "slack_episodes": slack,
+            "energy_j": energy,
+            "max_tension_n": peak,
+        }
+
+    summary = [
+        row("smc_integral_floor", energy=80.0),
+        row("smc_integral", energy=50.0),
+        row("good", rmse=0.5, energy=55.0),
+        row("hungry", rmse=0.4, energy=55.5),
+        row("slacky", rmse=0.4, slack=0.001),
+        row("peaky", rmse=0.4, peak=60.5),
+        row("close", rmse=0.51),
+    ]
+    target = TARGETS["taut"]
+    assert target.baselines == ("smc_integral_floor", "smc_integral")
+    rows = target_rows(summary, ["good", "hungry", "slacky", "peaky", "close"], target)
+    failed = {r["policy"]: r["failed"] for r in rows}
+    assert failed == {
+        "good": [],
+        "hungry": ["energy"],
+        "slacky": ["slack"],
+        "peaky": ["peak tension"],
+        "close": ["pos"],
+    }
+    table = target_table(rows, target)
+    assert "energy_j / smc_integral (≤ 1.1)" in table and "| 1.1 |" in table

@@ -87,7 +87,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `chatter_weight`, c is the command in force per unit action (the action; with
     `"residual_rate"` the integrated residual r; with `action_filter_time` the filtered command:
     the observation's previous-action block) and w_a = `action_weight`, which keeps a residual at
-    zero where correcting the base does not pay (the pretension entry is not part of c), S is
+    zero where correcting the base does not pay (with `pretension`, |c|² also has max(a_p, 0)²,
+    the pretension in force per unit action, which costs energy), S is
     the share of the step's physics steps with any cable slack (τᵢ ≤ 0, MODEL.md §10) and
     w_k = `slack_weight`. The components are in `info`
     (`reward_tracking`, `reward_tension`, `reward_smooth`, `reward_chattering`,

@@ -858,7 +858,15 @@ fn end_step(
             .map(|(a, b)| (a - b).powi(2))
             .sum(),
     };
-    let magnitude: f64 = held[..cfg.action.dim()].iter().map(|r| r * r).sum();
+    // The pretension entry counts as far as it raises the floor (its positive part): pretension
+    // costs energy, which the tracking terms do not see.
+    let pretension_use = if cfg.pretension > 0.0 {
+        held[3].max(0.0).powi(2)
+    } else {
+        0.0
+    };
+    let magnitude: f64 =
+        held[..cfg.action.dim()].iter().map(|r| r * r).sum::<f64>() + pretension_use;
     robot.held = held;
     if !diverged {
         robot.base_command = law_cmd_sum / ticks as f64;
