@@ -56,6 +56,28 @@ fmt: ## Format Rust and Python sources
 	cargo fmt --all
 	$(VENV)/bin/ruff format envs agents tests
 
+# The wheel: abi3 (one wheel for CPython >= 3.11, pyo3's abi3-py311), built by maturin in release
+# and installed with pip into a fresh venv with only its own dependencies (numpy, gymnasium,
+# matplotlib), where .ci/wheel_smoke.py makes an env, steps it and the vector env, simulates and
+# runs an experiment.
+WHEEL_DIR ?= dist
+WHEEL_VENV ?= $(WHEEL_DIR)/venv
+MATURIN ?= $(VENV)/bin/maturin
+
+.PHONY: wheel
+wheel: ## Build the release wheel (abi3, CPython >= 3.11) into WHEEL_DIR (dist/)
+	@test -x $(MATURIN) || { test -x $(PY) || $(PYTHON) -m venv $(VENV); $(PY) -m pip install --quiet "maturin>=1.7,<2"; }
+	rm -f $(WHEEL_DIR)/cablegym-*.whl
+	$(MATURIN) build --release --out $(WHEEL_DIR)
+
+.PHONY: wheel-test
+wheel-test: wheel ## Build the wheel, pip-install it into a clean venv and smoke-test it there
+	rm -rf $(WHEEL_VENV)
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(WHEEL_VENV)/bin/python -m pip install --quiet $(WHEEL_DIR)/cablegym-*.whl
+	cd $(WHEEL_VENV) && bin/python $(CURDIR)/.ci/wheel_smoke.py
+
 .PHONY: bench
 bench: setup ## Criterion benchmarks of the core and the Python throughput benchmark
 	cargo bench -p cablegym-core
@@ -112,4 +134,4 @@ fuzz-run:
 .PHONY: clean
 clean: ## Remove build outputs, the virtual environment and results
 	cargo clean
-	rm -rf $(VENV) results runs envs/cablegym/_core*.so
+	rm -rf $(VENV) results runs dist envs/cablegym/_core*.so
