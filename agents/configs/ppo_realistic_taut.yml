@@ -6,11 +6,11 @@
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_taut.yml --seed 0
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 6000000
+total_timesteps: 3000000
 n_envs: 16
 torch_threads: 1
 init_log_std: -2.5          # initial exploration std 0.08
-checkpoint_every: 1000000
+checkpoint_every: 500000
 env:
   task: random
   mass_range: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
