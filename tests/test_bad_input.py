@@ -1,12 +1,16 @@
-"""Bad input is refused with a precise ValueError, leaves the env usable, and extreme (but valid)
-commands end episodes cleanly without NaN."""
+"""Bad input is refused with a precise error (an unknown keyword or a value of the wrong type:
+TypeError; a value out of range: a ValueError subclass), leaves the env usable, and extreme (but
+valid) commands end episodes cleanly without NaN."""
 
+import inspect
+
+import gymnasium as gym
 import numpy as np
 import pytest
 
 import cablegym
 from cablegym import InvalidParameterError, InvalidShapeError, UnknownChoiceError, _core
-from cablegym.config import OPTION_NAMES, env_options
+from cablegym.config import _TYPE_CHECKS, env_options
 from cablegym.sb3 import CableRobotVecEnv
 
 ENV_CLASSES = {
@@ -80,12 +84,85 @@ def test_vector_envs_name_their_batched_action_shape():
     assert sb3_env.step(np.zeros((4, 3), dtype=np.float32))[0].shape == (4, 28)
 
 
+OWNERS = {
+    "single": "CableRobotEnv.__init__",
+    "vector": "CableRobotVectorEnv.__init__",
+    "sb3": "CableRobotVecEnv.__init__",
+}
+
+
 @pytest.mark.parametrize("kind", ENV_CLASSES)
-def test_unknown_keyword_lists_the_valid_ones(kind):
-    with pytest.raises(ValueError, match="masss") as excinfo:
+def test_unknown_keyword_is_pythons_own_type_error(kind):
+    # torchrl's GymEnv passes frameskip and drops it on exactly this error.
+    with pytest.raises(TypeError) as excinfo:
+        ENV_CLASSES[kind](frameskip=4)
+    assert str(excinfo.value) == f"{OWNERS[kind]}() got an unexpected keyword argument 'frameskip'"
+    suggestion = r"unexpected keyword argument 'masss'\. Did you mean 'mass'\?$"
+    with pytest.raises(TypeError, match=suggestion):
         ENV_CLASSES[kind](masss=3.0)
-    message = str(excinfo.value)
-    assert all(name in message for name in OPTION_NAMES)
+
+
+def test_gym_make_passes_an_unknown_keyword_on_as_a_type_error():
+    with pytest.raises(TypeError, match="got an unexpected keyword argument 'frameskip'"):
+        gym.make("cablegym/CableRobot-v0", frameskip=4)
+    with pytest.raises(TypeError, match="got an unexpected keyword argument 'frameskip'"):
+        gym.make_vec("cablegym/CableRobot-v0", 2, "vector_entry_point", frameskip=4)
+
+
+def test_env_options_raises_the_same_type_errors():
+    with pytest.raises(TypeError, match=r"^env_options\(\) got an unexpected keyword argument 'x'"):
+        env_options(x=1)
+    with pytest.raises(TypeError, match="mass must be a number, got str"):
+        env_options(mass="3.0")
+
+
+WRONG_TYPES = [
+    ("task", 3, "a str"),
+    ("base", 0, "a str or None"),
+    ("mass", "2.5", "a number"),
+    ("mass", True, "a number"),
+    ("agent_dt", None, "a number"),
+    ("terminate_on_slack", 1, "a bool"),
+    ("residual_scale", "abc", "a number or 3 numbers"),
+    ("residual_scale", [1.0, "b", 2.0], "a number or 3 numbers"),
+    ("sigma_pos", {"a": 1}, "a number or 2 numbers"),
+    ("mass_range", "1.5-3.5", "a number, 2 numbers or None"),
+    ("cable_stiffness", None, "a number or 2 numbers"),
+    ("randomize", ["full"], "a str"),
+]
+
+
+@pytest.mark.parametrize(("name", "value", "expected"), WRONG_TYPES)
+@pytest.mark.parametrize("kind", ENV_CLASSES)
+def test_wrong_type_is_a_type_error_naming_the_option(kind, name, value, expected):
+    with pytest.raises(TypeError) as excinfo:
+        ENV_CLASSES[kind](**{name: value})
+    assert str(excinfo.value) == (f"option {name} must be {expected}, got {type(value).__name__}")
+
+
+def test_right_types_of_every_kind_pass_the_type_check():
+    # numpy scalars and arrays are numbers too; an int is a number; np.bool_ is a bool.
+    env = cablegym.CableRobotEnv(
+        mass=np.float32(3.0),
+        agent_dt=np.float64(0.02),
+        episode_time=2,
+        residual_scale=np.array([1.0, 2.0, 3.0]),
+        sigma_pos=[0.002, 0.02],
+        terminate_on_slack=np.bool_(True),
+        mass_range=None,
+        base=None,
+    )
+    assert env.reset(seed=0)[1]["mass"] == 3.0
+    assert env.core.max_steps == 100
+
+
+def test_every_option_has_a_type_check():
+    unchecked = [
+        name
+        for name, p in inspect.signature(env_options).parameters.items()
+        if str(p.annotation) not in _TYPE_CHECKS and name != "reference"
+    ]
+    assert not unchecked, f"options whose annotation has no entry in _TYPE_CHECKS: {unchecked}"
 
 
 BAD_OPTIONS = [
@@ -106,7 +183,7 @@ BAD_OPTIONS = [
     ({"residual_scale": (1.0, 2.0)}, InvalidShapeError),
     ({"sigma_pos": (0.1, 0.2, 0.3)}, InvalidShapeError),
     ({"base": "none"}, InvalidParameterError),  # residual needs a base controller
-    ({"action": "torque"}, InvalidParameterError),  # torque needs base="none"
+    ({"action": "torque", "base": "smc"}, InvalidParameterError),  # torque needs base="none"
     ({"task": "custom"}, InvalidParameterError),  # without a reference
     ({"reference": np.zeros((2, 4))}, InvalidParameterError),  # not with task="circle"
     ({"task": "custom", "reference": np.zeros((2, 4))}, InvalidParameterError),  # t repeats
@@ -201,3 +278,32 @@ def test_diverging_step_terminates_with_the_last_finite_state(torque_scale):
     np.testing.assert_array_equal(obs[9:15], start[9:15])  # pose and velocity from before it
     assert np.all(np.isfinite(obs)), obs
     assert np.all(np.isfinite(info["tension"])), info["tension"]
+
+
+@pytest.mark.parametrize(
+    ("make", "error", "message"),
+    [
+        (lambda: cablegym.CableRobotVectorEnv("4"), TypeError, "num_envs must be an integer, got"),
+        (lambda: cablegym.CableRobotVectorEnv(True), TypeError, "num_envs must be an integer, got"),
+        (lambda: cablegym.CableRobotVectorEnv(0), ValueError, "num_envs must be an integer >= 1"),
+        (lambda: CableRobotVecEnv(2, num_threads=1.5), TypeError, "num_threads must be an integer"),
+        (
+            lambda: CableRobotVecEnv(2, num_threads=-1),
+            ValueError,
+            "num_threads must be an integer >= 0",
+        ),
+        (
+            lambda: cablegym.CableRobotVectorEnv(2).reset(seed="1"),
+            TypeError,
+            "seed must be an integer, a list",
+        ),
+        (
+            lambda: cablegym.CableRobotVectorEnv(2).reset(seed=-1),
+            ValueError,
+            r"seed must be an integer in \[0",
+        ),
+    ],
+)
+def test_counts_and_seeds_of_the_wrong_type_or_range(make, error, message):
+    with pytest.raises(error, match=message):
+        make()

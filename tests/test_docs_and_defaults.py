@@ -61,7 +61,7 @@ def test_arguments_table_names_every_valid_choice(option):
         cablegym.CableRobotEnv(**{option: "no_such_choice"})
     choices = str(error.value).split("valid choices are ", 1)[1].split(", ")
     description = {unquote(row[0]): row[3] for row in doc_table("Arguments")}[option]
-    assert sorted(re.findall(r'`"(\w+)"`', description)) == sorted(choices)
+    assert sorted(set(re.findall(r'`"(\w+)"`', description))) == sorted(choices)
 
 
 def observation_blocks() -> list[tuple[int, int | None]]:

@@ -108,10 +108,12 @@ def test_observe_base_command_needs_a_base_controller():
         cablegym.CableRobotEnv(base="none", action="torque", observe_base_command=True)
 
 
-def test_gym_make_circle_gives_a_time_limited_cable_robot():
+def test_gym_make_circle_gives_a_cable_robot_that_limits_its_own_episodes():
     env = gym.make("cablegym/CableRobot-v0", task="circle")
     assert isinstance(env.unwrapped, cablegym.CableRobotEnv)
-    assert env.spec.max_episode_steps == 1000
+    # No TimeLimit: the env truncates after episode_time itself (1000 steps by default).
+    assert env.spec.max_episode_steps is None
+    assert env.unwrapped.core.max_steps == 1000
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     # The circle's reference starts 0.2 m to the right of home, where the robot rests.
@@ -148,8 +150,7 @@ def test_make_vec_with_vector_entry_point_gives_the_native_vector_env():
 )
 def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name, task, steps):
     env = gym.make(name)
-    assert env.spec.max_episode_steps == steps
-    # The episode_time the core truncates at agrees with the registered step limit.
+    assert env.spec.max_episode_steps is None  # the env's episode_time is the only limit
     assert env.unwrapped.core.max_steps == steps
     env.reset(seed=0)
     times = np.linspace(0.0, 10.0, 50)
@@ -236,10 +237,12 @@ def test_human_render_mode_steps_headless():
     env.close()
 
 
-def test_vector_env_renders_its_first_sub_env():
+def test_vector_env_renders_its_sub_envs_in_one_image():
     envs = cablegym.CableRobotVectorEnv(3, render_mode="rgb_array")
     envs.reset(seed=0)
-    (frame,) = envs.render()
-    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
-    platform_centroid(frame)
+    image = envs.render()
+    assert image.shape == (480, 480, 3) and image.dtype == np.uint8  # 2 × 2 tiles of 240 px
+    for r, c in [(0, 0), (0, 1), (1, 0)]:
+        platform_centroid(image[r * 240 : (r + 1) * 240, c * 240 : (c + 1) * 240])
+    assert (image[240:, 240:] == 255).all()  # the fourth cell is empty
     envs.close()

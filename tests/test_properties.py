@@ -361,12 +361,11 @@ def test_sb3_vec_env_refuses_clearly_or_stays_finite(kwargs, n, seed, kinds, act
 
 def test_a_wrongly_typed_option_is_named_in_its_error():
     """A value of the wrong type is refused with a message that says which option it was for."""
-    aliases = {"mass": "mass_range"}
     unnamed = {}
     for name in sorted(OPTION_DEFAULTS):
         with pytest.raises(CLEAR_ERRORS) as refused:
             cablegym.CableRobotEnv(**{name: {"not": "an option value"}})
-        if aliases.get(name, name) not in str(refused.value):
+        if name not in str(refused.value):
             unnamed[name] = f"{type(refused.value).__name__}: {refused.value}"
     assert not unnamed, f"errors that do not name their option: {unnamed}"
 

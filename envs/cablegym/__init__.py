@@ -2,8 +2,12 @@
 
 ``import cablegym`` registers ``cablegym/CableRobot-v0`` (and the seed's experiments as
 ``cablegym/CableRobotStepX-v0``, ``…StepPhi-v0``, ``…Circle-v0``, and the training task
-``cablegym/CableRobotRandom-v0``) with Gymnasium.
+``cablegym/CableRobotRandom-v0``) with Gymnasium. ``cablegym.sb3`` (the stable-baselines3 VecEnv)
+is imported on first use, so ``import cablegym`` does not import stable-baselines3.
 """
+
+import importlib
+from typing import Any
 
 from gymnasium.envs.registration import register
 
@@ -24,19 +28,28 @@ __all__ = [
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> Any:
+    if name == "sb3":
+        return importlib.import_module("cablegym.sb3")
+    raise AttributeError(f"module 'cablegym' has no attribute {name!r}")
+
+
 _VARIANTS = {
-    "CableRobot-v0": ({}, 1000),
-    "CableRobotStepX-v0": ({"task": "step_x", "episode_time": 5.0}, 500),
-    "CableRobotStepPhi-v0": ({"task": "step_phi", "episode_time": 5.0}, 500),
-    "CableRobotCircle-v0": ({"task": "circle"}, 1000),
-    "CableRobotRandom-v0": ({"task": "random", "mass_range": (1.5, 3.5)}, 1000),
+    "CableRobot-v0": {},
+    "CableRobotStepX-v0": {"task": "step_x", "episode_time": 5.0},
+    "CableRobotStepPhi-v0": {"task": "step_phi", "episode_time": 5.0},
+    "CableRobotCircle-v0": {"task": "circle"},
+    "CableRobotRandom-v0": {"task": "random", "mass_range": (1.5, 3.5)},
 }
 
-for _name, (_kwargs, _steps) in _VARIANTS.items():
+# No max_episode_steps: the environments truncate themselves after `episode_time` (so that
+# gym.make(..., episode_time=20) runs 2000 steps and the last step's info has episode_metrics).
+# A TimeLimit of gym.make(..., max_episode_steps=N) is outside the env and knows nothing of it.
+for _name, _kwargs in _VARIANTS.items():
     register(
         id=f"cablegym/{_name}",
         entry_point="cablegym.env:CableRobotEnv",
         vector_entry_point="cablegym.vector_env:CableRobotVectorEnv",
-        max_episode_steps=_steps,
         kwargs=_kwargs,
     )

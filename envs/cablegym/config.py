@@ -7,10 +7,13 @@ and defaults.
 
 from __future__ import annotations
 
+import difflib
+import functools
 import inspect
 import math
+import numbers
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,12 +25,85 @@ Triple = float | Sequence[float]
 Pair = float | Sequence[float]
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _is_numbers(value: Any) -> bool:
+    """A number, or a sequence or array of numbers (their count is checked by the core)."""
+    if _is_number(value):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "fiu"
+    return (
+        isinstance(value, Sequence)
+        and not isinstance(value, str | bytes)
+        and all(_is_number(v) for v in value)
+    )
+
+
+# The Python types each annotation of `env_options` allows, as (check, what it expects). The
+# values are then converted and range-checked by the Rust core. `reference` is checked by
+# `load_reference`.
+_TYPE_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "str": (lambda v: isinstance(v, str), "a str"),
+    "str | None": (lambda v: v is None or isinstance(v, str), "a str or None"),
+    "float": (_is_number, "a number"),
+    "bool": (lambda v: isinstance(v, bool | np.bool_), "a bool"),
+    "Triple": (_is_numbers, "a number or 3 numbers"),
+    "Pair": (_is_numbers, "a number or 2 numbers"),
+    "Pair | None": (lambda v: v is None or _is_numbers(v), "a number, 2 numbers or None"),
+}
+
+# Options whose explicit value keeps a preset from filling a preset's option: an explicit
+# `mass` (a fixed true mass) is not overridden by a preset's `mass_range`.
+_PRESET_BLOCKED_BY: dict[str, tuple[str, ...]] = {"mass_range": ("mass", "mass_range")}
+
+
+def unexpected_keyword(owner: str, name: str, valid: Sequence[str]) -> TypeError:
+    """Python's own TypeError for a keyword that ``owner`` does not take, with its suggestion."""
+    message = f"{owner}() got an unexpected keyword argument {name!r}"
+    close = difflib.get_close_matches(name, valid, n=1)
+    return TypeError(f"{message}. Did you mean {close[0]!r}?" if close else message)
+
+
+def _explicit_beats_preset(declaration: Callable[..., dict[str, Any]]) -> Any:
+    """`env_options` around its declaration: binds the arguments as Python would (TypeError for
+    an unknown keyword), checks the passed values' types (TypeError), then lets the `randomize`
+    preset fill only the options the caller did not pass."""
+    signature = inspect.signature(declaration)
+
+    @functools.wraps(declaration)
+    def env_options(*args: Any, **kwargs: Any) -> dict[str, Any]:
+        for name in kwargs:
+            if name not in signature.parameters:
+                raise unexpected_keyword("env_options", name, list(signature.parameters))
+        bound = signature.bind(*args, **kwargs)
+        passed = set(bound.arguments)
+        for name, value in bound.arguments.items():
+            check = _TYPE_CHECKS.get(str(signature.parameters[name].annotation))
+            if check is not None and not check[0](value):
+                raise TypeError(f"option {name} must be {check[1]}, got {type(value).__name__}")
+        randomize = bound.arguments.get("randomize", "none")
+        if randomize not in RANDOMIZE_PRESETS:
+            raise _core.UnknownChoiceError(
+                f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
+            )
+        for key, value in RANDOMIZE_PRESETS[randomize].items():
+            if passed.isdisjoint(_PRESET_BLOCKED_BY.get(key, (key,))):
+                bound.arguments[key] = value
+        return declaration(*bound.args, **bound.kwargs)
+
+    return env_options
+
+
+@_explicit_beats_preset
 def env_options(
     task: str = "circle",
     *,
     reference: np.ndarray | str | os.PathLike[str] | None = None,
     plant: str = "rigid",
-    base: str = "smc",
+    base: str | None = None,
     integral_gain: Triple = (40.0, 40.0, 40.0),
     action: str = "residual",
     agent_dt: float = 0.01,
@@ -83,19 +159,15 @@ def env_options(
     ``mass`` is the true mass when ``mass_range`` is None; otherwise the mass is drawn uniformly
     from ``mass_range`` at every reset. ``reference`` (rows ``[t, x, y, phi]``, an array or a CSV
     path with header ``t,x,y,phi``) is required by, and only allowed with, ``task="custom"``.
-    ``randomize`` applies a preset of `RANDOMIZE_PRESETS` to every option left at its default.
+    ``randomize`` applies a preset of `RANDOMIZE_PRESETS` to every option the caller did not
+    pass (an explicit ``mass`` also keeps the preset's ``mass_range`` out). ``base=None`` is
+    ``"none"`` for ``action="torque"`` and ``"smc"`` otherwise. Raises TypeError for an unknown
+    keyword or a value of the wrong type.
     """
     options = dict(locals())
-    if not isinstance(randomize, str):
-        raise TypeError(f"randomize must be a str, got {type(randomize).__name__}")
-    if randomize not in RANDOMIZE_PRESETS:
-        raise _core.UnknownChoiceError(
-            f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
-        )
     del options["randomize"]
-    for key, value in RANDOMIZE_PRESETS[randomize].items():
-        if options[key] == OPTION_DEFAULTS[key]:
-            options[key] = value
+    if base is None:
+        options["base"] = "none" if action == "torque" else "smc"
     mass, mass_range = options.pop("mass"), options["mass_range"]
     options["mass_range"] = (mass, mass) if mass_range is None else mass_range
     options["reference"] = None if reference is None else load_reference(reference)
@@ -132,14 +204,14 @@ OPTION_DEFAULTS: dict[str, Any] = {
 }
 
 
-def check_option_names(kwargs: dict[str, Any], extra: Sequence[str] = ()) -> None:
-    """Raise ValueError naming any keyword that is not an environment option."""
+def check_option_names(kwargs: dict[str, Any], owner: str, extra: Sequence[str] = ()) -> None:
+    """Raise Python's own TypeError (``owner() got an unexpected keyword argument 'x'``) for the
+    first keyword that is not an environment option: clients such as torchrl's ``GymEnv`` rely on
+    it to learn which options an environment lacks."""
     valid = (*OPTION_NAMES, *extra)
-    unknown = sorted(set(kwargs) - set(valid))
-    if unknown:
-        raise ValueError(
-            f"unknown keyword argument(s) {', '.join(unknown)}; valid ones are {', '.join(valid)}"
-        )
+    for name in kwargs:
+        if name not in valid:
+            raise unexpected_keyword(owner, name, valid)
 
 
 def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray:
@@ -188,10 +260,13 @@ def validate_action(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[str, Any]) -> Any:
-    """A `_core.BatchCore`; a missing seed is drawn from the OS's entropy."""
-    if not isinstance(num_envs, int | np.integer) or num_envs < 1:
+    """A `_core.BatchCore`; a missing seed is drawn from the OS's entropy. TypeError for a
+    count that is not an integer, ValueError for one out of range."""
+    _check_integer("num_envs", num_envs)
+    _check_integer("num_threads", num_threads)
+    if num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    if not isinstance(num_threads, int | np.integer) or num_threads < 0:
+    if num_threads < 0:
         raise ValueError(
             f"num_threads must be an integer >= 0 (0: one per core), got {num_threads!r}"
         )
@@ -202,9 +277,15 @@ def draw_seed(seed: int | None) -> int:
     """``seed`` checked to be a non-negative int, or a fresh one from the OS's entropy."""
     if seed is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
-    if not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+    _check_integer("seed", seed, "an integer in [0, 2**64) or None")
+    if not 0 <= seed < 2**64:
         raise ValueError(f"seed must be an integer in [0, 2**64) or None, got {seed!r}")
     return int(seed)
+
+
+def _check_integer(name: str, value: Any, expected: str = "an integer") -> None:
+    if not isinstance(value, int | np.integer) or isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be {expected}, got {type(value).__name__} {value!r}")
 
 
 def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | None:
@@ -218,7 +299,60 @@ def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | 
                 f"seed + num_envs - 1 must be < 2**64 (sub-env i gets seed + i), got {seed}"
             )
         return np.arange(n, dtype=np.uint64) + np.uint64(base)
+    if isinstance(seed, str | bytes) or not isinstance(seed, Sequence | np.ndarray):
+        raise TypeError(
+            f"seed must be an integer, a list of num_envs={n} integers or None, "
+            f"got {type(seed).__name__} {seed!r}"
+        )
     seeds = list(seed)
     if len(seeds) != n:
         raise ValueError(f"seed list must have length num_envs={n}, got {len(seeds)}")
     return np.array([draw_seed(s) for s in seeds], dtype=np.uint64)
+
+
+#: The keys ``CableRobotEnv.reset(options=...)`` takes: options drawn or fixed per episode that
+#: leave the spaces, the clock and the reward as they are. Each holds for that episode only.
+RESET_OPTIONS: tuple[str, ...] = (
+    "mass",
+    "mass_range",
+    "inertia_range",
+    "friction_range",
+    "coulomb_friction",
+    "cable_stiffness",
+    "anchor_error",
+    "measurement_delay",
+    "init_pose_noise",
+    "pose_noise",
+    "tension_noise",
+    "disturbance",
+    "disturbance_wrench",
+    "disturbance_time",
+    "disturbance_duration",
+    "disturbance_frequency",
+    "payload_change",
+    "payload_time",
+    "task",
+    "reference",
+)
+
+
+def episode_options(env_kwargs: dict[str, Any], options: Any) -> dict[str, Any] | None:
+    """The core configuration of an episode whose ``reset(options=...)`` overrides some of
+    ``env_kwargs`` (None when it overrides nothing). An explicit ``mass`` replaces the env's
+    ``mass_range``. Raises ValueError for a key that is not one of `RESET_OPTIONS`."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}")
+    for key in options:
+        if key not in RESET_OPTIONS:
+            raise ValueError(
+                f"reset options: unknown key {key!r}; valid keys are {', '.join(RESET_OPTIONS)} "
+                "(each an environment option, for that episode only)"
+            )
+    if not options:
+        return None
+    kwargs = {**env_kwargs, **options}
+    if "mass" in options and "mass_range" not in options:
+        kwargs["mass_range"] = None
+    return env_options(**kwargs)

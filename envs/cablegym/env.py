@@ -9,7 +9,14 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from cablegym import _core
-from cablegym.config import check_option_names, env_options, new_core, seed_array, validate_action
+from cablegym.config import (
+    check_option_names,
+    env_options,
+    episode_options,
+    new_core,
+    seed_array,
+    validate_action,
+)
 from cablegym.core_io import decode_info, new_info_rows, single_info, single_spaces
 from cablegym.rendering import CableRobotRenderer
 
@@ -105,12 +112,24 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
     interpolated by quintic Hermite segments).
 
+    `reset(options=...)` overrides options for one episode: any of
+    `cablegym.config.RESET_OPTIONS` (the mass, its range, the other drawn parameters, the noise,
+    disturbance and payload options, `init_pose_noise`, `task`, `reference`), for example
+    `env.reset(seed=0, options={"mass": 3.0})`, which starts the episode that
+    `CableRobotEnv(**kwargs, mass=3.0).reset(seed=0)` would (without a seed, one drawn from the
+    env's `np_random`; a fresh one-robot core is built, about 0.4 ms). The next reset without
+    options returns to the env's own options. Other keys raise ValueError.
+
     ## Episode End
     Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
     (`workspace`), when a cable goes slack and `terminate_on_slack`, or when the state
     stops being finite (the observation then holds the last finite state); `info["termination_reason"]`
     says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
-    (10 s, 1000 steps). `info` always has `"tension"` (4 true tensions, N), `"tracking_error"`
+    (10 s, 1000 steps), by the env itself: the registered ids add no TimeLimit, so
+    `gym.make(..., episode_time=20)` runs 2000 steps (a TimeLimit added with
+    `gym.make(..., max_episode_steps=N)` ends episodes the env does not know have ended, without
+    `episode_metrics`: set `episode_time` instead). `info` always has `"tension"` (4 true
+    tensions, N), `"tracking_error"`
     (x, y in m, φ in rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m),
     `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
     step's entries of a cable into slack, τᵢ ≤ 0, counted at every physics step and summed over
@@ -124,10 +143,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `task` | str | `"circle"` | `"step_x"`, `"step_phi"`, `"circle"`, `"random"` or `"custom"`. |
     | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
-    | `base` | str | `"smc"` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`. |
+    | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`; None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
     | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e, 1/s², for x, y, φ, each in [0, 1e4] (README, "Tuning the integral SMC"); the other bases ignore it. |
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
-    | `agent_dt` | float | `0.01` | agent step, s. |
+    | `agent_dt` | float | `0.01` | agent step, s; `metadata["render_fps"]` is 1/`agent_dt`. |
     | `control_dt` | float | `0.001` | base controller period, s (divides `agent_dt`). |
     | `physics_dt` | float | `0.0005` | RK4 step, s (divides `control_dt`). |
     | `episode_time` | float | `10.0` | episode length before truncation, s. |
@@ -173,7 +192,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `disturbance_frequency` | float | `1.0` | frequency of a sinusoid, Hz. |
     | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), kg. |
     | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change, s. |
-    | `randomize` | str | `"none"` | domain-randomization preset applied to options left at their defaults: `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
+    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one; an explicit `mass` keeps the preset's `mass_range` out): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History
@@ -186,14 +205,18 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        check_option_names(kwargs)
+        check_option_names(kwargs, "CableRobotEnv.__init__")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
             )
         EzPickle.__init__(self, render_mode=render_mode, **kwargs)
+        self._kwargs = kwargs
         self._options = env_options(**kwargs)
-        self._core = new_core(1, None, 1, self._options)
+        self._env_core = new_core(1, None, 1, self._options)
+        # The core of the current episode: the env's own, or one built for reset's options.
+        self._core = self._env_core
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self._options["agent_dt"]}
         self.observation_space, self.action_space = single_spaces(self._core)
         self.render_mode = render_mode
         self._renderer: CableRobotRenderer | None = None
@@ -210,16 +233,32 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     @property
     def core(self) -> Any:
-        """The underlying `cablegym._core.BatchCore` (one robot)."""
+        """The underlying `cablegym._core.BatchCore` (one robot) of the current episode."""
         return self._core
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode; ``options`` may override options of `RESET_OPTIONS` for it alone.
+
+        ``reset(seed=s, options={"mass": 3.0})`` starts the episode that
+        ``CableRobotEnv(**kwargs, mass=3.0).reset(seed=s)`` would; without a seed, that
+        episode's stream is seeded from the env's ``np_random``. The next reset without options
+        returns to the env's own options, continuing its stream.
+        """
         super().reset(seed=seed)
+        episode = episode_options(self._kwargs, options)
         obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
-        self._rows = new_info_rows(1)
-        self._core.reset(obs, self._rows, seeds=seed_array(seed, 1))
+        rows = new_info_rows(1)
+        if episode is None:
+            core = self._env_core
+            core.reset(obs, rows, seeds=seed_array(seed, 1))
+        else:
+            if seed is None:
+                seed = int(self.np_random.integers(2**63))
+            core = new_core(1, seed, 1, episode)
+            core.reset(obs, rows, seeds=seed_array(seed, 1))
+        self._core, self._rows = core, rows
         self._path = None
         self._done = False
         if self.render_mode == "human":

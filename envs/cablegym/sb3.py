@@ -32,7 +32,7 @@ class CableRobotVecEnv(VecEnv):
     ) -> None:
         if not isinstance(step_info, bool):
             raise TypeError(f"step_info must be a bool, got {type(step_info).__name__}")
-        check_option_names(env_kwargs)
+        check_option_names(env_kwargs, "CableRobotVecEnv.__init__")
         # Not `_options`: SB3's VecEnv keeps its per-env reset options there.
         self._env_options = env_options(**env_kwargs)
         self._core = new_core(num_envs, None, num_threads, self._env_options)
@@ -49,6 +49,11 @@ class CableRobotVecEnv(VecEnv):
         return self._core
 
     def reset(self) -> np.ndarray:
+        if any(self._options):
+            raise ValueError(
+                "CableRobotVecEnv takes no reset options (set_options); per-episode option "
+                "overrides are CableRobotEnv.reset's"
+            )
         obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
         rows = new_info_rows(self.num_envs)
         seeds = None if self._seeds[0] is None else seed_array(list(self._seeds), self.num_envs)

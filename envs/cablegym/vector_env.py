@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,11 @@ _MODES = {
 }
 
 
+#: Most sub-envs `CableRobotVectorEnv.render` draws (the first ones), in a near-square grid.
+MAX_RENDER_TILES = 16
+#: Side of one sub-env's tile, px (a batch of one robot is drawn at twice this).
+RENDER_TILE_SIZE = 240
+
 # Gymnasium's "_key" masks, one per entry of the decoded info.
 _MASK_KEYS = tuple(f"_{k}" for k in decode_info(new_info_rows(1)))
 
@@ -42,8 +48,8 @@ class CableRobotVectorEnv(VectorEnv):
     | `num_envs`       | int           | 1           | Robots in the batch. |
     | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`). |
     | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
-    | `render_mode`    | str or None   | None        | `"rgb_array"` renders sub-env 0. |
-    | `max_episode_steps` | int or None | None       | truncate after this many steps too (set by `gym.make_vec` from the registration). |
+    | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |
+    | `max_episode_steps` | int or None | None       | truncate after this many steps too (a `max_episode_steps` keyword of `gym.make_vec` lands here). |
 
     Sub-env i of a batch reset with seed s behaves exactly as a `CableRobotEnv` reset with seed
     s + i. ``info`` holds arrays with a leading batch axis (with Gymnasium's ``_key`` masks) and,
@@ -69,7 +75,7 @@ class CableRobotVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         **kwargs: Any,
     ) -> None:
-        check_option_names(kwargs)
+        check_option_names(kwargs, "CableRobotVectorEnv.__init__")
         if max_episode_steps is not None:
             # As with gym.make's TimeLimit: whichever of the two limits comes first truncates.
             agent_dt = kwargs.get("agent_dt", OPTION_DEFAULTS["agent_dt"])
@@ -82,6 +88,7 @@ class CableRobotVectorEnv(VectorEnv):
         self._options = env_options(**kwargs)
         self._core = new_core(num_envs, None, num_threads, self._options)
         self.num_envs = int(num_envs)
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self._options["agent_dt"]}
         self.single_observation_space, self.single_action_space = single_spaces(self._core)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -104,8 +111,19 @@ class CableRobotVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i."""
+        """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i.
+
+        ``reset_mask`` is the only option; per-episode option overrides are
+        `CableRobotEnv.reset`'s.
+        """
+        seeds = seed_array(seed, self.num_envs)
         super().reset(seed=seed if isinstance(seed, int) else None)
+        for key in options or {}:
+            if key != "reset_mask":
+                raise ValueError(
+                    f"CableRobotVectorEnv.reset options: unknown key {key!r}; the only key is "
+                    "'reset_mask' (per-episode option overrides are CableRobotEnv.reset's)"
+                )
         mask = None
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
@@ -117,7 +135,7 @@ class CableRobotVectorEnv(VectorEnv):
         if mask is not None:
             obs[:] = self._obs
         rows = new_info_rows(self.num_envs)
-        self._core.reset(obs, rows, seeds=seed_array(seed, self.num_envs), mask=mask)
+        self._core.reset(obs, rows, seeds=seeds, mask=mask)
         self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
         self._obs = obs
         self._last_info = rows
@@ -193,18 +211,36 @@ class CableRobotVectorEnv(VectorEnv):
         """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
         return self._core.episode_metrics(i)
 
-    def render(self) -> tuple[np.ndarray, ...] | None:
-        """A frame of sub-env 0 in ``"rgb_array"`` mode."""
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """In ``"rgb_array"`` mode, one RGB image (uint8, rows × columns × 3) tiling the first
+        min(num_envs, `MAX_RENDER_TILES` = 16) sub-envs row by row in a near-square grid (4 × 4
+        for 16), each a `RENDER_TILE_SIZE` = 240 px square frame as `CableRobotEnv` draws it
+        (pose, cable tensions, target, time); empty cells of the grid are white. A batch of one
+        robot gives one 480 px frame. None in any other mode.
+
+        Drawing costs a few milliseconds per tile. It is one image, not one frame per sub-env, so
+        Gymnasium's vector wrappers that expect the latter (``RecordVideo``,
+        ``HumanRendering``) do not apply.
+        """
         if self.render_mode != "rgb_array":
             return None
+        count = min(self.num_envs, MAX_RENDER_TILES)
+        size = 2 * RENDER_TILE_SIZE if count == 1 else RENDER_TILE_SIZE
         if self._renderer is None:
             self._renderer = CableRobotRenderer(
-                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS)
+                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS), width=size, height=size
             )
-        pose, _, t = self._core.state(0)
-        tension = decode_info(self._last_info)["tension"][0]
-        target = self._core.reference_poses(0, np.array([t]))[0]
-        return (self._renderer.render(pose, tension, target=target, time=t),)
+        columns = math.ceil(math.sqrt(count))
+        rows = math.ceil(count / columns)
+        image = np.full((rows * size, columns * size, 3), 255, dtype=np.uint8)
+        tensions = decode_info(self._last_info)["tension"]
+        for i in range(count):
+            pose, _, t = self._core.state(i)
+            target = self._core.reference_poses(i, np.array([t]))[0]
+            frame = self._renderer.render(pose, tensions[i], target=target, time=t)
+            r, c = divmod(i, columns)
+            image[r * size : (r + 1) * size, c * size : (c + 1) * size] = frame
+        return image
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._renderer is not None:
