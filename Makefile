@@ -25,8 +25,13 @@ $(STAMP): pyproject.toml $(RUST_SOURCES)
 setup: $(STAMP) ## Create .venv, install the Python dependencies (with the clients extra that tests/test_clients.py runs) and build the Rust extension (release)
 
 .PHONY: main
-main: setup ## Set up, then run the main job: the seed's experiments and the residual-vs-SMC report in results/
+main: setup ## Set up, then run the main job (quick: 100 realistic-plant episodes per cell): results/report.md
 	$(PY) -m agents.main --out results
+
+.PHONY: main-full
+main-full: setup ## The main job's full evaluation (1000 realistic-plant episodes per cell), then agents.report's tables
+	$(PY) -m agents.main --full --out results
+	$(PY) -m agents.report results
 
 .PHONY: experiments
 experiments: ## Print the seed's experiments table (Rust only)

@@ -1,7 +1,7 @@
 """Reproduce the seed's experiments and compare the residual policies with sliding mode.
 
-    python -m agents.main [--train] [--train-minutes 20] [--out results] [--episodes 10] \
-        [--realistic-episodes 1000]
+    python -m agents.main [--full] [--train] [--train-minutes 20] [--out results] \
+        [--episodes 10] [--realistic-episodes N]
 
 1. The seed's three experiments (step_x, step_phi, circle) with smc, smc_sign, pid and
    smc_integral at 1.5, 2.5 and 3.5 kg (the controllers assume 2.5 kg).
@@ -12,8 +12,10 @@
    5 % higher, no slack.
 3. The same policies on the realistic plant (``--condition full`` of agents.evaluate) on circle
    and random, checked against smc_integral: rmse_pos_mm lower, chattering no higher, no slack.
-   Over ``--realistic-episodes`` per cell (default 1000): the disturbances make single episodes
-   vary far more than the differences this target turns on (0.1 % of chattering).
+   Over ``--realistic-episodes`` per cell: 100 by default (a quick run, its verdicts
+   indicative), 1000 with ``--full``, the evaluation behind the verdicts docs/results.md
+   reports: the disturbances make single episodes vary far more than the differences this
+   target turns on (0.1 % of chattering). The report's first lines say which ran.
 
 Writes ``<out>/report.md`` (tables and figures), ``<out>/seed_experiments/`` and
 ``<out>/residual/`` (per-episode JSON, table.md, PNGs), ``<out>/realistic/`` (JSON, table.md),
@@ -23,6 +25,7 @@ and prints the comparison tables.
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -43,6 +46,8 @@ from agents.targets import (
 from agents.train import resolve_config, train
 
 COMPARED_BASELINES = ("smc", "smc_integral")
+QUICK_REALISTIC_EPISODES = 100
+FULL_REALISTIC_EPISODES = 1000
 
 
 def figure_links(paths: list[Path], root: Path) -> str:
@@ -74,6 +79,22 @@ def run_part(
     return records, summary, table, paths
 
 
+def run_mode(args: argparse.Namespace) -> str:
+    """The report's first line: which evaluation ran (quick or full) and how many episodes."""
+    n = args.realistic_episodes
+    if args.full:
+        return (
+            f"Full run (--full): {n} episodes per policy, task and mass on the realistic plant, "
+            "the evaluation behind docs/results.md's target (b) verdicts."
+        )
+    return (
+        f"Quick run: {n} episodes per policy, task and mass on the realistic plant (the "
+        f"default), where the full run (--full) has {FULL_REALISTIC_EPISODES}; its target (b) "
+        "verdicts are indicative: with 100 episodes a cell's mean chattering ratio carries about "
+        "three times the full run's standard error."
+    )
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.main",
@@ -101,11 +122,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="episodes per policy, task and mass (default: %(default)s)",
     )
     parser.add_argument(
+        "--full",
+        action="store_true",
+        help=f"the full evaluation: {FULL_REALISTIC_EPISODES} episodes per policy, task and mass "
+        "on the realistic plant (the evaluation behind docs/results.md's target (b) verdicts; "
+        f"about ten times the quick run's time) instead of {QUICK_REALISTIC_EPISODES}",
+    )
+    parser.add_argument(
         "--realistic-episodes",
         type=int,
-        default=1000,
+        default=None,
         help="episodes per policy, task and mass on the realistic plant, where target (b) is "
-        "checked (default: %(default)s)",
+        f"checked (default: {QUICK_REALISTIC_EPISODES}, {FULL_REALISTIC_EPISODES} with --full)",
     )
     parser.add_argument(
         "--seed",
@@ -121,6 +149,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "(default: each task's own, 5 s for steps, 10 s otherwise)",
     )
     args = parser.parse_args(argv)
+    if args.realistic_episodes is None:
+        args.realistic_episodes = FULL_REALISTIC_EPISODES if args.full else QUICK_REALISTIC_EPISODES
+    elif args.full and args.realistic_episodes != FULL_REALISTIC_EPISODES:
+        parser.error("--full runs 1000 realistic episodes per cell; drop --realistic-episodes")
     for flag, value in (
         ("--episodes", args.episodes),
         ("--realistic-episodes", args.realistic_episodes),
@@ -135,9 +167,27 @@ def main(argv: list[str] | None = None) -> None:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     masses = list(MASSES)
+    command = shlex.join(["python", "-m", "agents.main", *(sys.argv[1:] if argv is None else argv)])
+    mode = run_mode(args)
+    print(mode)
+    (out / "run.json").write_text(
+        json.dumps(
+            {
+                "command": command,
+                "full": args.full,
+                "episodes": args.episodes,
+                "realistic_episodes": args.realistic_episodes,
+                "seed": args.seed,
+                "episode_time": args.episode_time,
+            },
+            indent=1,
+        )
+        + "\n"
+    )
     report = [
         "# cablegym: classical controllers and residual policies\n\n",
-        f"Command: `{shlex.join(['python', '-m', 'agents.main', *sys.argv[1:]])}`. "
+        f"{mode}\n\n",
+        f"Command: `{command}`. "
         f"Episodes per policy, task and mass: {args.episodes} (sub-env i seeded "
         f"{args.seed} + i). Tracking metrics (MODEL.md §10) cover t ≥ 1 s; the "
         "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n",
@@ -154,7 +204,6 @@ def main(argv: list[str] | None = None) -> None:
     if args.train:
         config = resolve_config(load_yaml(CONFIG_DIR / "ppo.yml"), "ppo", args.seed, "random", None)
         run_dir = out / f"ppo_random_{args.seed}"
-        command = shlex.join(["python", "-m", "agents.main", *sys.argv[1:]])
         print(f"training PPO for at most {args.train_minutes:g} min into {run_dir}")
         result = train(config, run_dir, command, max_seconds=60.0 * args.train_minutes)
         learned.append(load_policy_dir(run_dir))
