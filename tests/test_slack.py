@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from agents import ablation
+from agents import ablation, slack_trace
+from agents.baselines import BASELINES
 from agents.targets import TARGETS, target_rows, target_table
 from agents.tune_tension import choose
 from gymnasium.vector import AutoresetMode
@@ -209,3 +210,17 @@ def test_the_taut_target_checks_energy_against_the_plain_integral_smc_and_the_pe
     }
     table = target_table(rows, target)
     assert "energy_j / smc_integral (≤ 1.1)" in table and "| 1.1 |" in table
+
+
+def test_the_slack_figure_replays_a_slack_episode_of_the_baseline_under_each_policy(tmp_path):
+    policies = [BASELINES["smc_integral"], BASELINES["smc_integral_floor"]]
+    found = slack_trace.find_slack_episode(policies[0], "random", 2.5, 0, 8)
+    assert found is not None and 0 <= found < 8
+    plain = slack_trace.slack_trace(policies[0], "random", 2.5, found)
+    floor = slack_trace.slack_trace(policies[1], "random", 2.5, found)
+    # The replay is the same episode: it has slack under the baseline, as found.
+    assert plain.slack_events > 0 and plain.slack.max() > 0
+    assert floor.slack_events < plain.slack_events
+    assert plain.tension.shape == (1001, 4) and plain.time[-1] == pytest.approx(10.0)
+    path, seed = slack_trace.slack_figure(policies, "random", 2.5, 0, 8, tmp_path / "s.png")
+    assert seed == found and path is not None and path.stat().st_size > 10_000

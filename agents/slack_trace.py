@@ -1,0 +1,140 @@
+"""One slack episode of the realistic plant, under a baseline and under another policy.
+
+`find_slack_episode` runs a baseline's episodes of one cell (random references at one true mass
+under ``--condition full``) and returns the first one in which a cable goes slack (MODEL.md §10);
+`slack_traces` replays that episode under each policy, with the share of each agent step's
+physics steps that had a slack cable; `plot_slack_traces` draws the four tensions against time,
+one panel per policy, with the slack steps shaded.
+
+    python -m agents.slack_trace --policies smc_integral,zoo:NAME --mass 2.5 --out FIG.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agents.baselines import Policy
+from agents.common import make_sb3_env, make_trace_env
+from agents.evaluate import Scenario, eval_env_kwargs
+from agents.plots import _figure, _save
+from agents.policies import resolve_policies
+
+SCENARIO = Scenario(condition="full")
+
+
+@dataclass
+class SlackTrace:
+    """One episode at agent-step resolution: ``time`` (T,), ``tension`` (T, 4) N, ``slack``
+    (T,) the share of the step's physics steps with a slack cable, and the episode's
+    ``slack_events``."""
+
+    time: np.ndarray
+    tension: np.ndarray
+    slack: np.ndarray
+    slack_events: int
+
+
+def find_slack_episode(
+    policy: Policy, task: str, mass: float, seed: int, episodes: int
+) -> int | None:
+    """The seed of the first of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) of
+    ``policy`` with a slack event, or None."""
+    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, SCENARIO))
+    env.seed(seed)
+    obs = env.reset()
+    events: list[int | None] = [None] * episodes
+    while any(e is None for e in events):
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, _, dones, infos = env.step(actions)
+        for i in np.flatnonzero(dones):
+            if events[i] is None:
+                events[i] = int(infos[i]["episode_metrics"]["slack_events"])
+    env.close()
+    slack = [i for i, e in enumerate(events) if e]
+    return seed + slack[0] if slack else None
+
+
+def slack_trace(policy: Policy, task: str, mass: float, seed: int) -> SlackTrace:
+    """The episode of seed ``seed`` under ``policy``."""
+    env = make_trace_env(**eval_env_kwargs(policy, task, mass, SCENARIO))
+    obs, info = env.reset(seed=seed)
+    times, tensions, slack = [0.0], [np.array(info["tension"][0])], [0.0]
+    events = 0
+    done = False
+    while not done:
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(actions)
+        times.append(float(info["time"][0]))
+        tensions.append(np.array(info["tension"][0]))
+        slack.append(float(info["reward_slack"][0]))
+        events += int(info["slack_events"][0])
+        done = bool(terminated[0] or truncated[0])
+    env.close()
+    return SlackTrace(np.array(times), np.array(tensions), np.array(slack), events)
+
+
+def plot_slack_traces(
+    traces: dict[str, SlackTrace], title: str, path: Path, window: tuple[float, float] | None = None
+) -> Path:
+    """The four tensions against time, one panel per policy; steps with slack shaded."""
+    fig, axes = _figure(len(traces), 1, figsize=(9, 2.6 * len(traces)), sharex=True, squeeze=False)
+    for ax, (name, tr) in zip(axes[:, 0], traces.items(), strict=True):
+        for i in range(4):
+            ax.plot(tr.time, tr.tension[:, i], lw=1.0, label=f"τ{i + 1}")
+        for t in tr.time[tr.slack > 0]:
+            ax.axvspan(t - 0.01, t, color="red", alpha=0.25, lw=0)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_ylabel("tension (N)")
+        ax.set_title(f"{name}: {tr.slack_events} slack events", fontsize=9)
+        ax.grid(alpha=0.3)
+        if window is not None:
+            ax.set_xlim(*window)
+    axes[0, 0].legend(fontsize=8, ncol=4)
+    axes[-1, 0].set_xlabel("t (s); red: agent steps with a slack cable")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def slack_figure(
+    policies: list[Policy], task: str, mass: float, seed: int, episodes: int, path: Path
+) -> tuple[Path | None, int | None]:
+    """The figure of the first slack episode of ``policies[0]`` (searched among ``episodes``
+    from ``seed``) under every policy; (None, None) when it has none."""
+    found = find_slack_episode(policies[0], task, mass, seed, episodes)
+    if found is None:
+        return None, None
+    traces = {p.name: slack_trace(p, task, mass, found) for p in policies}
+    slack_times = traces[policies[0].name].time[traces[policies[0].name].slack > 0]
+    window = (max(0.0, slack_times[0] - 0.5), slack_times[0] + 1.0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    title = f"{task}, m = {mass:g} kg, realistic plant, episode seed {found}: cable tensions"
+    return plot_slack_traces(traces, title, path, window), found
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.slack_trace",
+        description="Plot the tensions of the first slack episode of the first policy, "
+        "replayed under every policy.",
+    )
+    parser.add_argument("--policies", default="smc_integral,smc_integral_floor")
+    parser.add_argument("--task", default="random")
+    parser.add_argument("--mass", type=float, default=2.5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--episodes", type=int, default=64)
+    parser.add_argument("--out", type=Path, default=Path("results/slack_episode.png"))
+    args = parser.parse_args(argv)
+    policies = resolve_policies([p for p in args.policies.split(",") if p])
+    path, found = slack_figure(policies, args.task, args.mass, args.seed, args.episodes, args.out)
+    if path is None:
+        print(f"{policies[0].name} has no slack episode among {args.episodes} from {args.seed}")
+    else:
+        print(f"episode seed {found}: wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
