@@ -82,7 +82,15 @@ def _verdict(rows: list[dict[str, Any]], policy: str, target: Target) -> str:
     if policy in COMPARED:
         return "—"
     met, total = cells_met(rows, policy)
-    return f"**{'met' if met == total else 'missed'}**: {met} of {total} cells"
+    if met == total:
+        return f"**met**: {total} of {total} cells"
+    failed: dict[str, int] = {}
+    for r in rows:
+        if r["policy"] == policy:
+            for check in r["failed"]:
+                failed[check] = failed.get(check, 0) + 1
+    fails = ", ".join(f"{check} in {n}" for check, n in failed.items())
+    return f"**missed**: {met} of {total} cells met (fails {fails})"
 
 
 def headline(data: dict[str, Any]) -> str:
@@ -94,9 +102,10 @@ def headline(data: dict[str, Any]) -> str:
     lines = [
         f"| policy | rigid plant: rmse_pos_mm (mean of {n_rigid} cells) "
         f"| realistic plant: rmse_pos_mm (mean of {n_real} cells) | realistic plant: chattering "
+        "| realistic plant: slack episodes "
         "| target (a): against smc, rigid plant | target (b): against smc_integral, realistic "
         "plant |",
-        "|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|",
     ]
     for policy in [*COMPARED, *data["learned"]]:
         name = (
@@ -106,6 +115,7 @@ def headline(data: dict[str, Any]) -> str:
             f"| {name} | {_mean(rigid, policy, 'rmse_pos_mm'):.3g} "
             f"| {_mean(realistic, policy, 'rmse_pos_mm'):.3g} "
             f"| {_mean(realistic, policy, 'chattering'):.4g} "
+            f"| {_mean(realistic, policy, 'slack_episodes'):.1%} "
             f"| {_verdict(data['target_smc'], policy, TARGET_SMC)} "
             f"| {_verdict(data['target_realistic'], policy, TARGET_REALISTIC)} |"
         )
@@ -216,8 +226,8 @@ def plot_realistic(data: dict[str, Any], path: Path) -> Path:
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_xticks(x, [f"{t}\n{m:g} kg" for t, m in cells], fontsize=8)
         ax.set_ylabel(label)
-        ax.set_ylim(0.7, 1.15)
-    axes[0].legend(fontsize=7, loc="lower left")
+        ax.set_ylim(0.6, 1.2)
+    axes[0].legend(fontsize=7, loc="upper left", ncols=2)
     n = data["run"]["realistic_episodes"]
     fig.suptitle(
         f"Target (b) on the realistic plant: below 1 beats smc_integral ({n} episodes per cell)",
