@@ -9,20 +9,21 @@
 # the nominal mass (20x SMC's torque variation); smooth_weight 1.0 removed that; the narrower
 # reward widths (0.3/3 mm, 1/10 mrad) kept the off-nominal gain (rmse 2.7 mm -> 0.4-0.9 mm)
 # and improved the nominal circle; init_log_std -2.5 (std 0.08, 0.4 m/s² of residual) keeps
-# training rollouts close to the SMC. Not yet tuned: learning rate, network size, gamma.
+# training rollouts close to the SMC. Not tuned: learning rate, network size, gamma.
 # Then the action: with action "residual" the network must output the load-error compensation
-# exactly, and at 2.5 kg it added ~0.1 mm of its own error. action "residual_rate" (the network
-# sets the residual's rate; the env integrates it) halved the error at 1.5/3.5 kg in 8-minute
-# pilots (random 0.34 -> 0.19 mm, custom 0.48 -> 0.16 mm, same seed and budget), and
-# smooth_weight 0.1 on the rate cut the extra chattering from +40-60 % to +20-35 % at equal
-# error (rates of 0.02 and 0.05 per step and init_log_std -1.5 and -2.5 did about as well).
-# Session 3 (3M-step pilots, seed 0, torch_threads 1, evaluated over t >= 2 s where the circle's
+# exactly, and at 2.5 kg it adds ~0.1 mm of its own error. action "residual_rate" (the network
+# sets the residual's rate; the env integrates it) halves the error at 1.5/3.5 kg in 8-minute
+# runs (random 0.34 -> 0.19 mm, custom 0.48 -> 0.16 mm, same seed and budget), and
+# smooth_weight 0.1 on the rate cuts the extra chattering from +40-60 % to +20-35 % at equal
+# error (rates of 0.02 and 0.05 per step and init_log_std -1.5 and -2.5 do about as well).
+# 3M-step runs (seed 0, torch_threads 1, evaluated over t >= 2 s where the circle's
 # approach is over): every policy keeps a floor of about 0.1-0.2 mm at every mass, where the SMC
-# has 0.001-0.004 mm at 2.5 kg. Narrower reward widths (0.1 mm, 0.3 mrad) raised it to
-# 0.3-0.45 mm; per-axis residual_scale (1, 5, 1) moved it both ways (0.07-0.25 mm against
-# 0.09-0.23 mm); a 128x128 network learned no faster; initial pose offsets of up to
+# has 0.001-0.004 mm at 2.5 kg. Narrower reward widths (0.1 mm, 0.3 mrad) raise it to
+# 0.3-0.45 mm; per-axis residual_scale (1, 5, 1) move it both ways (0.07-0.25 mm against
+# 0.09-0.23 mm); a 128x128 network learns no faster; initial pose offsets of up to
 # (0.2 m, 0.2 m, 0.1 rad), to teach the circle's approach, cut the circle's error over t >= 1 s
-# by 15-25 % but raised it on random and custom references. Not adopted.
+# by 15-25 % but raised it on random and custom references; none of these is in this file
+# (docs/results.md, "What target (a) asks").
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget

@@ -1,11 +1,12 @@
 # agents/configs/ppo_realistic_basecmd.yml with the learning rate decayed linearly from 3e-4 to 0
-# over 6 M agent steps (session 10), which a run reaches in 7-7.5 minutes beside another:
+# over its 6 M agent steps, which a run trains in 7-7.5 minutes beside another on a 2-core
+# machine (agents/zoo/ppo_integral_basecmd_lin/command.txt):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_basecmd_lin.yml \
-#       --seed 4 --max-minutes 14
-# With a constant rate, the checkpoints of one run moved between 4 and 5 of 6 cells from one
+#       --seed 4 --out runs/ppo_integral_basecmd_lin --no-progress-bar
+# With a constant rate, the checkpoints of one run move between 4 and 5 of 6 cells from one
 # million steps to the next (ppo_realistic_basecmd.yml); a decaying rate is meant to let the
 # late checkpoints settle (OpenAI Baselines' PPO2 MuJoCo defaults decay 3e-4 linearly to 0 too).
-# Pilots, two at a time, every checkpoint judged by agents.select on 300 episodes per cell from
+# Runs, two at a time, every checkpoint judged by agents.select on 300 episodes per cell from
 # seed 5000 (target (b) against the tuned integral SMC; best checkpoint's cells and its worst
 # ratio to the bounds), 6.0 M steps each (7-7.5 min):
 #   seed 2    3 of 6 (1.0222; every checkpoint misses circle 2.5 and 3.5 kg and random 2.5 kg)
@@ -13,10 +14,11 @@
 #   seed 4    6 of 6 (0.9970: its 4.0 and 5.0 M-step checkpoints and final model): the final
 #             model, agents/zoo/ppo_integral_basecmd_lin
 #   seed 5    5 of 6 (1.0093: its 1.0 M-step checkpoint; later ones 3-4 of 6)
-#   seed 6    4 of 6 (1.0249: its 2.0 M-step checkpoint; later ones 3-4), after shipping
-#   seed 7    5 of 6 (1.0334: its 1.0 M-step checkpoint; later ones 2-4), after shipping
+#   seed 6    4 of 6 (1.0249: its 2.0 M-step checkpoint; later ones 3-4)
+#   seed 7    5 of 6 (1.0334: its 1.0 M-step checkpoint; later ones 2-4)
 # So the decay settles some runs (seeds 3 and 4) and not others.
-# On the 1000 test episodes per cell from seed 2000, seed 4's final model meets 6 of 6.
+# On the 1000 test episodes per cell from seed 2000, seed 4's final model meets 6 of 6 (slack
+# counted as tau < 0; docs/results.md, "How slack is counted").
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 6000000
@@ -30,7 +32,7 @@ env:
   plant: elastic
   randomize: full
   base: smc_integral       # a zero residual is smc_integral
-  integral_gain: 40.0      # the tuned default (README, "Tuning the integral SMC")
+  integral_gain: 40.0      # the tuned default (docs/results.md, "Tuning the integral SMC")
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   chatter_weight: 3.0

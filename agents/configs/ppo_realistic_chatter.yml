@@ -5,7 +5,7 @@
 #       --seed 1 --total-timesteps 10002432 --out runs/ppo_integral_full
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_chatter.yml \
 #       --seed 2 --init-from runs/ppo_integral_full --trust-pickle --max-minutes 10
-# How this was chosen (session 6): ppo_integral_full meets target (b) in 4 of 6 cells even on
+# How this was chosen: ppo_integral_full meets target (b) in 4 of 6 cells even on
 # 1000 episodes per cell, missing both 3.5 kg cells by 0.1-0.2 % more chattering than
 # smc_integral. Fine-tuning it 10 min (two runs at a time, torch_threads 1) with
 # chatter_weight 3, 5 and 10 (seed 2) and 10 (seed 3); every checkpoint judged by
@@ -15,17 +15,17 @@
 #   chatter_weight 10, seed 2    5 of 6 at 7.0 M steps; 5 of 6 on the test set below
 #   chatter_weight 10, seed 3    4 of 6 at 1.0 M steps
 # (test set: 1000 episodes per cell from seed 2000; the source policy: 4 of 6 on both sets).
-# agents/zoo/ppo_integral_full_chatter is the seed-2, weight-10 run's 7.0 M-step checkpoint.
-# After shipping, judged the same way: weight 10, seed 4: 5 of 6 at 1.0 M steps (worst ratio
+# The superseded ppo_integral_full_chatter is the seed-2, weight-10 run's 7.0 M-step checkpoint.
+# Judged the same way: weight 10, seed 4: 5 of 6 at 1.0 M steps (worst ratio
 # 1.003, which the rule would prefer), 4 of 6 on the test set; weight 3 for 8 min from
-# agents/zoo/ppo_integral_full_chatter (seed 4): 5 of 6 at 2.0 M steps, 5 of 6 on the test set.
+# ppo_integral_full_chatter (seed 4): 5 of 6 at 2.0 M steps, 5 of 6 on the test set.
 # Every 5-cell result on the test set misses random references at 2.5 kg (1.4-1.5 % more error).
-# Two more (validation only, as neither beat 5 cells there): the shipped reward without the
-# penalty for 8 min from agents/zoo/ppo_integral_full_chatter (seed 5): 4 of 6 at best; weight
-# 10 at learning rate 1e-4 from agents/zoo/ppo_integral_full (seed 2): 4 of 6 at best.
+# Two more (validation only, as neither beats 5 cells there): the reward without the penalty
+# for 8 min from ppo_integral_full_chatter (seed 5): 4 of 6 at best; weight 10 at learning rate
+# 1e-4 from ppo_integral_full (seed 2): 4 of 6 at best.
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
+total_timesteps: 20000000   # an upper bound; bound a run with --total-timesteps
 n_envs: 16
 torch_threads: 1   # trained beside another run
 init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
@@ -36,7 +36,7 @@ env:
   plant: elastic
   randomize: full
   base: smc_integral       # a zero residual is smc_integral
-  integral_gain: 6.25      # the gain the shipped policies trained over (the default is 40 since session 7)
+  integral_gain: 6.25      # the gain its runs trained over (the env's default is 40)
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   smooth_weight: 30.0       # weight of |a - a_prev|² in the reward

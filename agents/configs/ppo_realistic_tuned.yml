@@ -1,9 +1,9 @@
 # agents/configs/ppo_realistic.yml over the tuned integral SMC (integral_gain 40, the env's
-# default since session 7; ppo_realistic.yml keeps the 6.25 its shipped policies trained over).
+# default; ppo_realistic.yml keeps the 6.25 its runs trained over).
 # Everything else is that file's: its header says how it was found.
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
+total_timesteps: 20000000   # an upper bound; bound a run with --total-timesteps
 n_envs: 16
 torch_threads: 1   # trained beside another run
 init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
@@ -14,7 +14,7 @@ env:
   plant: elastic
   randomize: full
   base: smc_integral       # a zero residual is smc_integral
-  integral_gain: 40.0      # the tuned default (README, "Tuning the integral SMC")
+  integral_gain: 40.0      # the tuned default (docs/results.md, "Tuning the integral SMC")
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   smooth_weight: 30.0       # weight of |a - a_prev|² in the reward

@@ -3,13 +3,13 @@
 # commands of agents/zoo/ppo_integral_tuned_chatter/command.txt):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_realistic_tuned_chatter.yml \
 #       --seed 3 --init-from runs/ppo_integral_tuned --trust-pickle --total-timesteps 2002944
-# Pilots, 10 min each side by side (seed 3), every checkpoint judged by agents.select on 300
+# Runs, 10 min each side by side (seed 3), every checkpoint judged by agents.select on 300
 # episodes per cell from seed 5000 (target (b) against the tuned integral SMC):
 #   chatter_weight 3 (this file)  best 5 of 6 cells (the 2.0M-step checkpoint, 2.5 min in;
 #                                 1-4 of 6 for the later ones): agents/zoo/ppo_integral_tuned_chatter
 #   chatter_weight 10             best 3 of 6 cells
 # On the 1000 test episodes per cell from seed 2000 the chosen checkpoint meets 4 of 6.
-# Session 8, fine-tuning agents/zoo/ppo_integral_tuned_chatter itself (--init-from) with one value
+# Fine-tuning agents/zoo/ppo_integral_tuned_chatter itself (--init-from) with one value
 # of this file changed, two runs at a time, judged the same way (best checkpoint's cells):
 #   learning_rate 1.0e-4, 12 min, seed 4                       3 of 6
 #   learning_rate 1.0e-4 and chatter_weight 5, 12 min, seed 4  3 of 6
@@ -18,10 +18,10 @@
 #   sigma_pos [0.0005, 0.005], 10 min, seed 6                  4 of 6
 # and ppo_realistic_tuned.yml with chatter_weight 3 and tension_weight 0.1 from a zeroed actor
 # (10 min, seed 2): 3 of 6. Every checkpoint of every one misses random references at 2.5 kg on
-# error; none beats the 5 of 6 the shipped checkpoint met, so none is shipped.
+# error; none beats the 5 of 6 of the shipped checkpoint.
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 20000000   # an upper bound; give train a --max-minutes budget
+total_timesteps: 20000000   # an upper bound; bound a run with --total-timesteps
 n_envs: 16
 torch_threads: 1   # trained beside another run
 init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
@@ -32,7 +32,7 @@ env:
   plant: elastic
   randomize: full
   base: smc_integral       # a zero residual is smc_integral
-  integral_gain: 40.0      # the tuned default (README, "Tuning the integral SMC")
+  integral_gain: 40.0      # the tuned default (docs/results.md, "Tuning the integral SMC")
   action: residual
   residual_scale: 1.0       # m/s², m/s², rad/s² per unit action (default 5)
   chatter_weight: 3.0
