@@ -144,7 +144,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`; None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
-    | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e, 1/s², for x, y, φ, each in [0, 1e4] (README, "Tuning the integral SMC"); the other bases ignore it. |
+    | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e, 1/s², for x, y, φ, each in [0, 1e4] (docs/results.md, "Tuning the integral SMC"); the other bases ignore it. |
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
     | `agent_dt` | float | `0.01` | agent step, s; `metadata["render_fps"]` is 1/`agent_dt`. |
     | `control_dt` | float | `0.001` | base controller period, s (divides `agent_dt`). |
