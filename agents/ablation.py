@@ -72,7 +72,7 @@ def run_condition(
     """Slack statistics of ``episodes`` episodes side by side under ``options``."""
     env = CableRobotVectorEnv(
         episodes,
-        autoreset_mode=AutoresetMode.DISABLED,
+        autoreset_mode=AutoresetMode.NEXT_STEP,
         plant="elastic",
         task="random",
         episode_time=episode_time,

@@ -18,15 +18,20 @@ from cablegym.vector_env import CableRobotVectorEnv
 
 
 def run_batch(n: int, seed: int, **kwargs):
-    """Zero-residual episodes side by side to their end: per-step infos and final metrics."""
-    env = CableRobotVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
+    """Zero-residual episodes side by side to their end: per-step infos (a sub-env's entries
+    after its episode ended hold NaN tensions and no slack) and final metrics."""
+    env = CableRobotVectorEnv(n, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs)
     env.reset(seed=seed)
     actions = np.zeros((n, env.single_action_space.shape[0]), dtype=np.float32)
     infos, metrics = [], {}
     done = np.zeros(n, dtype=bool)
     while not done.all():
         _, _, terminated, truncated, info = env.step(actions)
-        infos.append({k: np.array(info[k]) for k in ("tension", "slack_events", "slack_time_s")})
+        step = {k: np.array(info[k]) for k in ("tension", "slack_events", "slack_time_s")}
+        step["tension"][done] = np.nan
+        step["slack_events"][done] = 0
+        step["slack_time_s"][done] = 0.0
+        infos.append(step)
         ended = (terminated | truncated) & ~done
         for k, v in info.get("episode_metrics", {}).items():
             metrics.setdefault(k, np.zeros(n))[ended] = np.asarray(v)[ended]
