@@ -13,7 +13,8 @@ def test_the_committed_tables_are_what_the_committed_results_json_gives():
     data = json.loads(report.DATA.read_text())
     for path in report.DOCUMENTS:
         assert report.MARKER.search(path.read_text()), f"{path} has no generated region"
-    assert report.write_documents(data, check=True) == []
+    stale = report.write_documents(data, check=True)
+    assert stale == [], f"{stale}: stale tables; rewrite them with python -m agents.report"
     # Every region is somewhere, and the headline names every learned policy.
     text = "".join(p.read_text() for p in report.DOCUMENTS)
     for name in report.REGIONS:
