@@ -80,7 +80,7 @@ wheel-test: wheel ## Build the wheel, pip-install it into a clean venv and smoke
 	rm -rf $(WHEEL_VENV)
 	$(PYTHON) -m venv $(WHEEL_VENV)
 	$(WHEEL_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(WHEEL_VENV)/bin/python -m pip install --quiet $(WHEEL_DIR)/cablegym-*.whl
+	$(WHEEL_VENV)/bin/python -m pip install --quiet $(WHEEL_DIR)/cablegym-*-cp311-abi3-*.whl  # abi3 or no wheel
 	cd $(WHEEL_VENV) && bin/python $(CURDIR)/.ci/wheel_smoke.py
 
 .PHONY: bench
