@@ -14,6 +14,7 @@ start transient, ``t < --transient`` s, or after it), and the mean slack time pe
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -134,6 +135,20 @@ def ablation_table(
     return "\n".join(lines) + "\n"
 
 
+def page(table: str, argv: Sequence[str], episodes: int, seed: int, transient: float) -> str:
+    """The markdown page ``--out`` writes: a title, the command and what the columns mean."""
+    command = " ".join(["python -m agents.ablation", *argv])
+    return (
+        "# Slack ablation\n\n"
+        f"Written by `{command}`. Random references on elastic cables, {episodes} episodes per "
+        f'cell (seeds {seed}–{seed + episodes - 1}), zero residual; "+ G" adds one group of the '
+        '`randomize="full"` preset, "full − G" is the preset without it (the groups: '
+        "`agents.ablation.GROUPS`). Slack episodes: the share of episodes with a slack event "
+        "(MODEL.md §10), in brackets the share with slack in the start transient "
+        f"(t < {transient:g} s) and after it; slack time: the mean per episode.\n\n" + table
+    )
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.ablation",
@@ -179,7 +194,8 @@ def main(argv: list[str] | None = None) -> None:
     print(table)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(table)
+        given = sys.argv[1:] if argv is None else argv
+        args.out.write_text(page(table, given, args.episodes, args.seed, args.transient))
 
 
 if __name__ == "__main__":
