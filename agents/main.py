@@ -13,9 +13,9 @@
 3. The same policies on the realistic plant (``--condition full`` of agents.evaluate) on circle
    and random, checked against smc_integral: rmse_pos_mm lower, chattering no higher, no slack.
    Over ``--realistic-episodes`` per cell: 100 by default (a quick run, its verdicts
-   indicative), 1000 with ``--full``, the evaluation behind the verdicts docs/results.md
-   reports: the disturbances make single episodes vary far more than the differences this
-   target turns on (0.1 % of chattering). The report's first lines say which ran.
+   indicative), 1000 with ``--full``, enough to decide the cells: the disturbances make single
+   episodes vary far more than the differences this target turns on (0.1 % of chattering). The
+   report's first lines say which ran.
 
 Writes ``<out>/report.md`` (tables and figures), ``<out>/seed_experiments/`` and
 ``<out>/residual/`` (per-episode JSON, table.md, PNGs), ``<out>/realistic/`` (JSON, table.md),
@@ -85,7 +85,7 @@ def run_mode(args: argparse.Namespace) -> str:
     if args.full:
         return (
             f"Full run (--full): {n} episodes per policy, task and mass on the realistic plant, "
-            "the evaluation behind docs/results.md's target (b) verdicts."
+            "enough to decide target (b)'s cells (docs/results.md)."
         )
     return (
         f"Quick run: {n} episodes per policy, task and mass on the realistic plant (the "
@@ -125,7 +125,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--full",
         action="store_true",
         help=f"the full evaluation: {FULL_REALISTIC_EPISODES} episodes per policy, task and mass "
-        "on the realistic plant (the evaluation behind docs/results.md's target (b) verdicts; "
+        "on the realistic plant (enough to decide target (b)'s cells, docs/results.md; "
         f"about ten times the quick run's time) instead of {QUICK_REALISTIC_EPISODES}",
     )
     parser.add_argument(
