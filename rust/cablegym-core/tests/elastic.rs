@@ -1,6 +1,9 @@
 //! The elastic-cable plant (MODEL.md §5): static stretch, real slack, energy, convergence to the
 //! rigid plant, and the rigid-designed SMC on it.
 
+mod common;
+use common::holding;
+
 use cablegym_core::closed_loop::{ClosedLoop, Command};
 use cablegym_core::controller::{BaseController, Law};
 use cablegym_core::experiment::{run, Experiment, ExperimentConfig};
@@ -8,24 +11,10 @@ use cablegym_core::kinematics::Kinematics;
 use cablegym_core::params::RobotParams;
 use cablegym_core::plant::{Plant, PlantKind, State};
 use cablegym_core::reference::{Circle, Reference};
-use cablegym_core::tension::distribute;
 use cablegym_core::{Vec3, Vec4};
 
 fn elastic(params: RobotParams) -> Plant {
     Plant::new(params, PlantKind::Elastic).unwrap()
-}
-
-/// The tensions and torques that hold the platform still at `pose`.
-fn holding(p: &RobotParams, pose: Vec3) -> (Vec4, Vec4) {
-    let k = Kinematics::at(p, &pose);
-    let d = distribute(
-        p,
-        &k.jacobian,
-        &Vec4::zeros(),
-        &Vec3::zeros(),
-        &Vec3::zeros(),
-    );
-    (d.tension, d.u)
 }
 
 #[test]

@@ -2,33 +2,21 @@
 //! when `τ_i ≤ 0`; `slack_events` counts entries into slack at physics-step resolution and
 //! `slack_time_s` the time with any cable slack.
 
+mod common;
+use common::holding;
+
 use cablegym_core::closed_loop::{ClosedLoop, Command};
 use cablegym_core::controller::TensionFeedback;
-use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::{MetricsRecorder, SettleBand};
 use cablegym_core::params::RobotParams;
 use cablegym_core::plant::{Plant, PlantKind, SlackSteps, State};
 use cablegym_core::reference::Reference;
-use cablegym_core::tension::distribute;
 use cablegym_core::{Vec3, Vec4};
 
 const BAND: SettleBand = SettleBand {
     pos_band: f64::INFINITY,
     phi_band: f64::INFINITY,
 };
-
-/// The torques that hold the platform still at home, and their tensions.
-fn holding(p: &RobotParams) -> (Vec4, Vec4) {
-    let k = Kinematics::at(p, &Vec3::zeros());
-    let d = distribute(
-        p,
-        &k.jacobian,
-        &Vec4::zeros(),
-        &Vec3::zeros(),
-        &Vec3::zeros(),
-    );
-    (d.tension, d.u)
-}
 
 #[test]
 fn slack_steps_count_entries_per_cable_and_compose_across_advances() {
@@ -51,7 +39,7 @@ fn slack_steps_count_entries_per_cable_and_compose_across_advances() {
 #[test]
 fn an_elastic_cable_paid_out_registers_slack_events_and_time() {
     let p = RobotParams::default();
-    let (tension, mut u) = holding(&p);
+    let (tension, mut u) = holding(&p, Vec3::zeros());
     let mut plant = Plant::new(p.clone(), PlantKind::Elastic).unwrap();
     let state = State::platform(Vec3::zeros(), Vec3::zeros());
     plant.pretension(&state, &tension);
@@ -94,7 +82,7 @@ fn an_elastic_cable_paid_out_registers_slack_events_and_time() {
 #[test]
 fn a_held_elastic_robot_has_no_slack() {
     let p = RobotParams::default();
-    let (tension, u) = holding(&p);
+    let (tension, u) = holding(&p, Vec3::zeros());
     let mut plant = Plant::new(p.clone(), PlantKind::Elastic).unwrap();
     let state = State::platform(Vec3::zeros(), Vec3::zeros());
     plant.pretension(&state, &tension);
@@ -110,7 +98,7 @@ fn a_held_elastic_robot_has_no_slack() {
 fn rigid_plants_count_a_negative_tension_as_slack() {
     for kind in [PlantKind::Rigid, PlantKind::Paper] {
         let p = RobotParams::default();
-        let (_, mut u) = holding(&p);
+        let (_, mut u) = holding(&p, Vec3::zeros());
         // Unwinding motor 2 makes the rigid model need a pushing cable 2: τ_2 < 0.
         u[2] = -1.0;
         let plant = Plant::new(p, kind).unwrap();
