@@ -10,9 +10,10 @@ per cell from ``--seed``. Choose episodes the benchmark does not use (`make main
 seeds 0–9, 0–999 on the realistic plant; the default is 5000), and enough of them to resolve
 the differences the target turns on (the default 300 puts two standard errors of a chattering
 ratio on the realistic plant near 0.1 %). The candidate that meets the target in the most
-cells wins; a tie goes to the one whose worst cell is nearest its bounds (the smallest largest
-ratio of rmse_pos and chattering to the target's bounds; see `worst_ratio`), then to the later
-one.
+cells wins; a tie goes to the one with the fewest cells that have a slack episode, then to the
+one whose worst cell is nearest its bounds (the smallest largest ratio of rmse_pos, chattering
+and, where the target bounds it, energy to the target's bounds; see `worst_ratio`), then to the
+later one.
 
 Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` writes the
 winner into DIR in the safe format (policy.safetensors, vecnormalize.json, config.yml;
@@ -55,6 +56,8 @@ class Candidate:
     worst_ratio: float
     missed: tuple[str, ...] = ()
     """The cells not met, each as ``TASK MASS kg: CHECKS`` (e.g. ``random 2.5 kg: pos``)."""
+    slack_cells: int = 0
+    """The cells with a slack episode."""
 
 
 def candidate_dirs(run: Path, trust_pickle: bool = False) -> list[tuple[str, Path]]:
@@ -82,11 +85,16 @@ def candidate_dirs(run: Path, trust_pickle: bool = False) -> list[tuple[str, Pat
 
 def worst_ratio(rows: list[dict[str, Any]], target: Target) -> float:
     """The largest, over a candidate's cells, of its rmse_pos and chattering ratios to the
-    baseline, each divided by the target's bound: at most 1 where every cell is within both."""
-    return max(
-        max(r["pos_ratio"] / target.pos_ratio, r["chatter_ratio"] / target.chatter_margin)
-        for r in rows
-    )
+    baseline (and its energy ratio where the target bounds energy), each divided by the
+    target's bound: at most 1 where every cell is within them."""
+
+    def ratios(r: dict[str, Any]) -> list[float]:
+        out = [r["pos_ratio"] / target.pos_ratio, r["chatter_ratio"] / target.chatter_margin]
+        if r.get("energy_ratio") is not None:
+            out.append(r["energy_ratio"] / target.energy_margin)
+        return out
+
+    return max(max(ratios(r)) for r in rows)
 
 
 def judge(
@@ -102,14 +110,15 @@ def judge(
         missed = tuple(
             f"{r['task']} {r['mass']:g} kg: {', '.join(r['failed'])}" for r in mine if r["failed"]
         )
-        judged.append(Candidate(name, path, met, cells, worst_ratio(mine, target), missed))
+        slack = sum("slack" in r["failed"] for r in mine)
+        judged.append(Candidate(name, path, met, cells, worst_ratio(mine, target), missed, slack))
     return judged
 
 
 def best(candidates: list[Candidate]) -> Candidate:
-    """The candidate meeting the target in the most cells; then the smallest worst ratio; then
-    the last (the longest trained)."""
-    return min(reversed(candidates), key=lambda c: (-c.cells_met, c.worst_ratio))
+    """The candidate meeting the target in the most cells; then the fewest cells with a slack
+    episode; then the smallest worst ratio; then the last (the longest trained)."""
+    return min(reversed(candidates), key=lambda c: (-c.cells_met, c.slack_cells, c.worst_ratio))
 
 
 def select(
@@ -146,14 +155,16 @@ def select(
 def selection_table(candidates: list[Candidate], chosen: Candidate) -> str:
     """The candidates as a markdown table, the chosen one marked."""
     lines = [
-        "| candidate | cells met | worst ratio to the bounds | cells missed | chosen |",
-        "|---|---|---|---|---|",
+        "| candidate | cells met | cells with slack | worst ratio to the bounds | cells missed "
+        "| chosen |",
+        "|---|---|---|---|---|---|",
     ]
     for c in candidates:
         mark = "yes" if c is chosen else ""
         missed = "; ".join(c.missed)
         lines.append(
-            f"| {c.name} | {c.cells_met} of {c.cells} | {c.worst_ratio:.4f} | {missed} | {mark} |"
+            f"| {c.name} | {c.cells_met} of {c.cells} | {c.slack_cells} | {c.worst_ratio:.4f} "
+            f"| {missed} | {mark} |"
         )
     return "\n".join(lines) + "\n"
 

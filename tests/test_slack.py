@@ -229,3 +229,16 @@ def test_the_slack_figure_replays_a_slack_episode_of_the_baseline_under_each_pol
     assert plain.tension.shape == (1001, 4) and plain.time[-1] == pytest.approx(10.0)
     path, seed = slack_trace.slack_figure(policies, "random", 2.5, 0, 8, tmp_path / "s.png")
     assert seed == found and path is not None and path.stat().st_size > 10_000
+
+
+def test_select_prefers_fewer_cells_with_slack_before_the_ratios():
+    from pathlib import Path
+
+    from agents.select import Candidate, best
+
+    early = Candidate("step_1", Path("a"), 0, 6, 1.0, (), slack_cells=2)
+    late = Candidate("final", Path("b"), 0, 6, 3.0, (), slack_cells=0)
+    assert best([early, late]) is late
+    assert (
+        best([early, Candidate("final", Path("c"), 1, 6, 9.0, (), slack_cells=5)]).name == "final"
+    )
