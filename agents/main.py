@@ -35,17 +35,22 @@ from agents.baselines import BASELINES, Policy
 from agents.common import CONFIG_DIR, DEFAULT_REFERENCE, SEED_EXPERIMENTS, load_yaml
 from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
 from agents.policies import load_policy_dir, zoo_dirs
+from agents.slack_trace import slack_figure
 from agents.targets import (
     MASSES,
     SPREAD_NOTE,
     TARGET_REALISTIC,
     TARGET_SMC,
+    TARGET_TAUT,
     target_rows,
     target_table,
 )
 from agents.train import resolve_config, train
 
 COMPARED_BASELINES = ("smc", "smc_integral")
+# The tension-aware baselines, compared on the realistic plant and in its slack figure.
+TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb")
+SLACK_SEARCH_EPISODES = 64
 QUICK_REALISTIC_EPISODES = 100
 FULL_REALISTIC_EPISODES = 1000
 
@@ -237,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
 
     records, realistic, table, _ = run_part(
         "realistic",
-        compared,
+        compared + [BASELINES[n] for n in TENSION_BASELINES],
         TARGET_REALISTIC.tasks,
         masses,
         args,
@@ -260,8 +265,42 @@ def main(argv: list[str] | None = None) -> None:
         check = target_table(rows, TARGET_REALISTIC)
         print("Target check against smc_integral on the realistic plant\n\n" + check)
         report += ["\n### Target check against smc_integral\n\n", SPREAD_NOTE, check]
+        taut = target_table(target_rows(realistic, names, TARGET_TAUT, records), TARGET_TAUT)
+        print("Tension target check (docs/tension.md)\n\n" + taut)
+        report += ["\n### Tension target check\n\n", SPREAD_NOTE, taut]
+    report += slack_section(learned, out, args.seed, args.episode_time)
     (out / "report.md").write_text("".join(report))
     print(f"wrote {out / 'report.md'}")
+
+
+def slack_section(
+    learned: list[Policy], out: Path, seed: int, episode_time: float | None
+) -> list[str]:
+    """The report's slack figure: the first slack episode of smc_integral on the realistic
+    plant (random references at 2.5 kg, searched among 64 from ``seed``), replayed under the
+    tension-aware baselines and the shipped policies."""
+    policies = [BASELINES[n] for n in ("smc_integral", *TENSION_BASELINES)] + learned
+    path, found = slack_figure(
+        policies,
+        "random",
+        2.5,
+        seed,
+        SLACK_SEARCH_EPISODES,
+        out / "realistic" / "slack.png",
+        episode_time,
+    )
+    if path is None:
+        return [
+            f"\nNo slack episode of smc_integral among {SLACK_SEARCH_EPISODES} from seed {seed}.\n"
+        ]
+    print(f"wrote {path}")
+    return [
+        "\n### A slack episode\n\n",
+        f"The first of {SLACK_SEARCH_EPISODES} random-reference episodes at 2.5 kg (seed {found}) "
+        "in which smc_integral lets a cable go slack (MODEL.md §10), replayed under the other "
+        "policies; red: agent steps with a slack physics step (docs/tension.md).\n\n",
+        figure_links([path], out),
+    ]
 
 
 if __name__ == "__main__":

@@ -39,11 +39,16 @@ class SlackTrace:
 
 
 def find_slack_episode(
-    policy: Policy, task: str, mass: float, seed: int, episodes: int
+    policy: Policy,
+    task: str,
+    mass: float,
+    seed: int,
+    episodes: int,
+    scenario: Scenario = SCENARIO,
 ) -> int | None:
     """The seed of the first of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) of
     ``policy`` with a slack event, or None."""
-    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, SCENARIO))
+    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, scenario))
     env.seed(seed)
     obs = env.reset()
     events: list[int | None] = [None] * episodes
@@ -58,9 +63,11 @@ def find_slack_episode(
     return seed + slack[0] if slack else None
 
 
-def slack_trace(policy: Policy, task: str, mass: float, seed: int) -> SlackTrace:
+def slack_trace(
+    policy: Policy, task: str, mass: float, seed: int, scenario: Scenario = SCENARIO
+) -> SlackTrace:
     """The episode of seed ``seed`` under ``policy``."""
-    env = make_trace_env(**eval_env_kwargs(policy, task, mass, SCENARIO))
+    env = make_trace_env(**eval_env_kwargs(policy, task, mass, scenario))
     obs, info = env.reset(seed=seed)
     times, tensions, slack = [0.0], [np.array(info["tension"][0])], [0.0]
     events = 0
@@ -100,14 +107,22 @@ def plot_slack_traces(
 
 
 def slack_figure(
-    policies: list[Policy], task: str, mass: float, seed: int, episodes: int, path: Path
+    policies: list[Policy],
+    task: str,
+    mass: float,
+    seed: int,
+    episodes: int,
+    path: Path,
+    episode_time: float | None = None,
 ) -> tuple[Path | None, int | None]:
     """The figure of the first slack episode of ``policies[0]`` (searched among ``episodes``
-    from ``seed``) under every policy; (None, None) when it has none."""
-    found = find_slack_episode(policies[0], task, mass, seed, episodes)
+    from ``seed``; ``episode_time`` s long, default the task's own) under every policy;
+    (None, None) when it has none."""
+    scenario = Scenario(episode_time=episode_time, condition="full")
+    found = find_slack_episode(policies[0], task, mass, seed, episodes, scenario)
     if found is None:
         return None, None
-    traces = {p.name: slack_trace(p, task, mass, found) for p in policies}
+    traces = {p.name: slack_trace(p, task, mass, found, scenario) for p in policies}
     slack_times = traces[policies[0].name].time[traces[policies[0].name].slack > 0]
     window = (max(0.0, slack_times[0] - 0.5), slack_times[0] + 1.0)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -258,7 +258,9 @@ def test_evaluate_refuses_a_target_outside_its_condition_or_tasks(args, message,
 
 
 def test_evaluate_refuses_a_target_without_its_baseline():
-    with pytest.raises(SystemExit, match="compares with smc_integral: add smc_integral to --policies"):
+    with pytest.raises(
+        SystemExit, match="compares with smc_integral: add smc_integral to --policies"
+    ):
         evaluate.main(
             ["--policies", "smc", "--tasks", "circle", "--condition", "full"]
             + ["--target", "realistic", "--no-figures"]
@@ -526,6 +528,7 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
         "### Target check against smc",
         "## On the realistic plant",
         "### Target check against smc_integral",
+        "### Tension target check",
     ):
         assert section in report
     for fig in (
@@ -542,7 +545,9 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
     realistic = json.loads((out / "realistic" / "metrics.json").read_text())
     assert {r["condition"] for r in realistic} == {"full"}
     assert {(r["policy"], r["task"]) for r in realistic} == {
-        (p, t) for p in ("smc", "smc_integral", "shipped") for t in ("circle", "random")
+        (p, t)
+        for p in ("smc", "smc_integral", "shipped", "smc_integral_floor", "smc_integral_tfb")
+        for t in ("circle", "random")
     }
     assert {r["episode"] for r in realistic} == {0, 1} and {r["episode"] for r in records} == {0}
     printed = capsys.readouterr().out
