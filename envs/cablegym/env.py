@@ -196,10 +196,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History
-    * v0: initial version (unreleased; during development it gained `action_filter_time`,
-      `chatter_weight`, the error integral's use of the measured error, `integral_gain`, whose
-      default 40 replaced the 6.25 `smc_integral` used before, `observe_base_command` and
-      `action_weight`).
+    * v0: the current version (unreleased).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}

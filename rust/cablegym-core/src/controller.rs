@@ -102,7 +102,7 @@ impl PidGains {
 pub struct IntegralGains {
     /// Integral gain `Λ_I`, 1/s². Default 40 with `Λ = 8` (the `"smc_integral"` law): on the
     /// surface the error's integral `w = ∫e` obeys `ẅ + Λ ẇ + Λ_I w = 0`, poles −4 ± 4.9i rad/s
-    /// (damping 0.63). Chosen from a grid of gains on validation episodes (README, "Tuning the
+    /// (damping 0.63). Chosen from a grid of gains on validation episodes (docs/results.md, "Tuning the
     /// integral SMC"); 64 already fails at 1 kg. The integral reaches the command only through
     /// `K ⊙ sat(S/Φ)`, so it cancels a load error `d` of at most `K`, as the plain SMC's switching
     /// term does (beyond it a steady error `(d − K)/Λ_I` remains); what it removes is the steady

@@ -165,7 +165,7 @@ fn elastic_plant_converges_to_the_rigid_plant_as_ea_grows() {
     assert!(gaps[2] < 0.2 * gaps[0], "{gaps:?}");
 }
 
-/// The figures are in the README; this guards that the rigid-designed boundary-layer SMC keeps
+/// The figures are in docs/results.md; this guards that the rigid-designed boundary-layer SMC keeps
 /// tracking the seed's circle on the default elastic plant with every cable taut.
 #[test]
 fn rigid_designed_smc_tracks_the_circle_on_the_default_elastic_plant() {

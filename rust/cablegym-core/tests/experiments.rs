@@ -39,7 +39,7 @@ fn smc_at_nominal_mass_keeps_the_floor_and_ends_on_target() {
     }
 }
 
-/// The bound stated in the README: with |Δm| = 1 kg the boundary-layer SMC tracks within 5 mm RMS
+/// The bound stated in docs/results.md: with |Δm| = 1 kg the boundary-layer SMC tracks within 5 mm RMS
 /// and 10 mm peak after the first second, with every cable taut.
 #[test]
 fn smc_with_one_kilogram_model_error_stays_taut_and_bounded() {
