@@ -15,7 +15,7 @@ env:
   action: residual
   residual_scale: 1.0
   pretension: 20.0
-  slack_weight: 20.0
+  slack_weight: 50.0
   chatter_weight: 3.0
   observe_base_command: true
   action_weight: 0.3
@@ -40,4 +40,4 @@ hyperparameters:
       pi: [64, 64]
       vf: [64, 64]
     activation_fn: tanh
-seed: 0
+seed: 1
