@@ -274,6 +274,12 @@ impl BatchInput {
             smooth_weight: self.smooth_weight.value(d.smooth_weight),
             action_weight: self.action_weight.value(1.0),
             chatter_weight: self.chatter_weight.value(1.0),
+            // Not fuzzed: their defaults.
+            slack_weight: d.slack_weight,
+            tension_min: d.tension_min,
+            pretension: d.pretension,
+            tension_feedback_gain: d.tension_feedback_gain,
+            tension_feedback_time: d.tension_feedback_time,
             terminate_on_slack: self.terminate_on_slack,
             observe_base_command: self.observe_base_command,
             workspace: vec3(&self.workspace, d.workspace),
