@@ -28,10 +28,10 @@ from cablegym.vector_env import CableRobotVectorEnv
 
 # The groups of the "full" preset, each a set of its options that model one imperfection.
 GROUPS: dict[str, tuple[str, ...]] = {
-    "load": ("mass_range", "inertia_range"),
+    "load": ("mass", "inertia"),
     "noise": ("pose_noise", "tension_noise"),
     "delay": ("measurement_delay",),
-    "viscous": ("friction_range",),
+    "viscous": ("viscous_friction",),
     "coulomb": ("coulomb_friction",),
     "wrench": ("disturbance", "disturbance_wrench", "disturbance_time"),
     "payload": ("payload_change", "payload_time"),

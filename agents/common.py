@@ -95,9 +95,8 @@ def task_kwargs(
         raise ValueError(f"unknown condition {condition!r}; choose from {', '.join(CONDITIONS)}")
     kwargs: dict[str, Any] = {
         "task": task,
+        # Explicit, so that a randomization preset cannot redraw the mass.
         "mass": float(mass),
-        # An explicit point range, so that a randomization preset cannot redraw the mass.
-        "mass_range": (float(mass), float(mass)),
         "episode_time": TASK_SECONDS[task] if episode_time is None else float(episode_time),
         "metrics_window_start": float(window_start),
         **CONDITIONS[condition],

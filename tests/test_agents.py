@@ -51,7 +51,7 @@ def trained(tmp_path_factory):
 
 def sample_obs(n: int = 8) -> np.ndarray:
     """Observations from a few steps of the random task with random residuals."""
-    env = make_sb3_env(n, task="random", mass_range=(1.5, 3.5))
+    env = make_sb3_env(n, task="random", mass=(1.5, 3.5))
     env.seed(11)
     obs = env.reset()
     rng = np.random.default_rng(0)
@@ -146,7 +146,7 @@ def test_training_saves_a_policy_dir_that_reproduces_its_actions(trained, tmp_pa
         assert (trained / "checkpoints" / "step_128" / f).is_file(), f
     config = load_yaml(trained / "config.yml")
     assert config["algo"] == "ppo" and config["seed"] == 3
-    assert config["env"]["task"] == "random" and config["env"]["mass_range"] == [1.5, 3.5]
+    assert config["env"]["task"] == "random" and config["env"]["mass"] == [1.5, 3.5]
     assert config["total_timesteps"] == 256
     command = (trained / "command.txt").read_text()
     assert "agents.train" in command and "--seed 3" in command and "seed: 3" in command
@@ -642,7 +642,7 @@ def test_benchmark_conditions_change_the_plant_but_never_the_evaluated_mass():
     options = env_options(
         **evaluate.eval_env_kwargs(BASELINES["smc"], "circle", 3.0, Scenario(condition="full"))
     )
-    assert options["plant"] == "elastic" and options["mass_range"] == (3.0, 3.0)
+    assert options["plant"] == "elastic" and options["mass"] == 3.0
     assert options["disturbance"] == "step"  # the full preset's imperfections are on
     results = {
         c: evaluate.run_episodes(

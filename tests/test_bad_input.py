@@ -112,21 +112,22 @@ def test_gym_make_passes_an_unknown_keyword_on_as_a_type_error():
 def test_env_options_raises_the_same_type_errors():
     with pytest.raises(TypeError, match=r"^env_options\(\) got an unexpected keyword argument 'x'"):
         env_options(x=1)
-    with pytest.raises(TypeError, match="mass must be a number, got str"):
+    with pytest.raises(TypeError, match="mass must be a number or 2 numbers, got str"):
         env_options(mass="3.0")
 
 
 WRONG_TYPES = [
     ("task", 3, "a str"),
     ("base", 0, "a str or None"),
-    ("mass", "2.5", "a number"),
-    ("mass", True, "a number"),
+    ("mass", "2.5", "a number or 2 numbers"),
+    ("mass", True, "a number or 2 numbers"),
+    ("tension_noise", True, "a number"),
     ("agent_dt", None, "a number"),
     ("terminate_on_slack", 1, "a bool"),
     ("residual_scale", "abc", "a number or 3 numbers"),
     ("residual_scale", [1.0, "b", 2.0], "a number or 3 numbers"),
     ("sigma_pos", {"a": 1}, "a number or 2 numbers"),
-    ("mass_range", "1.5-3.5", "a number, 2 numbers or None"),
+    ("mass_range", "1.5-3.5", "a number, 2 numbers or None"),  # a deprecated name
     ("cable_stiffness", None, "a number or 2 numbers"),
     ("randomize", ["full"], "a str"),
 ]
@@ -149,7 +150,6 @@ def test_right_types_of_every_kind_pass_the_type_check():
         residual_scale=np.array([1.0, 2.0, 3.0]),
         sigma_pos=[0.002, 0.02],
         terminate_on_slack=np.bool_(True),
-        mass_range=None,
         base=None,
     )
     assert env.reset(seed=0)[1]["mass"] == 3.0
@@ -169,8 +169,8 @@ BAD_OPTIONS = [
     ({"mass": -1.0}, InvalidParameterError),
     ({"mass": 0.0}, InvalidParameterError),
     ({"mass": float("nan")}, InvalidParameterError),
-    ({"mass_range": (3.0, 2.0)}, InvalidParameterError),
-    ({"inertia_range": (-0.1, 0.1)}, InvalidParameterError),
+    ({"mass": (3.0, 2.0)}, InvalidParameterError),
+    ({"inertia": (-0.1, 0.1)}, InvalidParameterError),
     ({"task": "square"}, UnknownChoiceError),
     ({"action": "force"}, UnknownChoiceError),
     ({"base": "lqr"}, UnknownChoiceError),
@@ -208,7 +208,7 @@ def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
 
 def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
-    assert _core.validate_config(env_options(task="random", mass_range=(1.0, 4.0))) is None
+    assert _core.validate_config(env_options(task="random", mass=(1.0, 4.0))) is None
 
 
 def test_error_classes_are_value_errors():

@@ -214,6 +214,9 @@ def test_env_options_defaults_agree_with_rust_defaults():
     assert set(python) - {"reference"} == set(rust)
     for key in rust:
         value = python[key]
+        if value is None:
+            # "None given" (base): the core resolves it, to its own default for these options.
+            value = cablegym.CableRobotEnv().core.config[key]
         value = tuple(value) if isinstance(value, list | tuple) else value
         if isinstance(rust[key], tuple) and not isinstance(value, tuple):
             # A range option given as one number is the point range (v, v).

@@ -82,7 +82,7 @@ def test_spaces_follow_the_action_mode(action, base):
 @pytest.mark.parametrize("mass", [1.5, 3.5])
 def test_observe_base_command_appends_the_laws_command_and_nothing_else_changes(base, mass):
     options = {"task": "random", "plant": "elastic", "randomize": "full", "base": base}
-    options |= {"mass": mass, "mass_range": (mass, mass), "payload_change": 0.0}
+    options |= {"mass": mass, "payload_change": 0.0}
     plain = cablegym.CableRobotEnv(**options)
     observed = cablegym.CableRobotEnv(**options, observe_base_command=True)
     assert observed.observation_space.shape == (plain.observation_space.shape[0] + 3,)
@@ -154,7 +154,7 @@ def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name
     assert env.unwrapped.core.max_steps == steps
     env.reset(seed=0)
     times = np.linspace(0.0, 10.0, 50)
-    expected = cablegym.CableRobotEnv(task=task, mass_range=(1.5, 3.5))
+    expected = cablegym.CableRobotEnv(task=task, mass=(1.5, 3.5))
     expected.reset(seed=0)
     np.testing.assert_array_equal(
         env.unwrapped.core.reference_poses(0, times), expected.core.reference_poses(0, times)
@@ -171,7 +171,7 @@ def test_random_variant_draws_the_mass_from_the_training_range():
 @pytest.mark.parametrize(
     "kwargs",
     [
-        {"task": "random", "mass_range": (1.5, 3.5), "init_pose_noise": 0.01, "pose_noise": 1e-3},
+        {"task": "random", "mass": (1.5, 3.5), "init_pose_noise": 0.01, "pose_noise": 1e-3},
         {"task": "custom", "reference": REFERENCE, "action": "residual_torque"},
     ],
 )
@@ -185,7 +185,7 @@ def test_unpickled_env_behaves_like_the_original(kwargs):
 
 
 def test_same_seed_reproduces_and_another_seed_differs():
-    kwargs = {"task": "random", "mass_range": (1.5, 3.5), "episode_time": 0.2}
+    kwargs = {"task": "random", "mass": (1.5, 3.5), "episode_time": 0.2}
     first = rollout(cablegym.CableRobotEnv(**kwargs), seed=3, steps=30)
     assert_same_rollouts(first, rollout(cablegym.CableRobotEnv(**kwargs), seed=3, steps=30))
     other = rollout(cablegym.CableRobotEnv(**kwargs), seed=4, steps=30)

@@ -116,7 +116,7 @@ def test_coulomb_friction_costs_tracking():
 
 
 def test_viscous_friction_costs_tracking():
-    free, damped = run(task="circle"), run(task="circle", friction_range=(0.01, 0.01))
+    free, damped = run(task="circle"), run(task="circle", viscous_friction=0.01)
     assert pos_error_mm(damped)[150:].mean() > 1.2 * pos_error_mm(free)[150:].mean()
 
 
@@ -144,7 +144,9 @@ def test_torque_rate_limit_bounds_the_seed_smc_chattering():
         *_, info = env.step(np.zeros(3, np.float32))
     # chattering is Σ_i |Δu_i| per 1 ms tick: at most 4 cables × 2 N·m/s × 1 ms.
     assert info["episode_metrics"]["chattering"] <= 4 * 2.0 * 1e-3 + 1e-12
-    unlimited = cablegym.run_experiment("circle", "smc_sign", duration=2.0)["metrics"]["chattering"]
+    unlimited = cablegym.run_experiment("circle", "smc_sign", episode_time=2.0)["metrics"][
+        "chattering"
+    ]
     assert unlimited > 10 * 4 * 2.0 * 1e-3
 
 
@@ -167,7 +169,7 @@ def test_elastic_cables_differ_from_rigid_ones_and_stay_taut():
 
 def test_randomize_presets_fill_only_defaulted_options():
     seed = env_options(randomize="seed")
-    assert seed["mass_range"] == (1.5, 3.5)
+    assert seed["mass"] == (1.5, 3.5)
     full = env_options(randomize="full", anchor_error=0.001)
     assert full["anchor_error"] == 0.001  # an explicit value wins over the preset
     assert full["disturbance"] == RANDOMIZE_PRESETS["full"]["disturbance"]

@@ -65,8 +65,8 @@ def test_a_preset_fills_each_option_not_passed(preset):
 
 @pytest.mark.parametrize("preset", ["seed", "full"])
 def test_an_explicit_mass_keeps_the_presets_mass_range_out(preset):
-    assert env_options(randomize=preset, mass=2.5)["mass_range"] == (2.5, 2.5)
-    assert env_options(randomize=preset, mass=3.0)["mass_range"] == (3.0, 3.0)
+    assert env_options(randomize=preset, mass=2.5)["mass"] == 2.5
+    assert env_options(randomize=preset, mass=3.0)["mass"] == 3.0
     env = cablegym.CableRobotEnv(task="random", randomize=preset, mass=2.5)
     assert [env.reset(seed=s)[1]["mass"] for s in range(5)] == [2.5] * 5
 
@@ -86,9 +86,9 @@ def test_an_explicit_zero_tension_noise_under_full_observes_the_true_tensions():
 
 
 def test_torque_action_defaults_to_no_base_controller():
-    assert env_options(action="torque")["base"] == "none"
+    assert cablegym.CableRobotEnv(action="torque").core.config["base"] == "none"
     for action in ("residual", "residual_rate", "residual_torque"):
-        assert env_options(action=action)["base"] == "smc"
+        assert cablegym.CableRobotEnv(action=action).core.config["base"] == "smc"
     env = gym.make("cablegym/CableRobot-v0", action="torque")
     assert env.action_space.shape == (4,)
     env.reset(seed=0)
@@ -151,7 +151,7 @@ def rollout(env, steps=40, **reset_kwargs):
 
 
 def test_reset_options_start_the_episode_of_an_env_with_those_options():
-    env = cablegym.CableRobotEnv(task="random", mass_range=(1.5, 3.5))
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
     info, got = rollout(env, seed=7, options={"mass": 3.2, "init_pose_noise": 0.05})
     expected_info, expected = rollout(
         cablegym.CableRobotEnv(task="random", mass=3.2, init_pose_noise=0.05), seed=7
@@ -161,7 +161,7 @@ def test_reset_options_start_the_episode_of_an_env_with_those_options():
 
 
 def test_reset_options_hold_for_one_episode():
-    env = cablegym.CableRobotEnv(task="random", mass_range=(1.5, 3.5))
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
     _, plain = rollout(env, seed=3)
     assert env.reset(seed=3, options={"mass": 3.4})[1]["mass"] == 3.4
     # Back to the env's own options and stream: the same episode as before the override.
@@ -206,14 +206,14 @@ def test_a_bad_reset_option_value_is_refused_and_leaves_the_env_as_it_was():
 def test_every_reset_option_is_an_env_option_that_keeps_the_spaces():
     env = cablegym.CableRobotEnv()
     values = {
-        "mass": 3.0,
-        "mass_range": (2.0, 3.0),
-        "inertia_range": (0.04, 0.06),
-        "friction_range": (0.0, 0.002),
+        "mass": (2.0, 3.0),
+        "inertia": (0.04, 0.06),
+        "viscous_friction": (0.0, 0.002),
         "coulomb_friction": 0.01,
         "cable_stiffness": 9e4,
         "anchor_error": 0.002,
         "measurement_delay": 0.002,
+        "init_pose": (0.05, -0.02, 0.01),
         "init_pose_noise": 0.01,
         "pose_noise": 1e-4,
         "tension_noise": 0.5,
@@ -234,10 +234,10 @@ def test_every_reset_option_is_an_env_option_that_keeps_the_spaces():
         env.step(np.zeros(3, dtype=np.float32))
 
 
-def test_vector_env_reset_refuses_options_other_than_reset_mask():
+def test_vector_env_reset_refuses_options_other_than_its_own():
     envs = cablegym.CableRobotVectorEnv(2)
-    with pytest.raises(ValueError, match="unknown key 'mass'.*reset_mask"):
-        envs.reset(seed=0, options={"mass": 3.0})
+    with pytest.raises(ValueError, match="unknown key 'inertia'.*reset_mask.*mass.*init_pose"):
+        envs.reset(seed=0, options={"inertia": 0.06})
     envs.reset(seed=0, options={"reset_mask": np.array([True, False])})
 
 

@@ -40,7 +40,7 @@ def runs(tmp_path_factory):
 
 def observations(n: int = 64, scale: float = 1.0) -> np.ndarray:
     """Raw observations of n random-task episodes after 15 steps of random residuals."""
-    env = make_sb3_env(n, task="random", mass_range=(1.5, 3.5))
+    env = make_sb3_env(n, task="random", mass=(1.5, 3.5))
     env.seed(21)
     obs = env.reset()
     rng = np.random.default_rng(1)

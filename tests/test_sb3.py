@@ -16,7 +16,7 @@ from helpers import biased_actions
 # 30-step episodes; the strong residual lets biased actions end some episodes by termination.
 KWARGS = {
     "task": "random",
-    "mass_range": (1.5, 3.5),
+    "mass": (1.5, 3.5),
     "episode_time": 0.3,
     "residual_scale": 50.0,
     "pose_noise": 1e-3,

@@ -15,7 +15,7 @@ import cablegym
 
 STEPS = 60
 JOIN_TIMEOUT_S = 120.0  # far above the few seconds the concurrent runs take: only a deadlock
-SHORT = {"task": "random", "mass_range": (1.5, 3.5), "episode_time": 0.2, "residual_scale": 20.0}
+SHORT = {"task": "random", "mass": (1.5, 3.5), "episode_time": 0.2, "residual_scale": 20.0}
 
 
 def vector_run(n: int, seed: int, **kwargs: Any) -> Callable[[], list[tuple]]:
@@ -61,7 +61,7 @@ RUNS = {
     "vector, elastic, same-step autoreset, rayon default": vector_run(
         40, 3, num_threads=0, plant="elastic", autoreset_mode=AutoresetMode.SAME_STEP, **SHORT
     ),
-    "single": single_run(4, **SHORT, mass=3.2),
+    "single": single_run(4, **(SHORT | {"mass": 3.2})),
 }
 
 

@@ -13,7 +13,7 @@ from helpers import biased_actions
 # different times in different sub-envs) while the others reach truncation.
 RANDOM_TASK = {
     "task": "random",
-    "mass_range": (1.5, 3.5),
+    "mass": (1.5, 3.5),
     "episode_time": 0.3,
     "residual_scale": 50.0,
     "init_pose_noise": 0.01,

@@ -33,7 +33,7 @@ init_log_std: -2.5          # initial exploration std 0.08 of the rate (0.02 m/s
 checkpoint_every: 1000000
 env:
   task: random
-  mass_range: [1.5, 3.5]
+  mass: [1.5, 3.5]
   base: smc
   action: residual_rate     # the action moves the residual; the env integrates it
   residual_rate: 5.0        # full scales per second at |a| = 1 (0.05 per 10 ms step)

@@ -32,7 +32,7 @@ init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residua
 checkpoint_every: 1000000
 env:
   task: random
-  mass_range: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
+  mass: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
   plant: elastic
   randomize: full
   base: smc_integral       # a zero residual is smc_integral

@@ -13,7 +13,7 @@ init_log_std: -2.5          # initial exploration std 0.08
 checkpoint_every: 500000
 env:
   task: random
-  mass_range: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
+  mass: [1.0, 4.0]   # covers evaluation at 1.5-3.5 kg with the +-0.5 kg payload change
   plant: elastic
   randomize: full
   base: smc_integral       # a zero action is smc_integral

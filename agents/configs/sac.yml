@@ -14,7 +14,7 @@ init_log_std: -2.0          # the actor's log-std layer starts at this constant
 checkpoint_every: 250000
 env:
   task: random
-  mass_range: [1.5, 3.5]
+  mass: [1.5, 3.5]
   base: smc
   action: residual
 vecnormalize:

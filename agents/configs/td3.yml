@@ -15,7 +15,7 @@ action_noise_std: 0.1
 checkpoint_every: 250000
 env:
   task: random
-  mass_range: [1.5, 3.5]
+  mass: [1.5, 3.5]
   base: smc
   action: residual
 vecnormalize:

@@ -40,7 +40,7 @@ _VARIANTS = {
     "CableRobotStepX-v0": {"task": "step_x", "episode_time": 5.0},
     "CableRobotStepPhi-v0": {"task": "step_phi", "episode_time": 5.0},
     "CableRobotCircle-v0": {"task": "circle"},
-    "CableRobotRandom-v0": {"task": "random", "mass_range": (1.5, 3.5)},
+    "CableRobotRandom-v0": {"task": "random", "mass": (1.5, 3.5)},
 }
 
 # No max_episode_steps: the environments truncate themselves after `episode_time` (so that

@@ -26,6 +26,8 @@ __all__ = [
     "InvalidShapeError",
     "METRIC_NAMES",
     "OBS_BOUND",
+    "OPTION_ALIASES",
+    "OPTION_SPECS",
     "TAU_MAX",
     "TAU_MIN",
     "TERMINATION_REASONS",
@@ -60,12 +62,16 @@ class BatchCore:
     def action_dim(self) -> int: ...
     @property
     def max_steps(self) -> int: ...
+    @property
+    def config(self) -> dict[str, Any]: ...
     def reset(
         self,
         obs: npt.NDArray[np.float32],
         info: npt.NDArray[np.float64],
         seeds: npt.NDArray[np.uint64] | None = None,
         mask: npt.NDArray[np.bool_] | None = None,
+        mass: npt.NDArray[np.float64] | None = None,
+        init_pose: npt.NDArray[np.float64] | None = None,
     ) -> None: ...
     def step(
         self,
@@ -101,10 +107,10 @@ def simulate(
 ) -> dict[str, Any]: ...
 def run_experiment(
     task: str,
-    controller: str = "smc",
+    base: str = "smc",
     mass: float = 2.5,
     plant: str = "rigid",
-    duration: float | None = None,
+    episode_time: float | None = None,
     trace: bool = False,
     integral_gain: float | Sequence[float] | None = None,
 ) -> dict[str, Any]: ...
@@ -122,6 +128,8 @@ INFO_MASS: int
 INFO_TORQUE: int
 TERMINATION_REASONS: list[str]
 OBS_BOUND: float
+OPTION_SPECS: list[dict[str, Any]]
+OPTION_ALIASES: dict[str, str]
 ANCHORS: list[list[float]]
 ATTACHMENTS: list[list[float]]
 METRIC_NAMES: list[str]

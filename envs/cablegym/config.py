@@ -1,18 +1,19 @@
 """Keyword arguments of the environments: validation, defaults and conversion for the Rust core.
 
 Every environment (`CableRobotEnv`, `CableRobotVectorEnv`, `cablegym.sb3.CableRobotVecEnv`) takes
-the keyword arguments of :func:`env_options`; its signature is the single source of their names
-and defaults.
+the keyword arguments of :func:`env_options`, whose signature is built from `OPTION_SPECS`: the
+Rust core's declaration of every option (name, kind, default, unit, valid range, doc, whether it
+is drawn per episode), exported as ``_core.OPTION_SPECS``.
 """
 
 from __future__ import annotations
 
 import difflib
-import functools
 import inspect
 import math
 import numbers
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -55,10 +56,6 @@ _TYPE_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "Pair | None": (lambda v: v is None or _is_numbers(v), "a number, 2 numbers or None"),
 }
 
-# Options whose explicit value keeps a preset from filling a preset's option: an explicit
-# `mass` (a fixed true mass) is not overridden by a preset's `mass_range`.
-_PRESET_BLOCKED_BY: dict[str, tuple[str, ...]] = {"mass_range": ("mass", "mass_range")}
-
 
 def unexpected_keyword(owner: str, name: str, valid: Sequence[str]) -> TypeError:
     """Python's own TypeError for a keyword that ``owner`` does not take, with its suggestion."""
@@ -67,122 +64,15 @@ def unexpected_keyword(owner: str, name: str, valid: Sequence[str]) -> TypeError
     return TypeError(f"{message}. Did you mean {close[0]!r}?" if close else message)
 
 
-def _explicit_beats_preset(declaration: Callable[..., dict[str, Any]]) -> Any:
-    """`env_options` around its declaration: binds the arguments as Python would (TypeError for
-    an unknown keyword), checks the passed values' types (TypeError), then lets the `randomize`
-    preset fill only the options the caller did not pass."""
-    signature = inspect.signature(declaration)
-
-    @functools.wraps(declaration)
-    def env_options(*args: Any, **kwargs: Any) -> dict[str, Any]:
-        for name in kwargs:
-            if name not in signature.parameters:
-                raise unexpected_keyword("env_options", name, list(signature.parameters))
-        bound = signature.bind(*args, **kwargs)
-        passed = set(bound.arguments)
-        for name, value in bound.arguments.items():
-            check = _TYPE_CHECKS.get(str(signature.parameters[name].annotation))
-            if check is not None and not check[0](value):
-                raise TypeError(f"option {name} must be {check[1]}, got {type(value).__name__}")
-        randomize = bound.arguments.get("randomize", "none")
-        if randomize not in RANDOMIZE_PRESETS:
-            raise _core.UnknownChoiceError(
-                f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
-            )
-        for key, value in RANDOMIZE_PRESETS[randomize].items():
-            if passed.isdisjoint(_PRESET_BLOCKED_BY.get(key, (key,))):
-                bound.arguments[key] = value
-        return declaration(*bound.args, **bound.kwargs)
-
-    return env_options
-
-
-@_explicit_beats_preset
-def env_options(
-    task: str = "circle",
-    *,
-    reference: np.ndarray | str | os.PathLike[str] | None = None,
-    plant: str = "rigid",
-    base: str | None = None,
-    integral_gain: Triple = (40.0, 40.0, 40.0),
-    action: str = "residual",
-    agent_dt: float = 0.01,
-    control_dt: float = 0.001,
-    physics_dt: float = 0.0005,
-    episode_time: float = 10.0,
-    residual_scale: Triple = (5.0, 5.0, 5.0),
-    residual_rate: float = 5.0,
-    action_filter_time: float = 0.0,
-    residual_torque_scale: float = 0.2,
-    torque_scale: float = 2.1,
-    mass: float = 2.5,
-    mass_range: Pair | None = None,
-    inertia_range: Pair = (0.05, 0.05),
-    friction_range: Pair = (0.0, 0.0),
-    init_pose_noise: Triple = (0.0, 0.0, 0.0),
-    pose_noise: Triple = (0.0, 0.0, 0.0),
-    tension_noise: float = 0.0,
-    integral_time: float = 1.0,
-    sigma_pos: Pair = (0.001, 0.01),
-    sigma_phi: Pair = (0.002, 0.02),
-    tension_weight: float = 1.0,
-    smooth_weight: float = 0.01,
-    chatter_weight: float = 0.0,
-    action_weight: float = 0.0,
-    slack_weight: float = 0.0,
-    tension_min: float = 5.0,
-    pretension: float = 0.0,
-    tension_feedback_gain: float = 0.0,
-    tension_feedback_time: float = 0.5,
-    terminate_on_slack: bool = False,
-    observe_base_command: bool = False,
-    workspace: Triple = (0.6, 0.7, 0.6),
-    metrics_window_start: float = 1.0,
-    cable_stiffness: Pair = 1e5,
-    cable_damping: float = 50.0,
-    coulomb_friction: Pair = 0.0,
-    anchor_error: float = 0.0,
-    measurement_delay: Pair = 0.0,
-    torque_limit: float = float("inf"),
-    torque_rate_limit: float = float("inf"),
-    disturbance: str = "none",
-    disturbance_wrench: Triple = (0.0, 0.0, 0.0),
-    disturbance_time: Pair = 1.0,
-    disturbance_duration: float = 0.1,
-    disturbance_frequency: float = 1.0,
-    payload_change: Pair = 0.0,
-    payload_time: Pair = (2.0, 8.0),
-    randomize: str = "none",
-) -> dict[str, Any]:
-    """The Rust core's configuration dict for these options (see `CableRobotEnv` for each).
-
-    ``mass`` is the true mass when ``mass_range`` is None; otherwise the mass is drawn uniformly
-    from ``mass_range`` at every reset. ``reference`` (rows ``[t, x, y, phi]``, an array or a CSV
-    path with header ``t,x,y,phi``) is required by, and only allowed with, ``task="custom"``.
-    ``randomize`` applies a preset of `RANDOMIZE_PRESETS` to every option the caller did not
-    pass (an explicit ``mass`` also keeps the preset's ``mass_range`` out). ``base=None`` is
-    ``"none"`` for ``action="torque"`` and ``"smc"`` otherwise. Raises TypeError for an unknown
-    keyword or a value of the wrong type.
-    """
-    options = dict(locals())
-    del options["randomize"]
-    if base is None:
-        options["base"] = "none" if action == "torque" else "smc"
-    mass, mass_range = options.pop("mass"), options["mass_range"]
-    options["mass_range"] = (mass, mass) if mass_range is None else mass_range
-    options["reference"] = None if reference is None else load_reference(reference)
-    return options
-
-
 RANDOMIZE_PRESETS: dict[str, dict[str, Any]] = {
     "none": {},
     # The seed's load uncertainty, |Δm| <= 1 kg about the nominal 2.5 kg.
-    "seed": {"mass_range": (1.5, 3.5)},
+    "seed": {"mass": (1.5, 3.5)},
     # Every imperfection at once, at magnitudes a real KNTU-sized robot could show.
     "full": {
-        "mass_range": (1.5, 3.5),
-        "inertia_range": (0.04, 0.06),
-        "friction_range": (0.0, 0.002),
+        "mass": (1.5, 3.5),
+        "inertia": (0.04, 0.06),
+        "viscous_friction": (0.0, 0.002),
         "coulomb_friction": (0.0, 0.02),
         "cable_stiffness": (8e4, 1.2e5),
         "anchor_error": 0.005,
@@ -197,6 +87,131 @@ RANDOMIZE_PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 
+#: Every option's declaration (dicts with name, kind, choices, default, unit, bounds, valid,
+#: per_episode, none_default, doc): the Rust core's table (`_core.OPTION_SPECS`), then
+#: ``randomize``, which Python applies. `env_options`' signature, `OPTION_DEFAULTS` and the
+#: Arguments table of `CableRobotEnv`'s docstring (`arguments_table`) are built from it.
+OPTION_SPECS: tuple[dict[str, Any], ...] = (
+    *_core.OPTION_SPECS,
+    {
+        "name": "randomize",
+        "kind": "choice",
+        "choices": list(RANDOMIZE_PRESETS),
+        "default": "none",
+        "unit": "",
+        "bounds": None,
+        "valid": None,
+        "per_episode": False,
+        "none_default": False,
+        "doc": "domain-randomization preset, filling only the options not passed (an explicit "
+        'value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or '
+        '`"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`)',
+    },
+)
+
+#: Deprecated option names and the options they now are; passing one warns.
+OPTION_ALIASES: dict[str, str] = dict(_core.OPTION_ALIASES)
+
+_ANNOTATIONS = {
+    "choice": "str",
+    "number": "float",
+    "bool": "bool",
+    "triple": "Triple",
+    "pair": "Pair",
+    "range": "Pair",
+    "rows": "np.ndarray | str | os.PathLike[str] | None",
+}
+
+
+def _annotation(spec: dict[str, Any]) -> str:
+    annotation = _ANNOTATIONS[spec["kind"]]
+    if spec["none_default"] and spec["kind"] != "rows":
+        return f"{annotation} | None"
+    return annotation
+
+
+def _signature() -> inspect.Signature:
+    first, rest = inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY
+    return inspect.Signature(
+        [
+            inspect.Parameter(
+                s["name"],
+                first if i == 0 else rest,
+                default=s["default"],
+                annotation=_annotation(s),
+            )
+            for i, s in enumerate(OPTION_SPECS)
+        ],
+        return_annotation="dict[str, Any]",
+    )
+
+
+_SIGNATURE = _signature()
+
+
+def _check_type(name: str, annotation: Any, value: Any, none_ok: bool = False) -> None:
+    """TypeError unless ``value`` has the type of ``annotation`` (or, with ``none_ok``, is
+    None)."""
+    check = _TYPE_CHECKS.get(f"{annotation} | None" if none_ok else str(annotation))
+    if check is not None and not check[0](value):
+        raise TypeError(f"option {name} must be {check[1]}, got {type(value).__name__}")
+
+
+def resolve_aliases(kwargs: dict[str, Any], stacklevel: int = 2) -> dict[str, Any]:
+    """``kwargs`` with each deprecated name replaced by its option, with a DeprecationWarning
+    each (the old name wins over the new one, as when both were options; None sets nothing)."""
+    out = {k: v for k, v in kwargs.items() if k not in OPTION_ALIASES}
+    for old, new in OPTION_ALIASES.items():
+        if old in kwargs:
+            value = kwargs[old]
+            _check_type(old, _SIGNATURE.parameters[new].annotation, value, none_ok=True)
+            warnings.warn(
+                f"option {old} is deprecated: pass {new} (a number, or (lo, hi) drawn per episode)",
+                DeprecationWarning,
+                stacklevel=stacklevel + 1,
+            )
+            if value is not None:
+                out[new] = value
+    return out
+
+
+def env_options(*args: Any, **kwargs: Any) -> dict[str, Any]:
+    """The Rust core's configuration dict for these options (see `CableRobotEnv` for each).
+
+    Binds the arguments as Python would (TypeError for an unknown keyword, in Python's words),
+    checks the passed values' types (TypeError), lets the ``randomize`` preset (one of
+    `RANDOMIZE_PRESETS`) fill only the options the caller did not pass, and loads ``reference``
+    (rows ``[t, x, y, phi]``, an array or a CSV path with header ``t,x,y,phi``, required by and
+    only allowed with ``task="custom"``). The values' ranges are the core's to check. A
+    deprecated name of `OPTION_ALIASES` sets its option, with a DeprecationWarning.
+    ``base=None`` stays None: the core then picks ``"none"`` for ``action="torque"`` and
+    ``"smc"`` for the other actions. The signature is `OPTION_SPECS`'.
+    """
+    for name in kwargs:
+        if name not in _SIGNATURE.parameters and name not in OPTION_ALIASES:
+            raise unexpected_keyword("env_options", name, list(_SIGNATURE.parameters))
+    bound = _SIGNATURE.bind(*args, **resolve_aliases(kwargs, stacklevel=2))
+    passed = set(bound.arguments)
+    for name, value in bound.arguments.items():
+        _check_type(name, _SIGNATURE.parameters[name].annotation, value)
+    randomize = bound.arguments.get("randomize", "none")
+    if randomize not in RANDOMIZE_PRESETS:
+        raise _core.UnknownChoiceError(
+            f"unknown randomize {randomize!r}: valid choices are {', '.join(RANDOMIZE_PRESETS)}"
+        )
+    for key, value in RANDOMIZE_PRESETS[randomize].items():
+        if key not in passed:
+            bound.arguments[key] = value
+    bound.apply_defaults()
+    options = dict(bound.arguments)
+    del options["randomize"]
+    reference = options["reference"]
+    options["reference"] = None if reference is None else load_reference(reference)
+    return options
+
+
+env_options.__signature__ = _SIGNATURE  # type: ignore[attr-defined]
+
 
 OPTION_NAMES: tuple[str, ...] = tuple(inspect.signature(env_options).parameters)
 OPTION_DEFAULTS: dict[str, Any] = {
@@ -210,7 +225,7 @@ def check_option_names(kwargs: dict[str, Any], owner: str, extra: Sequence[str] 
     it to learn which options an environment lacks."""
     valid = (*OPTION_NAMES, *extra)
     for name in kwargs:
-        if name not in valid:
+        if name not in valid and name not in OPTION_ALIASES:
             raise unexpected_keyword(owner, name, valid)
 
 
@@ -311,16 +326,18 @@ def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | 
 
 
 #: The keys ``CableRobotEnv.reset(options=...)`` takes: options drawn or fixed per episode that
-#: leave the spaces, the clock and the reward as they are. Each holds for that episode only.
+#: leave the spaces, the clock and the reward as they are, and ``init_pose`` (the absolute
+#: starting pose, instead of home plus the ``init_pose_noise`` offset). Each holds for that
+#: episode only. The deprecated names of `OPTION_ALIASES` are taken too.
 RESET_OPTIONS: tuple[str, ...] = (
     "mass",
-    "mass_range",
-    "inertia_range",
-    "friction_range",
+    "inertia",
+    "viscous_friction",
     "coulomb_friction",
     "cable_stiffness",
     "anchor_error",
     "measurement_delay",
+    "init_pose",
     "init_pose_noise",
     "pose_noise",
     "tension_noise",
@@ -336,23 +353,36 @@ RESET_OPTIONS: tuple[str, ...] = (
 )
 
 
-def episode_options(env_kwargs: dict[str, Any], options: Any) -> dict[str, Any] | None:
-    """The core configuration of an episode whose ``reset(options=...)`` overrides some of
-    ``env_kwargs`` (None when it overrides nothing). An explicit ``mass`` replaces the env's
-    ``mass_range``. Raises ValueError for a key that is not one of `RESET_OPTIONS`."""
+def check_reset_options(options: Any) -> dict[str, Any]:
+    """``options`` of ``CableRobotEnv.reset`` as a dict (None: empty); TypeError for another
+    type, ValueError for a key that is not one of `RESET_OPTIONS`."""
     if options is None:
-        return None
+        return {}
     if not isinstance(options, dict):
         raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}")
     for key in options:
-        if key not in RESET_OPTIONS:
+        if key not in RESET_OPTIONS and OPTION_ALIASES.get(key) not in RESET_OPTIONS:
             raise ValueError(
                 f"reset options: unknown key {key!r}; valid keys are {', '.join(RESET_OPTIONS)} "
                 "(each an environment option, for that episode only)"
             )
+    return dict(options)
+
+
+def pose_rows(name: str, value: Any, n: int) -> np.ndarray:
+    """An (n, 3) float64 array of poses (one pose for n = 1); TypeError if not numbers (the
+    core checks the shape and the values)."""
+    try:
+        rows = np.array(value, dtype=np.float64, ndmin=2)
+    except (TypeError, ValueError):
+        raise TypeError(f"option {name} must be poses [x, y, phi] of numbers") from None
+    return rows.reshape(n, -1) if rows.size == 3 * n else rows
+
+
+def episode_options(env_kwargs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any] | None:
+    """The core configuration of an episode whose ``reset(options=...)`` overrides some of
+    ``env_kwargs`` (checked by `check_reset_options`, without ``init_pose``); None when it
+    overrides nothing. ``env_kwargs`` are the env's own, without deprecated names."""
     if not options:
         return None
-    kwargs = {**env_kwargs, **options}
-    if "mass" in options and "mass_range" not in options:
-        kwargs["mass_range"] = None
-    return env_options(**kwargs)
+    return env_options(**{**env_kwargs, **resolve_aliases(options, stacklevel=3)})

@@ -10,10 +10,14 @@ from gymnasium.utils import EzPickle
 
 from cablegym import _core
 from cablegym.config import (
+    _is_number,
     check_option_names,
+    check_reset_options,
     env_options,
     episode_options,
     new_core,
+    pose_rows,
+    resolve_aliases,
     seed_array,
     validate_action,
 )
@@ -104,21 +108,26 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Starting State
     At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
-    mass is drawn from `mass_range` (or is `mass`), the inertia from `inertia_range`, the viscous
-    motor friction from `friction_range`, each episode, from the env's own random stream; the base
-    controller always assumes the nominal 2.5 kg, 0.05 kg·m², no friction. `task` sets the
+    mass (`mass`), inertia (`inertia`) and viscous and Coulomb motor friction
+    (`viscous_friction`, `coulomb_friction`) are each a number, or a range (lo, hi) drawn
+    uniformly at every reset from the env's own random stream (as is every option marked "drawn
+    per episode" below); the base controller always assumes the nominal 2.5 kg, 0.05 kg·m², no
+    friction. `task` sets the
     reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
     10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15 rad,
     0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
     interpolated by quintic Hermite segments).
 
     `reset(options=...)` overrides options for one episode: any of
-    `cablegym.config.RESET_OPTIONS` (the mass, its range, the other drawn parameters, the noise,
-    disturbance and payload options, `init_pose_noise`, `task`, `reference`), for example
+    `cablegym.config.RESET_OPTIONS` (the mass, the other drawn parameters, the noise,
+    disturbance and payload options, `init_pose_noise`, `task`, `reference`) and `init_pose`
+    (an absolute starting pose (x, y, φ) inside `workspace`, held at rest there), for example
     `env.reset(seed=0, options={"mass": 3.0})`, which starts the episode that
-    `CableRobotEnv(**kwargs, mass=3.0).reset(seed=0)` would (without a seed, one drawn from the
-    env's `np_random`; a fresh one-robot core is built, about 0.4 ms). The next reset without
-    options returns to the env's own options. Other keys raise ValueError.
+    `CableRobotEnv(**kwargs, mass=3.0).reset(seed=0)` would. A number `mass` and `init_pose`
+    replace that episode's draws (without a seed the env's stream continues); the other keys
+    build a fresh one-robot core (about 0.4 ms; without a seed, seeded from the env's
+    `np_random`). The next reset without options returns to the env's own options. Other keys
+    raise ValueError.
 
     ## Episode End
     Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
@@ -140,59 +149,58 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ## Arguments
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | `task` | str | `"circle"` | `"step_x"`, `"step_phi"`, `"circle"`, `"random"` or `"custom"`. |
-    | `reference` | array, path or None | `None` | rows `[t, x, y, phi]` (s, m, m, rad) or a CSV with header `t,x,y,phi`; only for `task="custom"`. |
+    | `task` | str | `"circle"` | the reference: `"step_x"`, `"step_phi"`, `"circle"`, `"random"` (new random sinusoids each episode) or `"custom"` (`reference`). |
+    | `reference` | array, path or None | `None` | rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments; only for `task="custom"` (s, m, m, rad). |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`; None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
-    | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e, 1/s², for x, y, φ, each in [0, 1e4] (docs/results.md, "Tuning the integral SMC"); the other bases ignore it. |
+    | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, "Tuning the integral SMC"); the other bases ignore it (1/s²; in [0, 1e4]). |
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
-    | `agent_dt` | float | `0.01` | agent step, s; `metadata["render_fps"]` is 1/`agent_dt`. |
-    | `control_dt` | float | `0.001` | base controller period, s (divides `agent_dt`). |
-    | `physics_dt` | float | `0.0005` | RK4 step, s (divides `control_dt`). |
-    | `episode_time` | float | `10.0` | episode length before truncation, s. |
-    | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action, m/s², m/s², rad/s². |
-    | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, full scales (`residual_scale`) per s, in [0, 1e4]. |
-    | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command, s, in [0, 1e3]; 0 passes the action through; not with `"residual_rate"`. |
-    | `residual_torque_scale` | float | `0.2` | residual torque per unit action, N·m. |
-    | `torque_scale` | float | `2.1` | torque per unit action in `"torque"` mode, N·m. |
-    | `mass` | float | `2.5` | true platform mass, kg (when `mass_range` is None). |
-    | `mass_range` | (float, float) or None | `None` | true mass drawn uniformly per episode, kg; training uses (1.5, 3.5). |
-    | `inertia_range` | (float, float) | `(0.05, 0.05)` | true inertia drawn per episode, kg·m². |
-    | `friction_range` | (float, float) | `(0.0, 0.0)` | true viscous motor friction drawn per episode, N·m·s/rad. |
-    | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the initial pose offset, m, m, rad (≤ 0.3). |
-    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's), m, m, rad. |
-    | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise, N. |
-    | `integral_time` | float | `1.0` | time constant of the leaky error integral, s. |
-    | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the reward, m. |
-    | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the reward, rad. |
-    | `tension_weight` | float | `1.0` | weight of the tension-floor penalty. |
-    | `smooth_weight` | float | `0.01` | weight of the action-change penalty. |
-    | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, per N·m of torque variation per control tick, in [0, 1e6]. |
-    | `action_weight` | float | `0.0` | weight of the action-magnitude penalty (the squared command in force, see Rewards), in [0, 1e6]. |
-    | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0), in [0, 1e6]. |
-    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min, N, in (0, 60): the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction`. |
-    | `pretension` | float | `0.0` | pretension action, N, in [0, 60 − `tension_min`]: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only. |
-    | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback, 1/s, in [0, 1e4]: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off. |
-    | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise, s, in (0, 1e3]. |
+    | `agent_dt` | float | `0.01` | agent step; `metadata["render_fps"]` is 1/`agent_dt` (s; in [1e-4, 1]). |
+    | `control_dt` | float | `0.001` | base controller period; divides `agent_dt` (s; in [1e-5, 0.1]). |
+    | `physics_dt` | float | `0.0005` | RK4 step; divides `control_dt` (and, for `plant="elastic"`, is within the stable step of its stiffest mode) (s; in [1e-6, 0.005]). |
+    | `episode_time` | float | `10.0` | episode length before truncation, at least `agent_dt` (s; in (0, 1e6]). |
+    | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action (m/s², m/s², rad/s²; ≥ 0). |
+    | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, in full scales (`residual_scale`) per second (1/s; in [0, 1e4]). |
+    | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command; 0 passes the action through; not with `"residual_rate"` (s; in [0, 1000]). |
+    | `residual_torque_scale` | float | `0.2` | residual motor torque per unit action (N·m; ≥ 0). |
+    | `torque_scale` | float | `2.1` | motor torque per unit action in `"torque"` mode (r τ_max) (N·m; ≥ 0). |
+    | `mass` | float or (float, float) | `2.5` | true platform mass; training uses (1.5, 3.5) (kg; in (0, 1000]; (lo, hi): drawn per episode). |
+    | `inertia` | float or (float, float) | `0.05` | true platform inertia (kg·m²; in (0, 100]; (lo, hi): drawn per episode). |
+    | `viscous_friction` | float or (float, float) | `0.0` | true viscous motor friction (N·m·s/rad; in [0, 10]; (lo, hi): drawn per episode). |
+    | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the uniform initial pose offset from home (m, m, rad; in [0, 0.3]; per episode). |
+    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's) (m, m, rad; in [0, 1]). |
+    | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise (N; in [0, 1000]). |
+    | `integral_time` | float | `1.0` | time constant of the observation's leaky error integral (s; in [0.001, 1000]). |
+    | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the tracking reward (m; in (0, 10]). |
+    | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the tracking reward (rad; in (0, 10]). |
+    | `tension_weight` | float | `1.0` | weight of the tension-floor penalty P = Σ relu(τ_min − τᵢ)/τ_min (in [0, 1e6]). |
+    | `smooth_weight` | float | `0.01` | weight of the action-change penalty, the squared change of the action (with `action_filter_time`, of the filtered command) (in [0, 1e6]). |
+    | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, the mean over the step's control ticks of the motor torques' variation (MODEL.md §10's `chattering` over one step) (1/(N·m); in [0, 1e6]). |
+    | `action_weight` | float | `0.0` | weight of the action-magnitude penalty, the squared command in force (see Rewards) (in [0, 1e6]). |
+    | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step) (in [0, 1e6]). |
+    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction` (N; in (0, 60)). |
+    | `pretension` | float | `0.0` | pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 60]). |
+    | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller (1/s; in [0, 1e4]). |
+    | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
     | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
-    | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths of the allowed box, m, m, rad. |
-    | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics`, s. |
-    | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA, N, or a range drawn per episode. |
-    | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping, N·s/m (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it). |
-    | `coulomb_friction` | float or (float, float) | `0.0` | Coulomb motor friction, N·m (a range: drawn per episode). |
-    | `anchor_error` | float | `0.0` | half-width of the true anchors' uniform position error per coordinate, m (≤ 0.05); the controller keeps the nominal ones. |
-    | `measurement_delay` | float or (float, float) | `0.0` | delay of the controller's and the observation's measurements, s (≤ 0.05, rounded to control ticks). |
-    | `torque_limit` | float | `inf` | largest motor torque magnitude, N·m. |
-    | `torque_rate_limit` | float | `inf` | largest motor torque rate, N·m/s. |
+    | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
+    | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (s; finite). |
+    | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA (N; in [100, 1e10]; (lo, hi): drawn per episode). |
+    | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it) (N·s/m; in [0, 1e6]). |
+    | `coulomb_friction` | float or (float, float) | `0.0` | true Coulomb motor friction (N·m; in [0, 10]; (lo, hi): drawn per episode). |
+    | `anchor_error` | float | `0.0` | half-width of the true anchors' uniform position error per coordinate; the controller keeps the nominal ones (m; in [0, 0.05]; per episode). |
+    | `measurement_delay` | float or (float, float) | `0.0` | delay of the controller's and the observation's measurements, rounded to control ticks (s; in [0, 0.05]; (lo, hi): drawn per episode). |
+    | `torque_limit` | float | `inf` | largest motor torque magnitude (inf: unlimited) (N·m; in (0, ∞]). |
+    | `torque_rate_limit` | float | `inf` | largest motor torque rate (inf: unlimited) (N·m/s; in (0, ∞]). |
     | `disturbance` | str | `"none"` | external wrench profile: `"none"`, `"step"`, `"impulse"` or `"sinusoid"`. |
-    | `disturbance_wrench` | float or 3 floats | `(0.0, 0.0, 0.0)` | disturbance amplitude (F_x, F_y, M_z), N, N, N·m. |
-    | `disturbance_time` | float or (float, float) | `1.0` | disturbance start, s (a range: drawn per episode). |
-    | `disturbance_duration` | float | `0.1` | length of an impulse, s. |
-    | `disturbance_frequency` | float | `1.0` | frequency of a sinusoid, Hz. |
-    | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), kg. |
-    | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change, s. |
-    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one; an explicit `mass` keeps the preset's `mass_range` out): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
+    | `disturbance_wrench` | float or 3 floats | `(0.0, 0.0, 0.0)` | disturbance amplitude (F_x, F_y, M_z) (N, N, N·m; in [-1e4, 1e4]). |
+    | `disturbance_time` | float or (float, float) | `1.0` | start of the disturbance (s; in [0, 1e6]; (lo, hi): drawn per episode). |
+    | `disturbance_duration` | float | `0.1` | length of an impulse disturbance (s; in (0, 1e6]). |
+    | `disturbance_frequency` | float | `1.0` | frequency of a sinusoidal disturbance (Hz; in (0, 1000]). |
+    | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), leaving the mass in [0.1, 1000] kg (kg; in [-1000, 1000]; (lo, hi): drawn per episode). |
+    | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change (s; in [0, 1e6]; (lo, hi): drawn per episode). |
+    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History
@@ -208,8 +216,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
             )
         EzPickle.__init__(self, render_mode=render_mode, **kwargs)
-        self._kwargs = kwargs
-        self._options = env_options(**kwargs)
+        self._kwargs = resolve_aliases(kwargs, stacklevel=2)
+        self._options = env_options(**self._kwargs)
         self._env_core = new_core(1, None, 1, self._options)
         # The core of the current episode: the env's own, or one built for reset's options.
         self._core = self._env_core
@@ -239,22 +247,31 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         """Start an episode; ``options`` may override options of `RESET_OPTIONS` for it alone.
 
         ``reset(seed=s, options={"mass": 3.0})`` starts the episode that
-        ``CableRobotEnv(**kwargs, mass=3.0).reset(seed=s)`` would; without a seed, that
-        episode's stream is seeded from the env's ``np_random``. The next reset without options
-        returns to the env's own options, continuing its stream.
+        ``CableRobotEnv(**kwargs, mass=3.0).reset(seed=s)`` would, and ``options={"init_pose":
+        (x, y, phi)}`` the episode that starts at rest there. A number ``mass`` and
+        ``init_pose`` replace the episode's draws on the env's own core, so without a seed the
+        episode continues the env's stream; any other key builds a one-robot core for the
+        episode, seeded with ``seed`` or, without one, from the env's ``np_random``. The next
+        reset without options returns to the env's own options, continuing its stream.
         """
         super().reset(seed=seed)
-        episode = episode_options(self._kwargs, options)
+        options = check_reset_options(options)
+        init_pose = options.pop("init_pose", None)
+        pose = None if init_pose is None else pose_rows("init_pose", init_pose, 1)
+        mass = options.get("mass")
+        mass_only = set(options) == {"mass"} and _is_number(mass)
         obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
         rows = new_info_rows(1)
+        episode = None if mass_only else episode_options(self._kwargs, options)
         if episode is None:
             core = self._env_core
-            core.reset(obs, rows, seeds=seed_array(seed, 1))
+            masses = np.array([mass], dtype=np.float64) if mass_only else None
+            core.reset(obs, rows, seeds=seed_array(seed, 1), mass=masses, init_pose=pose)
         else:
             if seed is None:
                 seed = int(self.np_random.integers(2**63))
             core = new_core(1, seed, 1, episode)
-            core.reset(obs, rows, seeds=seed_array(seed, 1))
+            core.reset(obs, rows, seeds=seed_array(seed, 1), init_pose=pose)
         self._core, self._rows = core, rows
         self._path = None
         self._done = False

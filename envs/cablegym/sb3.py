@@ -9,7 +9,14 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from cablegym.config import check_option_names, env_options, new_core, seed_array, validate_action
+from cablegym.config import (
+    check_option_names,
+    env_options,
+    new_core,
+    resolve_aliases,
+    seed_array,
+    validate_action,
+)
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
 
 
@@ -33,6 +40,7 @@ class CableRobotVecEnv(VecEnv):
         if not isinstance(step_info, bool):
             raise TypeError(f"step_info must be a bool, got {type(step_info).__name__}")
         check_option_names(env_kwargs, "CableRobotVecEnv.__init__")
+        env_kwargs = resolve_aliases(env_kwargs, stacklevel=2)
         # Not `_options`: SB3's VecEnv keeps its per-env reset options there.
         self._env_options = env_options(**env_kwargs)
         self._core = new_core(num_envs, None, num_threads, self._env_options)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -49,21 +50,39 @@ def simulate(
 
 def run_experiment(
     task: str,
-    controller: str = "smc",
+    base: str = "smc",
     mass: float = 2.5,
     *,
     plant: str = "rigid",
-    duration: float | None = None,
+    episode_time: float | None = None,
     trace: bool = False,
     integral_gain: float | tuple[float, float, float] | None = None,
+    **deprecated: Any,
 ) -> dict[str, Any]:
     """Run one of the seed's experiments (``"step_x"``, ``"step_phi"``, ``"circle"``) in Rust.
 
-    ``controller`` is ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's), ``"pid"`` or
-    ``"smc_integral"`` (boundary layer with integral action; ``integral_gain`` sets its Λ_I,
-    1/s², one number or one per axis x, y, φ, each in [0, 1e4], default the env's 40); it
-    assumes 2.5 kg whatever the true ``mass``. Returns ``{"metrics": {...}, "infeasible_ticks",
-    "diverged"}`` and, with ``trace``, the time series ``time``, ``pose``, ``reference``,
-    ``tension`` and ``torque`` (one row per 1 ms control tick).
+    The arguments are the env's options of the same names: ``base`` is the controller,
+    ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's), ``"pid"`` or ``"smc_integral"``
+    (boundary layer with integral action; ``integral_gain`` sets its Λ_I, 1/s², one number or
+    one per axis x, y, φ, each in [0, 1e4], default the env's 40); it assumes 2.5 kg whatever
+    the true ``mass`` (kg). ``episode_time`` (s) defaults to the experiment's length. Returns
+    ``{"metrics": {...}, "infeasible_ticks", "diverged"}`` and, with ``trace``, the time series
+    ``time``, ``pose``, ``reference``, ``tension`` and ``torque`` (one row per 1 ms control
+    tick). The old keywords ``controller`` (``base``) and ``duration`` (``episode_time``) still
+    work, with a DeprecationWarning.
     """
-    return _core.run_experiment(task, controller, mass, plant, duration, trace, integral_gain)
+    for old, value in deprecated.items():
+        if old not in _RUN_EXPERIMENT_ALIASES:
+            raise TypeError(f"run_experiment() got an unexpected keyword argument {old!r}")
+        new = _RUN_EXPERIMENT_ALIASES[old]
+        warnings.warn(
+            f"run_experiment's {old} is deprecated: pass {new}", DeprecationWarning, stacklevel=2
+        )
+        if new == "base":
+            base = value
+        else:
+            episode_time = value
+    return _core.run_experiment(task, base, mass, plant, episode_time, trace, integral_gain)
+
+
+_RUN_EXPERIMENT_ALIASES = {"controller": "base", "duration": "episode_time"}

@@ -149,7 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     envs = CableRobotVectorEnv(
         n,
         task="random",
-        mass_range=tuple(args.mass_range),
+        mass=tuple(args.mass_range),
         randomize=args.randomize,
         num_threads=args.num_threads,
     )
@@ -159,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     warmup_steps = math.floor(args.warmup * total_steps)
     print(
         f"soak: {n} robots x {total_steps:,} steps = {n * total_steps:,} robot-steps, "
-        f"randomize={args.randomize!r}, mass_range={tuple(args.mass_range)}, "
+        f"randomize={args.randomize!r}, mass={tuple(args.mass_range)}, "
         f"RSS tolerance {args.rss_tolerance} MiB after {warmup_steps:,} warm-up steps",
         flush=True,
     )

@@ -15,6 +15,8 @@ from cablegym.config import (
     check_option_names,
     env_options,
     new_core,
+    pose_rows,
+    resolve_aliases,
     seed_array,
     validate_action,
 )
@@ -76,6 +78,7 @@ class CableRobotVectorEnv(VectorEnv):
         **kwargs: Any,
     ) -> None:
         check_option_names(kwargs, "CableRobotVectorEnv.__init__")
+        kwargs = resolve_aliases(kwargs, stacklevel=2)
         if max_episode_steps is not None:
             # As with gym.make's TimeLimit: whichever of the two limits comes first truncates.
             agent_dt = kwargs.get("agent_dt", OPTION_DEFAULTS["agent_dt"])
@@ -113,29 +116,44 @@ class CableRobotVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i.
 
-        ``reset_mask`` is the only option; per-episode option overrides are
-        `CableRobotEnv.reset`'s.
+        Besides ``reset_mask`` (a bool array of shape (num_envs,)), ``options`` may hold per-sub-env
+        overrides for the episodes that start: ``"mass"``, the true masses (num_envs,), kg, and
+        ``"init_pose"``, absolute starting poses (num_envs, 3), m, m, rad, inside ``workspace``,
+        each replacing that episode's draw (still drawn, so the streams stay aligned; NaN, or a
+        row of NaN, keeps the draw). Only the entries of the sub-envs being reset are read.
+        Other per-episode option overrides are `CableRobotEnv.reset`'s.
         """
         seeds = seed_array(seed, self.num_envs)
         super().reset(seed=seed if isinstance(seed, int) else None)
-        for key in options or {}:
-            if key != "reset_mask":
+        options = options or {}
+        for key in options:
+            if key not in ("reset_mask", "mass", "init_pose"):
                 raise ValueError(
-                    f"CableRobotVectorEnv.reset options: unknown key {key!r}; the only key is "
-                    "'reset_mask' (per-episode option overrides are CableRobotEnv.reset's)"
+                    f"CableRobotVectorEnv.reset options: unknown key {key!r}; the keys are "
+                    "'reset_mask', 'mass' and 'init_pose' (other per-episode option overrides "
+                    "are CableRobotEnv.reset's)"
                 )
         mask = None
-        if options and "reset_mask" in options:
+        if "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
                 raise ValueError(
                     f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)"
                 )
+        mass = None
+        if "mass" in options:
+            try:
+                mass = np.ascontiguousarray(options["mass"], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise TypeError("option mass must be an array of num_envs numbers") from None
+        pose = None
+        if "init_pose" in options:
+            pose = pose_rows("init_pose", options["init_pose"], self.num_envs)
         obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
         if mask is not None:
             obs[:] = self._obs
         rows = new_info_rows(self.num_envs)
-        self._core.reset(obs, rows, seeds=seeds, mask=mask)
+        self._core.reset(obs, rows, seeds=seeds, mask=mask, mass=mass, init_pose=pose)
         self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
         self._obs = obs
         self._last_info = rows

@@ -23,7 +23,7 @@ cablegym/CableRobot-v0:
   n_envs: 16
   env_kwargs:
     task: random
-    mass_range: [1.0, 4.0]
+    mass: [1.0, 4.0]
     plant: elastic
     randomize: full
     base: smc_integral

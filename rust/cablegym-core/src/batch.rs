@@ -1,12 +1,12 @@
 //! N robots stepped together, split across threads. Each robot owns its random stream, seeded
 //! from (seed, index), so results never depend on the batch size or the thread count.
 
-use crate::closed_loop::{ClosedLoop, Command, Control, Tick};
+use crate::closed_loop::{ClosedLoop, Command, Control, Tick, MIN_MASS};
 use crate::controller::{BaseController, Law, TensionFeedback};
 use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
-use crate::error::{Error, Result};
+use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
-use crate::params::RobotParams;
+use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
     PlantKind, State,
@@ -228,6 +228,19 @@ impl Batch {
         obs: &mut [f32],
         info: &mut [f64],
     ) -> Result<()> {
+        self.reset_with(seeds, mask, &Overrides::default(), obs, info)
+    }
+
+    /// [`Batch::reset`] with per-robot `overrides` of the episode's true mass and starting pose
+    /// (checked for every reset robot before any is reset: an error leaves the batch as it was).
+    pub fn reset_with(
+        &mut self,
+        seeds: Option<&[u64]>,
+        mask: Option<&[bool]>,
+        overrides: &Overrides<'_>,
+        obs: &mut [f32],
+        info: &mut [f64],
+    ) -> Result<()> {
         let (d, n) = (self.cfg.obs_dim(), self.robots.len());
         check_len("observation buffer", obs.len(), n * d)?;
         check_len("info buffer", info.len(), n * INFO_DIM)?;
@@ -237,6 +250,7 @@ impl Batch {
         if let Some(s) = seeds {
             check_len("seeds", s.len(), n)?;
         }
+        overrides.check(&self.cfg, n, mask)?;
         for (i, ((robot, o), inf)) in self
             .robots
             .iter_mut()
@@ -248,7 +262,7 @@ impl Batch {
                 if let Some(s) = seeds {
                     robot.rng = ChaCha8Rng::seed_from_u64(s[i]);
                 }
-                reset_robot(robot, &self.cfg, &self.nominal)?;
+                reset_robot(robot, &self.cfg, &self.nominal, overrides.of(i))?;
                 let now = Readout::of(robot, &self.cfg);
                 write_obs(robot, &self.cfg, &now, o);
                 write_reset_info(robot, &now, inf);
@@ -467,6 +481,78 @@ type GroupZip<'a> = (
     &'a mut [bool],
 );
 
+/// Per-robot replacements of an episode's draws at a reset; NaN entries keep the draw.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Overrides<'a> {
+    /// True masses (N), kg, instead of the draw from the mass range (which is still drawn, so
+    /// that the streams stay aligned).
+    pub mass: Option<&'a [f64]>,
+    /// Absolute starting poses (N × 3), m, m, rad, instead of home plus the drawn
+    /// `init_pose_noise` offset (still drawn); a row of NaN keeps the drawn pose.
+    pub init_pose: Option<&'a [f64]>,
+}
+
+/// One robot's overrides: `(mass, init_pose)`.
+type RobotOverrides = (Option<f64>, Option<Vec3>);
+
+impl Overrides<'_> {
+    /// Checks the entries of the robots that `mask` resets: a mass as the mass range is
+    /// checked (with the payload change's bounds), a pose inside the workspace.
+    fn check(&self, cfg: &EnvConfig, n: usize, mask: Option<&[bool]>) -> Result<()> {
+        if let Some(m) = self.mass {
+            check_len("mass", m.len(), n)?;
+        }
+        if let Some(p) = self.init_pose {
+            check_len("init_pose", p.len(), 3 * n)?;
+        }
+        for i in (0..n).filter(|&i| mask.is_none_or(|m| m[i])) {
+            let (mass, pose) = self.of(i);
+            if let Some(m) = mass {
+                positive_at_most("mass", m, MAX_MASS)?;
+                if m + cfg.payload_change.hi > MAX_MASS || m + cfg.payload_change.lo < MIN_MASS {
+                    return Err(Error::invalid(
+                        "mass",
+                        m,
+                        &format!(
+                            "a mass that the payload change ({}, {}) kg leaves in [{MIN_MASS}, {MAX_MASS}] kg",
+                            cfg.payload_change.lo, cfg.payload_change.hi
+                        ),
+                    ));
+                }
+            }
+            let row = self.init_pose.map(|p| &p[3 * i..3 * i + 3]);
+            if let Some(row) = row {
+                let inside = pose.is_some_and(|p| {
+                    p.iter()
+                        .zip(cfg.workspace.iter())
+                        .all(|(x, w)| x.abs() <= *w)
+                });
+                if !inside && !row.iter().all(|x| x.is_nan()) {
+                    return Err(Error::invalid(
+                        "init_pose",
+                        format!("{row:?}"),
+                        &format!(
+                            "a pose inside the workspace |x| <= {}, |y| <= {}, |phi| <= {} (or a row of NaN)",
+                            cfg.workspace.x, cfg.workspace.y, cfg.workspace.z
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Robot i's overrides (NaN: none).
+    fn of(&self, i: usize) -> RobotOverrides {
+        let mass = self.mass.map(|m| m[i]).filter(|m| !m.is_nan());
+        let pose = self
+            .init_pose
+            .map(|p| Vec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]))
+            .filter(|p| p.iter().all(|x| !x.is_nan()));
+        (mass, pose)
+    }
+}
+
 fn check_len(field: &str, got: usize, want: usize) -> Result<()> {
     if got == want {
         Ok(())
@@ -494,16 +580,22 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         finished: None,
         needs_reset: false,
     };
-    reset_robot(&mut robot, cfg, nominal)?;
+    reset_robot(&mut robot, cfg, nominal, (None, None))?;
     Ok(robot)
 }
 
 /// Starts a new episode: draws the true parameters, initial pose and reference from the robot's
 /// stream (always the same count of draws, so streams stay aligned across configurations).
-fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Result<()> {
+fn reset_robot(
+    robot: &mut Robot,
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    (mass, init_pose): RobotOverrides,
+) -> Result<()> {
     let rng = &mut robot.rng;
+    let drawn_mass = cfg.mass.sample(rng);
     let mut params = RobotParams {
-        mass: cfg.mass.sample(rng),
+        mass: mass.unwrap_or(drawn_mass),
         inertia: cfg.inertia.sample(rng),
         viscous_friction: cfg.viscous_friction.sample(rng),
         coulomb_friction: cfg.coulomb_friction.sample(rng),
@@ -516,6 +608,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
         }
     }
     let offset = Vec3::from_fn(|i, _| cfg.init_pose_noise[i] * rng.random_range(-1.0..=1.0));
+    let start = init_pose.unwrap_or(offset);
     let imperfections = cfg.imperfections(rng);
     let noise_seed: u64 = rng.random();
     robot.reference = cfg.task.reference(rng);
@@ -534,7 +627,7 @@ fn reset_robot(robot: &mut Robot, cfg: &EnvConfig, nominal: &RobotParams) -> Res
         None => None,
     };
     robot.lp.restart(
-        State::platform(offset, Vec3::zeros()),
+        State::platform(start, Vec3::zeros()),
         imperfections,
         noise_seed,
     );
@@ -731,7 +824,7 @@ fn begin_step(
     row: Row<'_>,
 ) -> Result<Option<Pending>> {
     if autoreset == Autoreset::NextStep && robot.needs_reset {
-        reset_robot(robot, cfg, nominal)?;
+        reset_robot(robot, cfg, nominal, (None, None))?;
         let now = Readout::of(robot, cfg);
         write_obs(robot, cfg, &now, row.obs);
         write_reset_info(robot, &now, row.info);
@@ -926,7 +1019,7 @@ fn end_step(
         match autoreset {
             Autoreset::SameStep => {
                 row.final_obs.copy_from_slice(row.obs);
-                reset_robot(robot, cfg, nominal)?;
+                reset_robot(robot, cfg, nominal, (None, None))?;
                 let now = Readout::of(robot, cfg);
                 write_obs(robot, cfg, &now, row.obs);
             }

@@ -2,10 +2,11 @@
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
 use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
-use crate::controller::{check_integral_gain, IntegralGains};
-use crate::error::{finite, non_negative, positive, positive_at_most, within, Error, Result};
+use crate::controller::IntegralGains;
+use crate::error::{within, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
+use crate::options::{env_options, Bounds, Kind};
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
@@ -175,6 +176,15 @@ impl BaseKind {
         }
     }
 
+    /// The base an action takes when none is given: none for `"torque"` (its only valid one),
+    /// boundary-layer SMC for the others.
+    pub fn for_action(action: ActionMode) -> Self {
+        match action {
+            ActionMode::Torque => BaseKind::None,
+            _ => BaseKind::Smc,
+        }
+    }
+
     /// The controller law's name, or `None`.
     pub fn law_name(&self) -> Option<&'static str> {
         match self {
@@ -208,209 +218,274 @@ impl Range {
         let u: f64 = rng.random();
         self.lo + (self.hi - self.lo) * u
     }
+}
 
-    fn validate(&self, field: &str, check: fn(&str, f64) -> Result<f64>) -> Result<()> {
-        check(field, self.lo)?;
-        check(field, self.hi)?;
-        if self.hi < self.lo {
-            return Err(Error::invalid(
-                field,
-                format!("({}, {})", self.lo, self.hi),
-                "lo <= hi",
-            ));
-        }
-        Ok(())
+/// The largest cable tension τ_max, N: the upper end of `tension_min` and of
+/// `tension_min + pretension` (the tension distribution's upper bound, [`RobotParams::tau_max`]).
+const TAU_MAX: f64 = 60.0;
+
+// The option table. Each entry: the Python keyword (`=> field: type = default` where EnvConfig
+// holds it as a field), its kind, unit, the valid range of each of its numbers, whether it is
+// drawn per episode, whether its default is "none given" (Python's None), and one line of doc.
+// Constraints between options are checked by `EnvConfig::validate` and stated in the doc lines.
+env_options! {
+    "task" => task: Task = Task::Seed(Experiment::Circle); {
+        kind: Kind::Choice(&Task::NAMES), unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "the reference: `\"step_x\"`, `\"step_phi\"`, `\"circle\"`, `\"random\"` (new random sinusoids each episode) or `\"custom\"` (`reference`)",
     }
-}
-
-/// Every setting of the environment. Field docs give meaning, unit and default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EnvConfig {
-    /// The reference to track. Default the seed's circle.
-    pub task: Task,
-    /// Cable model of the plant (and of the controller's model). Default rigid.
-    pub plant: PlantKind,
-    /// Base controller. Default boundary-layer SMC.
-    pub base: BaseKind,
-    /// Integral gain `Λ_I` of the `smc_integral` base ([`IntegralGains::ki`]), 1/s², for x, y
-    /// and φ; each in [0, 1e4]. Default `[40, 40, 40]`; the other bases ignore it.
-    pub integral_gain: Vec3,
-    /// Action mode. Default residual.
-    pub action: ActionMode,
-    /// Agent step, s. Default 0.01.
-    pub agent_dt: f64,
-    /// Base controller period, s. Default 0.001 (1 kHz); must divide `agent_dt`.
-    pub control_dt: f64,
-    /// RK4 step, s. Default 0.0005 (2 kHz); must divide `control_dt`.
-    pub physics_dt: f64,
-    /// Episode length, s (truncation). Default 10.
-    pub episode_time: f64,
-    /// Residual acceleration per unit action, m/s², m/s², rad/s². Default `[5, 5, 5]`: cancelling
-    /// the ±1 kg load error needs `Δm g / M̂_eff ≈ 3.3 m/s²` in y.
-    pub residual_scale: Vec3,
-    /// `residual_rate` mode: how fast the residual may move, in full scales (`residual_scale`)
-    /// per second at |a| = 1, 1/s. Default 5 (full scale in 0.2 s).
-    pub residual_rate: f64,
-    /// Time constant of a first-order low-pass filter between the action and the command, s:
-    /// each step the command moves `1 − exp(−agent_dt/T)` of the way to the (clipped) action, the
-    /// exact response of `ṙ = (a − r)/T` to an action held over the step, so a policy's jitter
-    /// reaches the motors attenuated. Default 0: the command is the action. Not with
-    /// `residual_rate` mode, whose command already integrates the action.
-    pub action_filter_time: f64,
-    /// Residual motor torque per unit action, N·m. Default 0.2.
-    pub residual_torque_scale: f64,
-    /// Motor torque per unit action in torque mode, N·m. Default 2.1 (`r τ_max`).
-    pub torque_scale: f64,
-    /// True platform mass, sampled per episode, kg. Default 2.5 (a point).
-    pub mass: Range,
-    /// True platform inertia, sampled per episode, kg·m². Default 0.05.
-    pub inertia: Range,
-    /// True viscous motor friction, sampled per episode, N·m·s/rad. Default 0.
-    pub viscous_friction: Range,
-    /// Half-widths of the uniform initial pose offset from home, m, m, rad. Default 0.
-    pub init_pose_noise: Vec3,
-    /// Standard deviation of the observed pose's noise, m, m, rad. Default 0.
-    pub pose_noise: Vec3,
-    /// Standard deviation of the observed tensions' noise, N. Default 0.
-    pub tension_noise: f64,
-    /// Time constant of the leaky error integral in the observation, s. Default 1.
-    pub integral_time: f64,
-    /// Narrow and wide position widths of the tracking reward, m. Default (0.001, 0.01).
-    pub sigma_pos: (f64, f64),
-    /// Narrow and wide orientation widths of the tracking reward, rad. Default (0.002, 0.02).
-    pub sigma_phi: (f64, f64),
-    /// Weight of the tension-floor penalty `Σ relu(τ_min − τ_i)/τ_min`. Default 1.
-    pub tension_weight: f64,
-    /// Weight of the action-smoothness penalty `|a − a_prev|²` (with `action_filter_time`, the
-    /// change of the filtered command). Default 0.01.
-    pub smooth_weight: f64,
-    /// Weight of the chattering penalty: the mean over the step's control ticks of the motor
-    /// torques' variation `Σ_i |u_i(t) − u_i(t − Δt)|`, N·m per tick (MODEL.md §10's
-    /// `chattering`, over one agent step). Default 0.
-    pub chatter_weight: f64,
-    /// Weight of the action-magnitude penalty `|r|²`, `r` the command in force per unit action
-    /// (the action; with `residual_rate` the integrated residual; with `action_filter_time` the
-    /// filtered command): it keeps a residual at zero where correcting the base does not pay.
-    /// Default 0.
-    pub action_weight: f64,
-    /// Weight of the slack penalty: the share of the agent step's physics steps with any cable
-    /// slack (`τ_i ≤ 0`, MODEL.md §10), 1 for a step that diverged. Default 0.
-    pub slack_weight: f64,
-    /// The base controller's planning floor `τ_min` (MODEL.md §7), N, in (0, 60): the tension
-    /// the distribution puts the slackest cable at. Also the floor of the tension penalty and of
-    /// `slack_fraction`. Default 5.
-    pub tension_min: f64,
-    /// Pretension action, N: with a value > 0 the action gets one more entry `a_p`, and the base
-    /// controller's planning floor is raised by `pretension · max(a_p, 0)` at that step (more
-    /// internal tension along the null space; `a_p ≤ 0` adds none). For `action="residual"` or
-    /// `"residual_rate"` (whose rate then moves `a_p` too); `tension_min + pretension` at most
-    /// 60 N. Default 0 (no entry).
-    pub pretension: f64,
-    /// Gain of the base controller's tension feedback on its planning floor, 1/s (see
-    /// [`crate::controller::TensionFeedback`]); 0 turns it off. Default 0.
-    pub tension_feedback_gain: f64,
-    /// Decay time of the tension feedback's floor raise, s. Default 0.5.
-    pub tension_feedback_time: f64,
-    /// End the episode when any cable goes slack (`τ_i ≤ 0` at a physics step). Default false.
-    pub terminate_on_slack: bool,
-    /// Append the base controller's own task-space acceleration command (its law's output
-    /// before the residual), averaged over the agent step's control ticks, m/s², m/s², rad/s²,
-    /// to the observation, after the previous action: a residual policy then sees what the base
-    /// is doing, the load error its switching term is cancelling included. Needs a base
-    /// controller. Default false.
-    pub observe_base_command: bool,
-    /// Workspace half-widths `|x|, |y|, |φ|` beyond which the episode ends, m, m, rad.
-    /// Default `[0.6, 0.7, 0.6]`.
-    pub workspace: Vec3,
-    /// Start of the episode metrics' tracking window, s. Default 1.
-    pub metrics_window_start: f64,
-    /// Elastic plant: cable axial stiffness EA, sampled per episode, N. Default 1e5.
-    pub cable_stiffness: Range,
-    /// Elastic plant: cable damping, N·s/m. Default 50.
-    pub cable_damping: f64,
-    /// True Coulomb motor friction, sampled per episode, N·m. Default 0.
-    pub coulomb_friction: Range,
-    /// Half-width of the uniform error of each anchor coordinate of the true plant (the
-    /// controller keeps the nominal anchors), m. Default 0; at most 0.05.
-    pub anchor_error: f64,
-    /// Measurement delay of the controller and the observation, sampled per episode and rounded
-    /// to control ticks, s. Default 0; at most 0.05.
-    pub measurement_delay: Range,
-    /// Largest motor torque magnitude, N·m. Default unlimited.
-    pub torque_limit: f64,
-    /// Largest motor torque rate, N·m/s. Default unlimited.
-    pub torque_rate_limit: f64,
-    /// Time profile of the external disturbance wrench. Default none.
-    pub disturbance: DisturbanceKind,
-    /// Amplitude of the disturbance wrench `(F_x, F_y, M_z)`, N, N, N·m. Default 0.
-    pub disturbance_wrench: Vec3,
-    /// Start of the disturbance, sampled per episode, s. Default 1.
-    pub disturbance_time: Range,
-    /// Length of an impulse disturbance, s. Default 0.1.
-    pub disturbance_duration: f64,
-    /// Frequency of a sinusoidal disturbance, Hz. Default 1.
-    pub disturbance_frequency: f64,
-    /// Change of the true mass during the episode (a payload picked up > 0 or dropped < 0),
-    /// sampled per episode, kg. Default 0 (none).
-    pub payload_change: Range,
-    /// Time of the payload change, sampled per episode, s. Default (2, 8).
-    pub payload_time: Range,
-}
-
-impl Default for EnvConfig {
-    fn default() -> Self {
-        EnvConfig {
-            task: Task::Seed(Experiment::Circle),
-            plant: PlantKind::Rigid,
-            base: BaseKind::Smc,
-            integral_gain: IntegralGains::default().ki,
-            action: ActionMode::Residual,
-            agent_dt: 0.01,
-            control_dt: 0.001,
-            physics_dt: 0.0005,
-            episode_time: 10.0,
-            residual_scale: Vec3::repeat(5.0),
-            residual_rate: 5.0,
-            action_filter_time: 0.0,
-            residual_torque_scale: 0.2,
-            torque_scale: 2.1,
-            mass: Range::point(2.5),
-            inertia: Range::point(0.05),
-            viscous_friction: Range::point(0.0),
-            init_pose_noise: Vec3::zeros(),
-            pose_noise: Vec3::zeros(),
-            tension_noise: 0.0,
-            integral_time: 1.0,
-            sigma_pos: (0.001, 0.01),
-            sigma_phi: (0.002, 0.02),
-            tension_weight: 1.0,
-            smooth_weight: 0.01,
-            chatter_weight: 0.0,
-            action_weight: 0.0,
-            slack_weight: 0.0,
-            tension_min: 5.0,
-            pretension: 0.0,
-            tension_feedback_gain: 0.0,
-            tension_feedback_time: 0.5,
-            terminate_on_slack: false,
-            observe_base_command: false,
-            workspace: Vec3::new(0.6, 0.7, 0.6),
-            metrics_window_start: 1.0,
-            cable_stiffness: Range::point(1e5),
-            cable_damping: 50.0,
-            coulomb_friction: Range::point(0.0),
-            anchor_error: 0.0,
-            measurement_delay: Range::point(0.0),
-            torque_limit: f64::INFINITY,
-            torque_rate_limit: f64::INFINITY,
-            disturbance: DisturbanceKind::None,
-            disturbance_wrench: Vec3::zeros(),
-            disturbance_time: Range::point(1.0),
-            disturbance_duration: 0.1,
-            disturbance_frequency: 1.0,
-            payload_change: Range::point(0.0),
-            payload_time: Range { lo: 2.0, hi: 8.0 },
-        }
+    "reference" {
+        kind: Kind::Rows, unit: "s, m, m, rad", bounds: None,
+        per_episode: false, none_default: true,
+        doc: "rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments; only for `task=\"custom\"`",
+    }
+    "plant" => plant: PlantKind = PlantKind::Rigid; {
+        kind: Kind::Choice(&PlantKind::NAMES), unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "`\"rigid\"` (exact J(X)), `\"paper\"` (the seed's constant J) or `\"elastic\"` (spring–damper cables that really go slack; the base controller still models rigid cables)",
+    }
+    "base" => base: BaseKind = BaseKind::Smc; {
+        kind: Kind::Choice(&BaseKind::NAMES), unit: "", bounds: None,
+        per_episode: false, none_default: true,
+        doc: "base controller: `\"smc\"` (boundary layer), `\"smc_sign\"`, `\"pid\"`, `\"smc_integral\"` (boundary layer with integral action) or `\"none\"`; None picks the only valid one for `action=\"torque\"`, `\"none\"`, and `\"smc\"` for the other actions",
+    }
+    "integral_gain" => integral_gain: Vec3 = IntegralGains::default().ki; {
+        kind: Kind::Triple, unit: "1/s²", bounds: Some(Bounds::closed(0.0, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "`base=\"smc_integral\"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, \"Tuning the integral SMC\"); the other bases ignore it",
+    }
+    "action" => action: ActionMode = ActionMode::Residual; {
+        kind: Kind::Choice(&ActionMode::NAMES), unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "`\"residual\"`, `\"residual_rate\"`, `\"residual_torque\"` or `\"torque\"` (see Action Space)",
+    }
+    "agent_dt" => agent_dt: f64 = 0.01; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-4, 1.0)),
+        per_episode: false, none_default: false,
+        doc: "agent step; `metadata[\"render_fps\"]` is 1/`agent_dt`",
+    }
+    "control_dt" => control_dt: f64 = 0.001; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-5, 0.1)),
+        per_episode: false, none_default: false,
+        doc: "base controller period; divides `agent_dt`",
+    }
+    "physics_dt" => physics_dt: f64 = 0.0005; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-6, 0.005)),
+        per_episode: false, none_default: false,
+        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is within the stable step of its stiffest mode)",
+    }
+    "episode_time" => episode_time: f64 = 10.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "episode length before truncation, at least `agent_dt`",
+    }
+    "residual_scale" => residual_scale: Vec3 = Vec3::repeat(5.0); {
+        kind: Kind::Triple, unit: "m/s², m/s², rad/s²", bounds: Some(Bounds::NON_NEGATIVE),
+        per_episode: false, none_default: false,
+        // Cancelling the ±1 kg load error needs Δm g / M̂_eff ≈ 3.3 m/s² in y.
+        doc: "residual acceleration per unit action",
+    }
+    "residual_rate" => residual_rate: f64 = 5.0; {
+        kind: Kind::Number, unit: "1/s", bounds: Some(Bounds::closed(0.0, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "`\"residual_rate\"` mode: the residual's speed at a full action, in full scales (`residual_scale`) per second",
+    }
+    "action_filter_time" => action_filter_time: f64 = 0.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        // Each step the command moves 1 − exp(−agent_dt/T) of the way to the clipped action: the
+        // exact response of ṙ = (a − r)/T to an action held over the step.
+        doc: "time constant of a first-order low-pass filter from the action to the command; 0 passes the action through; not with `\"residual_rate\"`",
+    }
+    "residual_torque_scale" => residual_torque_scale: f64 = 0.2; {
+        kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::NON_NEGATIVE),
+        per_episode: false, none_default: false,
+        doc: "residual motor torque per unit action",
+    }
+    "torque_scale" => torque_scale: f64 = 2.1; {
+        kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::NON_NEGATIVE),
+        per_episode: false, none_default: false,
+        doc: "motor torque per unit action in `\"torque\"` mode (r τ_max)",
+    }
+    "mass" => mass: Range = Range::point(2.5); {
+        kind: Kind::Range, unit: "kg", bounds: Some(Bounds::left_open(0.0, MAX_MASS)),
+        per_episode: true, none_default: false,
+        doc: "true platform mass; training uses (1.5, 3.5)",
+    }
+    "inertia" => inertia: Range = Range::point(0.05); {
+        kind: Kind::Range, unit: "kg·m²", bounds: Some(Bounds::left_open(0.0, 100.0)),
+        per_episode: true, none_default: false,
+        doc: "true platform inertia",
+    }
+    "viscous_friction" => viscous_friction: Range = Range::point(0.0); {
+        kind: Kind::Range, unit: "N·m·s/rad", bounds: Some(Bounds::closed(0.0, 10.0)),
+        per_episode: true, none_default: false,
+        doc: "true viscous motor friction",
+    }
+    "init_pose_noise" => init_pose_noise: Vec3 = Vec3::zeros(); {
+        kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::closed(0.0, 0.3)),
+        per_episode: true, none_default: false,
+        doc: "half-widths of the uniform initial pose offset from home",
+    }
+    "pose_noise" => pose_noise: Vec3 = Vec3::zeros(); {
+        kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::closed(0.0, 1.0)),
+        per_episode: false, none_default: false,
+        doc: "standard deviation of the measured pose's noise (the observation's and the base controller's)",
+    }
+    "tension_noise" => tension_noise: f64 = 0.0; {
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "standard deviation of the observed tensions' noise",
+    }
+    "integral_time" => integral_time: f64 = 1.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-3, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "time constant of the observation's leaky error integral",
+    }
+    "sigma_pos" => sigma_pos: (f64, f64) = (0.001, 0.01); {
+        kind: Kind::Pair, unit: "m", bounds: Some(Bounds::left_open(0.0, 10.0)),
+        per_episode: false, none_default: false,
+        doc: "narrow and wide position widths of the tracking reward",
+    }
+    "sigma_phi" => sigma_phi: (f64, f64) = (0.002, 0.02); {
+        kind: Kind::Pair, unit: "rad", bounds: Some(Bounds::left_open(0.0, 10.0)),
+        per_episode: false, none_default: false,
+        doc: "narrow and wide orientation widths of the tracking reward",
+    }
+    "tension_weight" => tension_weight: f64 = 1.0; {
+        kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "weight of the tension-floor penalty P = Σ relu(τ_min − τᵢ)/τ_min",
+    }
+    "smooth_weight" => smooth_weight: f64 = 0.01; {
+        kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "weight of the action-change penalty, the squared change of the action (with `action_filter_time`, of the filtered command)",
+    }
+    "chatter_weight" => chatter_weight: f64 = 0.0; {
+        kind: Kind::Number, unit: "1/(N·m)", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "weight of the chattering penalty C, the mean over the step's control ticks of the motor torques' variation (MODEL.md §10's `chattering` over one step)",
+    }
+    "action_weight" => action_weight: f64 = 0.0; {
+        kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "weight of the action-magnitude penalty, the squared command in force (see Rewards)",
+    }
+    "slack_weight" => slack_weight: f64 = 0.0; {
+        kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step)",
+    }
+    "tension_min" => tension_min: f64 = 5.0; {
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::open(0.0, TAU_MAX)),
+        per_episode: false, none_default: false,
+        doc: "the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction`",
+    }
+    "pretension" => pretension: f64 = 0.0; {
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, TAU_MAX)),
+        per_episode: false, none_default: false,
+        doc: "pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `\"residual\"` and `\"residual_rate\"` only",
+    }
+    "tension_feedback_gain" => tension_feedback_gain: f64 = 0.0; {
+        kind: Kind::Number, unit: "1/s", bounds: Some(Bounds::closed(0.0, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller",
+    }
+    "tension_feedback_time" => tension_feedback_time: f64 = 0.5; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "decay time of the tension feedback's floor raise",
+    }
+    "terminate_on_slack" => terminate_on_slack: bool = false; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step)",
+    }
+    "observe_base_command" => observe_base_command: bool = false; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "append the base controller's own command to the observation (see Observation Space); needs a base controller",
+    }
+    "workspace" => workspace: Vec3 = Vec3::new(0.6, 0.7, 0.6); {
+        kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::POSITIVE),
+        per_episode: false, none_default: false,
+        doc: "half-widths in x, y, φ of the box beyond which the episode ends",
+    }
+    "metrics_window_start" => metrics_window_start: f64 = 1.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::FINITE),
+        per_episode: false, none_default: false,
+        doc: "start of the tracking window of `episode_metrics`",
+    }
+    "cable_stiffness" => cable_stiffness: Range = Range::point(1e5); {
+        kind: Kind::Range, unit: "N", bounds: Some(Bounds::closed(1e2, 1e10)),
+        per_episode: true, none_default: false,
+        doc: "`plant=\"elastic\"`: cable axial stiffness EA",
+    }
+    "cable_damping" => cable_damping: f64 = 50.0; {
+        kind: Kind::Number, unit: "N·s/m", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "`plant=\"elastic\"`: cable damping (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it)",
+    }
+    "coulomb_friction" => coulomb_friction: Range = Range::point(0.0); {
+        kind: Kind::Range, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
+        per_episode: true, none_default: false,
+        doc: "true Coulomb motor friction",
+    }
+    "anchor_error" => anchor_error: f64 = 0.0; {
+        kind: Kind::Number, unit: "m", bounds: Some(Bounds::closed(0.0, 0.05)),
+        per_episode: true, none_default: false,
+        doc: "half-width of the true anchors' uniform position error per coordinate; the controller keeps the nominal ones",
+    }
+    "measurement_delay" => measurement_delay: Range = Range::point(0.0); {
+        kind: Kind::Range, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
+        per_episode: true, none_default: false,
+        doc: "delay of the controller's and the observation's measurements, rounded to control ticks",
+    }
+    "torque_limit" => torque_limit: f64 = f64::INFINITY; {
+        kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::left_open(0.0, f64::INFINITY)),
+        per_episode: false, none_default: false,
+        doc: "largest motor torque magnitude (inf: unlimited)",
+    }
+    "torque_rate_limit" => torque_rate_limit: f64 = f64::INFINITY; {
+        kind: Kind::Number, unit: "N·m/s", bounds: Some(Bounds::left_open(0.0, f64::INFINITY)),
+        per_episode: false, none_default: false,
+        doc: "largest motor torque rate (inf: unlimited)",
+    }
+    "disturbance" => disturbance: DisturbanceKind = DisturbanceKind::None; {
+        kind: Kind::Choice(&DisturbanceKind::NAMES), unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "external wrench profile: `\"none\"`, `\"step\"`, `\"impulse\"` or `\"sinusoid\"`",
+    }
+    "disturbance_wrench" => disturbance_wrench: Vec3 = Vec3::zeros(); {
+        kind: Kind::Triple, unit: "N, N, N·m", bounds: Some(Bounds::closed(-1e4, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "disturbance amplitude (F_x, F_y, M_z)",
+    }
+    "disturbance_time" => disturbance_time: Range = Range::point(1.0); {
+        kind: Kind::Range, unit: "s", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: true, none_default: false,
+        doc: "start of the disturbance",
+    }
+    "disturbance_duration" => disturbance_duration: f64 = 0.1; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
+        per_episode: false, none_default: false,
+        doc: "length of an impulse disturbance",
+    }
+    "disturbance_frequency" => disturbance_frequency: f64 = 1.0; {
+        kind: Kind::Number, unit: "Hz", bounds: Some(Bounds::left_open(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "frequency of a sinusoidal disturbance",
+    }
+    "payload_change" => payload_change: Range = Range::point(0.0); {
+        kind: Kind::Range, unit: "kg", bounds: Some(Bounds::closed(-MAX_MASS, MAX_MASS)),
+        per_episode: true, none_default: false,
+        doc: "change of the true mass during the episode (a load picked up > 0 or dropped < 0), leaving the mass in [0.1, 1000] kg",
+    }
+    "payload_time" => payload_time: Range = Range { lo: 2.0, hi: 8.0 }; {
+        kind: Kind::Range, unit: "s", bounds: Some(Bounds::closed(0.0, 1e6)),
+        per_episode: true, none_default: false,
+        doc: "time of the payload change",
     }
 }
 
@@ -423,11 +498,10 @@ fn ratio(big: f64, small: f64) -> Option<usize> {
 impl EnvConfig {
     /// Checks every field; the error names the first invalid one.
     pub fn validate(&self) -> Result<()> {
-        // Bounds far beyond any use, which keep buffers (the delay line) and every product in
-        // the dynamics finite; the fuzzers found overflows and huge allocations past them.
-        within("agent_dt", self.agent_dt, 1e-4, 1.0)?;
-        within("control_dt", self.control_dt, 1e-5, 0.1)?;
-        within("physics_dt", self.physics_dt, 1e-6, 0.005)?;
+        // Each option's own range (OPTIONS' bounds: limits far beyond any use, which keep
+        // buffers such as the delay line and every product in the dynamics finite; the fuzzers
+        // found overflows and huge allocations past them), then the constraints between options.
+        self.check_bounds()?;
         if ratio(self.agent_dt, self.control_dt).is_none() {
             return Err(Error::invalid(
                 "control_dt",
@@ -442,7 +516,6 @@ impl EnvConfig {
                 "a divisor of control_dt",
             ));
         }
-        positive_at_most("episode_time", self.episode_time, 1e6)?;
         if self.episode_time < self.agent_dt {
             return Err(Error::invalid(
                 "episode_time",
@@ -450,12 +523,6 @@ impl EnvConfig {
                 "at least agent_dt",
             ));
         }
-        for v in self.residual_scale.iter() {
-            non_negative("residual_scale", *v)?;
-        }
-        check_integral_gain(&self.integral_gain)?;
-        within("residual_rate", self.residual_rate, 0.0, 1e4)?;
-        within("action_filter_time", self.action_filter_time, 0.0, 1e3)?;
         if self.action_filter_time > 0.0 && self.action == ActionMode::ResidualRate {
             return Err(Error::invalid(
                 "action_filter_time",
@@ -463,54 +530,11 @@ impl EnvConfig {
                 "0 with action=\"residual_rate\" (its command already integrates the action)",
             ));
         }
-        non_negative("residual_torque_scale", self.residual_torque_scale)?;
-        non_negative("torque_scale", self.torque_scale)?;
-        self.mass
-            .validate("mass_range", |f, v| positive_at_most(f, v, MAX_MASS))?;
-        self.inertia
-            .validate("inertia_range", |f, v| positive_at_most(f, v, 100.0))?;
-        self.viscous_friction
-            .validate("friction_range", |f, v| within(f, v, 0.0, 10.0))?;
-        for v in self.init_pose_noise.iter() {
-            non_negative("init_pose_noise", *v)?;
-        }
-        if self.init_pose_noise.x > 0.3
-            || self.init_pose_noise.y > 0.3
-            || self.init_pose_noise.z > 0.3
-        {
-            return Err(Error::invalid(
-                "init_pose_noise",
-                format!("{:?}", self.init_pose_noise.as_slice()),
-                "half-widths <= 0.3",
-            ));
-        }
-        for v in self.pose_noise.iter() {
-            within("pose_noise", *v, 0.0, 1.0)?;
-        }
-        within("tension_noise", self.tension_noise, 0.0, 1e3)?;
-        within("integral_time", self.integral_time, 1e-3, 1e3)?;
-        for (name, (a, b)) in [("sigma_pos", self.sigma_pos), ("sigma_phi", self.sigma_phi)] {
-            positive_at_most(name, a, 10.0)?;
-            positive_at_most(name, b, 10.0)?;
-        }
-        within("tension_weight", self.tension_weight, 0.0, 1e6)?;
-        within("smooth_weight", self.smooth_weight, 0.0, 1e6)?;
-        within("chatter_weight", self.chatter_weight, 0.0, 1e6)?;
-        within("action_weight", self.action_weight, 0.0, 1e6)?;
-        within("slack_weight", self.slack_weight, 0.0, 1e6)?;
-        let tau_max = RobotParams::default().tau_max;
-        if !(self.tension_min > 0.0 && self.tension_min < tau_max) {
-            return Err(Error::invalid(
-                "tension_min",
-                self.tension_min,
-                &format!("a floor in (0, {tau_max}) N"),
-            ));
-        }
         within(
             "pretension",
             self.pretension,
             0.0,
-            tau_max - self.tension_min,
+            TAU_MAX - self.tension_min,
         )?;
         if self.pretension > 0.0
             && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
@@ -521,13 +545,6 @@ impl EnvConfig {
                 "0 unless action is \"residual\" or \"residual_rate\"",
             ));
         }
-        within(
-            "tension_feedback_gain",
-            self.tension_feedback_gain,
-            0.0,
-            1e4,
-        )?;
-        positive_at_most("tension_feedback_time", self.tension_feedback_time, 1e3)?;
         if self.tension_feedback_gain > 0.0 && self.base == BaseKind::None {
             return Err(Error::invalid(
                 "tension_feedback_gain",
@@ -535,63 +552,18 @@ impl EnvConfig {
                 "0 with base=\"none\" (no controller plans tensions)",
             ));
         }
-        for v in self.workspace.iter() {
-            positive("workspace", *v)?;
-        }
-        finite("metrics_window_start", self.metrics_window_start)?;
-        self.cable_stiffness
-            .validate("cable_stiffness", |f, v| within(f, v, 1e2, 1e10))?;
-        within("cable_damping", self.cable_damping, 0.0, 1e6)?;
-        self.coulomb_friction
-            .validate("coulomb_friction", |f, v| within(f, v, 0.0, 10.0))?;
-        non_negative("anchor_error", self.anchor_error)?;
-        if self.anchor_error > 0.05 {
-            return Err(Error::invalid(
-                "anchor_error",
-                self.anchor_error,
-                "a half-width <= 0.05 m",
-            ));
-        }
-        self.measurement_delay
-            .validate("measurement_delay", non_negative)?;
-        if self.measurement_delay.hi > 0.05 {
-            return Err(Error::invalid(
-                "measurement_delay",
-                self.measurement_delay.hi,
-                "a delay <= 0.05 s",
-            ));
-        }
-        for (name, v) in [
-            ("torque_limit", self.torque_limit),
-            ("torque_rate_limit", self.torque_rate_limit),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(Error::invalid(name, v, "a number > 0 (inf: unlimited)"));
-            }
-        }
-        for v in self.disturbance_wrench.iter() {
-            within("disturbance_wrench", *v, -1e4, 1e4)?;
-        }
-        self.disturbance_time
-            .validate("disturbance_time", |f, v| within(f, v, 0.0, 1e6))?;
-        positive_at_most("disturbance_duration", self.disturbance_duration, 1e6)?;
-        positive_at_most("disturbance_frequency", self.disturbance_frequency, 1e3)?;
-        self.payload_change
-            .validate("payload_change", |f, v| within(f, v, -MAX_MASS, MAX_MASS))?;
-        self.payload_time
-            .validate("payload_time", |f, v| within(f, v, 0.0, 1e6))?;
         if self.mass.hi + self.payload_change.hi > MAX_MASS {
             return Err(Error::invalid(
                 "payload_change",
                 self.payload_change.hi,
-                &format!("a change that leaves the heaviest mass_range at most {MAX_MASS} kg"),
+                &format!("a change that leaves the heaviest mass at most {MAX_MASS} kg"),
             ));
         }
         if self.mass.lo + self.payload_change.lo < MIN_MASS {
             return Err(Error::invalid(
                 "payload_change",
                 self.payload_change.lo,
-                &format!("a change that leaves at least {MIN_MASS} kg of the lightest mass_range"),
+                &format!("a change that leaves at least {MIN_MASS} kg of the lightest mass"),
             ));
         }
         if self.plant == PlantKind::Elastic {
@@ -701,3 +673,13 @@ pub const OBS_BASE_DIM: usize = 7 * 3 + 4;
 
 /// Every observation entry is clipped to `±OBS_BOUND` (the observation space's bounds).
 pub const OBS_BOUND: f32 = 50.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tau_max_is_the_robots() {
+        assert_eq!(TAU_MAX, RobotParams::default().tau_max);
+    }
+}

@@ -1,10 +1,10 @@
 //! `BatchCore`: the batched environment kernel, stepping into caller-provided NumPy arrays with the
 //! GIL released.
 
-use crate::config::config_from_dict;
+use crate::config::{config_dict, config_from_dict};
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use crate::sim::metrics_dict;
-use cablegym_core::batch::{self, Autoreset, Batch, Reason};
+use cablegym_core::batch::{self, Autoreset, Batch, Overrides, Reason};
 use numpy::{
     PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
     PyReadwriteArray2, PyUntypedArrayMethods,
@@ -41,6 +41,23 @@ fn shape_check(name: &str, got: &[usize], want: &[usize]) -> PyResult<()> {
         Err(InvalidShapeError::new_err(format!(
             "{name} must have shape {want:?}, got {got:?}"
         )))
+    }
+}
+
+/// The contiguous data of an optional (N,) input, shape-checked.
+fn readonly<'a, T: numpy::Element>(
+    name: &str,
+    a: &'a Option<PyReadonlyArray1<'_, T>>,
+    shape: &[usize],
+) -> PyResult<Option<&'a [T]>> {
+    match a {
+        Some(a) => {
+            shape_check(name, a.shape(), shape)?;
+            a.as_slice()
+                .map(Some)
+                .map_err(|_| InvalidShapeError::new_err(format!("{name} must be contiguous")))
+        }
+        None => Ok(None),
     }
 }
 
@@ -93,8 +110,13 @@ impl BatchCore {
 
     /// Resets the robots where `mask` is true (all when None), writing their rows of `obs`
     /// (N, obs_dim) float32 and `info` (N, INFO_DIM) float64. With `seeds` (N,) uint64, robot i
-    /// restarts its stream from seeds[i].
-    #[pyo3(signature = (obs, info, seeds=None, mask=None))]
+    /// restarts its stream from seeds[i]. With `mass` (N,) float64, robot i's true mass is
+    /// mass[i] instead of the draw from the mass range (still drawn; NaN: the draw); with
+    /// `init_pose` (N, 3) float64, it starts at rest at init_pose[i] instead of home plus the
+    /// drawn offset (still drawn; a row of NaN: the drawn pose). Only the reset robots' entries
+    /// are read and checked, all before any robot is reset.
+    #[pyo3(signature = (obs, info, seeds=None, mask=None, mass=None, init_pose=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset(
         &mut self,
         py: Python<'_>,
@@ -102,35 +124,37 @@ impl BatchCore {
         mut info: PyReadwriteArray2<'_, f64>,
         seeds: Option<PyReadonlyArray1<'_, u64>>,
         mask: Option<PyReadonlyArray1<'_, bool>>,
+        mass: Option<PyReadonlyArray1<'_, f64>>,
+        init_pose: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<()> {
         let n = self.inner.len();
         shape_check("obs", obs.shape(), &[n, self.obs_dim()])?;
         shape_check("info", info.shape(), &[n, batch::INFO_DIM])?;
-        let mask = match &mask {
-            Some(m) => {
-                shape_check("mask", m.shape(), &[n])?;
+        let mask = readonly("mask", &mask, &[n])?;
+        let seeds = readonly("seeds", &seeds, &[n])?;
+        let mass = readonly("mass", &mass, &[n])?;
+        let init_pose = match &init_pose {
+            Some(p) => {
+                shape_check("init_pose", p.shape(), &[n, 3])?;
                 Some(
-                    m.as_slice()
-                        .map_err(|_| InvalidShapeError::new_err("mask must be contiguous"))?,
+                    p.as_slice()
+                        .map_err(|_| InvalidShapeError::new_err("init_pose must be contiguous"))?,
                 )
             }
             None => None,
         };
-        let seeds = match &seeds {
-            Some(s) => {
-                shape_check("seeds", s.shape(), &[n])?;
-                Some(
-                    s.as_slice()
-                        .map_err(|_| InvalidShapeError::new_err("seeds must be contiguous"))?,
-                )
-            }
-            None => None,
-        };
+        let overrides = Overrides { mass, init_pose };
         let obs = contiguous("obs", obs.as_slice_mut())?;
         let info = contiguous("info", info.as_slice_mut())?;
         let inner = &mut self.inner;
-        py.detach(|| inner.reset(seeds, mask, obs, info))
+        py.detach(|| inner.reset_with(seeds, mask, &overrides, obs, info))
             .map_err(to_py)
+    }
+
+    /// The batch's options as a dict with the keys of `default_config` (base resolved).
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        config_dict(py, self.inner.config())
     }
 
     /// Steps every robot with `actions` (N, action_dim) float32, writing every output array in

@@ -1,70 +1,16 @@
-//! Conversion of the environment's keyword arguments (a dict) to `EnvConfig`, and back.
+//! Conversion of the environment's keyword arguments (a dict) to `EnvConfig`, and back, driven
+//! by the core's option table (`cablegym_core::env::OPTIONS`).
 
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
-use cablegym_core::closed_loop::DisturbanceKind;
-use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task};
-use cablegym_core::plant::PlantKind;
+use cablegym_core::env::{BaseKind, EnvConfig, Task, OPTIONS};
+use cablegym_core::options::{self, Kind, OptionField, OptionSpec, Value, DEPRECATED_ALIASES};
 use cablegym_core::reference::Waypoints;
 use cablegym_core::Vec3;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
-
-/// The keys `config_from_dict` accepts.
-pub const KEYS: [&str; 51] = [
-    "task",
-    "reference",
-    "plant",
-    "base",
-    "integral_gain",
-    "action",
-    "agent_dt",
-    "control_dt",
-    "physics_dt",
-    "episode_time",
-    "residual_scale",
-    "residual_rate",
-    "action_filter_time",
-    "residual_torque_scale",
-    "torque_scale",
-    "mass_range",
-    "inertia_range",
-    "friction_range",
-    "init_pose_noise",
-    "pose_noise",
-    "tension_noise",
-    "integral_time",
-    "sigma_pos",
-    "sigma_phi",
-    "tension_weight",
-    "smooth_weight",
-    "chatter_weight",
-    "action_weight",
-    "slack_weight",
-    "tension_min",
-    "pretension",
-    "tension_feedback_gain",
-    "tension_feedback_time",
-    "terminate_on_slack",
-    "observe_base_command",
-    "workspace",
-    "metrics_window_start",
-    "cable_stiffness",
-    "cable_damping",
-    "coulomb_friction",
-    "anchor_error",
-    "measurement_delay",
-    "torque_limit",
-    "torque_rate_limit",
-    "disturbance",
-    "disturbance_wrench",
-    "disturbance_time",
-    "disturbance_duration",
-    "disturbance_frequency",
-    "payload_change",
-    "payload_time",
-];
+use pyo3::types::{PyDict, PyList, PyTuple};
+use std::ffi::CString;
 
 /// `v` converted to `T`, or a TypeError that names the option `key`.
 fn get<'a, 'py, T: FromPyObject<'a, 'py>>(key: &str, v: &'a Bound<'py, PyAny>) -> PyResult<T> {
@@ -74,40 +20,42 @@ fn get<'a, 'py, T: FromPyObject<'a, 'py>>(key: &str, v: &'a Bound<'py, PyAny>) -
     })
 }
 
+/// A triple from one number or three (the integral gain of `run_experiment`).
 pub fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(Vec3::repeat(x));
-    }
-    let xs: Vec<f64> = v
-        .extract()
-        .map_err(|_| InvalidShapeError::new_err(format!("{key} must be a number or 3 numbers")))?;
-    if xs.len() != 3 {
-        return Err(InvalidShapeError::new_err(format!(
-            "{key} must have 3 values, got {}",
-            xs.len()
-        )));
-    }
-    Ok(Vec3::new(xs[0], xs[1], xs[2]))
+    <Vec3 as OptionField>::from_value(key, numbers(key, 3, v)?).map_err(to_py)
 }
 
-fn pair(key: &str, v: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+/// One number, or a sequence of numbers (their count is checked by the core).
+fn numbers(key: &str, count: usize, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if let Ok(x) = v.extract::<f64>() {
-        return Ok((x, x));
+        return Ok(Value::Number(x));
     }
-    let xs: Vec<f64> = v
-        .extract()
-        .map_err(|_| InvalidShapeError::new_err(format!("{key} must be (low, high): 2 numbers")))?;
-    match xs.as_slice() {
-        [a, b] => Ok((*a, *b)),
-        _ => Err(InvalidShapeError::new_err(format!(
-            "{key} must have 2 values, got {}",
-            xs.len()
-        ))),
-    }
+    v.extract::<Vec<f64>>().map(Value::Numbers).map_err(|_| {
+        InvalidShapeError::new_err(format!("{key} must be a number or {count} numbers"))
+    })
 }
 
-fn range(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Range> {
-    pair(key, v).map(|(lo, hi)| Range { lo, hi })
+/// The option `spec`'s value from the Python object `v`.
+fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    let key = spec.name;
+    Ok(match spec.kind {
+        Kind::Choice(_) => Value::Str(get(key, v)?),
+        Kind::Number => Value::Number(get(key, v)?),
+        Kind::Bool => Value::Bool(get(key, v)?),
+        Kind::Triple => numbers(key, 3, v)?,
+        Kind::Pair | Kind::Range => numbers(key, 2, v)?,
+        Kind::Rows => unreachable!("reference is read by config_from_dict"),
+    })
+}
+
+/// The Python object of a value: a str, float, bool or tuple of floats.
+fn to_object<'py>(py: Python<'py>, v: Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Str(s) => s.into_pyobject(py)?.into_any(),
+        Value::Number(x) => x.into_pyobject(py)?.into_any(),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Numbers(xs) => PyTuple::new(py, xs)?.into_any(),
+    })
 }
 
 /// Waypoints from an (K, 4) array of rows `[t, x, y, φ]`.
@@ -128,148 +76,86 @@ pub fn waypoints(rows: PyReadonlyArray2<'_, f64>) -> PyResult<Waypoints> {
     Waypoints::new(times, poses).map_err(to_py)
 }
 
-/// An `EnvConfig` from the defaults with the entries of `d` applied.
+fn unknown_option(key: &str) -> PyErr {
+    let names: Vec<&str> = OPTIONS.iter().map(|s| s.name).collect();
+    UnknownChoiceError::new_err(format!(
+        "unknown option {key:?}: valid options are {}",
+        names.join(", ")
+    ))
+}
+
+/// A `DeprecationWarning` that `old` is now `new`.
+fn warn_alias(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
+    let message = CString::new(format!(
+        "option {old} is deprecated: pass {new} (a number, or (lo, hi) drawn per episode)"
+    ))?;
+    PyErr::warn(
+        py,
+        py.get_type::<PyDeprecationWarning>().as_any(),
+        &message,
+        1,
+    )
+}
+
+/// An `EnvConfig` from the defaults with the entries of `d` applied. A `base` of None (or none)
+/// follows the action; an old name of `DEPRECATED_ALIASES` sets its new one (a value of None:
+/// nothing) and warns.
 pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let mut task_name = "circle".to_string();
     let mut reference = None;
+    let mut base_given = false;
+    let mut aliased = Vec::new();
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
-        match key.as_str() {
-            "task" => task_name = get(&key, &v)?,
-            "reference" => {
-                if !v.is_none() {
-                    reference = Some(waypoints(get(&key, &v)?)?);
-                }
+        if let Some((old, new)) = DEPRECATED_ALIASES.iter().find(|(old, _)| *old == key) {
+            warn_alias(d.py(), old, new)?;
+            if !v.is_none() {
+                aliased.push((*new, v));
             }
-            "plant" => c.plant = PlantKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
-            "base" => c.base = BaseKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
-            "action" => c.action = ActionMode::parse(&get::<String>(&key, &v)?).map_err(to_py)?,
-            "agent_dt" => c.agent_dt = get(&key, &v)?,
-            "control_dt" => c.control_dt = get(&key, &v)?,
-            "physics_dt" => c.physics_dt = get(&key, &v)?,
-            "episode_time" => c.episode_time = get(&key, &v)?,
-            "residual_scale" => c.residual_scale = vec3(&key, &v)?,
-            "integral_gain" => c.integral_gain = vec3(&key, &v)?,
-            "residual_rate" => c.residual_rate = get(&key, &v)?,
-            "action_filter_time" => c.action_filter_time = get(&key, &v)?,
-            "residual_torque_scale" => c.residual_torque_scale = get(&key, &v)?,
-            "torque_scale" => c.torque_scale = get(&key, &v)?,
-            "mass_range" => c.mass = range(&key, &v)?,
-            "inertia_range" => c.inertia = range(&key, &v)?,
-            "friction_range" => c.viscous_friction = range(&key, &v)?,
-            "init_pose_noise" => c.init_pose_noise = vec3(&key, &v)?,
-            "pose_noise" => c.pose_noise = vec3(&key, &v)?,
-            "tension_noise" => c.tension_noise = get(&key, &v)?,
-            "integral_time" => c.integral_time = get(&key, &v)?,
-            "sigma_pos" => c.sigma_pos = pair(&key, &v)?,
-            "sigma_phi" => c.sigma_phi = pair(&key, &v)?,
-            "tension_weight" => c.tension_weight = get(&key, &v)?,
-            "smooth_weight" => c.smooth_weight = get(&key, &v)?,
-            "chatter_weight" => c.chatter_weight = get(&key, &v)?,
-            "action_weight" => c.action_weight = get(&key, &v)?,
-            "slack_weight" => c.slack_weight = get(&key, &v)?,
-            "tension_min" => c.tension_min = get(&key, &v)?,
-            "pretension" => c.pretension = get(&key, &v)?,
-            "tension_feedback_gain" => c.tension_feedback_gain = get(&key, &v)?,
-            "tension_feedback_time" => c.tension_feedback_time = get(&key, &v)?,
-            "terminate_on_slack" => c.terminate_on_slack = get(&key, &v)?,
-            "observe_base_command" => c.observe_base_command = get(&key, &v)?,
-            "workspace" => c.workspace = vec3(&key, &v)?,
-            "metrics_window_start" => c.metrics_window_start = get(&key, &v)?,
-            "cable_stiffness" => c.cable_stiffness = range(&key, &v)?,
-            "coulomb_friction" => c.coulomb_friction = range(&key, &v)?,
-            "anchor_error" => c.anchor_error = get(&key, &v)?,
-            "measurement_delay" => c.measurement_delay = range(&key, &v)?,
-            "torque_limit" => c.torque_limit = get(&key, &v)?,
-            "torque_rate_limit" => c.torque_rate_limit = get(&key, &v)?,
-            "disturbance" => {
-                c.disturbance = DisturbanceKind::parse(&get::<String>(&key, &v)?).map_err(to_py)?
-            }
-            "disturbance_wrench" => c.disturbance_wrench = vec3(&key, &v)?,
-            "disturbance_time" => c.disturbance_time = range(&key, &v)?,
-            "disturbance_duration" => c.disturbance_duration = get(&key, &v)?,
-            "disturbance_frequency" => c.disturbance_frequency = get(&key, &v)?,
-            "payload_change" => c.payload_change = range(&key, &v)?,
-            "payload_time" => c.payload_time = range(&key, &v)?,
-            "cable_damping" => c.cable_damping = get(&key, &v)?,
-            _ => {
-                return Err(UnknownChoiceError::new_err(format!(
-                    "unknown option {key:?}: valid options are {}",
-                    KEYS.join(", ")
-                )))
+            continue;
+        }
+        let spec = options::spec(&key).ok_or_else(|| unknown_option(&key))?;
+        if spec.none_default && v.is_none() {
+            continue;
+        }
+        match spec.name {
+            "task" => task_name = get(spec.name, &v)?,
+            "reference" => reference = Some(waypoints(get(spec.name, &v)?)?),
+            name => {
+                base_given |= name == "base";
+                c.set(name, value(spec, &v)?).map_err(to_py)?;
             }
         }
+    }
+    // An old name wins over its new one, as it did when both were options.
+    for (name, v) in aliased {
+        let spec = options::spec(name).expect("an alias names an option");
+        c.set(name, value(spec, &v)?).map_err(to_py)?;
+    }
+    if !base_given {
+        c.base = BaseKind::for_action(c.action);
     }
     c.task = Task::parse(&task_name, reference).map_err(to_py)?;
     c.validate().map_err(to_py)?;
     Ok(c)
 }
 
+/// `c` as a dict with the keys of `config_from_dict` (no `reference`).
+pub fn config_dict<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for spec in OPTIONS {
+        if let Some(v) = c.get(spec.name) {
+            d.set_item(spec.name, to_object(py, v)?)?;
+        }
+    }
+    Ok(d)
+}
+
 /// The default configuration as a dict with the keys of `config_from_dict` (no `reference`).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let c = EnvConfig::default();
-    let d = PyDict::new(py);
-    let v3 = |v: Vec3| (v.x, v.y, v.z);
-    d.set_item("task", "circle")?;
-    d.set_item("plant", PlantKind::NAMES[c.plant as usize])?;
-    d.set_item("base", c.base.law_name().unwrap_or("none"))?;
-    d.set_item("action", ActionMode::NAMES[c.action as usize])?;
-    d.set_item("agent_dt", c.agent_dt)?;
-    d.set_item("control_dt", c.control_dt)?;
-    d.set_item("physics_dt", c.physics_dt)?;
-    d.set_item("episode_time", c.episode_time)?;
-    d.set_item("residual_scale", v3(c.residual_scale))?;
-    d.set_item("integral_gain", v3(c.integral_gain))?;
-    d.set_item("residual_rate", c.residual_rate)?;
-    d.set_item("action_filter_time", c.action_filter_time)?;
-    d.set_item("residual_torque_scale", c.residual_torque_scale)?;
-    d.set_item("torque_scale", c.torque_scale)?;
-    d.set_item("mass_range", (c.mass.lo, c.mass.hi))?;
-    d.set_item("inertia_range", (c.inertia.lo, c.inertia.hi))?;
-    d.set_item(
-        "friction_range",
-        (c.viscous_friction.lo, c.viscous_friction.hi),
-    )?;
-    d.set_item("init_pose_noise", v3(c.init_pose_noise))?;
-    d.set_item("pose_noise", v3(c.pose_noise))?;
-    d.set_item("tension_noise", c.tension_noise)?;
-    d.set_item("integral_time", c.integral_time)?;
-    d.set_item("sigma_pos", c.sigma_pos)?;
-    d.set_item("sigma_phi", c.sigma_phi)?;
-    d.set_item("tension_weight", c.tension_weight)?;
-    d.set_item("smooth_weight", c.smooth_weight)?;
-    d.set_item("chatter_weight", c.chatter_weight)?;
-    d.set_item("action_weight", c.action_weight)?;
-    d.set_item("slack_weight", c.slack_weight)?;
-    d.set_item("tension_min", c.tension_min)?;
-    d.set_item("pretension", c.pretension)?;
-    d.set_item("tension_feedback_gain", c.tension_feedback_gain)?;
-    d.set_item("tension_feedback_time", c.tension_feedback_time)?;
-    d.set_item("terminate_on_slack", c.terminate_on_slack)?;
-    d.set_item("observe_base_command", c.observe_base_command)?;
-    d.set_item("workspace", v3(c.workspace))?;
-    d.set_item("metrics_window_start", c.metrics_window_start)?;
-    let r = |r: Range| (r.lo, r.hi);
-    d.set_item("cable_stiffness", r(c.cable_stiffness))?;
-    d.set_item("cable_damping", c.cable_damping)?;
-    d.set_item("coulomb_friction", r(c.coulomb_friction))?;
-    d.set_item("anchor_error", c.anchor_error)?;
-    d.set_item("measurement_delay", r(c.measurement_delay))?;
-    d.set_item("torque_limit", c.torque_limit)?;
-    d.set_item("torque_rate_limit", c.torque_rate_limit)?;
-    d.set_item(
-        "disturbance",
-        DisturbanceKind::NAMES[c.disturbance as usize],
-    )?;
-    d.set_item("disturbance_wrench", v3(c.disturbance_wrench))?;
-    d.set_item("disturbance_time", r(c.disturbance_time))?;
-    d.set_item("disturbance_duration", c.disturbance_duration)?;
-    d.set_item("disturbance_frequency", c.disturbance_frequency)?;
-    d.set_item("payload_change", r(c.payload_change))?;
-    d.set_item("payload_time", r(c.payload_time))?;
-    Ok(d)
+    config_dict(py, &EnvConfig::default())
 }
 
 /// Checks a configuration dict as `BatchCore` does, without building robots: raises the error
@@ -279,8 +165,57 @@ fn validate_config(config: &Bound<'_, PyDict>) -> PyResult<()> {
     config_from_dict(config).map(drop)
 }
 
+/// One option's declaration as a dict: name, kind, choices, default (as the Python signature
+/// has it: a per-episode range that is one value as a number, None for `none_default`), unit,
+/// bounds `(lo, hi, lo_open, hi_open)`, valid (the bounds in words), per_episode, none_default,
+/// doc.
+fn spec_dict<'py>(py: Python<'py>, spec: &OptionSpec) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", spec.name)?;
+    d.set_item("kind", spec.kind.name())?;
+    match spec.kind {
+        Kind::Choice(names) => d.set_item("choices", PyList::new(py, names.iter())?)?,
+        _ => d.set_item("choices", py.None())?,
+    }
+    let default = match EnvConfig::default().get(spec.name) {
+        _ if spec.none_default => py.None().into_bound(py),
+        Some(Value::Numbers(xs)) if spec.kind == Kind::Range && xs[0] == xs[1] => {
+            xs[0].into_pyobject(py)?.into_any()
+        }
+        Some(v) => to_object(py, v)?,
+        None => py.None().into_bound(py),
+    };
+    d.set_item("default", default)?;
+    d.set_item("unit", spec.unit)?;
+    match spec.bounds {
+        Some(b) => {
+            d.set_item("bounds", (b.lo, b.hi, b.lo_open, b.hi_open))?;
+            d.set_item("valid", b.describe())?;
+        }
+        None => {
+            d.set_item("bounds", py.None())?;
+            d.set_item("valid", py.None())?;
+        }
+    }
+    d.set_item("per_episode", spec.per_episode)?;
+    d.set_item("none_default", spec.none_default)?;
+    d.set_item("doc", spec.doc)?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
+    let specs = OPTIONS
+        .iter()
+        .map(|s| spec_dict(py, s))
+        .collect::<PyResult<Vec<_>>>()?;
+    m.add("OPTION_SPECS", PyList::new(py, specs)?)?;
+    let aliases = PyDict::new(py);
+    for (old, new) in DEPRECATED_ALIASES {
+        aliases.set_item(old, new)?;
+    }
+    m.add("OPTION_ALIASES", aliases)?;
     Ok(())
 }

@@ -135,26 +135,26 @@ fn simulate<'py>(
 /// Runs one of the seed's experiments; returns {"metrics", "infeasible_ticks", "diverged"} and,
 /// with `trace`, time series "time" (K,), "pose", "reference" (K, 3), "tension", "torque" (K, 4).
 #[pyfunction]
-#[pyo3(signature = (task, controller="smc", mass=2.5, plant="rigid", duration=None, trace=false, integral_gain=None))]
+#[pyo3(signature = (task, base="smc", mass=2.5, plant="rigid", episode_time=None, trace=false, integral_gain=None))]
 #[allow(clippy::too_many_arguments)] // one per keyword of the Python function
 fn run_experiment<'py>(
     py: Python<'py>,
     task: &str,
-    controller: &str,
+    base: &str,
     mass: f64,
     plant: &str,
-    duration: Option<f64>,
+    episode_time: Option<f64>,
     trace: bool,
     integral_gain: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut cfg = ExperimentConfig::new(Experiment::parse(task).map_err(to_py)?);
-    cfg.controller = controller.to_string();
+    cfg.controller = base.to_string();
     cfg.mass = mass;
     if let Some(ki) = integral_gain {
         cfg.integral_gain = vec3("integral_gain", &ki)?;
     }
     cfg.plant = PlantKind::parse(plant).map_err(to_py)?;
-    if let Some(t) = duration {
+    if let Some(t) = episode_time {
         cfg.duration = t;
     }
     cfg.record_trace = trace;
