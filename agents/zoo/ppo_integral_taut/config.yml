@@ -7,7 +7,7 @@ init_log_std: -2.5
 checkpoint_every: 500000
 env:
   task: random
-  mass_range: [1.0, 4.0]
+  mass: [1.0, 4.0]
   plant: elastic
   randomize: full
   base: smc_integral
