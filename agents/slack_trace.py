@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import make_sb3_env, make_trace_env
-from agents.evaluate import Scenario, eval_env_kwargs
+from agents.common import make_trace_env
+from agents.evaluate import Scenario, eval_env_kwargs, run_episodes
 from agents.plots import _figure, _save
 from agents.policies import resolve_policies
 
@@ -48,17 +48,8 @@ def find_slack_episode(
 ) -> int | None:
     """The seed of the first of ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) of
     ``policy`` with a slack event, or None."""
-    env = make_sb3_env(episodes, **eval_env_kwargs(policy, task, mass, scenario))
-    env.seed(seed)
-    obs = env.reset()
-    events: list[int | None] = [None] * episodes
-    while any(e is None for e in events):
-        actions, _ = policy.predict(obs, deterministic=True)
-        obs, _, dones, infos = env.step(actions)
-        for i in np.flatnonzero(dones):
-            if events[i] is None:
-                events[i] = int(infos[i]["episode_metrics"]["slack_events"])
-    env.close()
+    metrics = run_episodes(policy, task, mass, episodes, seed, scenario)
+    events = [m["slack_events"] for m in metrics]
     slack = [i for i, e in enumerate(events) if e]
     return seed + slack[0] if slack else None
 
