@@ -154,6 +154,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`; None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
     | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, "Tuning the integral SMC"); the other bases ignore it (1/s²; in [0, 1e4]). |
+    | `boundary_layer` | float or 3 floats | `(0.02, 0.02, 0.02)` | `base="smc"` or `"smc_integral"`: width Φ of the boundary layer of sat(S/Φ) for x, y, φ; inside it the surface is fed back with gain K/Φ (a wider layer is a softer loop); the other bases ignore it (m/s, m/s, rad/s; in [1e-4, 10]). |
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
     | `agent_dt` | float | `0.01` | agent step; `metadata["render_fps"]` is 1/`agent_dt` (s; in [1e-4, 1]). |
     | `control_dt` | float | `0.001` | base controller period; divides `agent_dt` (s; in [1e-5, 0.1]). |
@@ -182,6 +183,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `pretension` | float | `0.0` | pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 60]). |
     | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller (1/s; in [0, 1e4]). |
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
+    | `observer_bandwidth` | float | `0.0` | bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller (rad/s; in [0, 1e4]). |
+    | `observer_delay` | float | `0.0` | the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0 (s; in [0, 0.05]). |
     | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
@@ -200,7 +203,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `disturbance_frequency` | float | `1.0` | frequency of a sinusoidal disturbance (Hz; in (0, 1000]). |
     | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), leaving the mass in [0.1, 1000] kg (kg; in [-1000, 1000]; (lo, hi): drawn per episode). |
     | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change (s; in [0, 1e6]; (lo, hi): drawn per episode). |
-    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`). |
+    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above) or `"hard"` (elastic cables, larger ranges, motor limits); see `cablegym.config.RANDOMIZE_PRESETS`. |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
 
     ## Version History

@@ -6,6 +6,7 @@ use crate::controller::{BaseController, Law, TensionFeedback};
 use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
 use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
+use crate::observer::DisturbanceObserver;
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
@@ -616,11 +617,16 @@ fn reset_robot(
     robot.lp.controller = match cfg.base.law_name() {
         Some(name) => {
             let mut c = BaseController::new(
-                Law::by_name(name)?.with_integral_gain(cfg.integral_gain),
+                Law::by_name(name)?
+                    .with_integral_gain(cfg.integral_gain)
+                    .with_boundary_layer(cfg.boundary_layer),
                 Plant::new(nominal.clone(), cfg.plant.controller_model())?,
             );
             c.tension_feedback = (cfg.tension_feedback_gain > 0.0).then(|| {
                 TensionFeedback::new(cfg.tension_feedback_gain, cfg.tension_feedback_time)
+            });
+            c.observer = (cfg.observer_bandwidth > 0.0).then(|| {
+                DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
             });
             Some(c)
         }

@@ -3,6 +3,7 @@
 //! distribution of [`crate::tension`].
 
 use crate::error::{non_negative, positive, within, Error, Result};
+use crate::observer::DisturbanceObserver;
 use crate::params::RobotParams;
 use crate::plant::{Plant, State};
 use crate::reference::RefSample;
@@ -205,6 +206,22 @@ impl Law {
         self
     }
 
+    /// This law with the boundary-layer width `Φ` = `boundary` (m/s, m/s, rad/s; checked by the
+    /// caller's config) where it has a boundary layer (`"smc"`, `"smc_integral"`); the seed's
+    /// pure-sign law and the PID are returned unchanged. Inside the layer the law feeds the
+    /// surface back with gain `K/Φ`: a wider layer is a softer loop, which an observer that
+    /// cancels the disturbance (and so holds `S` near 0, where that gain acts) needs on elastic
+    /// cables.
+    pub fn with_boundary_layer(mut self, boundary: Vec3) -> Self {
+        match &mut self {
+            Law::Smc(g) | Law::SmcIntegral { gains: g, .. } if g.boundary != Vec3::zeros() => {
+                g.boundary = boundary
+            }
+            _ => {}
+        }
+        self
+    }
+
     /// Clears internal state (the PID's integrator) for a new episode.
     pub fn reset(&mut self) {
         match self {
@@ -305,6 +322,10 @@ pub struct BaseController {
     /// Tension feedback on the floor (none by default).
     #[serde(default)]
     pub tension_feedback: Option<TensionFeedback>,
+    /// A disturbance observer whose estimate the command cancels and whose prediction the law
+    /// sees (none by default).
+    #[serde(default)]
+    pub observer: Option<DisturbanceObserver>,
 }
 
 /// What the base controller decided at one tick.
@@ -326,6 +347,7 @@ impl BaseController {
             model,
             floor_raise: 0.0,
             tension_feedback: None,
+            observer: None,
         }
     }
 
@@ -352,10 +374,24 @@ impl BaseController {
         j: &Jacobian,
         jdx: &Vec4,
     ) -> ControlOutput {
-        let e = r.pose - state.pose;
-        let edot = r.vel - state.vel;
-        let law_cmd = self.law.command(&e, &edot, &r.acc, dt);
+        // With an observer the law sees the state predicted for now and its command cancels the
+        // estimated disturbance; the observer then learns the whole command, residual included,
+        // so that it estimates only what the model leaves out.
+        let (pose, vel, cancel) = match self.observer.as_mut() {
+            Some(o) => {
+                let est = o.observe(&state.pose, &state.vel, dt);
+                (est.pose, est.vel, est.disturbance)
+            }
+            None => (state.pose, state.vel, Vec3::zeros()),
+        };
+        let law_cmd = self
+            .law
+            .command(&(r.pose - pose), &(r.vel - vel), &r.acc, dt)
+            - cancel;
         let acc_cmd = law_cmd + residual;
+        if let Some(o) = self.observer.as_mut() {
+            o.record(&acc_cmd, dt);
+        }
         let model = self.model.params();
         let feedback = self.tension_feedback.map_or(0.0, |f| f.raise);
         // The raised floor stays below τ_max, where the distribution can still meet it.
@@ -381,6 +417,9 @@ impl BaseController {
         self.floor_raise = 0.0;
         if let Some(f) = self.tension_feedback.as_mut() {
             f.raise = 0.0;
+        }
+        if let Some(o) = self.observer.as_mut() {
+            o.restart();
         }
     }
 

@@ -2,7 +2,7 @@
 //! observation, reward, randomization and termination. [`crate::batch::Batch`] steps it.
 
 use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
-use crate::controller::IntegralGains;
+use crate::controller::{IntegralGains, SmcGains};
 use crate::error::{within, Error, Result};
 use crate::experiment::Experiment;
 use crate::metrics::SettleBand;
@@ -254,6 +254,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "`base=\"smc_integral\"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, \"Tuning the integral SMC\"); the other bases ignore it",
     }
+    "boundary_layer" => boundary_layer: Vec3 = SmcGains::boundary_layer().boundary; {
+        kind: Kind::Triple, unit: "m/s, m/s, rad/s", bounds: Some(Bounds::closed(1e-4, 10.0)),
+        per_episode: false, none_default: false,
+        doc: "`base=\"smc\"` or `\"smc_integral\"`: width Φ of the boundary layer of sat(S/Φ) for x, y, φ; inside it the surface is fed back with gain K/Φ (a wider layer is a softer loop); the other bases ignore it",
+    }
     "action" => action: ActionMode = ActionMode::Residual; {
         kind: Kind::Choice(&ActionMode::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: false,
@@ -396,6 +401,16 @@ env_options! {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e3)),
         per_episode: false, none_default: false,
         doc: "decay time of the tension feedback's floor raise",
+    }
+    "observer_bandwidth" => observer_bandwidth: f64 = 0.0; {
+        kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller",
+    }
+    "observer_delay" => observer_delay: f64 = 0.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
+        per_episode: false, none_default: false,
+        doc: "the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0",
     }
     "terminate_on_slack" => terminate_on_slack: bool = false; {
         kind: Kind::Bool, unit: "", bounds: None,
@@ -552,6 +567,26 @@ impl EnvConfig {
                 "0 with base=\"none\" (no controller plans tensions)",
             ));
         }
+        if self.observer_bandwidth > 0.0 && self.base == BaseKind::None {
+            return Err(Error::invalid(
+                "observer_bandwidth",
+                self.observer_bandwidth,
+                "0 with base=\"none\" (no controller to cancel the disturbance)",
+            ));
+        }
+        within(
+            "observer_bandwidth",
+            self.observer_bandwidth,
+            0.0,
+            0.5 / self.control_dt,
+        )?;
+        if self.observer_delay > 0.0 && self.observer_bandwidth == 0.0 {
+            return Err(Error::invalid(
+                "observer_delay",
+                self.observer_delay,
+                "0 unless observer_bandwidth > 0 (there is no observer)",
+            ));
+        }
         if self.mass.hi + self.payload_change.hi > MAX_MASS {
             return Err(Error::invalid(
                 "payload_change",
@@ -639,6 +674,11 @@ impl EnvConfig {
             },
             payload_change: (delta != 0.0).then_some((when, delta)),
         }
+    }
+
+    /// The observer's assumed delay in control ticks.
+    pub fn observer_delay_ticks(&self) -> usize {
+        (self.observer_delay / self.control_dt).round() as usize
     }
 
     /// Control ticks per agent step.

@@ -17,6 +17,7 @@ pub mod experiment;
 pub mod kinematics;
 pub mod lanes;
 pub mod metrics;
+pub mod observer;
 pub mod options;
 pub mod params;
 pub mod plant;
