@@ -159,10 +159,53 @@ class TensionAwareSmc(ZeroResidual):
         return cls(kind, number)
 
 
+class ObserverSmc(ZeroResidual):
+    """The boundary-layer SMC with an extended-state observer (ADRC; docs/hard.md), for tuning
+    and as a baseline: ``smc_eso:W/PHI/D`` has observer bandwidth ``W`` rad/s
+    (``observer_bandwidth``), boundary layer ``PHI`` m/s, m/s, rad/s (``boundary_layer``) and
+    assumed measurement delay ``D`` ms (``observer_delay``). Raises the env's
+    InvalidParameterError (a ValueError) for a value out of its range.
+    """
+
+    PREFIX = "smc_eso"
+
+    def __init__(
+        self, bandwidth: float, boundary: float, delay_ms: float, name: str | None = None
+    ) -> None:
+        super().__init__(
+            name or f"{self.PREFIX}:{bandwidth:g}/{boundary:g}/{delay_ms:g}",
+            "smc",
+            f"SMC (boundary layer {boundary:g}) with an extended-state observer of bandwidth "
+            f"{bandwidth:g} rad/s assuming {delay_ms:g} ms of measurement delay",
+        )
+        self.env_kwargs.update(
+            observer_bandwidth=float(bandwidth),
+            boundary_layer=float(boundary),
+            observer_delay=float(delay_ms) / 1000.0,
+        )
+        validate_config(env_options(**self.env_kwargs))
+
+    @classmethod
+    def parse(cls, spec: str) -> ObserverSmc:
+        """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``)."""
+        prefix, _, values = spec.partition(":")
+        parts = values.split("/")
+        if prefix != cls.PREFIX or len(parts) != 3:
+            raise ValueError(f"an observer SMC is smc_eso:W/PHI/D, got {spec!r}")
+        try:
+            w, phi, d = (float(v) for v in parts)
+        except ValueError:
+            raise ValueError(f"smc_eso: W/PHI/D must be three numbers, got {values!r}") from None
+        return cls(w, phi, d)
+
+
 # The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule
 # (docs/tension.md has the table and the command).
 FLOOR_TENSION_MIN = 12.5
 FEEDBACK_GAIN = 500.0
+# The observer SMC's bandwidth (rad/s), boundary layer (m/s, rad/s) and assumed delay (ms),
+# chosen by `agents.tune_observer`'s validation rule (docs/observer_tuning.md).
+OBSERVER = (80.0, 0.1, 3.5)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -173,6 +216,7 @@ BASELINES: dict[str, ZeroResidual] = {
         ZeroResidual("smc_integral", "smc_integral", "SMC with an integral sliding surface"),
         TensionAwareSmc("smc_integral_floor", FLOOR_TENSION_MIN, name="smc_integral_floor"),
         TensionAwareSmc("smc_integral_tfb", FEEDBACK_GAIN, name="smc_integral_tfb"),
+        ObserverSmc(*OBSERVER, name="smc_eso"),
     )
 }
 

@@ -15,6 +15,12 @@ AGENTS_DIR = Path(__file__).resolve().parent
 ZOO_DIR = AGENTS_DIR / "zoo"
 CONFIG_DIR = AGENTS_DIR / "configs"
 DEFAULT_REFERENCE = AGENTS_DIR / "references" / "rounded_square.csv"
+# Named shipped references, run as the env's custom task (the hard benchmark's figure-eights,
+# agents/references/figure_eight.py).
+REFERENCE_TASKS: dict[str, Path] = {
+    "figure8_8s": AGENTS_DIR / "references" / "figure_eight_8s.csv",
+    "figure8_4s": AGENTS_DIR / "references" / "figure_eight_4s.csv",
+}
 
 # Each task's natural episode length, s: the seed's 5 s steps, 10 s for the tracking tasks.
 TASK_SECONDS: dict[str, float] = {
@@ -23,9 +29,12 @@ TASK_SECONDS: dict[str, float] = {
     "circle": 10.0,
     "random": 10.0,
     "custom": 10.0,
+    **dict.fromkeys(REFERENCE_TASKS, 10.0),
 }
 SEED_EXPERIMENTS = ("step_x", "step_phi", "circle")
 TRACKING_TASKS = ("circle", "random", "custom")
+# The tasks whose path is drawn in the evaluation's figures.
+PATH_TASKS = (*TRACKING_TASKS, *REFERENCE_TASKS)
 
 # The env options that define what a policy's observation and action mean (or, for the base
 # controller, the policy itself): a policy carries these into evaluation. Everything else (task,
@@ -49,6 +58,9 @@ POLICY_OPTION_KEYS = (
     "pretension",
     "tension_feedback_gain",
     "tension_feedback_time",
+    "boundary_layer",
+    "observer_bandwidth",
+    "observer_delay",
 )
 
 
@@ -71,6 +83,7 @@ CONDITIONS: dict[str, dict[str, Any]] = {
     "nominal": {"plant": "rigid"},
     "elastic": {"plant": "elastic"},
     "full": {"plant": "elastic", "randomize": "full"},
+    "hard": {"plant": "elastic", "randomize": "hard"},
 }
 
 
@@ -86,8 +99,8 @@ def task_kwargs(
     """Env options for evaluating ``task`` at a fixed true ``mass`` (kg) under ``condition``.
 
     ``episode_time`` defaults to the task's natural length; ``reference`` (a CSV) is used by the
-    custom task only and defaults to the shipped rounded square; the tracking metrics cover
-    t >= ``window_start`` (s).
+    custom task only and defaults to the shipped rounded square; a task of `REFERENCE_TASKS` is
+    the custom task on its own CSV; the tracking metrics cover t >= ``window_start`` (s).
     """
     if task not in TASK_SECONDS:
         raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
@@ -103,6 +116,8 @@ def task_kwargs(
     }
     if task == "custom":
         kwargs["reference"] = str(DEFAULT_REFERENCE if reference is None else reference)
+    elif task in REFERENCE_TASKS:
+        kwargs.update(task="custom", reference=str(REFERENCE_TASKS[task]))
     return kwargs
 
 

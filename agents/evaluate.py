@@ -30,9 +30,9 @@ from tqdm import tqdm
 from agents.baselines import BASELINES, Policy
 from agents.common import (
     CONDITIONS,
+    PATH_TASKS,
     POLICY_OPTION_KEYS,
     TASK_SECONDS,
-    TRACKING_TASKS,
     make_sb3_env,
     make_trace_env,
     set_torch_threads,
@@ -262,7 +262,7 @@ def make_figures(
         paths.append(
             plot_error(traces, task, mass, scenario.window_start, out / f"{task}_error.png")
         )
-        if task in TRACKING_TASKS:
+        if task in PATH_TASKS:
             paths.append(plot_path(traces, task, mass, out / f"{task}_path.png"))
             paths.append(plot_phi(traces, task, mass, out / f"{task}_phi.png"))
     paths.append(plot_bars(summary, out / "bars.png"))

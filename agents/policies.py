@@ -20,7 +20,14 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.policies import BasePolicy
 
-from agents.baselines import BASELINES, ConstantResidual, IntegralSmc, Policy, TensionAwareSmc
+from agents.baselines import (
+    BASELINES,
+    ConstantResidual,
+    IntegralSmc,
+    ObserverSmc,
+    Policy,
+    TensionAwareSmc,
+)
 from agents.common import ZOO_DIR
 from agents.policy_format import (
     ALGOS,
@@ -125,7 +132,8 @@ def resolve_policies(
     residual over a baseline's controller, `agents.baselines.ConstantResidual`) or
     ``smc_integral:KI`` (the integral SMC with integral gain KI,
     `agents.baselines.IntegralSmc`), ``smc_integral_floor:T`` or ``smc_integral_tfb:G``
-    (`agents.baselines.TensionAwareSmc`). Every policy directory loads in the safe format; a path's
+    (`agents.baselines.TensionAwareSmc`), ``smc_eso:W/PHI/D`` (the observer SMC,
+    `agents.baselines.ObserverSmc`). Every policy directory loads in the safe format; a path's
     may load from SB3's pickled files where ``trust_pickle`` is set, the zoo's never. Raises
     ValueError for an unknown item, an empty zoo or a repeated name (`UnsafePolicyError` for a
     directory with only pickled files), FileNotFoundError for an incomplete policy directory.
@@ -149,6 +157,8 @@ def resolve_policies(
             policies.append(IntegralSmc.parse(spec))
         elif spec.startswith(tuple(f"{k}:" for k in TensionAwareSmc.KINDS)):
             policies.append(TensionAwareSmc.parse(spec))
+        elif spec.startswith(f"{ObserverSmc.PREFIX}:"):
+            policies.append(ObserverSmc.parse(spec))
         elif spec.startswith("zoo:"):
             policies.append(load_policy_dir(zoo / spec.removeprefix("zoo:")))
         elif Path(spec).is_dir():
@@ -156,8 +166,8 @@ def resolve_policies(
         else:
             raise ValueError(
                 f"unknown policy {spec!r}: use {', '.join(BASELINES)}, zoo, zoo:NAME, "
-                "const:BASE:AX/AY/APHI, smc_integral:KI or the path of a policy directory "
-                f"({', '.join(POLICY_FILES)})"
+                "const:BASE:AX/AY/APHI, smc_integral:KI, smc_eso:W/PHI/D or the path of a policy "
+                f"directory ({', '.join(POLICY_FILES)})"
             )
     names = [p.name for p in policies]
     repeated = sorted({n for n in names if names.count(n) > 1})

@@ -40,7 +40,7 @@ from agents.common import set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
 from agents.policy_format import PICKLE_RISK, save_safe
-from agents.targets import MASSES, TARGETS, Target, cells_met, target_rows
+from agents.targets import TARGETS, Target, cells_met, target_rows
 
 DEFAULT_SEED = 5000
 
@@ -143,7 +143,7 @@ def select(
     records = evaluate(
         [*(BASELINES[b] for b in target.baselines), *(p for *_, p in named)],
         target.tasks,
-        list(MASSES),
+        list(target.masses),
         episodes,
         seed,
         scenario,
@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> None:
     table = selection_table(candidates, chosen)
     text = (
         f"Command: `{command}`. Target {args.target!r} against {target.baseline} "
-        f"({', '.join(target.tasks)} at {', '.join(f'{m:g}' for m in MASSES)} kg, condition "
+        f"({', '.join(target.tasks)} at {', '.join(f'{m:g}' for m in target.masses)} kg, condition "
         f"{target.condition}), {args.episodes} episodes per cell from seed {args.seed}.\n\n" + table
     )
     print(table + f"chosen: {chosen.name} ({chosen.path})")

@@ -14,9 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import TRACKING_TASKS
+from agents.common import REFERENCE_TASKS, TRACKING_TASKS
 
 MASSES = (1.5, 2.5, 3.5)  # kg, the true masses of every part of the report
+# The hard benchmark's cells: the figure-eights at both ends and the middle of its mass range
+# (policies for it train on 1.5-3.5 kg, so 4.0 kg is a mass they never saw).
+HARD_TASKS = tuple(REFERENCE_TASKS)
+HARD_MASSES = (1.5, 2.75, 4.0)
 
 
 @dataclass(frozen=True)
@@ -24,7 +28,8 @@ class Target:
     """A research target: against ``baseline``, rmse_pos_mm at most ``pos_ratio`` times the
     baseline's (strictly less where ``strict``), chattering at most ``chatter_margin`` times its,
     rmse_phi_mrad no worse (where ``phi``) and no slack episode (MODEL.md §10), on each of
-    ``tasks`` at each of `MASSES` under the benchmark ``condition``
+    ``tasks`` at each of ``masses`` (kg; `MASSES` unless given) under the benchmark
+    ``condition``
     (`agents.common.CONDITIONS`)."""
 
     baseline: str
@@ -39,6 +44,8 @@ class Target:
     energy_baseline: str | None = None
     energy_margin: float = float("inf")
     tension_max: float | None = None
+    # The true masses of its cells, kg.
+    masses: tuple[float, ...] = MASSES
 
     @property
     def baselines(self) -> tuple[str, ...]:
@@ -79,8 +86,36 @@ TARGET_TAUT = Target(
     energy_margin=1.10,
     tension_max=60.0,
 )
+# The hard benchmark's target: half the error of the observer SMC, the strongest classical
+# baseline there (agents.tune_observer), on the figure-eights, which neither training nor the
+# observer's tuning uses; φ and chattering no worse, no slack episode.
+TARGET_HARD = Target(
+    "smc_eso",
+    pos_ratio=0.5,
+    chatter_margin=1.0,
+    phi=True,
+    tasks=HARD_TASKS,
+    condition="hard",
+    masses=HARD_MASSES,
+)
+# Its validation twin, on which checkpoints are chosen (agents.select): the training task's
+# random references and the circle, at masses inside the training range.
+TARGET_HARD_VALIDATION = Target(
+    "smc_eso",
+    pos_ratio=0.5,
+    chatter_margin=1.0,
+    phi=True,
+    tasks=("circle", "random"),
+    condition="hard",
+)
 # The CLIs' --target names.
-TARGETS = {"smc": TARGET_SMC, "realistic": TARGET_REALISTIC, "taut": TARGET_TAUT}
+TARGETS = {
+    "smc": TARGET_SMC,
+    "realistic": TARGET_REALISTIC,
+    "taut": TARGET_TAUT,
+    "hard": TARGET_HARD,
+    "hard_validation": TARGET_HARD_VALIDATION,
+}
 SPREAD_NOTE = (
     "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "
     "differences (every policy runs the same episodes).\n\n"

@@ -64,12 +64,16 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
     obs = sample_obs(5)
     for name, policy in BASELINES.items():
         assert get_policy(name) is policy
-        # The tension-aware baselines are the integral SMC with one tension option more.
-        base = "smc_integral" if name.startswith("smc_integral_") else name
+        # The tension-aware baselines are the integral SMC with one tension option more, the
+        # observer SMC the plain SMC with the observer's three.
+        base = {"smc_eso": "smc"}.get(name, name.split("_floor")[0].split("_tfb")[0])
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}
         assert policy.env_kwargs["base"] == base and policy.env_kwargs["action"] == "residual"
-        assert set(extra) <= {"tension_min", "tension_feedback_gain"}
-        assert len(extra) == (0 if base == name else 1)
+        if name == "smc_eso":
+            assert set(extra) == {"observer_bandwidth", "boundary_layer", "observer_delay"}
+        else:
+            assert set(extra) <= {"tension_min", "tension_feedback_gain"}
+            assert len(extra) == (0 if base == name else 1)
         actions, state = policy.predict(obs, deterministic=True)
         assert state is None
         assert actions.shape == (5, 3) and actions.dtype == np.float32

@@ -85,6 +85,30 @@ RANDOMIZE_PRESETS: dict[str, dict[str, Any]] = {
         "payload_change": (-0.5, 0.5),
         "payload_time": (2.0, 8.0),
     },
+    # Where classical control breaks (docs/hard.md): elastic cables, softer and less damped
+    # (damping ratio 0.19-0.27 of the drum mode, inside the stable range), more load uncertainty
+    # and a larger payload change, 2-5 ms delay, a stronger wrench, and a drum motor's torque and
+    # torque-rate limits.
+    "hard": {
+        "plant": "elastic",
+        "mass": (1.5, 4.0),
+        "inertia": (0.035, 0.07),
+        "viscous_friction": (0.0, 0.004),
+        "coulomb_friction": (0.0, 0.04),
+        "cable_stiffness": (4e4, 8e4),
+        "cable_damping": 40.0,
+        "anchor_error": 0.008,
+        "measurement_delay": (0.002, 0.005),
+        "pose_noise": (0.0003, 0.0003, 0.0008),
+        "tension_noise": 1.0,
+        "disturbance": "step",
+        "disturbance_wrench": (5.0, 5.0, 0.1),
+        "disturbance_time": (1.0, 9.0),
+        "payload_change": (-1.2, 1.2),
+        "payload_time": (1.5, 8.5),
+        "torque_limit": 2.5,
+        "torque_rate_limit": 250.0,
+    },
 }
 
 #: Every option's declaration (dicts with name, kind, choices, default, unit, bounds, valid,
@@ -105,7 +129,8 @@ OPTION_SPECS: tuple[dict[str, Any], ...] = (
         "none_default": False,
         "doc": "domain-randomization preset, filling only the options not passed (an explicit "
         'value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or '
-        '`"full"` (every imperfection above; see `cablegym.config.RANDOMIZE_PRESETS`)',
+        '`"full"` (every imperfection above) or `"hard"` (elastic cables, larger ranges, motor '
+        "limits); see `cablegym.config.RANDOMIZE_PRESETS`",
     },
 )
 

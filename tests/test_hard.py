@@ -1,0 +1,122 @@
+"""The hard benchmark (`randomize="hard"`, ``--condition hard``, the figure-eight references) and
+its strongest classical baseline, the SMC with an extended-state observer (`smc_eso`)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from agents import evaluate
+from agents.baselines import BASELINES, ObserverSmc
+from agents.common import REFERENCE_TASKS, task_kwargs
+from agents.evaluate import Scenario, run_episodes
+from agents.references import figure_eight
+from agents.tune_observer import choose
+
+import cablegym
+from cablegym import _core
+from cablegym.config import RANDOMIZE_PRESETS, env_options
+
+
+def test_the_hard_preset_is_a_valid_config_harder_than_full_in_every_shared_range():
+    hard, full = RANDOMIZE_PRESETS["hard"], RANDOMIZE_PRESETS["full"]
+    _core.validate_config(env_options(randomize="hard"))
+    for key in ("mass", "payload_change", "measurement_delay", "disturbance_wrench"):
+        assert np.ptp(np.atleast_1d(hard[key])) >= np.ptp(np.atleast_1d(full[key])) or (
+            np.max(np.abs(hard[key])) > np.max(np.abs(full[key]))
+        ), key
+    assert max(hard["cable_stiffness"]) <= min(full["cable_stiffness"])
+    assert np.isfinite(hard["torque_limit"]) and np.isfinite(hard["torque_rate_limit"])
+    # An explicit option wins over the preset.
+    assert env_options(randomize="hard", mass=2.0)["mass"] == 2.0
+
+
+def test_the_figure_eights_are_what_their_generator_writes():
+    for period in figure_eight.PERIODS:
+        path = figure_eight.csv_path(period)
+        assert REFERENCE_TASKS[f"figure8_{period:g}s"] == path
+        rows = np.loadtxt(path, delimiter=",", skiprows=1)
+        np.testing.assert_allclose(rows, figure_eight.reference_rows(period), atol=1e-9)
+        # It starts and ends at home at rest.
+        np.testing.assert_allclose(rows[0, 1:], 0.0, atol=1e-12)
+        np.testing.assert_allclose(rows[-1, 1:], 0.0, atol=1e-12)
+    kwargs = task_kwargs("figure8_4s", 2.0, condition="hard")
+    assert kwargs["task"] == "custom" and kwargs["reference"].endswith("figure_eight_4s.csv")
+    assert kwargs["plant"] == "elastic" and kwargs["randomize"] == "hard"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"observer_bandwidth": -1.0}, r"observer_bandwidth"),
+        ({"observer_bandwidth": 600.0}, r"observer_bandwidth.*5e2"),
+        ({"observer_bandwidth": 40.0, "base": "none", "action": "torque"}, "observer_bandwidth"),
+        ({"observer_delay": 0.003}, "observer_delay.*observer_bandwidth > 0"),
+        ({"observer_bandwidth": 40.0, "observer_delay": 0.1}, "observer_delay"),
+        ({"boundary_layer": 0.0}, "boundary_layer"),
+        ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
+    ],
+)
+def test_bad_observer_options_are_errors_naming_them(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        cablegym.CableRobotEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "spec", ["smc_eso:40/0.1", "smc_eso:a/0.1/0", "smc_eso:40/0.1/100", "smc_eso:40/0/0"]
+)
+def test_bad_observer_specs_are_value_errors(spec):
+    with pytest.raises(ValueError, match="smc_eso|observer|boundary_layer"):
+        ObserverSmc.parse(spec)
+
+
+def test_the_observer_baseline_is_named_and_parsed_alike():
+    chosen = BASELINES["smc_eso"]
+    kw = chosen.env_kwargs
+    same = ObserverSmc.parse(
+        f"smc_eso:{kw['observer_bandwidth']:g}/{kw['boundary_layer']:g}/"
+        f"{kw['observer_delay'] * 1000:g}"
+    )
+    assert same.env_kwargs == kw and kw["base"] == "smc"
+
+
+def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():
+    # Validation-style episodes (seed 7000, used by no reported table) of the random task at
+    # both ends of the hard mass range: the observer cancels the load, delay and wrench errors
+    # that the integral SMC only integrates away.
+    scenario = Scenario(condition="hard")
+    for mass in (1.5, 4.0):
+        rmse = {
+            name: np.mean(
+                [
+                    m["rmse_pos_mm"]
+                    for m in run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario)
+                ]
+            )
+            for name in ("smc_integral", "smc_eso")
+        }
+        assert rmse["smc_eso"] < 0.2 * rmse["smc_integral"], (mass, rmse)
+
+
+def test_a_hard_evaluation_on_a_figure_eight_runs_from_the_cli(tmp_path):
+    out = tmp_path / "hard"
+    evaluate.main(
+        ["--policies", "smc_integral,smc_eso", "--tasks", "figure8_4s", "--masses", "2.0"]
+        + ["--episodes", "2", "--episode-time", "3", "--condition", "hard", "--seed", "2000"]
+        + ["--no-figures", "--out", str(out)]
+    )
+    records = json.loads((out / "metrics.json").read_text())
+    assert {r["task"] for r in records} == {"figure8_4s"}
+    assert {r["condition"] for r in records} == {"hard"}
+    assert all(np.isfinite(r["rmse_pos_mm"]) for r in records)
+
+
+def test_the_observer_tuning_rule_prefers_no_slack_then_the_lowest_error():
+    scores = {
+        "a": {"slack_episodes": 0.0, "rmse_pos_mm": 0.5},
+        "b": {"slack_episodes": 0.0, "rmse_pos_mm": 0.4},
+        "c": {"slack_episodes": 1.0, "rmse_pos_mm": 0.1},
+    }
+    assert choose(scores) == "b"
+    assert choose({"c": scores["c"], "d": {"slack_episodes": 2.0, "rmse_pos_mm": 0.01}}) == "c"
