@@ -121,6 +121,28 @@ def task_kwargs(
     return kwargs
 
 
+def number_list(text: str) -> list[float]:
+    """The numbers of a comma-separated command-line value (``"5,7.5,10"``)."""
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def scores_table(
+    scores: dict[str, dict[str, float]],
+    columns: list[tuple[str, str, str]],
+    chosen: set[str],
+) -> str:
+    """A tuning program's candidates as a markdown table: one row per ``{name: score}``, a
+    column per ``(header, key, format spec)`` and a last column marking the ``chosen``."""
+    lines = [
+        "| candidate | " + " | ".join(h for h, _, _ in columns) + " | chosen |",
+        "|---|" + "---|" * len(columns) + "---|",
+    ]
+    for name, s in scores.items():
+        cells = " | ".join(format(s[key], spec) for _, key, spec in columns)
+        lines.append(f"| {name} | {cells} | {'yes' if name in chosen else ''} |")
+    return "\n".join(lines) + "\n"
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
     """A YAML mapping from ``path``."""
     with Path(path).open() as f:

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import ObserverSmc
+from agents.common import number_list, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.tune import geometric_mean
 
@@ -51,22 +52,15 @@ def choose(scores: dict[str, dict[str, float]]) -> str:
 
 
 def table(scores: dict[str, dict[str, float]], chosen: str, cells: int) -> str:
-    lines = [
-        f"| candidate | slack episodes (of {cells}) | rmse_pos_mm (geometric mean) "
-        "| worst cell | rmse_phi_mrad (mean) | chattering (mean) | energy_j (mean) | chosen |",
-        "|---|---|---|---|---|---|---|---|",
+    columns = [
+        (f"slack episodes (of {cells})", "slack_episodes", "g"),
+        ("rmse_pos_mm (geometric mean)", "rmse_pos_mm", ".3g"),
+        ("worst cell", "worst_rmse_pos_mm", ".3g"),
+        ("rmse_phi_mrad (mean)", "rmse_phi_mrad", ".3g"),
+        ("chattering (mean)", "chattering", ".3g"),
+        ("energy_j (mean)", "energy_j", ".4g"),
     ]
-    for name, s in scores.items():
-        lines.append(
-            f"| {name} | {s['slack_episodes']:g} | {s['rmse_pos_mm']:.3g} "
-            f"| {s['worst_rmse_pos_mm']:.3g} | {s['rmse_phi_mrad']:.3g} | {s['chattering']:.3g} "
-            f"| {s['energy_j']:.4g} | {'yes' if name == chosen else ''} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def _numbers(text: str) -> list[float]:
-    return [float(v) for v in text.split(",") if v.strip()]
+    return scores_table(scores, columns, {chosen})
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -75,9 +69,9 @@ def main(argv: list[str] | None = None) -> None:
         description="Choose the observer SMC's bandwidth, boundary layer and assumed delay on "
         "validation episodes of the hard benchmark.",
     )
-    parser.add_argument("--bandwidths", type=_numbers, default=[20.0, 40.0, 80.0, 160.0])
-    parser.add_argument("--boundaries", type=_numbers, default=[0.05, 0.1, 0.2])
-    parser.add_argument("--delays-ms", type=_numbers, default=[0.0, 3.5])
+    parser.add_argument("--bandwidths", type=number_list, default=[20.0, 40.0, 80.0, 160.0])
+    parser.add_argument("--boundaries", type=number_list, default=[0.05, 0.1, 0.2])
+    parser.add_argument("--delays-ms", type=number_list, default=[0.0, 3.5])
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)

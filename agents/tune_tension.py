@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import TensionAwareSmc
+from agents.common import number_list, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 
 TASKS = ("circle", "random")
@@ -49,22 +50,14 @@ def choose(scores: dict[str, dict[str, float]]) -> str:
 
 
 def table(scores: dict[str, dict[str, float]], chosen: set[str], cells: int) -> str:
-    lines = [
-        f"| candidate | slack episodes (of {cells}) | worst cell's share | energy_j (mean) "
-        "| rmse_pos_mm (mean) | max_tension_n (max) | chosen |",
-        "|---|---|---|---|---|---|---|",
+    columns = [
+        (f"slack episodes (of {cells})", "slack_episodes", "g"),
+        ("worst cell's share", "worst_share", ".1%"),
+        ("energy_j (mean)", "energy_j", ".4g"),
+        ("rmse_pos_mm (mean)", "rmse_pos_mm", ".4g"),
+        ("max_tension_n (max)", "max_tension_n", ".4g"),
     ]
-    for name, s in scores.items():
-        lines.append(
-            f"| {name} | {s['slack_episodes']:g} | {s['worst_share']:.1%} | {s['energy_j']:.4g} "
-            f"| {s['rmse_pos_mm']:.4g} | {s['max_tension_n']:.4g} | "
-            f"{'yes' if name in chosen else ''} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def _numbers(text: str) -> list[float]:
-    return [float(v) for v in text.split(",") if v.strip()]
+    return scores_table(scores, columns, chosen)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -73,8 +66,8 @@ def main(argv: list[str] | None = None) -> None:
         description="Choose the planning floor and the tension-feedback gain of the "
         "tension-aware integral SMC on validation episodes of the realistic plant.",
     )
-    parser.add_argument("--floors", type=_numbers, default=[5.0, 7.5, 10.0, 12.5, 15.0, 20.0])
-    parser.add_argument("--gains", type=_numbers, default=[20.0, 50.0, 100.0, 200.0, 500.0])
+    parser.add_argument("--floors", type=number_list, default=[5.0, 7.5, 10.0, 12.5, 15.0, 20.0])
+    parser.add_argument("--gains", type=number_list, default=[20.0, 50.0, 100.0, 200.0, 500.0])
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
