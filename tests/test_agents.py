@@ -550,7 +550,14 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
     assert {r["condition"] for r in realistic} == {"full"}
     assert {(r["policy"], r["task"]) for r in realistic} == {
         (p, t)
-        for p in ("smc", "smc_integral", "shipped", "smc_integral_floor", "smc_integral_tfb")
+        for p in (
+            "smc",
+            "smc_integral",
+            "shipped",
+            "smc_integral_floor",
+            "smc_integral_tfb",
+            "smc_eso",
+        )
         for t in ("circle", "random")
     }
     assert {r["episode"] for r in realistic} == {0, 1} and {r["episode"] for r in records} == {0}
