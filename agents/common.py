@@ -45,6 +45,7 @@ POLICY_OPTION_KEYS = (
     "torque_scale",
     "integral_time",
     "observe_base_command",
+    "history_length",
     "tension_min",
     "pretension",
     "tension_feedback_gain",

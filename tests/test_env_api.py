@@ -103,6 +103,39 @@ def test_observe_base_command_appends_the_laws_command_and_nothing_else_changes(
     assert np.sign(np.mean(lift[100:])) == np.sign(mass - 2.5)
 
 
+@pytest.mark.parametrize(
+    ("action", "base", "extra"), [("residual", "smc", {}), ("torque", None, {})]
+)
+def test_history_length_appends_k_entries_of_error_and_command(action, base, extra):
+    size = 3 if action == "residual" else 4
+    for k in (0, 1, 8, 32):
+        env = cablegym.CableRobotEnv(action=action, base=base, history_length=k, **extra)
+        assert env.observation_space.shape == (25 + size + k * (3 + size),)
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == env.observation_space.shape
+        np.testing.assert_array_equal(obs[25 + size :], 0.0)  # nothing before the first step
+    observed = cablegym.CableRobotEnv(history_length=2, observe_base_command=True)
+    assert observed.observation_space.shape == (25 + 3 + 3 + 2 * 6,)
+    assert observed.core.config["history_length"] == 2
+    assert type(observed.core.config["history_length"]) is int
+
+
+@pytest.mark.parametrize("value", [2.5, -1, 33, float("nan")])
+def test_history_length_outside_0_to_32_names_the_option_and_its_range(value):
+    with pytest.raises(
+        cablegym.InvalidParameterError,
+        match=r"^invalid history_length = .*: expected an integer in \[0, 32\]$",
+    ):
+        cablegym.CableRobotEnv(history_length=value)
+
+
+def test_history_length_takes_a_whole_float_and_refuses_a_bool():
+    env = cablegym.CableRobotEnv(history_length=4.0)
+    assert env.observation_space.shape == (25 + 3 + 4 * 6,)
+    with pytest.raises(TypeError, match="history_length"):
+        cablegym.CableRobotEnv(history_length=True)
+
+
 def test_observe_base_command_needs_a_base_controller():
     with pytest.raises(cablegym.InvalidParameterError, match="observe_base_command"):
         cablegym.CableRobotEnv(base="none", action="torque", observe_base_command=True)

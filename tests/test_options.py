@@ -19,7 +19,7 @@ from cablegym.core_io import new_info_rows
 from cablegym.option_docs import arguments_table
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = {"choice", "number", "bool", "triple", "pair", "range", "rows"}
+KINDS = {"choice", "number", "integer", "bool", "triple", "pair", "range", "rows"}
 
 
 # The declaration and what is derived from it.
@@ -47,7 +47,7 @@ def test_every_declaration_is_complete():
         assert spec["kind"] in KINDS, name
         assert spec["doc"] and "|" not in spec["doc"], name
         assert (spec["choices"] is not None) == (spec["kind"] == "choice"), name
-        numeric = spec["kind"] in ("number", "triple", "pair", "range")
+        numeric = spec["kind"] in ("number", "integer", "triple", "pair", "range")
         assert (spec["bounds"] is not None) == numeric, name
         if spec["kind"] == "range":
             assert spec["per_episode"], name

@@ -281,3 +281,47 @@ def test_disabled_autoreset_waits_for_a_reset_mask():
         np.testing.assert_array_equal(info["_tension"], done)
         partial_resets += not done.all()
     assert partial_resets > 0
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_history_holds_each_episodes_earlier_errors_and_commands_across_autoresets(mode):
+    # Entry j of k (oldest first) of an episode's observation t is the error block (0-2) and
+    # the previous-action block (25-27) of its observation t - k + j, zeros before its first.
+    n, k = 6, 4
+    options = {**RANDOM_TASK, "action_filter_time": 0.02}
+    envs = cablegym.CableRobotVectorEnv(n, autoreset_mode=mode, history_length=k, **options)
+    plain = cablegym.CableRobotVectorEnv(n, autoreset_mode=mode, **options)
+    assert envs.single_observation_space.shape == (28 + k * 6,)
+    obs, _ = envs.reset(seed=5)
+    np.testing.assert_array_equal(obs[:, :28], plain.reset(seed=5)[0])
+    episodes = [[[row]] for row in obs]
+    ended = np.zeros(n, dtype=bool)
+    for actions in biased_actions(np.random.default_rng(2), n, 80):
+        obs, _, terminated, truncated, info = envs.step(actions)
+        np.testing.assert_array_equal(obs[:, :28], plain.step(actions)[0])
+        done = terminated | truncated
+        for i in range(n):
+            if mode == AutoresetMode.SAME_STEP and done[i]:
+                episodes[i][-1].append(info["final_obs"][i])
+                episodes[i].append([obs[i]])
+            elif mode == AutoresetMode.NEXT_STEP and ended[i]:
+                episodes[i].append([obs[i]])
+            else:
+                episodes[i][-1].append(obs[i])
+        ended = done
+    resets = 0
+    for robot in episodes:
+        resets += len(robot) - 1
+        for episode in robot:
+            for t, row in enumerate(episode):
+                history = row[28:].reshape(k, 6)
+                for j, entry in enumerate(history):
+                    earlier = t - k + j
+                    if earlier < 0:
+                        np.testing.assert_array_equal(entry, 0.0)
+                    else:
+                        seen = episode[earlier]
+                        np.testing.assert_array_equal(
+                            entry, np.concatenate([seen[:3], seen[25:28]])
+                        )
+    assert resets >= n  # every sub-env crossed an episode's end

@@ -50,6 +50,8 @@ _TYPE_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "str": (lambda v: isinstance(v, str), "a str"),
     "str | None": (lambda v: v is None or isinstance(v, str), "a str or None"),
     "float": (_is_number, "a number"),
+    # A whole number; the core refuses a float that is not one.
+    "int": (_is_number, "a number"),
     "bool": (lambda v: isinstance(v, bool | np.bool_), "a bool"),
     "Triple": (_is_numbers, "a number or 3 numbers"),
     "Pair": (_is_numbers, "a number or 2 numbers"),
@@ -115,6 +117,7 @@ OPTION_ALIASES: dict[str, str] = dict(_core.OPTION_ALIASES)
 _ANNOTATIONS = {
     "choice": "str",
     "number": "float",
+    "integer": "int",
     "bool": "bool",
     "triple": "Triple",
     "pair": "Pair",

@@ -63,8 +63,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     is at most τ_max = 60 N, so the raised floor never exceeds the distribution's upper bound.
 
     ## Observation Space
-    `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command`; each block
-    is divided by its scale and clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
+    `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command` and
+    k·(3 + action size) more with `history_length` = k; each block is divided by its scale and
+    clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
 
     | index | observation | unit | scale |
     |-------|-------------|------|-------|
@@ -84,6 +85,14 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     Residual policy learning gives the residual the base policy's action as an input (Silver et
     al., 2018); here it carries the load error that the base's switching term is cancelling,
     which the error alone does not show.
+
+    With `history_length` = k > 0, k entries follow (after the base command, if observed), oldest
+    first, each 3 + action size long: the tracking-error block (indices 0–2) and the
+    previous-action block of one of the k observations before this one, as they were written
+    (the newest entry is the previous observation's). With this observation's own two blocks the
+    policy sees the last k + 1 errors and the commands that led to them, from which it can tell
+    the plant it is on (load, cables, delay). Entries from before the episode's first
+    observation are zeros.
 
     ## Rewards
     Per step, with e the tracking error after the step:
@@ -184,6 +193,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
     | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
+    | `history_length` | int | `0` | k: append the last k steps' tracking errors and applied commands (the error and previous-action blocks of the k observations before this one), oldest first, zeros before the episode's start (see Observation Space) (steps; in [0, 32]). |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (s; finite). |
     | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA (N; in [100, 1e10]; (lo, hi): drawn per episode). |

@@ -41,6 +41,7 @@ def _valid(spec: dict[str, Any]) -> str | None:
 _TYPES = {
     "choice": "str",
     "number": "float",
+    "integer": "int",
     "bool": "bool",
     "triple": "float or 3 floats",
     "pair": "(float, float)",

@@ -3,7 +3,7 @@
 
 use crate::closed_loop::{ClosedLoop, Command, Control, Tick, MIN_MASS};
 use crate::controller::{BaseController, Law, TensionFeedback};
-use crate::env::{ActionMode, EnvConfig, OBS_BOUND};
+use crate::env::{ActionMode, EnvConfig, OBS_BASE_DIM, OBS_BOUND};
 use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::params::{RobotParams, MAX_MASS};
@@ -104,6 +104,10 @@ struct Robot {
     /// The base law's command averaged over the last step's control ticks (zero at reset), for
     /// `observe_base_command`.
     base_command: Vec3,
+    /// `history_length` entries, oldest first, each the tracking-error and previous-action blocks
+    /// of one of the episode's earlier observations as they were written (zeros before the
+    /// episode's first observation).
+    history: Vec<f32>,
     last_u: Vec4,
     steps: usize,
     recorder: MetricsRecorder,
@@ -453,7 +457,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/5\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/6\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -574,6 +578,7 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         integral: Vec3::zeros(),
         held: [0.0; 4],
         base_command: Vec3::zeros(),
+        history: Vec::new(),
         last_u: Vec4::zeros(),
         steps: 0,
         recorder: MetricsRecorder::new(0.0, cfg.task.settle_band(), nominal.tau_min),
@@ -635,6 +640,10 @@ fn reset_robot(
     robot.integral = Vec3::zeros();
     robot.held = [0.0; 4];
     robot.base_command = Vec3::zeros();
+    robot.history.clear();
+    robot
+        .history
+        .resize(cfg.history_length * cfg.history_entry_dim(), 0.0);
     robot.steps = 0;
     robot.recorder = MetricsRecorder::new(
         cfg.metrics_window_start,
@@ -1103,9 +1112,11 @@ fn write_reset_info(robot: &Robot, now: &Readout, info: &mut [f64]) {
 /// Observation layout (each block divided by its scale, then clipped to ±[`OBS_BOUND`]):
 /// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
-/// tensions (τ̃ − 30)/30, previous action, and with `observe_base_command` the base law's mean
-/// command over the last step (/1).
-fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
+/// tensions (τ̃ − 30)/30, previous action, with `observe_base_command` the base law's mean
+/// command over the last step (/1), and the `history_length` entries of [`Robot::history`].
+/// The error and previous-action blocks written then join the history, for the robot's next
+/// observation.
+fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
     let (r, s) = (&now.reference, &now.measured);
     let e = now.measured_error();
     let edot = r.vel - s.vel;
@@ -1132,5 +1143,14 @@ fn write_obs(robot: &Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
     robot.held[..cfg.action_dim()].iter().for_each(|a| put(*a));
     if cfg.observe_base_command {
         robot.base_command.iter().for_each(|v| put(v / ACC_SCALE));
+    }
+    let tail = OBS_BASE_DIM + cfg.action_dim() + if cfg.observe_base_command { 3 } else { 0 };
+    obs[tail..].copy_from_slice(&robot.history);
+    let entry = cfg.history_entry_dim();
+    if !robot.history.is_empty() {
+        robot.history.rotate_left(entry);
+        let newest = robot.history.len() - entry;
+        robot.history[newest..newest + 3].copy_from_slice(&obs[..3]);
+        robot.history[newest + 3..].copy_from_slice(&obs[OBS_BASE_DIM..OBS_BASE_DIM + entry - 3]);
     }
 }

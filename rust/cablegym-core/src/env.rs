@@ -407,6 +407,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "append the base controller's own command to the observation (see Observation Space); needs a base controller",
     }
+    "history_length" => history_length: usize = 0; {
+        kind: Kind::Integer, unit: "steps", bounds: Some(Bounds::closed(0.0, MAX_HISTORY_LENGTH as f64)),
+        per_episode: false, none_default: false,
+        doc: "k: append the last k steps' tracking errors and applied commands (the error and previous-action blocks of the k observations before this one), oldest first, zeros before the episode's start (see Observation Space)",
+    }
     "workspace" => workspace: Vec3 = Vec3::new(0.6, 0.7, 0.6); {
         kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::POSITIVE),
         per_episode: false, none_default: false,
@@ -661,11 +666,23 @@ impl EnvConfig {
         self.action.dim() + usize::from(self.pretension > 0.0)
     }
 
+    /// Length of one entry of the observation's history: a tracking error (3) and a previous
+    /// action (`action_dim`).
+    pub fn history_entry_dim(&self) -> usize {
+        3 + self.action_dim()
+    }
+
     /// Length of the observation vector.
     pub fn obs_dim(&self) -> usize {
-        OBS_BASE_DIM + self.action_dim() + if self.observe_base_command { 3 } else { 0 }
+        OBS_BASE_DIM
+            + self.action_dim()
+            + if self.observe_base_command { 3 } else { 0 }
+            + self.history_length * self.history_entry_dim()
     }
 }
+
+/// The largest `history_length`.
+pub const MAX_HISTORY_LENGTH: usize = 32;
 
 /// Observation entries before the previous action: error, its rate and leaky integral, pose,
 /// velocity, reference velocity and acceleration (3 each), then the 4 tensions.

@@ -21,6 +21,8 @@ pub enum Kind {
     Choice(&'static [&'static str]),
     /// A number.
     Number,
+    /// A whole number (an integral float such as `8.0` counts as one).
+    Integer,
     /// `true` or `false`.
     Bool,
     /// Three numbers (one number: the same for all three).
@@ -39,6 +41,7 @@ impl Kind {
         match self {
             Kind::Choice(_) => "choice",
             Kind::Number => "number",
+            Kind::Integer => "integer",
             Kind::Bool => "bool",
             Kind::Triple => "triple",
             Kind::Pair => "pair",
@@ -143,6 +146,21 @@ impl Bounds {
         }
     }
 
+    /// What a valid whole number is, for error messages: `"an integer in [0, 32]"`.
+    pub fn describe_integer(&self) -> String {
+        let lo = if self.lo_open {
+            self.lo.floor() + 1.0
+        } else {
+            self.lo.ceil()
+        };
+        let hi = if self.hi_open {
+            self.hi.ceil() - 1.0
+        } else {
+            self.hi.floor()
+        };
+        format!("an integer in [{lo}, {hi}]")
+    }
+
     /// `Ok(v)` when valid, else an error naming `field`.
     pub fn check(&self, field: &str, v: f64) -> Result<f64> {
         if self.contains(v) {
@@ -160,6 +178,8 @@ pub enum Value {
     Str(String),
     /// One number.
     Number(f64),
+    /// A whole number (what an [`Kind::Integer`] option's value is read back as).
+    Integer(u64),
     /// A boolean.
     Bool(bool),
     /// Several numbers.
@@ -240,6 +260,37 @@ impl OptionField for f64 {
     }
     fn check(&self, name: &str, bounds: &Bounds) -> Result<()> {
         bounds.check(name, *self).map(drop)
+    }
+}
+
+impl OptionField for usize {
+    fn to_value(&self) -> Value {
+        Value::Integer(*self as u64)
+    }
+    fn from_value(name: &str, v: Value) -> Result<Self> {
+        let expected = || {
+            spec(name)
+                .and_then(|s| s.bounds)
+                .map_or_else(|| "an integer >= 0".to_string(), |b| b.describe_integer())
+        };
+        match v {
+            Value::Integer(n) => {
+                usize::try_from(n).map_err(|_| Error::invalid(name, n, &expected()))
+            }
+            // Whole and small enough that the bounds check sees the value itself.
+            Value::Number(x) if x >= 0.0 && x.fract() == 0.0 && x <= f64::from(u32::MAX) => {
+                Ok(x as usize)
+            }
+            Value::Number(x) => Err(Error::invalid(name, x, &expected())),
+            other => Err(wrong(name, &other, "an integer")),
+        }
+    }
+    fn check(&self, name: &str, bounds: &Bounds) -> Result<()> {
+        if bounds.contains(*self as f64) {
+            Ok(())
+        } else {
+            Err(Error::invalid(name, *self, &bounds.describe_integer()))
+        }
     }
 }
 
@@ -492,6 +543,28 @@ mod tests {
         assert!(Bounds::left_open(0.0, f64::INFINITY).contains(f64::INFINITY));
         assert!(!Bounds::POSITIVE.contains(f64::INFINITY));
         assert!(!Bounds::FINITE.contains(f64::NAN));
+    }
+
+    #[test]
+    fn an_integer_option_takes_whole_numbers_within_its_bounds() {
+        let mut c = EnvConfig::default();
+        c.set("history_length", Value::Number(8.0)).unwrap();
+        assert_eq!(c.history_length, 8);
+        assert_eq!(c.get("history_length"), Some(Value::Integer(8)));
+        c.validate().unwrap();
+        for bad in [2.5, -1.0, f64::NAN, f64::INFINITY] {
+            let e = c.set("history_length", Value::Number(bad)).unwrap_err();
+            assert_eq!(
+                e.to_string(),
+                format!("invalid history_length = {bad}: expected an integer in [0, 32]")
+            );
+        }
+        c.set("history_length", Value::Number(33.0)).unwrap();
+        let e = c.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid history_length = 33: expected an integer in [0, 32]"
+        );
     }
 
     #[test]

@@ -37,31 +37,175 @@ fn training_config() -> EnvConfig {
     }
 }
 
+/// The training config with an observation history and a measurement delay and noise, so that
+/// the history's entries differ from robot to robot and from step to step.
+fn history_config() -> EnvConfig {
+    EnvConfig {
+        history_length: 5,
+        pose_noise: cablegym_core::Vec3::new(1e-4, 1e-4, 1e-4),
+        measurement_delay: Range { lo: 0.0, hi: 0.003 },
+        ..training_config()
+    }
+}
+
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let cfg = training_config();
-    let one = rollout(&cfg, 64, 1, 50, Autoreset::SameStep);
-    let two = rollout(&cfg, 64, 2, 50, Autoreset::SameStep);
-    for (a, b) in one.iter().zip(&two) {
-        assert_eq!(a.obs, b.obs);
-        assert_eq!(a.reward, b.reward);
-        assert_eq!(a.info, b.info);
+    for cfg in [training_config(), history_config()] {
+        let one = rollout(&cfg, 64, 1, 50, Autoreset::SameStep);
+        let two = rollout(&cfg, 64, 2, 50, Autoreset::SameStep);
+        for (a, b) in one.iter().zip(&two) {
+            assert_eq!(a.obs, b.obs);
+            assert_eq!(a.final_obs, b.final_obs);
+            assert_eq!(a.reward, b.reward);
+            assert_eq!(a.info, b.info);
+        }
     }
 }
 
 #[test]
 fn results_do_not_depend_on_batch_size() {
-    let cfg = training_config();
-    let d = cfg.obs_dim();
-    // `rollout`'s actions depend only on the robot's index and the step, so the first 8 robots
-    // of both batches get the same ones.
-    let big = rollout(&cfg, 64, 2, 40, Autoreset::NextStep);
-    let small = rollout(&cfg, 8, 1, 40, Autoreset::NextStep);
-    for (b, s) in big.iter().zip(&small) {
-        assert_eq!(&b.obs[..8 * d], &s.obs[..]);
-        assert_eq!(&b.reward[..8], &s.reward[..]);
-        assert_eq!(&b.terminated[..8], &s.terminated[..]);
+    for cfg in [training_config(), history_config()] {
+        let d = cfg.obs_dim();
+        // `rollout`'s actions depend only on the robot's index and the step, so the first 8
+        // robots of both batches get the same ones.
+        let big = rollout(&cfg, 64, 2, 40, Autoreset::NextStep);
+        let small = rollout(&cfg, 8, 1, 40, Autoreset::NextStep);
+        for (b, s) in big.iter().zip(&small) {
+            assert_eq!(&b.obs[..8 * d], &s.obs[..]);
+            assert_eq!(&b.reward[..8], &s.reward[..]);
+            assert_eq!(&b.terminated[..8], &s.terminated[..]);
+        }
     }
+}
+
+/// An observation and the step whose action led to it (`None`: a reset's).
+type Seen = (Option<usize>, Vec<f32>);
+
+/// Each robot's observations of one rollout, episode by episode (the reset's first), with
+/// `mode`'s autoreset: same-step episodes end in their `final_obs`, next-step ones at the step
+/// before the one that returns the reset observation.
+fn episodes_of(
+    cfg: &EnvConfig,
+    n: usize,
+    steps: usize,
+    mode: Autoreset,
+    actions: impl Fn(usize) -> Vec<f32>,
+) -> Vec<Vec<Vec<Seen>>> {
+    let d = cfg.obs_dim();
+    let mut batch = Batch::new(cfg.clone(), n, 11, 1).unwrap();
+    let mut out = batch.buffers();
+    batch
+        .reset(None, None, &mut out.obs, &mut out.info)
+        .unwrap();
+    let mut episodes: Vec<Vec<Vec<Seen>>> = (0..n)
+        .map(|i| vec![vec![(None, out.obs[i * d..(i + 1) * d].to_vec())]])
+        .collect();
+    let mut ended = vec![false; n];
+    for k in 0..steps {
+        batch.step_into(&actions(k), mode, &mut out).unwrap();
+        for (i, robot) in episodes.iter_mut().enumerate() {
+            let row = out.obs[i * d..(i + 1) * d].to_vec();
+            let done = out.terminated[i] || out.truncated[i];
+            match mode {
+                Autoreset::SameStep if done => {
+                    let last = out.final_obs[i * d..(i + 1) * d].to_vec();
+                    robot.last_mut().unwrap().push((Some(k), last));
+                    robot.push(vec![(None, row)]);
+                }
+                Autoreset::NextStep if ended[i] => robot.push(vec![(None, row)]),
+                _ => robot.last_mut().unwrap().push((Some(k), row)),
+            }
+            ended[i] = done;
+        }
+    }
+    episodes
+}
+
+#[test]
+fn history_holds_the_previous_observations_errors_and_commands() {
+    use cablegym_core::env::OBS_BASE_DIM;
+    let (k, n, time_constant) = (3, 2, 0.05);
+    // A filtered action (the command differs from the action), episodes of 8 steps.
+    let cfg = EnvConfig {
+        history_length: k,
+        action_filter_time: time_constant,
+        episode_time: 0.08,
+        ..training_config()
+    };
+    let plain = EnvConfig {
+        history_length: 0,
+        ..cfg.clone()
+    };
+    let (a, d, base) = (cfg.action_dim(), cfg.obs_dim(), plain.obs_dim());
+    assert_eq!(d, base + k * (3 + a));
+    // Actions beyond ±1 (clipped) that differ per robot and step.
+    let actions = |step: usize| -> Vec<f32> {
+        (0..n * a)
+            .map(|j| ((j * 7 + step * 5) % 9) as f32 / 3.0 - 1.5)
+            .collect()
+    };
+    let gain = 1.0 - (-cfg.agent_dt / time_constant).exp();
+    for mode in [Autoreset::SameStep, Autoreset::NextStep] {
+        let with = episodes_of(&cfg, n, 30, mode, actions);
+        let without = episodes_of(&plain, n, 30, mode, actions);
+        for (i, (robot, plain_robot)) in with.iter().zip(&without).enumerate() {
+            assert!(
+                robot.len() >= 3,
+                "{mode:?}: the rollout should cross resets"
+            );
+            // The history changes nothing else.
+            for (episode, plain_episode) in robot.iter().zip(plain_robot) {
+                for ((_, obs), (_, plain_obs)) in episode.iter().zip(plain_episode) {
+                    assert_eq!(&obs[..base], &plain_obs[..]);
+                }
+            }
+            for (e, episode) in robot.iter().enumerate() {
+                let mut command = [0.0f64; 4];
+                for (t, (step, obs)) in episode.iter().enumerate() {
+                    let history = &obs[base..];
+                    for j in 0..k {
+                        let entry = &history[j * (3 + a)..(j + 1) * (3 + a)];
+                        // Entry j (oldest first) is observation t − k + j's.
+                        let at = format!("{mode:?} robot {i} episode {e} t {t} entry {j}");
+                        match (t + j).checked_sub(k) {
+                            Some(earlier) => {
+                                let seen = &episode[earlier].1;
+                                assert_eq!(&entry[..3], &seen[..3], "{at}");
+                                assert_eq!(&entry[3..], &seen[OBS_BASE_DIM..OBS_BASE_DIM + a]);
+                            }
+                            None => assert!(entry.iter().all(|v| *v == 0.0), "{at}: {entry:?}"),
+                        }
+                    }
+                    // The command block is the clipped action, filtered, that was applied.
+                    if let Some(step) = step {
+                        let act = &actions(*step)[i * a..(i + 1) * a];
+                        for (c, v) in command.iter_mut().zip(act) {
+                            *c += gain * (f64::from(v.clamp(-1.0, 1.0)) - *c);
+                        }
+                    }
+                    let held = &obs[OBS_BASE_DIM..OBS_BASE_DIM + a];
+                    for j in 0..a {
+                        assert!((f64::from(held[j]) - command[j]).abs() < 1e-6, "{held:?}");
+                    }
+                }
+            }
+        }
+    }
+    let e = Batch::new(
+        EnvConfig {
+            history_length: 33,
+            ..Default::default()
+        },
+        1,
+        0,
+        1,
+    )
+    .err()
+    .unwrap();
+    assert_eq!(
+        e.to_string(),
+        "invalid history_length = 33: expected an integer in [0, 32]"
+    );
 }
 
 #[test]
@@ -154,6 +298,7 @@ fn wrong_buffer_lengths_are_errors_not_panics() {
 fn imperfect_config() -> EnvConfig {
     use cablegym_core::closed_loop::DisturbanceKind;
     EnvConfig {
+        history_length: 2,
         pose_noise: cablegym_core::Vec3::new(1e-4, 1e-4, 1e-4),
         tension_noise: 0.2,
         measurement_delay: Range { lo: 0.0, hi: 0.003 },

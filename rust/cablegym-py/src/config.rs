@@ -9,7 +9,7 @@ use cablegym_core::Vec3;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
 use std::ffi::CString;
 
 /// `v` converted to `T`, or a TypeError that names the option `key`.
@@ -41,6 +41,16 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     Ok(match spec.kind {
         Kind::Choice(_) => Value::Str(get(key, v)?),
         Kind::Number => Value::Number(get(key, v)?),
+        // A float is passed on as one, for the core to refuse unless it is whole.
+        Kind::Integer if v.is_instance_of::<PyBool>() => {
+            return Err(PyTypeError::new_err(format!(
+                "option {key}: expected an integer, got a bool"
+            )))
+        }
+        Kind::Integer => match v.extract::<u64>() {
+            Ok(n) => Value::Integer(n),
+            Err(_) => Value::Number(get(key, v)?),
+        },
         Kind::Bool => Value::Bool(get(key, v)?),
         Kind::Triple => numbers(key, 3, v)?,
         Kind::Pair | Kind::Range => numbers(key, 2, v)?,
@@ -48,11 +58,12 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     })
 }
 
-/// The Python object of a value: a str, float, bool or tuple of floats.
+/// The Python object of a value: a str, float, int, bool or tuple of floats.
 fn to_object<'py>(py: Python<'py>, v: Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         Value::Str(s) => s.into_pyobject(py)?.into_any(),
         Value::Number(x) => x.into_pyobject(py)?.into_any(),
+        Value::Integer(n) => n.into_pyobject(py)?.into_any(),
         Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
         Value::Numbers(xs) => PyTuple::new(py, xs)?.into_any(),
     })
@@ -190,7 +201,11 @@ fn spec_dict<'py>(py: Python<'py>, spec: &OptionSpec) -> PyResult<Bound<'py, PyD
     match spec.bounds {
         Some(b) => {
             d.set_item("bounds", (b.lo, b.hi, b.lo_open, b.hi_open))?;
-            d.set_item("valid", b.describe())?;
+            let valid = match spec.kind {
+                Kind::Integer => b.describe_integer(),
+                _ => b.describe(),
+            };
+            d.set_item("valid", valid)?;
         }
         None => {
             d.set_item("bounds", py.None())?;

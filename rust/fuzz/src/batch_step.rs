@@ -282,6 +282,7 @@ impl BatchInput {
             tension_feedback_time: d.tension_feedback_time,
             terminate_on_slack: self.terminate_on_slack,
             observe_base_command: self.observe_base_command,
+            history_length: d.history_length,
             workspace: vec3(&self.workspace, d.workspace),
             metrics_window_start: self.metrics_window_start.value(d.metrics_window_start),
             cable_stiffness: range(&self.cable_stiffness, &d.cable_stiffness),
