@@ -18,7 +18,10 @@ RESIDUAL_DIM = 3
 
 
 class Policy(Protocol):
-    """What evaluation needs of a policy: a name, its env options and SB3's ``predict``."""
+    """What evaluation needs of a policy: a name, its env options and SB3's ``predict``, which
+    returns the actions and the policy's state (None but for a recurrent policy): the caller
+    passes it back with the next observation, with ``episode_start`` true where an episode has
+    just begun."""
 
     name: str
     env_kwargs: dict[str, Any]
@@ -29,7 +32,7 @@ class Policy(Protocol):
         state: Any = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]: ...
+    ) -> tuple[np.ndarray, Any]: ...
 
 
 class ZeroResidual:

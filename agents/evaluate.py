@@ -113,9 +113,12 @@ def run_episodes(
     env.seed(seed)
     obs: Any = env.reset()
     metrics: list[dict[str, float] | None] = [None] * episodes
+    # A recurrent policy's state, reset where an episode starts.
+    state, starts = None, np.ones(episodes, dtype=bool)
     while any(m is None for m in metrics):
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
         obs, _, dones, infos = env.step(actions)
+        starts = dones
         for i in np.flatnonzero(dones):
             if metrics[i] is None:
                 metrics[i] = infos[i]["episode_metrics"]
@@ -136,8 +139,10 @@ def record_trace(
     pose, _, t = env.core.state(0)
     times, poses, tensions = [t], [np.array(pose)], [np.array(info["tension"][0])]
     done = False
+    state, start = None, np.ones(1, dtype=bool)
     while not done:
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
         obs, _, terminated, truncated, info = env.step(actions)
         pose, _, t = env.core.state(0)
         times.append(t)

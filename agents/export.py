@@ -9,7 +9,8 @@ vecnormalize.json and config.yml (`agents.policy_format`), copying command.txt, 
 README.md beside them where SRC has them. OUT may be SRC. It then loads OUT the safe way and
 compares its actions with those of SB3's model (``model.predict`` on ``VecNormalize.normalize_obs``)
 on the observations of ``--envs`` sub-envs of the policy's own training env (seeded from
-``--seed``) over ``--steps`` agent steps under the policy's actions: they must be equal bit for
+``--seed``) over ``--steps`` agent steps under the policy's actions, each carrying its own state
+and given the same episode starts (a recurrent policy's LSTM state): they must be equal bit for
 bit, or it exits with an error.
 """
 
@@ -18,8 +19,11 @@ from __future__ import annotations
 import argparse
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import VecNormalize
 
 from agents.common import make_sb3_env, set_torch_threads
 from agents.policies import LearnedPolicy
@@ -28,19 +32,35 @@ from agents.policy_format import PICKLE_RISK, ObsNormalizer, load_safe, load_sb3
 PROVENANCE_FILES = ("command.txt", "selection.md", "README.md")
 
 
-def observation_batch(policy: LearnedPolicy, envs: int, steps: int, seed: int) -> np.ndarray:
-    """(envs * (steps + 1), obs_dim) raw observations of ``policy``'s own training env, run by
-    ``policy``'s deterministic actions: sub-env i seeded ``seed`` + i."""
+def compare_rollout(
+    model: BaseAlgorithm,
+    vecnormalize: VecNormalize,
+    policy: LearnedPolicy,
+    envs: int,
+    steps: int,
+    seed: int,
+) -> tuple[int, int]:
+    """How many of the observations of ``policy``'s own training env (``envs`` sub-envs,
+    sub-env i seeded ``seed`` + i, run by ``policy``'s deterministic actions over ``steps``
+    steps) get different actions from SB3's ``model``, and how many there were. Each carries
+    its own state from step to step, and both get the same episode starts."""
     env = make_sb3_env(envs, **policy.env_kwargs)
     env.seed(seed)
     obs = env.reset()
-    batch = [obs]
-    for _ in range(steps):
-        actions, _ = policy.predict(obs, deterministic=True)
-        obs, *_ = env.step(actions)
-        batch.append(obs)
+    starts = np.ones(envs, dtype=bool)
+    theirs: Any = None
+    ours: Any = None
+    different = 0
+    for step in range(steps + 1):
+        expected, theirs = model.predict(
+            vecnormalize.normalize_obs(obs), theirs, starts, deterministic=True
+        )
+        actions, ours = policy.predict(obs, ours, starts, deterministic=True)
+        different += differing_rows(np.asarray(expected), actions)
+        if step < steps:
+            obs, _, starts, _ = env.step(actions)
     env.close()
-    return np.concatenate(batch)
+    return different, envs * (steps + 1)
 
 
 def differing_rows(a: np.ndarray, b: np.ndarray) -> int:
@@ -64,16 +84,13 @@ def export(source: Path, dest: Path, envs: int = 64, steps: int = 20, seed: int 
                 shutil.copy2(source / name, dest / name)
     policy, safe_normalizer, safe_config = load_safe(dest)
     copy = LearnedPolicy(dest.name, policy, safe_normalizer, safe_config)
-    obs = observation_batch(copy, envs, steps, seed)
-    expected, _ = model.predict(vecnormalize.normalize_obs(obs), deterministic=True)
-    actions, _ = copy.predict(obs, deterministic=True)
-    different = differing_rows(np.asarray(expected), actions)
+    different, compared = compare_rollout(model, vecnormalize, copy, envs, steps, seed)
     if different:
         raise ValueError(
             f"{dest}: the safe copy's actions differ from {source}'s SB3 model's on "
-            f"{different} of {len(obs)} observations"
+            f"{different} of {compared} observations"
         )
-    return len(obs)
+    return compared
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

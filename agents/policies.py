@@ -26,6 +26,7 @@ from agents.policy_format import (
     ALGOS,
     PICKLE_FILES,
     PICKLE_RISK,
+    RECURRENT_ALGOS,
     SAFE_FILES,
     SB3_FILES,
     ObsNormalizer,
@@ -44,7 +45,10 @@ class LearnedPolicy:
 
     ``predict`` normalises the observation with the saved statistics (as VecNormalize does with
     ``training=False``) and calls the network's ``predict``, as SB3's model ``predict`` does;
-    ``env_kwargs`` are the training env's options, ``config`` the training configuration.
+    ``env_kwargs`` are the training env's options, ``config`` the training configuration. A
+    recurrent policy (``recurrent``) returns its LSTM state with the actions: pass it back with
+    the next observation, and ``episode_start`` (true where an episode has just begun, which
+    resets that row's state), as with SB3's recurrent models; the others return None.
     """
 
     def __init__(
@@ -59,6 +63,7 @@ class LearnedPolicy:
         self.normalizer = normalizer
         self.config = config
         self.env_kwargs: dict[str, Any] = dict(config.get("env", {}))
+        self.recurrent = str(config.get("algo", "")).lower() in RECURRENT_ALGOS
 
     def predict(
         self,
@@ -66,11 +71,11 @@ class LearnedPolicy:
         state: Any = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        """The policy's action for raw (unnormalised) observations ``obs``."""
+    ) -> tuple[np.ndarray, Any]:
+        """The policy's action for raw (unnormalised) observations ``obs``, and its state."""
         normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
-        actions, _ = self.policy.predict(normalised, state, episode_start, deterministic)
-        return actions, None
+        actions, state = self.policy.predict(normalised, state, episode_start, deterministic)
+        return actions, state if self.recurrent else None
 
 
 def is_policy_dir(path: Path, trust_pickle: bool = False) -> bool:

@@ -15,6 +15,11 @@ A policy in the safe format is a directory with three files:
     ``hyperparameters.policy_kwargs`` and ``env`` say which network to build and on which
     observation and action spaces.
 
+A recurrent policy (``algo: rppo``, sb3-contrib's ``RecurrentPPO`` with ``MlpLstmPolicy``) is
+stored the same way: its LSTMs' weights are tensors of its ``state_dict``; its state (the LSTMs'
+hidden and cell states) lives with whoever runs it, as with SB3's ``predict(obs, state,
+episode_start)``.
+
 `load_safe` reads them with ``safetensors``, ``json`` and ``yaml.safe_load``, parsers that build
 tensors, numbers, strings, lists and mappings and never call into Python objects; the network is
 built by SB3's policy class from the config and filled with ``load_state_dict(strict=True)``.
@@ -37,6 +42,7 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import BasePolicy
@@ -44,7 +50,16 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from agents.common import load_yaml, make_sb3_env, save_yaml
 
-ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+ALGOS: dict[str, type[BaseAlgorithm]] = {
+    "ppo": PPO,
+    "sac": SAC,
+    "td3": TD3,
+    "rppo": RecurrentPPO,
+}
+# The algorithms whose policies carry a state from step to step (an LSTM's).
+RECURRENT_ALGOS = ("rppo",)
+# The policy a config gets when it names none.
+DEFAULT_POLICIES = {"rppo": "MlpLstmPolicy"}
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "tanh": torch.nn.Tanh,
     "relu": torch.nn.ReLU,
@@ -181,6 +196,13 @@ def algo_of(config: dict[str, Any], source: Path | str = CONFIG_FILE) -> str:
     return algo
 
 
+def policy_name(config: dict[str, Any]) -> str:
+    """The config's ``policy``: ``MlpPolicy`` (``MlpLstmPolicy`` for ``rppo``) when it names
+    none."""
+    algo = str(config.get("algo", "")).lower()
+    return str(config.get("policy", DEFAULT_POLICIES.get(algo, "MlpPolicy")))
+
+
 def env_spaces(config: dict[str, Any]) -> tuple[spaces.Space, spaces.Space]:
     """The observation and action spaces of the config's training env."""
     env = make_sb3_env(1, **dict(config.get("env", {})))
@@ -201,11 +223,11 @@ def build_policy(
     """
     algo = algo_of(config)
     cls = ALGOS[algo]
-    name = config.get("policy", "MlpPolicy")
+    name = policy_name(config)
     if name not in cls.policy_aliases:
         raise ValueError(f"policy must be one of {', '.join(cls.policy_aliases)}, not {name!r}")
     kwargs = policy_kwargs_of(config)
-    if algo in ("ppo", "sac"):
+    if algo in ("ppo", "sac", "rppo"):
         kwargs["use_sde"] = bool(config.get("hyperparameters", {}).get("use_sde", False))
     policy = cls.policy_aliases[name](observation_space, action_space, lambda _: 0.0, **kwargs)
     policy = policy.to("cpu")

@@ -63,8 +63,10 @@ def slack_trace(
     times, tensions, slack = [0.0], [np.array(info["tension"][0])], [0.0]
     events = 0
     done = False
+    state, start = None, np.ones(1, dtype=bool)
     while not done:
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
         obs, _, terminated, truncated, info = env.step(actions)
         times.append(float(info["time"][0]))
         tensions.append(np.array(info["tension"][0]))

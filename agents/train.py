@@ -2,8 +2,10 @@
 
     python -m agents.train --algo ppo --task random --config agents/configs/ppo.yml --seed 0
 
-The env is `cablegym.sb3.CableRobotVecEnv` (options from the config's ``env``) under VecMonitor
-and VecNormalize. The actor's last layer starts at zero, so training starts from the base
+``--algo`` is ``ppo``, ``sac``, ``td3`` or ``rppo`` (sb3-contrib's ``RecurrentPPO`` with
+``MlpLstmPolicy``: an LSTM policy, whose state carries what the episode so far says about the
+plant). The env is `cablegym.sb3.CableRobotVecEnv` (options from the config's ``env``) under
+VecMonitor and VecNormalize. The actor's last layer starts at zero, so training starts from the base
 controller (PPO also starts with a small ``init_log_std``). The output directory (default
 ``runs/<algo>_<task>_<seed>/``) gets a policy directory (the safe format of
 `agents.policy_format`: policy.safetensors, vecnormalize.json, config.yml with the full resolved
@@ -49,6 +51,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
@@ -59,7 +62,14 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml, set_torch_threads
-from agents.policy_format import ACTIVATIONS, ALGOS, PICKLE_RISK, ObsNormalizer, save_safe
+from agents.policy_format import (
+    ACTIVATIONS,
+    ALGOS,
+    PICKLE_RISK,
+    ObsNormalizer,
+    policy_name,
+    save_safe,
+)
 from cablegym.sb3 import CableRobotVecEnv
 
 # Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
@@ -203,7 +213,7 @@ def build_model(
         std = float(config["action_noise_std"])
         hyper["action_noise"] = NormalActionNoise(np.zeros(dim), np.full(dim, std))
     model = ALGOS[algo](
-        config.get("policy", "MlpPolicy"),
+        policy_name(config),
         env,
         seed=config["seed"],
         device="cpu",
@@ -268,7 +278,7 @@ def build_from_policy_dir(
 def zero_init_actor(model: BaseAlgorithm, log_std: float | None) -> None:
     """Zero the actor's last layer (mean action 0: the base controller alone); set log std."""
     with torch.no_grad():
-        if isinstance(model, PPO):
+        if isinstance(model, PPO | RecurrentPPO):
             _zero(model.policy.action_net)
             if log_std is not None:
                 model.policy.log_std.fill_(log_std)
@@ -366,7 +376,7 @@ def env_stack(model: BaseAlgorithm) -> tuple[VecNormalize, VecMonitor, CableRobo
 def resume_state(model: BaseAlgorithm, next_checkpoint: int) -> dict[str, Any]:
     """What a checkpoint needs beyond SB3's files to continue exactly (see `restore_state`)."""
     vecnormalize, monitor, base = env_stack(model)
-    return {
+    state: dict[str, Any] = {
         "num_timesteps": int(model.num_timesteps),
         "next_checkpoint": int(next_checkpoint),
         "env": base.snapshot(),
@@ -384,6 +394,10 @@ def resume_state(model: BaseAlgorithm, next_checkpoint: int) -> dict[str, Any]:
             "action_space": model.action_space.np_random.bit_generator.state,
         },
     }
+    if isinstance(model, RecurrentPPO):
+        # The LSTMs' states at the rollout's start, which RecurrentPPO's load sets to zero.
+        state["lstm_states"] = copy.deepcopy(model._last_lstm_states)
+    return state
 
 
 def restore_state(model: BaseAlgorithm, state: dict[str, Any]) -> None:
@@ -404,6 +418,8 @@ def restore_state(model: BaseAlgorithm, state: dict[str, Any]) -> None:
     np.random.set_state(rng["numpy"])  # noqa: NPY002 (SB3's global generator)
     torch.set_rng_state(rng["torch"])
     model.action_space.np_random.bit_generator.state = rng["action_space"]
+    if isinstance(model, RecurrentPPO):
+        model._last_lstm_states = copy.deepcopy(state["lstm_states"])
 
 
 def latest_checkpoint(out: Path) -> Path:
@@ -517,7 +533,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         description="Train a residual policy over the base controller (SB3, CPU).",
         epilog="Resume an interrupted run with: python -m agents.train --resume runs/<run>",
     )
-    parser.add_argument("--algo", choices=sorted(ALGOS), default=None, help="SB3 algorithm")
+    parser.add_argument(
+        "--algo",
+        choices=sorted(ALGOS),
+        default=None,
+        help="SB3 algorithm (rppo: sb3-contrib's RecurrentPPO, an LSTM policy)",
+    )
     parser.add_argument(
         "--task", default=None, help="training task, overriding the config's env.task (e.g. random)"
     )

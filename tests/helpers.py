@@ -32,12 +32,31 @@ TINY_PPO = {
 }
 
 
+# The shipped config each algorithm's tiny config starts from.
+CONFIG_FILES = {"ppo": "ppo.yml", "sac": "sac.yml", "td3": "td3.yml", "rppo": "rppo_hard.yml"}
+TINY_RPPO = {
+    "n_steps": 64,
+    "batch_size": 64,
+    "n_epochs": 2,
+    "policy_kwargs": {
+        "net_arch": {"pi": [16], "vf": [16]},
+        "activation_fn": "tanh",
+        "lstm_hidden_size": 8,
+    },
+}
+
+
 def tiny_config(algo: str, seed: int = 3) -> dict:
     """The shipped config of ``algo`` with a tiny budget and network."""
-    config = train.resolve_config(load_yaml(CONFIG_DIR / f"{algo}.yml"), algo, seed, "random", 256)
+    config = train.resolve_config(
+        load_yaml(CONFIG_DIR / CONFIG_FILES[algo]), algo, seed, "random", 256
+    )
     config["n_envs"] = 2
     config["env"]["episode_time"] = 0.5
-    if algo == "ppo":
+    if algo == "rppo":
+        config.update({k: v for k, v in TINY_PPO.items() if k != "hyperparameters"})
+        config["hyperparameters"].update(TINY_RPPO)
+    elif algo == "ppo":
         config.update({k: v for k, v in TINY_PPO.items() if k != "hyperparameters"})
         config["hyperparameters"].update(TINY_PPO["hyperparameters"])
     else:

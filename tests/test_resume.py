@@ -49,6 +49,11 @@ RUNS = {
     # One vector step (2 agent steps) per rollout; checkpoints at 64, 128 and 192 of 256 steps.
     "sac": ({"total_timesteps": 256, "checkpoint_every": 64}, {}),
     "td3": ({"total_timesteps": 256, "checkpoint_every": 64}, {}),
+    # As PPO; the LSTMs' states at the checkpoint's rollout start are part of what resumes.
+    "rppo": (
+        {"total_timesteps": 512, "checkpoint_every": 128},
+        {"n_steps": 32, "batch_size": 32, "learning_rate": "lin_3e-4"},
+    ),
 }
 
 
