@@ -450,6 +450,10 @@ impl Batch {
         if !snapshot.robots.iter().all(|r| r.lp.is_consistent()) {
             return Err(not_snapshot("inconsistent delay history"));
         }
+        let history = self.cfg.history_length * self.cfg.history_entry_dim();
+        if !snapshot.robots.iter().all(|r| r.history.len() == history) {
+            return Err(not_snapshot("an observation history of another length"));
+        }
         self.robots = snapshot.robots;
         Ok(())
     }
