@@ -81,6 +81,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "action_weight": [0.0, 0.1, 10.0],
     "terminate_on_slack": [False, True],
     "observe_base_command": [False, True],
+    "history_length": [0, 1, 4, 32, 8.0],
     "workspace": [(0.6, 0.7, 0.6), 0.05, (0.3, 0.3, 0.2)],
     "metrics_window_start": [1.0, 0.0, -1.0, 100.0],
     "cable_stiffness": [1e5, (8e4, 1.2e5), 2e4, 1e6],
