@@ -292,6 +292,7 @@ impl BatchInput {
             boundary_layer: vec3(&self.boundary_layer, d.boundary_layer),
             terminate_on_slack: self.terminate_on_slack,
             observe_base_command: self.observe_base_command,
+            history_length: d.history_length,
             workspace: vec3(&self.workspace, d.workspace),
             metrics_window_start: self.metrics_window_start.value(d.metrics_window_start),
             cable_stiffness: range(&self.cable_stiffness, &d.cable_stiffness),
