@@ -1,0 +1,68 @@
+"""agents.bench: the training benchmark's table, at tiny settings (no timing is asserted)."""
+
+import pytest
+from agents import bench
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.vec_env import VecNormalize
+
+TINY = [
+    "--ppo-envs", "2", "--ppo-batch", "64,128", "--ppo-steps", "512",
+    "--sac-envs", "2", "--sac-batch", "32", "--sac-steps", "64",
+    "--env-seconds", "0.05", "--torch-threads", "1",
+]  # fmt: skip
+
+
+def rows_of(table: str) -> list[dict[str, str]]:
+    lines = [line for line in table.splitlines() if line.startswith("|")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert set(lines[1].replace("|", "")) == {"-"}
+    return [dict(zip(head, (c.strip() for c in line.strip("|").split("|")), strict=True))
+            for line in lines[2:]]  # fmt: skip
+
+
+def test_bench_writes_one_row_per_setting_with_shares_that_sum_to_one(tmp_path, capsys):
+    out = tmp_path / "bench.md"
+    bench.main([*TINY, "--out", str(out)])
+    text = out.read_text()
+    assert text.startswith("Command: `python -m agents.bench --ppo-envs 2")
+    assert text.split("\n\n", 1)[1] in capsys.readouterr().out
+    rows = rows_of(text)
+    assert [(r["algo"], r["n_envs"], r["batch"]) for r in rows] == [
+        ("ppo", "2", "64"),
+        ("ppo", "2", "128"),
+        ("sac", "2", "32"),
+    ]
+    # PPO's steps are whole rollouts of n_envs x n_steps (the config's 256): 512 exactly.
+    assert [r["steps"] for r in rows] == ["512", "512", "64"]
+    for r in rows:
+        shares = [float(r[f"{p} share"]) for p in bench.PARTS]
+        assert all(s >= 0 for s in shares), r  # no part counted twice
+        assert sum(shares) == pytest.approx(1.0, abs=0.003)
+        # Every part that the loop runs through was seen.
+        assert min(shares[:4]) > 0, r
+        train_rate = float(r["train steps/s"].replace(",", ""))
+        env_rate = float(r["env-only steps/s"].replace(",", ""))
+        assert float(r["env-only / train"]) == pytest.approx(env_rate / train_rate, rel=0.01)
+
+
+def test_instrumented_puts_every_method_back():
+    methods = [PPO.train, SAC.train, VecNormalize.step_wait]
+    with bench.instrumented():
+        assert PPO.train is not methods[0]
+    assert [PPO.train, SAC.train, VecNormalize.step_wait] == methods
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--algos", "td3"], "--algos: choose from ppo, sac"),
+        (["--ppo-envs", "0"], "--ppo-envs: expected comma-separated positive integers"),
+        (["--sac-batch", "x"], "--sac-batch: expected comma-separated positive integers"),
+        (["--ppo-steps", "0"], "--ppo-steps must be at least 1"),
+        (["--env-seconds", "0"], "--env-seconds must be positive"),
+    ],
+)
+def test_bench_refuses_bad_settings_naming_the_flag(args, message, capsys):
+    with pytest.raises(SystemExit):
+        bench.parse_args(args)
+    assert message in capsys.readouterr().err
