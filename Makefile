@@ -18,11 +18,11 @@ help: ## List the targets
 $(STAMP): pyproject.toml $(RUST_SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[train,dev,clients]"
+	$(PY) -m pip install --quiet -e ".[train,dev,clients,scale]"
 	touch $@
 
 .PHONY: setup
-setup: $(STAMP) ## Create .venv, install the Python dependencies (with the clients extra that tests/test_clients.py runs) and build the Rust extension (release)
+setup: $(STAMP) ## Create .venv, install the Python dependencies (with the clients extra that tests/test_clients.py runs and the scale extra, Ray, that tests/test_ray.py runs) and build the Rust extension (release)
 
 .PHONY: main
 main: setup ## Set up, then run the main job (quick: 100 realistic-plant episodes per cell): results/report.md
@@ -87,6 +87,10 @@ wheel-test: wheel ## Build the wheel, pip-install it into a clean venv and smoke
 bench: setup ## Criterion benchmarks of the core and the Python throughput benchmark
 	cargo bench -p cablegym-core
 	$(PY) -m cablegym.bench
+
+.PHONY: bench-train
+bench-train: setup ## Training throughput of agents.train (PPO, SAC) and its shares (env, inference, normalisation, updates): results/bench_train.md
+	$(PY) -m agents.bench --out results/bench_train.md
 
 .PHONY: soak
 soak: setup ## Soak test: 1e8 robot-steps of 1024 robots; fails on RSS growth or non-finite values (SOAK_ARGS=...)

@@ -158,16 +158,26 @@ def evaluate(
     seed: int,
     scenario: Scenario = Scenario(),
     show_progress: bool = True,
+    chunk: int | None = None,
 ) -> list[dict[str, Any]]:
     """One record per episode: ``policy``, ``task``, ``mass``, ``condition``, ``episode`` and the
-    §10 metrics."""
-    total = len(masses) * sum(
-        round(
-            (TASK_SECONDS[t] if scenario.episode_time is None else scenario.episode_time)
-            / p.env_kwargs.get("agent_dt", 0.01)
+    §10 metrics.
+
+    Each cell's episodes run as one batch, or with ``chunk`` in batches of ``chunk`` episodes
+    (`episode_chunks`; chunk (a, n) seeded from ``seed + a``, so episode i keeps seed + i).
+    """
+    chunks = episode_chunks(episodes, chunk or episodes)
+    total = (
+        len(chunks)
+        * len(masses)
+        * sum(
+            round(
+                (TASK_SECONDS[t] if scenario.episode_time is None else scenario.episode_time)
+                / p.env_kwargs.get("agent_dt", 0.01)
+            )
+            for p in policies
+            for t in tasks
         )
-        for p in policies
-        for t in tasks
     )
     records: list[dict[str, Any]] = []
     with tqdm(total=total, unit="step", desc="evaluate", disable=not show_progress) as bar:
@@ -175,26 +185,87 @@ def evaluate(
             for task in tasks:
                 for mass in masses:
                     bar.set_postfix_str(f"{policy.name} {task} {mass:g} kg")
-                    metrics = run_episodes(
-                        policy,
-                        task,
-                        mass,
-                        episodes,
-                        seed,
-                        scenario,
-                        progress=bar,
-                    )
-                    records += [
-                        {
-                            "policy": policy.name,
-                            "task": task,
-                            "mass": float(mass),
-                            "condition": scenario.condition,
-                            "episode": i,
-                            **m,
-                        }
-                        for i, m in enumerate(metrics)
+                    metrics = [
+                        m
+                        for a, n in chunks
+                        for m in run_episodes(
+                            policy, task, mass, n, seed + a, scenario, progress=bar
+                        )
                     ]
+                    records += cell_records(policy, task, mass, scenario, metrics)
+    return records
+
+
+def cell_records(
+    policy: Policy, task: str, mass: float, scenario: Scenario, metrics: list[dict[str, float]]
+) -> list[dict[str, Any]]:
+    """The records of one cell's episodes, numbered in order."""
+    return [
+        {
+            "policy": policy.name,
+            "task": task,
+            "mass": float(mass),
+            "condition": scenario.condition,
+            "episode": i,
+            **m,
+        }
+        for i, m in enumerate(metrics)
+    ]
+
+
+def episode_chunks(episodes: int, chunk: int) -> list[tuple[int, int]]:
+    """(first episode, count) of each chunk of ``chunk`` episodes (the last may be shorter)."""
+    return [(a, min(chunk, episodes - a)) for a in range(0, episodes, chunk)]
+
+
+def run_chunk(
+    policy: Policy, task: str, mass: float, count: int, first_seed: int, scenario: Scenario
+) -> list[dict[str, float]]:
+    """`run_episodes` on one thread of torch (a Ray task of `evaluate_ray`)."""
+    set_torch_threads(1)
+    return run_episodes(policy, task, mass, count, first_seed, scenario)
+
+
+def ray_runtime_env() -> dict[str, Any]:
+    """What Ray's workers need beyond the installed cablegym: this ``agents`` package."""
+    import agents
+
+    return {"py_modules": [agents]}
+
+
+def evaluate_ray(
+    policies: Sequence[Policy],
+    tasks: Sequence[str],
+    masses: Sequence[float],
+    episodes: int,
+    seed: int,
+    scenario: Scenario = Scenario(),
+    chunk: int | None = None,
+) -> list[dict[str, Any]]:
+    """`evaluate`'s records (with the same ``chunk``), each cell's batches run as Ray tasks on
+    the cluster that `ray.init` joined, and merged in `evaluate`'s order.
+
+    A batch's episodes are the same whichever process runs it, so the records are those of
+    `evaluate` with the same ``chunk``, number for number. The split depends only on
+    ``episodes`` and ``chunk``, not on the cluster.
+    """
+    import ray
+
+    # The function as the package's (importable on the workers), also under python -m.
+    from agents.evaluate import run_chunk
+
+    remote = ray.remote(num_cpus=1)(run_chunk)
+    chunks = episode_chunks(episodes, chunk or episodes)
+    cells = [(p, t, float(m)) for p in policies for t in tasks for m in masses]
+    refs = {id(p): ray.put(p) for p in policies}
+    pending = [
+        [remote.remote(refs[id(p)], t, m, n, seed + a, scenario) for a, n in chunks]
+        for p, t, m in cells
+    ]
+    records: list[dict[str, Any]] = []
+    for (policy, task, mass), futures in zip(cells, pending, strict=True):
+        metrics = [m for part in ray.get(futures) for m in part]
+        records += cell_records(policy, task, mass, scenario, metrics)
     return records
 
 
@@ -366,6 +437,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="also check every policy against this research target (agents/targets.py: smc is "
         "(a), realistic is (b)) and write target.md",
     )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDR",
+        help="run the episodes as Ray tasks: on the cluster at ADDR (HOST:PORT), or on a Ray "
+        "started here without ADDR; the JSON is the same as a local run's (needs the scale extra)",
+    )
+    parser.add_argument(
+        "--chunk",
+        type=int,
+        default=None,
+        help="run each cell's episodes in batches of this many (default: one batch per cell); "
+        "with --ray, one Ray task per batch. A learned policy's metrics depend on it in the "
+        "last digits (torch's float32 products round by batch size), the controllers' do not",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument(
         "--trust-pickle",
@@ -393,6 +481,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.chunk is not None and args.chunk < 1:
+        parser.error("--chunk must be at least 1")
     if args.window_start is None:
         args.window_start = WINDOW_START
     else:
@@ -419,7 +509,37 @@ def main(argv: list[str] | None = None) -> None:
             f"add {', '.join(missing)} to --policies"
         )
     scenario = Scenario(args.reference, args.episode_time, args.condition, args.window_start)
-    records = evaluate(policies, args.tasks, args.masses, args.episodes, args.seed, scenario)
+    if args.ray is None:
+        records = evaluate(
+            policies,
+            args.tasks,
+            args.masses,
+            args.episodes,
+            args.seed,
+            scenario,
+            chunk=args.chunk,
+        )
+    else:
+        try:
+            import ray
+        except ImportError:
+            raise SystemExit(
+                'error: --ray needs Ray: pip install -e ".[scale]" (ray[tune])'
+            ) from None
+        ray.init(
+            address=None if args.ray == "local" else args.ray,
+            include_dashboard=False,
+            runtime_env=ray_runtime_env(),
+        )
+        records = evaluate_ray(
+            policies,
+            args.tasks,
+            args.masses,
+            args.episodes,
+            args.seed,
+            scenario,
+            args.chunk,
+        )
     summary, table = write_outputs(records, args.json or args.out / "metrics.json", args.out)
     if not args.no_figures:
         make_figures(
