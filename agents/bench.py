@@ -1,7 +1,7 @@
 """Training throughput: agent-steps/s of `agents.train`'s loop and where its wall time goes.
 
     python -m agents.bench [--algos ppo,sac] [--ppo-envs 16,64,256] [--ppo-batch 1024,4096] \\
-        [--ppo-steps 65536] [--sac-envs 8,32] [--sac-batch 256,1024] [--sac-steps 4096] \\
+        [--ppo-steps 65536] [--sac-envs 8,32] [--sac-batch 256,1024] [--sac-steps 1024] \\
         [--torch-threads N] [--env-seconds 1.0] [--out FILE]
 
 For each algorithm and each (n_envs, batch_size), it trains the algorithm's config
@@ -55,7 +55,7 @@ DEFAULT_CONFIGS = {
 }
 DEFAULT_ENVS = {"ppo": [16, 64, 256], "sac": [8, 32]}
 DEFAULT_BATCHES = {"ppo": [1024, 4096], "sac": [256, 1024]}
-DEFAULT_STEPS = {"ppo": 65536, "sac": 4096}
+DEFAULT_STEPS = {"ppo": 65536, "sac": 1024}
 
 
 class Timings:
