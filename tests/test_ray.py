@@ -75,11 +75,15 @@ def test_a_two_trial_sweep_and_a_distributed_evaluation_on_two_nodes(tmp_path):
         "--condition", "full", "--no-figures",
     ]  # fmt: skip
     py = sys.executable
+    sweep_command = [py, "-m", "agents.sweep", "--config", str(config_path), "--seeds", "0-1"]
+    sweep_command += ["--address", "{address}", "--out", str(out), "--episodes", "2"]
+    sweep_command += ["--episode-time", "0.3"]
     output = in_cluster(
         [
-            [py, "-m", "agents.sweep", "--config", str(config_path), "--seeds", "0-1"]
-            + ["--address", "{address}", "--out", str(out), "--episodes", "2"]
-            + ["--episode-time", "0.3"],
+            sweep_command,
+            # The same command again continues the sweep in OUT (Tuner.restore): here, one
+            # whose trials have all ended, so it only writes the table and the winner again.
+            sweep_command,
             [py, "-m", "agents.evaluate", "--ray", "{address}", *eval_args]
             + ["--out", str(tmp_path / "ray_eval")],
             [py, "-m", "agents.evaluate", "--ray", "{address}", "--chunk", "2", *eval_args]
@@ -88,6 +92,7 @@ def test_a_two_trial_sweep_and_a_distributed_evaluation_on_two_nodes(tmp_path):
     )
     assert "two nodes up at 127.0.0.1:" in output
 
+    assert output.count("continuing the sweep in") == 1, output[-3000:]
     # The sweep: two trials, each reporting its checkpoints; the best by agents.select's rule.
     table = (out / "results.md").read_text()
     rows = [line for line in table.splitlines() if line.startswith("| ")][1:]
@@ -177,3 +182,23 @@ def test_grid_overrides_set_dotted_keys_and_refuse_a_non_mapping():
     assert config["hyperparameters"]["learning_rate"] == 3e-4
     with pytest.raises(ValueError, match="n_envs is not a mapping"):
         sweep.apply_overrides(config, {"n_envs.x": 1})
+
+
+def test_the_rllib_example_trains_ppo_on_the_env():
+    try:
+        import ray.rllib.algorithms.ppo  # noqa: F401
+    except ImportError as err:
+        pytest.skip(
+            f'RLlib cannot be imported ({err}): pip install -e ".[rllib]" (make setup leaves '
+            "it out: it pins gymnasium)"
+        )
+    output = in_cluster(
+        [
+            [sys.executable, "-m", "agents.examples.rllib_ppo", "--address", "{address}"]
+            + ["--iterations", "2", "--batch", "400", "--episode-time", "1.0"]
+        ]
+    )
+    lines = [line for line in output.splitlines() if line.startswith("iteration ")]
+    assert [line.split(":")[0] for line in lines] == ["iteration 1", "iteration 2"]
+    assert lines[-1].endswith(" env steps sampled in all")
+    assert int(lines[-1].split(", ")[-1].split()[0]) >= 800

@@ -1,0 +1,1 @@
+"""Examples of training on cablegym with other libraries (``python -m agents.examples.NAME``)."""
