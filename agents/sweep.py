@@ -374,7 +374,7 @@ def main(argv: list[str] | None = None) -> None:
         )
     grid = tuner.fit()
     rows, candidates = [], []
-    for result in grid:
+    for result in sorted(grid, key=lambda r: Path(r.path).name):
         space = result.config
         name = Path(result.path).name
         trial_best = None
