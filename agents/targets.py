@@ -9,7 +9,7 @@ records are given, and `target_table` prints the check. `agents.main`, `agents.s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -98,16 +98,9 @@ TARGET_HARD = Target(
     condition="hard",
     masses=HARD_MASSES,
 )
-# Its validation twin, on which checkpoints are chosen (agents.select): the training task's
-# random references and the circle, at masses inside the training range.
-TARGET_HARD_VALIDATION = Target(
-    "smc_eso",
-    pos_ratio=0.5,
-    chatter_margin=1.0,
-    phi=True,
-    tasks=("circle", "random"),
-    condition="hard",
-)
+# Its validation twin, on which checkpoints are chosen (agents.select): the same bounds on the
+# training task's random references and the circle, at masses inside the training range.
+TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses=MASSES)
 # The CLIs' --target names.
 TARGETS = {
     "smc": TARGET_SMC,
