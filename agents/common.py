@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
@@ -120,6 +121,26 @@ def task_kwargs(
     elif task in REFERENCE_TASKS:
         kwargs.update(task="custom", reference=str(REFERENCE_TASKS[task]))
     return kwargs
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-15"``, ``"3"`` or ``"0,2,5-7"`` as a list of seeds."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            if "-" in part[1:]:
+                lo, hi = part.split("-", 1)
+                if int(hi) < int(lo):
+                    raise ValueError
+                seeds += range(int(lo), int(hi) + 1)
+            else:
+                seeds.append(int(part))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--seeds: expected seeds such as 0-15 or 0,2,5-7, got {text!r}"
+            ) from None
+    return list(dict.fromkeys(seeds))
 
 
 def number_list(text: str) -> list[float]:

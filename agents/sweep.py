@@ -35,7 +35,7 @@ from typing import Any
 import yaml
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, set_torch_threads
+from agents.common import load_yaml, parse_seeds, set_torch_threads
 from agents.evaluate import Scenario, evaluate, ray_runtime_env, summarise
 from agents.policies import load_policy_dir
 from agents.select import DEFAULT_SEED, Candidate, best, copy_policy, judge
@@ -44,26 +44,6 @@ from agents.train import latest_checkpoint, resolve_config
 
 EXPERIMENT = "sweep"
 FINAL = "final"
-
-
-def parse_seeds(text: str) -> list[int]:
-    """``"0-15"``, ``"3"`` or ``"0,2,5-7"`` as a list of seeds."""
-    seeds: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        try:
-            if "-" in part[1:]:
-                lo, hi = part.split("-", 1)
-                if int(hi) < int(lo):
-                    raise ValueError
-                seeds += range(int(lo), int(hi) + 1)
-            else:
-                seeds.append(int(part))
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"--seeds: expected seeds such as 0-15 or 0,2,5-7, got {text!r}"
-            ) from None
-    return list(dict.fromkeys(seeds))
 
 
 def parse_grid(text: str) -> tuple[str, list[Any]]:

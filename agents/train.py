@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import json
 import os
 import pickle
 import random
@@ -144,6 +145,9 @@ class Checkpoints(BaseCallback):
 
     It saves as a rollout starts, when the model, its envs and every random stream sit between
     two iterations, so that `train` resumed from it continues exactly as this run would have.
+    Each checkpoint also records the run's wall time of learning so far (``TIMING_FILE``,
+    counting the time before a resume), from which `agents.time_to_quality` reads how long a
+    run took to reach a checkpoint.
     """
 
     def __init__(
@@ -153,10 +157,16 @@ class Checkpoints(BaseCallback):
         config: dict[str, Any],
         command: str,
         next_step: int | None = None,
+        seconds_before: float = 0.0,
     ) -> None:
         super().__init__()
         self.every, self.out, self.config, self.command = every, out, config, command
         self.next = every if next_step is None else next_step
+        self.seconds_before = seconds_before
+        self.start = time.perf_counter()
+
+    def _on_training_start(self) -> None:
+        self.start = time.perf_counter()
 
     def _on_step(self) -> bool:
         return True
@@ -172,6 +182,7 @@ class Checkpoints(BaseCallback):
             self.config,
             self.command,
             next_checkpoint=self.next,
+            train_seconds=self.seconds_before + time.perf_counter() - self.start,
         )
 
 
@@ -300,6 +311,8 @@ def _zero(layer: torch.nn.Module) -> None:
 POLICY_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt")
 RESUME_FILE = "resume.pkl"
 REPLAY_BUFFER_FILE = "replay_buffer.pkl"
+# The step count and the run's wall time of learning up to a checkpoint or final model (JSON).
+TIMING_FILE = "timing.json"
 
 
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
@@ -333,10 +346,12 @@ def save_checkpoint(
     command: str,
     *,
     next_checkpoint: int,
+    train_seconds: float = 0.0,
 ) -> None:
     """Write a resumable checkpoint: a policy directory plus resume.pkl (the envs' full state,
     VecNormalize's running returns, VecMonitor's counters, every random generator's state, the
-    step of the next checkpoint) and, for SAC/TD3, the replay buffer.
+    step of the next checkpoint, the wall time of learning so far) and, for SAC/TD3, the replay
+    buffer; ``TIMING_FILE`` holds the step count and ``train_seconds`` as JSON.
 
     The directory is written as ``.step_<N>.partial`` and renamed into place, so a checkpoint
     either exists complete or not at all. Older checkpoints keep their policy files (for
@@ -348,7 +363,8 @@ def save_checkpoint(
     if isinstance(model, OffPolicyAlgorithm):
         model.save_replay_buffer(partial / REPLAY_BUFFER_FILE)
     with open(partial / RESUME_FILE, "wb") as f:
-        pickle.dump(resume_state(model, next_checkpoint), f)
+        pickle.dump(resume_state(model, next_checkpoint, train_seconds), f)
+    write_timing(partial, int(model.num_timesteps), train_seconds)
     shutil.rmtree(path, ignore_errors=True)
     os.replace(partial, path)
     for older in path.parent.glob("step_*"):
@@ -373,12 +389,28 @@ def env_stack(model: BaseAlgorithm) -> tuple[VecNormalize, VecMonitor, CableRobo
     return vecnormalize, monitor, base
 
 
-def resume_state(model: BaseAlgorithm, next_checkpoint: int) -> dict[str, Any]:
+def write_timing(path: Path, timesteps: int, train_seconds: float) -> None:
+    """Record in policy directory ``path`` its step count and the run's wall time of learning
+    up to it (``TIMING_FILE``)."""
+    timing = {"num_timesteps": int(timesteps), "train_seconds": float(train_seconds)}
+    (path / TIMING_FILE).write_text(json.dumps(timing) + "\n")
+
+
+def read_timing(path: Path) -> dict[str, float] | None:
+    """What `write_timing` recorded in ``path`` (None for a directory written without it)."""
+    file = path / TIMING_FILE
+    return json.loads(file.read_text()) if file.is_file() else None
+
+
+def resume_state(
+    model: BaseAlgorithm, next_checkpoint: int, train_seconds: float = 0.0
+) -> dict[str, Any]:
     """What a checkpoint needs beyond SB3's files to continue exactly (see `restore_state`)."""
     vecnormalize, monitor, base = env_stack(model)
     state: dict[str, Any] = {
         "num_timesteps": int(model.num_timesteps),
         "next_checkpoint": int(next_checkpoint),
+        "train_seconds": float(train_seconds),
         "env": base.snapshot(),
         "vecnormalize_returns": vecnormalize.returns.copy(),
         "monitor": {
@@ -477,6 +509,7 @@ def train(
     venv = make_sb3_env(int(config["n_envs"]), **config["env"])
     monitor = VecMonitor(venv)
     next_checkpoint = None
+    seconds_before = 0.0
     if resume_from is None:
         save_yaml(config, out / "config.yml")
         venv.seed(config["seed"])
@@ -497,10 +530,11 @@ def train(
             model.load_replay_buffer(resume_from / REPLAY_BUFFER_FILE)
         restore_state(model, state)
         next_checkpoint = state["next_checkpoint"]
+        seconds_before = float(state.get("train_seconds", 0.0))
     callbacks: list[BaseCallback] = [EpisodeMetrics()]
     if config.get("checkpoint_every"):
         every = int(config["checkpoint_every"])
-        callbacks.append(Checkpoints(every, out, config, command, next_checkpoint))
+        callbacks.append(Checkpoints(every, out, config, command, next_checkpoint, seconds_before))
     if max_seconds is not None:
         callbacks.append(TimeBudget(max_seconds))
     budget = None if stop_after is None else StepBudget(stop_after)
@@ -524,6 +558,7 @@ def train(
             venv.obs_rms, venv.ret_rms = budget.stats
         end_step -= model.n_envs  # the step into the next rollout that stopped it
     save_policy_dir(out, model, config, command)
+    write_timing(out, end_step, seconds_before + seconds)
     return TrainResult(model, end_step - start_step, seconds)
 
 
@@ -617,6 +652,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             )
     elif args.algo is None:
         parser.error("--algo is required (unless --resume DIR)")
+    elif args.config is None and not (CONFIG_DIR / f"{args.algo}.yml").is_file():
+        shipped = sorted(p.name for p in CONFIG_DIR.glob(f"{args.algo}_*.yml"))
+        parser.error(
+            f"--config is required for --algo {args.algo}: there is no default "
+            f"{CONFIG_DIR / (args.algo + '.yml')}"
+            + (f"; its configs: {', '.join(shipped)}" if shipped else "")
+        )
     if args.stop_after is not None and args.stop_after < 1:
         parser.error(f"--stop-after must be at least 1, not {args.stop_after}")
     if args.init_from is not None:

@@ -118,6 +118,22 @@ def test_a_run_killed_mid_checkpoint_resumes_to_the_uninterrupted_result(algo, t
     for path in (broken / "checkpoints").iterdir():
         assert (path / train.RESUME_FILE).exists() == (path == latest), path
     assert "--resume" in (broken / "command.txt").read_text()
+    # The wall time of learning runs on across the resume: each checkpoint's record holds its
+    # step and more time than the one before, and the final model's the most.
+    timings = [
+        train.read_timing(p)
+        for p in sorted(
+            (broken / "checkpoints").iterdir(), key=lambda p: int(p.name.removeprefix("step_"))
+        )
+    ]
+    assert [t["num_timesteps"] for t in timings] == [
+        int(p.name.removeprefix("step_"))
+        for p in sorted(
+            (whole / "checkpoints").iterdir(), key=lambda p: int(p.name.removeprefix("step_"))
+        )
+    ]
+    seconds = [t["train_seconds"] for t in timings] + [train.read_timing(broken)["train_seconds"]]
+    assert seconds == sorted(set(seconds)), seconds  # strictly increasing
 
 
 def test_resume_refuses_other_options_and_a_run_without_checkpoints(tmp_path):
@@ -127,3 +143,11 @@ def test_resume_refuses_other_options_and_a_run_without_checkpoints(tmp_path):
         train.parse_args([])
     with pytest.raises(FileNotFoundError, match="no resumable checkpoint"):
         train.latest_checkpoint(tmp_path)
+
+
+def test_an_algo_without_a_default_config_asks_for_one(capsys):
+    # agents/configs/ has no rppo.yml: the error names the option and the algo's configs.
+    with pytest.raises(SystemExit):
+        train.parse_args(["--algo", "rppo"])
+    err = capsys.readouterr().err
+    assert "--config is required for --algo rppo" in err and "rppo_hard.yml" in err

@@ -1,0 +1,238 @@
+"""Time-to-quality of a training config: the wall time until a run's checkpoint meets a research
+target's validation rule, over several seeds.
+
+    python -m agents.time_to_quality --config agents/configs/ppo_realistic_fast.yml --seeds 0-7 \\
+        --out runs/ttq_fast [--target realistic] [--episodes 300] [--seed 5000] [--table FILE]
+
+Trains the config once per seed, one run at a time (wall times compare only between runs that
+had the machine to themselves), into ``OUT/seed_<S>/``; a seed whose run already finished there
+(its final model's timing.json) is not trained again. Then each run's checkpoints, and last its
+final model, are judged in step order by `agents.select`'s evaluation: the target's baseline
+and the candidate on ``--episodes`` validation episodes per cell from ``--seed`` (the same
+episodes for every seed; the baseline is evaluated once). The first candidate that meets the
+target in every cell is the run's; its time-to-quality is the run's wall time of learning up to
+it (`agents.train.TIMING_FILE`; the time spent judging is not counted). A run none of whose
+candidates meets the target has not reached quality.
+
+Prints, and with ``--table`` writes, one row per seed and the summary: how many seeds reached
+quality, and the median time-to-quality over every seed (a run that never reached it counts as
+longer than any that did, so the median is finite only while at least half succeed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from agents.baselines import BASELINES
+from agents.common import load_yaml, parse_seeds, set_torch_threads
+from agents.evaluate import Scenario, evaluate, summarise
+from agents.policies import load_policy_dir
+from agents.select import DEFAULT_SEED, Candidate, candidate_dirs, judge
+from agents.targets import TARGETS, Target
+from agents.train import TIMING_FILE, read_timing, resolve_config, train
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One seed's run: its first candidate meeting the target (None if none did), that
+    candidate's step and wall time of learning, and the run's whole wall time and steps."""
+
+    seed: int
+    reached: Candidate | None
+    step: int | None
+    seconds: float | None
+    run_seconds: float
+    run_steps: int
+    judged: int
+
+
+def median_time(outcomes: list[Outcome]) -> float:
+    """The median time-to-quality over every seed, a run that never reached quality counting as
+    infinitely long (so the median is infinite when fewer than half reached it)."""
+    times = sorted(math.inf if o.seconds is None else o.seconds for o in outcomes)
+    n = len(times)
+    return times[n // 2] if n % 2 else (times[n // 2 - 1] + times[n // 2]) / 2
+
+
+def train_seed(config_path: Path, seed: int, out: Path) -> None:
+    """Train the config at ``config_path`` with ``seed`` into ``out`` unless a finished run is
+    there."""
+    if (out / TIMING_FILE).is_file():
+        return
+    config = load_yaml(config_path)
+    algo = config["algo"]
+    resolved = resolve_config(config, algo, seed=seed, task=None, total_timesteps=None)
+    command = shlex.join(
+        [
+            "python",
+            "-m",
+            "agents.train",
+            "--algo",
+            algo,
+            "--config",
+            str(config_path),
+            "--seed",
+            str(seed),
+            "--out",
+            str(out),
+            "--no-progress-bar",
+        ]
+    )
+    result = train(resolved, out, command, progress_bar=False)
+    print(
+        f"seed {seed}: {result.timesteps} steps in {result.seconds:.1f} s "
+        f"({result.steps_per_s:,.0f} agent-steps/s)",
+        flush=True,
+    )
+
+
+def first_reaching(
+    run: Path,
+    seed: int,
+    target: Target,
+    baseline: list[dict[str, Any]],
+    scenario: Scenario,
+    episodes: int,
+    validation_seed: int,
+) -> Outcome:
+    """Judge ``run``'s candidates in step order until one meets ``target`` in every cell
+    (``baseline``: the baseline's validation records, evaluated once for every run)."""
+    final = read_timing(run)
+    if final is None:
+        raise FileNotFoundError(f"{run} has no {TIMING_FILE}: train it with agents.train first")
+    judged = 0
+    for name, path in candidate_dirs(run):
+        policy = load_policy_dir(path, f"{run.name}/{name}")
+        records = evaluate(
+            [policy], target.tasks, list(target.masses), episodes, validation_seed, scenario, False
+        )
+        judged += 1
+        (candidate,) = judge([(name, path, policy)], summarise(baseline + records), target)
+        if candidate.cells_met == candidate.cells:
+            timing = read_timing(path)
+            if timing is None:
+                raise FileNotFoundError(f"{path} has no {TIMING_FILE}")
+            return Outcome(
+                seed,
+                candidate,
+                int(timing["num_timesteps"]),
+                float(timing["train_seconds"]),
+                float(final["train_seconds"]),
+                int(final["num_timesteps"]),
+                judged,
+            )
+    return Outcome(
+        seed, None, None, None, float(final["train_seconds"]), int(final["num_timesteps"]), judged
+    )
+
+
+def table(outcomes: list[Outcome]) -> str:
+    """Per seed the first candidate meeting the target, its step and time, then the summary."""
+    lines = [
+        "| seed | first candidate meeting the target | its step | time-to-quality (min) "
+        "| run: steps | run: minutes | run: agent-steps/s | candidates judged |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        name = "none" if o.reached is None else o.reached.name
+        step = "—" if o.step is None else f"{o.step:,}"
+        minutes = "not reached" if o.seconds is None else f"{o.seconds / 60:.2f}"
+        lines.append(
+            f"| {o.seed} | {name} | {step} | {minutes} | {o.run_steps:,} | "
+            f"{o.run_seconds / 60:.2f} | {o.run_steps / max(o.run_seconds, 1e-9):,.0f} "
+            f"| {o.judged} |"
+        )
+    reached = sum(o.reached is not None for o in outcomes)
+    median = median_time(outcomes)
+    median_text = "not reached" if math.isinf(median) else f"{median / 60:.2f} min"
+    lines.append("")
+    lines.append(
+        f"Reached quality: {reached} of {len(outcomes)} seeds; median time-to-quality over "
+        f"every seed: {median_text}."
+    )
+    return "\n".join(lines) + "\n"
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.time_to_quality",
+        description="Train a config over several seeds, one run at a time, and measure each "
+        "run's wall time until a checkpoint meets a research target on validation episodes.",
+    )
+    parser.add_argument("--config", type=Path, required=True, help="the agents.train config")
+    parser.add_argument(
+        "--seeds", type=parse_seeds, default=list(range(8)), help="seeds (default: 0-7)"
+    )
+    parser.add_argument("--out", type=Path, required=True, help="runs go to OUT/seed_<S>/")
+    parser.add_argument(
+        "--target",
+        choices=list(TARGETS),
+        default="realistic",
+        help="the research target whose validation rule defines quality (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=300, help="validation episodes per cell (default: 300)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=DEFAULT_SEED,
+        help="seed of validation episode 0 (default: %(default)s)",
+    )
+    parser.add_argument("--table", type=Path, default=None, help="also write the table here")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    if not args.config.is_file():
+        parser.error(f"--config: no such file {args.config}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    config = load_yaml(args.config)
+    if not config.get("checkpoint_every"):
+        raise SystemExit(
+            "error: the config has no checkpoint_every: time-to-quality judges checkpoints"
+        )
+    for seed in args.seeds:
+        train_seed(args.config, seed, args.out / f"seed_{seed}")
+    set_torch_threads(1)
+    target = TARGETS[args.target]
+    scenario = Scenario(condition=target.condition)
+    baseline = evaluate(
+        [BASELINES[b] for b in target.baselines],
+        target.tasks,
+        list(target.masses),
+        args.episodes,
+        args.seed,
+        scenario,
+        False,
+    )
+    outcomes = [
+        first_reaching(
+            args.out / f"seed_{s}", s, target, baseline, scenario, args.episodes, args.seed
+        )
+        for s in args.seeds
+    ]
+    command = shlex.join(
+        ["python", "-m", "agents.time_to_quality", *(sys.argv[1:] if argv is None else argv)]
+    )
+    text = (
+        f"Command: `{command}`. Target {args.target!r} against {target.baseline}, "
+        f"{args.episodes} validation episodes per cell from seed {args.seed}.\n\n" + table(outcomes)
+    )
+    print(text)
+    if args.table is not None:
+        args.table.parent.mkdir(parents=True, exist_ok=True)
+        args.table.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
