@@ -26,6 +26,13 @@ The shares are of ``model.learn``'s wall time (`agents.train.TrainResult.seconds
 Beside each, the env alone (`cablegym.bench.rate` on a `CableRobotVecEnv` with the config's env
 options and n_envs, zero actions) gives the env-only figure at the same settings, and the ratio
 of the two. Prints a markdown table; ``--out FILE`` also writes it, with the command, to FILE.
+
+    python -m agents.bench --compare agents/configs/ppo_realistic_basecmd_lin.yml,CFG2 \
+        [--ppo-steps N] [--out FILE]
+
+instead trains each PPO config as written (its own n_envs, n_steps, batch size, epochs and torch
+threads) for ``--ppo-steps`` steps (rounded up to its whole rollouts), one after another in the
+same run, and adds a table of each config's rate over the first's.
 """
 
 from __future__ import annotations
@@ -205,6 +212,35 @@ def markdown(rows: list[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def comparison(names: list[str], rows: list[Row], configs: list[dict[str, Any]]) -> str:
+    """Each compared config's settings, its training rate and that rate over the first's."""
+    lines = [
+        "| config | n_envs | n_steps | batch | epochs | torch threads | train steps/s "
+        "| × the first | env-only steps/s | train / env-only |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, row, config in zip(names, rows, configs, strict=True):
+        hyper = config["hyperparameters"]
+        lines.append(
+            f"| {name} | {row.n_envs} | {hyper['n_steps']} | {row.batch_size} "
+            f"| {hyper['n_epochs']} | {row.torch_threads} | {row.steps_per_s:,.0f} "
+            f"| {row.steps_per_s / rows[0].steps_per_s:.1f} | {row.env_only:,.0f} "
+            f"| {row.steps_per_s / row.env_only:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _paths(text: str) -> list[Path]:
+    paths = [Path(v.strip()) for v in text.split(",") if v.strip()]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if not paths or missing:
+        raise argparse.ArgumentTypeError(
+            f"--compare: expected comma-separated PPO config files, got {text!r}"
+            + (f" (no such file: {', '.join(missing)})" if missing else "")
+        )
+    return paths
+
+
 def _ints(name: str) -> Callable[[str], list[int]]:
     def parse(text: str) -> list[int]:
         try:
@@ -272,6 +308,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=1.0,
         help="seconds per env-only measurement (default: %(default)s)",
     )
+    parser.add_argument(
+        "--compare",
+        type=_paths,
+        default=None,
+        metavar="CFG,CFG",
+        help="train each PPO config as written (its own n_envs, batch, epochs) for --ppo-steps "
+        "and compare their rates with the first's, instead of the n_envs × batch grid",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     args.algos = [a.strip() for a in args.algos.split(",") if a.strip()]
@@ -288,11 +332,27 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def main(argv: list[str] | None = None) -> None:
-    args = parse_args(argv)
-    command = shlex.join(
-        ["python", "-m", "agents.bench", *(sys.argv[1:] if argv is None else argv)]
-    )
+def compare(paths: list[Path], steps: int, threads: int | None, env_seconds: float) -> str:
+    """`comparison` of the PPO configs at ``paths``, each trained as written for ``steps``."""
+    rows, configs = [], []
+    for path in paths:
+        base = load_yaml(path)
+        config = bench_config(
+            base,
+            "ppo",
+            int(base["n_envs"]),
+            int(base["hyperparameters"]["batch_size"]),
+            steps,
+            threads,
+        )
+        print(f"{path.name}: {config['total_timesteps']} steps")
+        rows.append(measure(config, env_seconds))
+        configs.append(config)
+    return markdown(rows) + "\n" + comparison([p.name for p in paths], rows, configs)
+
+
+def grid(args: argparse.Namespace) -> list[Row]:
+    """One `measure` per algorithm, n_envs and batch size of the command line."""
     rows = []
     for algo in args.algos:
         base = load_yaml(getattr(args, f"{algo}_config"))
@@ -303,7 +363,18 @@ def main(argv: list[str] | None = None) -> None:
                 )
                 print(f"{algo} n_envs {n_envs} batch {batch}: {config['total_timesteps']} steps")
                 rows.append(measure(config, args.env_seconds))
-    table = markdown(rows)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    command = shlex.join(
+        ["python", "-m", "agents.bench", *(sys.argv[1:] if argv is None else argv)]
+    )
+    if args.compare is not None:
+        table = compare(args.compare, args.ppo_steps, args.torch_threads, args.env_seconds)
+    else:
+        table = markdown(grid(args))
     print(table)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)

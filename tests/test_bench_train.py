@@ -66,3 +66,41 @@ def test_bench_refuses_bad_settings_naming_the_flag(args, message, capsys):
     with pytest.raises(SystemExit):
         bench.parse_args(args)
     assert message in capsys.readouterr().err
+
+
+def test_compare_trains_each_config_as_written_and_divides_by_the_first(tmp_path):
+    from helpers import save_config_file, tiny_config
+
+    paths = []
+    for name, n_envs, batch in (("slow", 2, 32), ("wide", 4, 64)):
+        config = tiny_config("ppo")
+        config["n_envs"] = n_envs
+        config["torch_threads"] = 1
+        config["hyperparameters"].update(n_steps=32, batch_size=batch, n_epochs=1)
+        paths.append(save_config_file(config, tmp_path / f"{name}.yml"))
+    out = tmp_path / "compare.md"
+    bench.main(
+        ["--compare", ",".join(map(str, paths)), "--ppo-steps", "200", "--env-seconds", "0.05",
+         "--out", str(out)]
+    )  # fmt: skip
+    grid_table, compare_table = out.read_text().split("\n\n", 1)[1].split("\n\n")
+    # Whole rollouts of each config's own n_envs x n_steps: 4 of 2 x 32 and 2 of 4 x 32 steps.
+    assert [(r["n_envs"], r["batch"], r["steps"]) for r in rows_of(grid_table)] == [
+        ("2", "32", "256"),
+        ("4", "64", "256"),
+    ]
+    rows = rows_of(compare_table)
+    assert [r["config"] for r in rows] == ["slow.yml", "wide.yml"]
+    assert [(r["n_envs"], r["n_steps"], r["batch"], r["epochs"]) for r in rows] == [
+        ("2", "32", "32", "1"),
+        ("4", "32", "64", "1"),
+    ]
+    rates = [float(r["train steps/s"].replace(",", "")) for r in rows]
+    assert rows[0]["× the first"] == "1.0"
+    assert float(rows[1]["× the first"]) == pytest.approx(rates[1] / rates[0], abs=0.051)
+
+
+def test_compare_refuses_a_missing_config(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        bench.parse_args(["--compare", str(tmp_path / "none.yml")])
+    assert "--compare: expected comma-separated PPO config files" in capsys.readouterr().err
