@@ -165,6 +165,15 @@ def scores_table(
     return "\n".join(lines) + "\n"
 
 
+def print_and_write(text: str, path: Path | None) -> None:
+    """Print a program's result ``text`` and, where ``path`` is given, also write it there
+    (making its folder)."""
+    print(text)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
     """A YAML mapping from ``path``."""
     with Path(path).open() as f:

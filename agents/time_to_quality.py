@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, parse_seeds, set_torch_threads
+from agents.common import load_yaml, parse_seeds, print_and_write, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import load_policy_dir
 from agents.select import DEFAULT_SEED, Candidate, candidate_dirs, judge
@@ -228,10 +228,7 @@ def main(argv: list[str] | None = None) -> None:
         f"Command: `{command}`. Target {args.target!r} against {target.baseline}, "
         f"{args.episodes} validation episodes per cell from seed {args.seed}.\n\n" + table(outcomes)
     )
-    print(text)
-    if args.table is not None:
-        args.table.parent.mkdir(parents=True, exist_ok=True)
-        args.table.write_text(text)
+    print_and_write(text, args.table)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import ObserverSmc
-from agents.common import number_list, scores_table
+from agents.common import number_list, print_and_write, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.tune import geometric_mean
 
@@ -91,10 +91,7 @@ def main(argv: list[str] | None = None) -> None:
     chosen = choose(scores)
     cells = len(TASKS) * len(MASSES) * args.episodes
     text = table(scores, chosen, cells) + f"\nchosen: {chosen}\n"
-    print(text)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text)
+    print_and_write(text, args.out)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import TensionAwareSmc
-from agents.common import number_list, scores_table
+from agents.common import number_list, print_and_write, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 
 TASKS = ("circle", "random")
@@ -88,10 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     cells = len(TASKS) * len(MASSES) * args.episodes
     text = table(scores, chosen, cells) + "\nchosen: " + ", ".join(sorted(chosen)) + "\n"
-    print(text)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text)
+    print_and_write(text, args.out)
 
 
 if __name__ == "__main__":
