@@ -42,7 +42,12 @@ def test_bench_writes_one_row_per_setting_with_shares_that_sum_to_one(tmp_path, 
         assert min(shares[:4]) > 0, r
         train_rate = float(r["train steps/s"].replace(",", ""))
         env_rate = float(r["env-only steps/s"].replace(",", ""))
-        assert float(r["env-only / train"]) == pytest.approx(env_rate / train_rate, rel=0.01)
+        # The rates print rounded to whole steps/s, which at SAC's few dozen steps/s moves
+        # their ratio by up to half a step in the train rate.
+        rounding = 0.5 / train_rate + 0.5 / env_rate
+        assert float(r["env-only / train"]) == pytest.approx(
+            env_rate / train_rate, rel=0.01 + rounding
+        )
 
 
 def test_instrumented_puts_every_method_back():
