@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import shlex
+import statistics
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,9 +56,7 @@ class Outcome:
 def median_time(outcomes: list[Outcome]) -> float:
     """The median time-to-quality over every seed, a run that never reached quality counting as
     infinitely long (so the median is infinite when fewer than half reached it)."""
-    times = sorted(math.inf if o.seconds is None else o.seconds for o in outcomes)
-    n = len(times)
-    return times[n // 2] if n % 2 else (times[n // 2 - 1] + times[n // 2]) / 2
+    return statistics.median(math.inf if o.seconds is None else o.seconds for o in outcomes)
 
 
 def train_seed(config_path: Path, seed: int, out: Path) -> None:

@@ -163,7 +163,7 @@ class Checkpoints(BaseCallback):
         self.every, self.out, self.config, self.command = every, out, config, command
         self.next = every if next_step is None else next_step
         self.seconds_before = seconds_before
-        self.start = time.perf_counter()
+        self.start = 0.0
 
     def _on_training_start(self) -> None:
         self.start = time.perf_counter()
