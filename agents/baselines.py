@@ -166,17 +166,29 @@ class ObserverSmc(ZeroResidual):
     """The boundary-layer SMC with an extended-state observer (ADRC; docs/hard.md), for tuning
     and as a baseline: ``smc_eso:W/PHI/D`` has observer bandwidth ``W`` rad/s
     (``observer_bandwidth``), boundary layer ``PHI`` m/s, m/s, rad/s (``boundary_layer``) and
-    assumed measurement delay ``D`` ms (``observer_delay``). Raises the env's
-    InvalidParameterError (a ValueError) for a value out of its range.
+    assumed measurement delay ``D`` ms (``observer_delay``); ``smc_eso:W/PHI/D/L/C`` also sets
+    the sliding-surface slope ``L`` 1/s (``sliding_slope``, default 5) and the switching gain
+    to ``C`` times seed eq. (36)'s (``switching_gain`` = C·(2, 5, 2) m/s², m/s², rad/s²).
+    Raises the env's InvalidParameterError (a ValueError) for a value out of its range.
     """
 
     PREFIX = "smc_eso"
+    DEFAULT_GAIN = (2.0, 5.0, 2.0)
 
     def __init__(
-        self, bandwidth: float, boundary: float, delay_ms: float, name: str | None = None
+        self,
+        bandwidth: float,
+        boundary: float,
+        delay_ms: float,
+        slope: float | None = None,
+        gain_scale: float | None = None,
+        name: str | None = None,
     ) -> None:
+        fields = [bandwidth, boundary, delay_ms]
+        if slope is not None or gain_scale is not None:
+            fields += [5.0 if slope is None else slope, 1.0 if gain_scale is None else gain_scale]
         super().__init__(
-            name or f"{self.PREFIX}:{bandwidth:g}/{boundary:g}/{delay_ms:g}",
+            name or f"{self.PREFIX}:{'/'.join(f'{v:g}' for v in fields)}",
             "smc",
             f"SMC (boundary layer {boundary:g}) with an extended-state observer of bandwidth "
             f"{bandwidth:g} rad/s assuming {delay_ms:g} ms of measurement delay",
@@ -186,20 +198,28 @@ class ObserverSmc(ZeroResidual):
             boundary_layer=float(boundary),
             observer_delay=float(delay_ms) / 1000.0,
         )
+        if slope is not None:
+            self.env_kwargs["sliding_slope"] = float(slope)
+            self.description += f", surface slope {slope:g} 1/s"
+        if gain_scale is not None:
+            self.env_kwargs["switching_gain"] = tuple(gain_scale * k for k in self.DEFAULT_GAIN)
+            self.description += f", {gain_scale:g}× eq. (36)'s switching gain"
         validate_config(env_options(**self.env_kwargs))
 
     @classmethod
     def parse(cls, spec: str) -> ObserverSmc:
-        """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``)."""
+        """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``) or ``smc_eso:W/PHI/D/L/C``."""
         prefix, _, values = spec.partition(":")
         parts = values.split("/")
-        if prefix != cls.PREFIX or len(parts) != 3:
-            raise ValueError(f"an observer SMC is smc_eso:W/PHI/D, got {spec!r}")
+        if prefix != cls.PREFIX or len(parts) not in (3, 5):
+            raise ValueError(
+                f"an observer SMC is smc_eso:W/PHI/D or smc_eso:W/PHI/D/L/C, got {spec!r}"
+            )
         try:
-            w, phi, d = (float(v) for v in parts)
+            numbers = [float(v) for v in parts]
         except ValueError:
-            raise ValueError(f"smc_eso: W/PHI/D must be three numbers, got {values!r}") from None
-        return cls(w, phi, d)
+            raise ValueError(f"smc_eso: the fields must be numbers, got {values!r}") from None
+        return cls(*numbers)
 
 
 # The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule

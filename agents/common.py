@@ -61,6 +61,8 @@ POLICY_OPTION_KEYS = (
     "tension_feedback_gain",
     "tension_feedback_time",
     "boundary_layer",
+    "switching_gain",
+    "sliding_slope",
     "observer_bandwidth",
     "observer_delay",
 )

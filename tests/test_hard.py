@@ -56,6 +56,8 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_bandwidth": 40.0, "observer_delay": 0.1}, "observer_delay"),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
+        ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
+        ({"switching_gain": (2.0, -5.0, 2.0)}, "switching_gain"),
     ],
 )
 def test_bad_observer_options_are_errors_naming_them(kwargs, message):
@@ -64,10 +66,19 @@ def test_bad_observer_options_are_errors_naming_them(kwargs, message):
 
 
 @pytest.mark.parametrize(
-    "spec", ["smc_eso:40/0.1", "smc_eso:a/0.1/0", "smc_eso:40/0.1/100", "smc_eso:40/0/0"]
+    "spec",
+    [
+        "smc_eso:40/0.1",
+        "smc_eso:a/0.1/0",
+        "smc_eso:40/0.1/100",
+        "smc_eso:40/0/0",
+        "smc_eso:40/0.1/0/10",
+        "smc_eso:40/0.1/0/0/2",
+        "smc_eso:40/0.1/0/10/-1",
+    ],
 )
 def test_bad_observer_specs_are_value_errors(spec):
-    with pytest.raises(ValueError, match="smc_eso|observer|boundary_layer"):
+    with pytest.raises(ValueError, match="smc_eso|observer|boundary_layer|sliding_slope|switching"):
         ObserverSmc.parse(spec)
 
 
@@ -79,6 +90,19 @@ def test_the_observer_baseline_is_named_and_parsed_alike():
         f"{kw['observer_delay'] * 1000:g}"
     )
     assert same.env_kwargs == kw and kw["base"] == "smc"
+
+
+def test_the_five_field_observer_spec_sets_the_slope_and_scales_the_switching_gain():
+    policy = ObserverSmc.parse("smc_eso:160/0.1/1/10/2")
+    assert policy.name == "smc_eso:160/0.1/1/10/2"
+    kw = policy.env_kwargs
+    assert kw["sliding_slope"] == 10.0
+    assert kw["switching_gain"] == (4.0, 10.0, 4.0)
+    assert kw["observer_delay"] == pytest.approx(0.001)
+    # The three-field spec leaves both at the env's defaults.
+    assert not {"sliding_slope", "switching_gain"} & set(
+        ObserverSmc.parse("smc_eso:1/1/1").env_kwargs
+    )
 
 
 def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():

@@ -628,7 +628,9 @@ fn reset_robot(
             let mut c = BaseController::new(
                 Law::by_name(name)?
                     .with_integral_gain(cfg.integral_gain)
-                    .with_boundary_layer(cfg.boundary_layer),
+                    .with_boundary_layer(cfg.boundary_layer)
+                    .with_switching_gain(cfg.switching_gain)
+                    .with_sliding_slope(cfg.sliding_slope),
                 Plant::new(nominal.clone(), cfg.plant.controller_model())?,
             );
             c.tension_feedback = (cfg.tension_feedback_gain > 0.0).then(|| {

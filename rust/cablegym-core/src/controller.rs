@@ -222,6 +222,27 @@ impl Law {
         self
     }
 
+    /// This law with the sliding-surface slope `Λ` = `lambda` (1/s; checked by the caller's
+    /// config) where it is the plain sliding mode law (`"smc"`, `"smc_sign"`); the integral law
+    /// keeps the `Λ` its integral gain was tuned with, and the PID has none.
+    pub fn with_sliding_slope(mut self, lambda: Vec3) -> Self {
+        if let Law::Smc(g) = &mut self {
+            g.lambda = lambda;
+        }
+        self
+    }
+
+    /// This law with the switching gain `K` = `k` (m/s², m/s², rad/s²; checked by the caller's
+    /// config) where it has one (the sliding mode laws); the PID is returned unchanged. Far from
+    /// the surface `K` bounds the commanded approach (|ė| tends to `K/Λ`); inside the boundary
+    /// layer the loop gain is `K/Φ`, so scaling `K` and `Φ` together speeds the approach alone.
+    pub fn with_switching_gain(mut self, k: Vec3) -> Self {
+        if let Law::Smc(g) | Law::SmcIntegral { gains: g, .. } = &mut self {
+            g.k = k;
+        }
+        self
+    }
+
     /// Clears internal state (the PID's integrator) for a new episode.
     pub fn reset(&mut self) {
         match self {

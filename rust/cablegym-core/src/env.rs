@@ -259,6 +259,16 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "`base=\"smc\"` or `\"smc_integral\"`: width Φ of the boundary layer of sat(S/Φ) for x, y, φ; inside it the surface is fed back with gain K/Φ (a wider layer is a softer loop); the other bases ignore it",
     }
+    "sliding_slope" => sliding_slope: Vec3 = SmcGains::boundary_layer().lambda; {
+        kind: Kind::Triple, unit: "1/s", bounds: Some(Bounds::closed(0.1, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "`base=\"smc\"` or `\"smc_sign\"`: slope Λ of the sliding surface S = ė + Λe for x, y, φ; on the surface the error decays as exp(−Λt); the integral law keeps its own Λ = 8, tuned with its integral gain, and the other bases ignore it",
+    }
+    "switching_gain" => switching_gain: Vec3 = SmcGains::boundary_layer().k; {
+        kind: Kind::Triple, unit: "m/s², m/s², rad/s²", bounds: Some(Bounds::closed(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "`base=\"smc\"`, `\"smc_sign\"` or `\"smc_integral\"`: switching gain K of K ⊙ sat(S/Φ) for x, y, φ (the default is seed eq. (36)'s bound for a mass error up to 1 kg, MODEL.md §8); far from the surface it sets how fast the error closes (the error's rate approaches K/Λ), inside the boundary layer the loop gain is K/Φ; the other bases ignore it",
+    }
     "action" => action: ActionMode = ActionMode::Residual; {
         kind: Kind::Choice(&ActionMode::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: false,
