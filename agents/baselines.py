@@ -166,14 +166,20 @@ class ObserverSmc(ZeroResidual):
     """The boundary-layer SMC with an extended-state observer (ADRC; docs/hard.md), for tuning
     and as a baseline: ``smc_eso:W/PHI/D`` has observer bandwidth ``W`` rad/s
     (``observer_bandwidth``), boundary layer ``PHI`` m/s, m/s, rad/s (``boundary_layer``) and
-    assumed measurement delay ``D`` ms (``observer_delay``); ``smc_eso:W/PHI/D/L/C`` also sets
-    the sliding-surface slope ``L`` 1/s (``sliding_slope``, default 5) and the switching gain
-    to ``C`` times seed eq. (36)'s (``switching_gain`` = C·(2, 5, 2) m/s², m/s², rad/s²).
-    Raises the env's InvalidParameterError (a ValueError) for a value out of its range.
+    assumed measurement delay ``D`` ms (``observer_delay``). ``smc_eso:W/PHI/D/L/C`` steepens
+    the law in x and φ, the axes gravity does not load: there the sliding-surface slope is ``L``
+    1/s (``sliding_slope``; default 5) and the switching gain and the boundary layer are ``C``
+    times their three-field values (``switching_gain`` C·2 m/s² and C·2 rad/s², seed eq. (36)'s
+    times C; ``boundary_layer`` C·PHI), so the loop gain K/Φ inside the layer stays that of the
+    three-field law and the approach speed K/Λ is (C/L)/(1/5) times its 0.4 m/s; y keeps the
+    three-field law. Raises the env's InvalidParameterError (a ValueError) for a value out of
+    its range.
     """
 
     PREFIX = "smc_eso"
+    # The boundary-layer law's defaults (MODEL.md §8; the env's sliding_slope and switching_gain).
     DEFAULT_GAIN = (2.0, 5.0, 2.0)
+    DEFAULT_SLOPE = 5.0
 
     def __init__(
         self,
@@ -198,12 +204,18 @@ class ObserverSmc(ZeroResidual):
             boundary_layer=float(boundary),
             observer_delay=float(delay_ms) / 1000.0,
         )
-        if slope is not None:
-            self.env_kwargs["sliding_slope"] = float(slope)
-            self.description += f", surface slope {slope:g} 1/s"
-        if gain_scale is not None:
-            self.env_kwargs["switching_gain"] = tuple(gain_scale * k for k in self.DEFAULT_GAIN)
-            self.description += f", {gain_scale:g}× eq. (36)'s switching gain"
+        if len(fields) == 5:
+            slope_xphi, c = fields[3], fields[4]
+            kx, ky, kphi = self.DEFAULT_GAIN
+            self.env_kwargs.update(
+                sliding_slope=(float(slope_xphi), self.DEFAULT_SLOPE, float(slope_xphi)),
+                switching_gain=(c * kx, ky, c * kphi),
+                boundary_layer=(c * boundary, float(boundary), c * boundary),
+            )
+            self.description += (
+                f", in x and φ surface slope {slope_xphi:g} 1/s and {c:g}× the switching gain "
+                "and boundary layer"
+            )
         validate_config(env_options(**self.env_kwargs))
 
     @classmethod
@@ -229,6 +241,10 @@ FEEDBACK_GAIN = 500.0
 # The observer SMC's bandwidth (rad/s), boundary layer (m/s, rad/s) and assumed delay (ms),
 # chosen by `agents.tune_observer`'s validation rule (docs/observer_tuning.md).
 OBSERVER = (80.0, 0.1, 3.5)
+# The observer SMC steepened in x and φ for the realistic plant (smc_eso:W/PHI/D/L/C), chosen on
+# validation episodes of the tension target's cells by agents.tune_observer's rule: no
+# slack episode in any cell, then the least geometric-mean rmse_pos_mm (docs/tension.md).
+OBSERVER_STEEP = (120.0, 0.05, 1.0, 10.0, 2.0)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -240,6 +256,7 @@ BASELINES: dict[str, ZeroResidual] = {
         TensionAwareSmc("smc_integral_floor", FLOOR_TENSION_MIN, name="smc_integral_floor"),
         TensionAwareSmc("smc_integral_tfb", FEEDBACK_GAIN, name="smc_integral_tfb"),
         ObserverSmc(*OBSERVER, name="smc_eso"),
+        ObserverSmc(*OBSERVER_STEEP, name="smc_eso_steep"),
     )
 }
 

@@ -50,7 +50,10 @@ from agents.train import resolve_config, train
 COMPARED_BASELINES = ("smc", "smc_integral")
 # The tension-aware baselines and the observer SMC, which keeps the cables taut there too
 # (docs/tension.md), compared on the realistic plant and in its slack figure.
-TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb", "smc_eso")
+TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb", "smc_eso", "smc_eso_steep")
+# The baselines the tension target is checked for besides the learned policies: the observer
+# SMCs, which keep every cable taut without a raised floor.
+TAUT_CHECKED_BASELINES = ("smc_eso", "smc_eso_steep")
 SLACK_SEARCH_EPISODES = 64
 QUICK_REALISTIC_EPISODES = 100
 FULL_REALISTIC_EPISODES = 1000
@@ -266,9 +269,10 @@ def main(argv: list[str] | None = None) -> None:
         check = target_table(rows, TARGET_REALISTIC)
         print("Target check against smc_integral on the realistic plant\n\n" + check)
         report += ["\n### Target check against smc_integral\n\n", SPREAD_NOTE, check]
-        taut = target_table(target_rows(realistic, names, TARGET_TAUT, records), TARGET_TAUT)
-        print("Tension target check (docs/tension.md)\n\n" + taut)
-        report += ["\n### Tension target check\n\n", SPREAD_NOTE, taut]
+    taut_names = [p.name for p in learned] + list(TAUT_CHECKED_BASELINES)
+    taut = target_table(target_rows(realistic, taut_names, TARGET_TAUT, records), TARGET_TAUT)
+    print("Tension target check (docs/tension.md)\n\n" + taut)
+    report += ["\n### Tension target check\n\n", SPREAD_NOTE, taut]
     report += slack_section(learned, out, args.seed, args.episode_time)
     (out / "report.md").write_text("".join(report))
     print(f"wrote {out / 'report.md'}")

@@ -60,17 +60,22 @@ def sample_obs(n: int = 8) -> np.ndarray:
     return obs
 
 
+STEEP_GAINS = {"sliding_slope", "switching_gain"}
+
+
 def test_baselines_predict_zero_residuals_of_batch_shape():
     obs = sample_obs(5)
     for name, policy in BASELINES.items():
         assert get_policy(name) is policy
         # The tension-aware baselines are the integral SMC with one tension option more, the
-        # observer SMC the plain SMC with the observer's three.
-        base = {"smc_eso": "smc"}.get(name, name.split("_floor")[0].split("_tfb")[0])
+        # observer SMCs the plain SMC with the observer's three (and the steep one's gains).
+        observer = {"observer_bandwidth", "boundary_layer", "observer_delay"}
+        observers = {"smc_eso": observer, "smc_eso_steep": observer | STEEP_GAINS}
+        base = "smc" if name in observers else name.split("_floor")[0].split("_tfb")[0]
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}
         assert policy.env_kwargs["base"] == base and policy.env_kwargs["action"] == "residual"
-        if name == "smc_eso":
-            assert set(extra) == {"observer_bandwidth", "boundary_layer", "observer_delay"}
+        if name in observers:
+            assert set(extra) == observers[name]
         else:
             assert set(extra) <= {"tension_min", "tension_feedback_gain"}
             assert len(extra) == (0 if base == name else 1)
@@ -557,6 +562,7 @@ def test_main_writes_report_and_checks_the_target(trained, tmp_path, monkeypatch
             "smc_integral_floor",
             "smc_integral_tfb",
             "smc_eso",
+            "smc_eso_steep",
         )
         for t in ("circle", "random")
     }

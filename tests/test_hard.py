@@ -92,17 +92,19 @@ def test_the_observer_baseline_is_named_and_parsed_alike():
     assert same.env_kwargs == kw and kw["base"] == "smc"
 
 
-def test_the_five_field_observer_spec_sets_the_slope_and_scales_the_switching_gain():
-    policy = ObserverSmc.parse("smc_eso:160/0.1/1/10/2")
-    assert policy.name == "smc_eso:160/0.1/1/10/2"
+def test_the_five_field_observer_spec_steepens_x_and_phi_only():
+    policy = ObserverSmc.parse("smc_eso:160/0.05/1/10/2")
+    assert policy.name == "smc_eso:160/0.05/1/10/2"
     kw = policy.env_kwargs
-    assert kw["sliding_slope"] == 10.0
-    assert kw["switching_gain"] == (4.0, 10.0, 4.0)
+    assert kw["sliding_slope"] == (10.0, 5.0, 10.0)
+    assert kw["switching_gain"] == (4.0, 5.0, 4.0)
+    assert kw["boundary_layer"] == (0.1, 0.05, 0.1)
     assert kw["observer_delay"] == pytest.approx(0.001)
-    # The three-field spec leaves both at the env's defaults.
-    assert not {"sliding_slope", "switching_gain"} & set(
-        ObserverSmc.parse("smc_eso:1/1/1").env_kwargs
-    )
+    # The three-field spec leaves the slope and the gain at the env's defaults.
+    three = ObserverSmc.parse("smc_eso:1/1/1").env_kwargs
+    assert not {"sliding_slope", "switching_gain"} & set(three)
+    # A zero action of the env with these options is this policy (a valid configuration).
+    cablegym.CableRobotEnv(**kw).close()
 
 
 def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from agents import ablation, slack_trace
 from agents.baselines import BASELINES
+from agents.evaluate import Scenario, run_episodes
 from agents.targets import TARGETS, target_rows, target_table
 from agents.tune_tension import choose
 from gymnasium.vector import AutoresetMode
@@ -152,6 +153,22 @@ def test_tension_feedback_cuts_slack_on_the_realistic_plant():
     _, fed = run_batch(32, 5, tension_feedback_gain=200.0, **kwargs)
     assert plain["slack_time_s"].sum() > 0
     assert fed["slack_time_s"].sum() < 0.5 * plain["slack_time_s"].sum()
+
+
+def test_the_steep_observer_smc_closes_the_circles_start_offset_before_the_metrics_window():
+    # The circle starts 0.2 m from the platform. The observer SMC approaches at K/Λ = 0.4 m/s and
+    # then decays at Λ = 5 1/s, so millimetres remain when the metrics' window opens at 1 s; the
+    # steep one (Λ = 10 in x and φ, twice K and Φ there) has closed the offset by then, and keeps
+    # the cables taut. Validation-style episodes (seed 7000, used by no reported table).
+    scenario = Scenario(condition="full")
+    runs = {
+        name: run_episodes(BASELINES[name], "circle", 2.5, 8, 7000, scenario)
+        for name in ("smc_integral_floor", "smc_eso", "smc_eso_steep")
+    }
+    rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
+    assert rmse["smc_eso_steep"] < 0.5 * rmse["smc_eso"], rmse
+    assert rmse["smc_eso_steep"] < 0.5 * rmse["smc_integral_floor"], rmse
+    assert all(m["slack_events"] == 0 for m in runs["smc_eso_steep"])
 
 
 def test_the_ablation_covers_the_full_preset_and_counts_slack_by_window():
