@@ -1,17 +1,22 @@
-"""Choose the observer SMC's bandwidth, boundary layer and assumed delay on validation episodes
-of the hard benchmark.
+"""Choose the observer SMC's bandwidth, boundary layer, assumed delay and steepness on
+validation episodes.
 
-    python -m agents.tune_observer [--bandwidths 20,40,80,160] [--boundaries 0.05,0.1,0.2]
-        [--delays-ms 0,3.5] [--episodes 100] [--out docs/observer_tuning.md]
+    python -m agents.tune_observer [--condition hard] [--bandwidths 20,40,80,160]
+        [--boundaries 0.05,0.1,0.2] [--delays-ms 0,3.5] [--steep L/C,...] [--episodes 100]
+        [--out docs/observer_tuning.md]
 
 Each candidate runs as ``smc_eso:W/PHI/D`` (`agents.baselines.ObserverSmc`: the boundary-layer
 SMC with layer width PHI m/s (rad/s for φ) and an extended-state observer of bandwidth W rad/s
-assuming a measurement delay of D ms) under ``--condition hard`` on the training task's random
-references and on the circle at 1.5, 2.75 and 4.0 kg, ``--episodes`` per cell from seed 5000
-(validation seeds, which no reported evaluation uses; the figure-eights the hard benchmark
-reports on are not among these cells). The rule, as for the integral gain: among the candidates
-with no slack episode in any cell, the one with the lowest geometric mean of rmse_pos_mm over
-the cells; if none has, the one with the fewest slack episodes, then the lowest mean.
+assuming a measurement delay of D ms), and with ``--steep`` also as ``smc_eso:W/PHI/D/L/C`` for
+each pair L/C (in x and φ, sliding-surface slope L 1/s and C times the switching gain and
+boundary layer). ``--condition hard`` (the default) runs the training task's random references
+and the circle at 1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard
+benchmark reports on are not among these cells); ``--condition full`` runs the tension target's
+cells, the circle and random references at 1.5, 2.5 and 3.5 kg on the realistic plant.
+``--episodes`` per cell from seed 5000 (validation seeds, which no reported evaluation uses).
+The rule, as for the integral gain: among the candidates with no slack episode in any cell, the
+one with the lowest geometric mean of rmse_pos_mm over the cells; if none has, the one with the
+fewest slack episodes, then the lowest mean.
 """
 
 from __future__ import annotations
@@ -25,10 +30,14 @@ import numpy as np
 from agents.baselines import ObserverSmc
 from agents.common import number_list, print_and_write, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
+from agents.targets import TARGET_TAUT
 from agents.tune import geometric_mean
 
-TASKS = ("random", "circle")
-MASSES = (1.5, 2.75, 4.0)
+# Per condition, the validation cells: tasks and true masses (kg).
+CELLS: dict[str, tuple[tuple[str, ...], tuple[float, ...]]] = {
+    "hard": (("random", "circle"), (1.5, 2.75, 4.0)),
+    "full": (TARGET_TAUT.tasks, TARGET_TAUT.masses),
+}
 SEED = 5000
 
 
@@ -44,6 +53,21 @@ def score(summary: list[dict[str, Any]], name: str, episodes: int) -> dict[str, 
         "chattering": float(np.mean([r["chattering"] for r in rows])),
         "energy_j": float(np.mean([r["energy_j"] for r in rows])),
     }
+
+
+def steepness_list(text: str) -> list[tuple[float, float]]:
+    """``"10/2,8/1.6"`` as [(10, 2), (8, 1.6)]: slope L (1/s) and gain multiple C pairs."""
+    pairs = []
+    for part in text.split(","):
+        fields = part.strip().split("/")
+        try:
+            slope, scale = (float(f) for f in fields)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--steep takes L/C pairs (slope 1/s, gain multiple), got {part!r}"
+            ) from None
+        pairs.append((slope, scale))
+    return pairs
 
 
 def choose(scores: dict[str, dict[str, float]]) -> str:
@@ -66,30 +90,47 @@ def table(scores: dict[str, dict[str, float]], chosen: str, cells: int) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m agents.tune_observer",
-        description="Choose the observer SMC's bandwidth, boundary layer and assumed delay on "
-        "validation episodes of the hard benchmark.",
+        description="Choose the observer SMC's bandwidth, boundary layer, assumed delay and "
+        "steepness on validation episodes.",
+    )
+    parser.add_argument(
+        "--condition",
+        choices=sorted(CELLS),
+        default="hard",
+        help="the hard benchmark's cells or the tension target's on the realistic plant "
+        "(default: %(default)s)",
     )
     parser.add_argument("--bandwidths", type=number_list, default=[20.0, 40.0, 80.0, 160.0])
     parser.add_argument("--boundaries", type=number_list, default=[0.05, 0.1, 0.2])
     parser.add_argument("--delays-ms", type=number_list, default=[0.0, 3.5])
+    parser.add_argument(
+        "--steep",
+        type=steepness_list,
+        default=[],
+        help="comma-separated L/C pairs: also run each candidate steepened in x and φ "
+        "(smc_eso:W/PHI/D/L/C)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    steepness: list[tuple[float, ...]] = [(), *args.steep]
     candidates = [
-        ObserverSmc(w, phi, d)
+        ObserverSmc(w, phi, d, *steep)
         for phi in args.boundaries
         for w in args.bandwidths
         for d in args.delays_ms
+        for steep in steepness
     ]
+    tasks, masses = CELLS[args.condition]
     records = evaluate(
-        candidates, TASKS, MASSES, args.episodes, SEED, Scenario(condition="hard"), False
+        candidates, tasks, masses, args.episodes, SEED, Scenario(condition=args.condition), False
     )
     summary = summarise(records)
     scores = {p.name: score(summary, p.name, args.episodes) for p in candidates}
     chosen = choose(scores)
-    cells = len(TASKS) * len(MASSES) * args.episodes
+    cells = len(tasks) * len(masses) * args.episodes
     text = table(scores, chosen, cells) + f"\nchosen: {chosen}\n"
     print_and_write(text, args.out)
 

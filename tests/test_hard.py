@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from agents import evaluate
+from agents import evaluate, tune_observer
 from agents.baselines import BASELINES, ObserverSmc
 from agents.common import REFERENCE_TASKS, task_kwargs
 from agents.evaluate import Scenario, run_episodes
@@ -146,3 +146,25 @@ def test_the_observer_tuning_rule_prefers_no_slack_then_the_lowest_error():
     }
     assert choose(scores) == "b"
     assert choose({"c": scores["c"], "d": {"slack_episodes": 2.0, "rmse_pos_mm": 0.01}}) == "c"
+
+
+def test_tune_observer_runs_the_steepened_candidates_on_the_tension_targets_cells(tmp_path, capsys):
+    out = tmp_path / "tuning.md"
+    tune_observer.main(
+        ["--condition", "full", "--bandwidths", "120", "--boundaries", "0.05"]
+        + ["--delays-ms", "1", "--steep", "10/2", "--episodes", "1", "--out", str(out)]
+    )
+    text = out.read_text()
+    # One row per candidate, the three-field law and its steepened form, of 6 cells' episodes.
+    assert "| smc_eso:120/0.05/1 |" in text and "| smc_eso:120/0.05/1/10/2 |" in text
+    assert "slack episodes (of 6)" in text
+    # The steep law closes the circle's start offset before the window opens (docs/tension.md).
+    assert "chosen: smc_eso:120/0.05/1/10/2\n" in text
+    assert text in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("steep", ["10", "10/2/3", "a/2"])
+def test_tune_observer_refuses_a_malformed_steepness(steep, capsys):
+    with pytest.raises(SystemExit):
+        tune_observer.main(["--steep", steep])
+    assert "--steep takes L/C pairs" in capsys.readouterr().err
