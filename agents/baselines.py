@@ -12,7 +12,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from cablegym._core import validate_config
-from cablegym.config import env_options
+from cablegym.config import OPTION_DEFAULTS, env_options
 
 RESIDUAL_DIM = 3
 
@@ -177,9 +177,6 @@ class ObserverSmc(ZeroResidual):
     """
 
     PREFIX = "smc_eso"
-    # The boundary-layer law's defaults (MODEL.md §8; the env's sliding_slope and switching_gain).
-    DEFAULT_GAIN = (2.0, 5.0, 2.0)
-    DEFAULT_SLOPE = 5.0
 
     def __init__(
         self,
@@ -190,9 +187,13 @@ class ObserverSmc(ZeroResidual):
         gain_scale: float | None = None,
         name: str | None = None,
     ) -> None:
-        fields = [bandwidth, boundary, delay_ms]
-        if slope is not None or gain_scale is not None:
-            fields += [5.0 if slope is None else slope, 1.0 if gain_scale is None else gain_scale]
+        steep = slope is not None or gain_scale is not None
+        # The boundary-layer law's own slope and switching gain (the env's defaults, MODEL.md §8).
+        kx, ky, kphi = OPTION_DEFAULTS["switching_gain"]
+        default_slope = OPTION_DEFAULTS["sliding_slope"][1]
+        slope = default_slope if slope is None else slope
+        c = 1.0 if gain_scale is None else gain_scale
+        fields = [bandwidth, boundary, delay_ms] + ([slope, c] if steep else [])
         super().__init__(
             name or f"{self.PREFIX}:{'/'.join(f'{v:g}' for v in fields)}",
             "smc",
@@ -204,16 +205,14 @@ class ObserverSmc(ZeroResidual):
             boundary_layer=float(boundary),
             observer_delay=float(delay_ms) / 1000.0,
         )
-        if len(fields) == 5:
-            slope_xphi, c = fields[3], fields[4]
-            kx, ky, kphi = self.DEFAULT_GAIN
+        if steep:
             self.env_kwargs.update(
-                sliding_slope=(float(slope_xphi), self.DEFAULT_SLOPE, float(slope_xphi)),
+                sliding_slope=(float(slope), default_slope, float(slope)),
                 switching_gain=(c * kx, ky, c * kphi),
                 boundary_layer=(c * boundary, float(boundary), c * boundary),
             )
             self.description += (
-                f", in x and φ surface slope {slope_xphi:g} 1/s and {c:g}× the switching gain "
+                f", in x and φ surface slope {slope:g} 1/s and {c:g}× the switching gain "
                 "and boundary layer"
             )
         validate_config(env_options(**self.env_kwargs))
