@@ -18,11 +18,11 @@ help: ## List the targets
 $(STAMP): pyproject.toml $(RUST_SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[train,dev,clients,scale]"
+	$(PY) -m pip install --quiet -e ".[train,dev,clients,scale,rllib]"
 	touch $@
 
 .PHONY: setup
-setup: $(STAMP) ## Create .venv, install the Python dependencies (with the clients extra that tests/test_clients.py runs and the scale extra, Ray, that tests/test_ray.py runs) and build the Rust extension (release)
+setup: $(STAMP) ## Create .venv, install the Python dependencies (with the clients extra that tests/test_clients.py runs and the scale and rllib extras, Ray and RLlib, that tests/test_ray.py runs) and build the Rust extension (release)
 
 .PHONY: main
 main: setup ## Set up, then run the main job (quick: 100 realistic-plant episodes per cell): results/report.md

@@ -188,10 +188,11 @@ def test_the_rllib_example_trains_ppo_on_the_env():
     try:
         import ray.rllib.algorithms.ppo  # noqa: F401
     except ImportError as err:
-        pytest.skip(
-            f'RLlib cannot be imported ({err}): pip install -e ".[rllib]" (make setup leaves '
-            "it out: it pins gymnasium)"
-        )
+        # make setup installs the rllib extra, so CI must not pass by skipping the example.
+        missing = f'RLlib cannot be imported ({err}): pip install -e ".[rllib]"'
+        if os.environ.get("CI"):
+            pytest.fail(missing)
+        pytest.skip(missing)
     output = in_cluster(
         [
             [sys.executable, "-m", "agents.examples.rllib_ppo", "--address", "{address}"]
