@@ -244,6 +244,9 @@ OBSERVER = (80.0, 0.1, 3.5)
 # validation episodes of the tension target's cells by agents.tune_observer's rule: no
 # slack episode in any cell, then the least geometric-mean rmse_pos_mm (docs/tension.md).
 OBSERVER_STEEP = (120.0, 0.05, 1.0, 10.0, 2.0)
+# The observer SMC steepened in x and φ for the hard benchmark, chosen by the same rule on its
+# validation cells, the strongest classical baseline there (docs/hard.md).
+OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -256,6 +259,7 @@ BASELINES: dict[str, ZeroResidual] = {
         TensionAwareSmc("smc_integral_tfb", FEEDBACK_GAIN, name="smc_integral_tfb"),
         ObserverSmc(*OBSERVER, name="smc_eso"),
         ObserverSmc(*OBSERVER_STEEP, name="smc_eso_steep"),
+        ObserverSmc(*OBSERVER_STEEP_HARD, name="smc_eso_steep_hard"),
     )
 }
 

@@ -42,6 +42,7 @@ from agents.targets import (
     TARGET_REALISTIC,
     TARGET_SMC,
     TARGET_TAUT,
+    TAUT_CHECKED_BASELINES,
     target_rows,
     target_table,
 )
@@ -51,9 +52,6 @@ COMPARED_BASELINES = ("smc", "smc_integral")
 # The tension-aware baselines and the observer SMC, which keeps the cables taut there too
 # (docs/tension.md), compared on the realistic plant and in its slack figure.
 TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb", "smc_eso", "smc_eso_steep")
-# The baselines the tension target is checked for besides the learned policies: the observer
-# SMCs, which keep every cable taut without a raised floor.
-TAUT_CHECKED_BASELINES = ("smc_eso", "smc_eso_steep")
 SLACK_SEARCH_EPISODES = 64
 QUICK_REALISTIC_EPISODES = 100
 FULL_REALISTIC_EPISODES = 1000

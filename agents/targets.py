@@ -86,11 +86,15 @@ TARGET_TAUT = Target(
     energy_margin=1.10,
     tension_max=60.0,
 )
-# The hard benchmark's target: half the error of the observer SMC, the strongest classical
-# baseline there (agents.tune_observer), on the figure-eights, which neither training nor the
-# observer's tuning uses; φ and chattering no worse, no slack episode.
+# The classical controllers checked against the tension target beside the learned policies: the
+# observer SMCs, which keep every cable taut without a raised floor (docs/tension.md).
+TAUT_CHECKED_BASELINES = ("smc_eso", "smc_eso_steep")
+# The hard benchmark's target: half the error of the steepened observer SMC, the strongest
+# classical baseline there (agents.tune_observer on its validation cells), on the figure-eights,
+# which neither training nor the observer's tuning uses; φ and chattering no worse, no slack
+# episode.
 TARGET_HARD = Target(
-    "smc_eso",
+    "smc_eso_steep_hard",
     pos_ratio=0.5,
     chatter_margin=1.0,
     phi=True,

@@ -70,7 +70,11 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
         # The tension-aware baselines are the integral SMC with one tension option more, the
         # observer SMCs the plain SMC with the observer's three (and the steep one's gains).
         observer = {"observer_bandwidth", "boundary_layer", "observer_delay"}
-        observers = {"smc_eso": observer, "smc_eso_steep": observer | STEEP_GAINS}
+        observers = {
+            "smc_eso": observer,
+            "smc_eso_steep": observer | STEEP_GAINS,
+            "smc_eso_steep_hard": observer | STEEP_GAINS,
+        }
         base = "smc" if name in observers else name.split("_floor")[0].split("_tfb")[0]
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}
         assert policy.env_kwargs["base"] == base and policy.env_kwargs["action"] == "residual"

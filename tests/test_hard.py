@@ -12,6 +12,7 @@ from agents.baselines import BASELINES, ObserverSmc
 from agents.common import REFERENCE_TASKS, task_kwargs
 from agents.evaluate import Scenario, run_episodes
 from agents.references import figure_eight
+from agents.targets import TARGET_HARD
 from agents.tune_observer import choose
 
 import cablegym
@@ -123,6 +124,24 @@ def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():
             for name in ("smc_integral", "smc_eso")
         }
         assert rmse["smc_eso"] < 0.2 * rmse["smc_integral"], (mass, rmse)
+
+
+def test_the_hard_target_is_defined_on_the_steepened_observer_smc_which_beats_smc_eso():
+    # TARGET_HARD's baseline is the strongest classical controller on the hard benchmark: on
+    # validation-style episodes (seed 7000, used by no reported table) it tracks better than the
+    # unsteepened observer SMC at both ends of the mass range, without a slack episode.
+    assert TARGET_HARD.baseline == "smc_eso_steep_hard"
+    steep = BASELINES["smc_eso_steep_hard"]
+    assert steep.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
+    scenario = Scenario(condition="hard")
+    for mass in (1.5, 4.0):
+        runs = {
+            name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario)
+            for name in ("smc_eso", "smc_eso_steep_hard")
+        }
+        rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
+        assert rmse["smc_eso_steep_hard"] < 0.8 * rmse["smc_eso"], (mass, rmse)
+        assert all(m["slack_events"] == 0 for m in runs["smc_eso_steep_hard"])
 
 
 def test_a_hard_evaluation_on_a_figure_eight_runs_from_the_cli(tmp_path):
