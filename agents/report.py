@@ -33,6 +33,8 @@ from agents.targets import (
     SPREAD_NOTE,
     TARGET_REALISTIC,
     TARGET_SMC,
+    TARGET_TAUT,
+    TAUT_CHECKED_BASELINES,
     Target,
     cells_met,
     target_rows,
@@ -49,6 +51,7 @@ COMPARED = ("smc", "smc_integral")  # the baselines agents.main compares the lea
 CHECKS = {
     "target_smc": ("residual", TARGET_SMC),
     "target_realistic": ("realistic", TARGET_REALISTIC),
+    "target_taut": ("realistic", TARGET_TAUT),
 }
 FORMAT = "cablegym-results/1"
 MARKER = re.compile(r"<!-- results:([a-z_-]+) -->\n(.*?)<!-- /results:\1 -->", re.DOTALL)
@@ -65,23 +68,33 @@ def distill(results: Path) -> dict[str, Any]:
         data["parts"][part] = summarise(records)
     policies = list(dict.fromkeys(r["policy"] for r in data["parts"]["residual"]))
     data["learned"] = [p for p in policies if p not in COMPARED]
+    realistic = {r["policy"] for r in data["parts"]["realistic"]}
+    # The tension target's baseline and the classical controllers it is checked for.
+    shown = (TARGET_TAUT.baseline, *TAUT_CHECKED_BASELINES)
+    data["taut_classical"] = [p for p in shown if p in realistic]
     for key, (part, target) in CHECKS.items():
         summary = data["parts"][part]
-        data[key] = target_rows(summary, data["learned"], target, records_of[part])
+        checked = data["learned"] + (
+            [p for p in data["taut_classical"] if p != target.baseline]
+            if target is TARGET_TAUT
+            else []
+        )
+        data[key] = target_rows(summary, checked, target, records_of[part])
     return data
 
 
-def _mean(summary: list[dict[str, Any]], policy: str, metric: str) -> float:
+def _mean(summary: list[dict[str, Any]], policy: str, metric: str, digits: str) -> str:
+    """The mean of ``metric`` over ``policy``'s cells, formatted; "—" where it did not run."""
     values = [r[metric] for r in summary if r["policy"] == policy]
-    return sum(values) / len(values)
+    return f"{sum(values) / len(values):{digits}}" if values else "—"
 
 
 def _verdict(rows: list[dict[str, Any]], policy: str, target: Target) -> str:
     if policy == target.baseline:
         return "the baseline"
-    if policy in COMPARED:
-        return "—"
     met, total = cells_met(rows, policy)
+    if total == 0:
+        return "—"
     if met == total:
         return f"**met**: {total} of {total} cells"
     failed: dict[str, int] = {}
@@ -94,8 +107,8 @@ def _verdict(rows: list[dict[str, Any]], policy: str, target: Target) -> str:
 
 
 def headline(data: dict[str, Any]) -> str:
-    """The shipped policies against smc and smc_integral: means over each benchmark's cells and
-    the two targets' verdicts."""
+    """The shipped policies against smc, smc_integral and the observer SMCs: means over each
+    benchmark's cells and the three targets' verdicts."""
     rigid, realistic = data["parts"]["residual"], data["parts"]["realistic"]
     n_rigid = len({(r["task"], r["mass"]) for r in rigid})
     n_real = len({(r["task"], r["mass"]) for r in realistic})
@@ -104,20 +117,22 @@ def headline(data: dict[str, Any]) -> str:
         f"| realistic plant: rmse_pos_mm (mean of {n_real} cells) | realistic plant: chattering "
         "| realistic plant: slack episodes "
         "| target (a): against smc, rigid plant | target (b): against smc_integral, realistic "
-        "plant |",
-        "|---|---|---|---|---|---|---|",
+        f"plant | tension target: against {TARGET_TAUT.baseline}, realistic plant |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for policy in [*COMPARED, *data["learned"]]:
+    classical = [*COMPARED, *data.get("taut_classical", [])]
+    for policy in [*classical, *data["learned"]]:
         name = (
-            f"`{policy}`" if policy in COMPARED else f"[`{policy}`](agents/zoo/{policy}/README.md)"
+            f"`{policy}`" if policy in classical else f"[`{policy}`](agents/zoo/{policy}/README.md)"
         )
         lines.append(
-            f"| {name} | {_mean(rigid, policy, 'rmse_pos_mm'):.3g} "
-            f"| {_mean(realistic, policy, 'rmse_pos_mm'):.3g} "
-            f"| {_mean(realistic, policy, 'chattering'):.4g} "
-            f"| {_mean(realistic, policy, 'slack_episodes'):.1%} "
+            f"| {name} | {_mean(rigid, policy, 'rmse_pos_mm', '.3g')} "
+            f"| {_mean(realistic, policy, 'rmse_pos_mm', '.3g')} "
+            f"| {_mean(realistic, policy, 'chattering', '.4g')} "
+            f"| {_mean(realistic, policy, 'slack_episodes', '.1%')} "
             f"| {_verdict(data['target_smc'], policy, TARGET_SMC)} "
-            f"| {_verdict(data['target_realistic'], policy, TARGET_REALISTIC)} |"
+            f"| {_verdict(data['target_realistic'], policy, TARGET_REALISTIC)} "
+            f"| {_verdict(data.get('target_taut', []), policy, TARGET_TAUT)} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -150,6 +165,7 @@ REGIONS: dict[str, Callable[[dict[str, Any]], str]] = {
     "target_smc": lambda d: _target(d, "target_smc"),
     "realistic": lambda d: markdown_table(d["parts"]["realistic"]),
     "target_realistic": lambda d: _target(d, "target_realistic"),
+    "target_taut": lambda d: _target(d, "target_taut"),
 }
 
 

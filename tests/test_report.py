@@ -23,7 +23,7 @@ def test_the_committed_tables_are_what_the_committed_results_json_gives():
         assert f"agents/zoo/{policy}/README.md" in report.headline(data)
 
 
-def records(policy, task, mass, rmse, chattering, n=4, slack=0):
+def records(policy, task, mass, rmse, chattering, n=4, slack=0, energy=10.0):
     """n per-episode records with the given means (the spread alternates about them)."""
     return [
         {
@@ -39,7 +39,8 @@ def records(policy, task, mass, rmse, chattering, n=4, slack=0):
             "slack_events": slack if i == 0 else 0,
             "slack_time_s": 0.0,
             "chattering": chattering,
-            "energy_j": 10.0,
+            "energy_j": energy,
+            "max_tension_n": 40.0,
         }
         for i in range(n)
     ]
@@ -48,7 +49,9 @@ def records(policy, task, mass, rmse, chattering, n=4, slack=0):
 @pytest.fixture
 def results(tmp_path):
     """A fake agents.main output: policy p beats smc_integral on the realistic plant in every
-    cell but one (more chattering at 3.5 kg) and meets target (a) only on circle at 1.5 kg."""
+    cell but one (more chattering at 3.5 kg) and meets target (a) only on circle at 1.5 kg; on
+    the tension target, smc_eso_steep meets it everywhere and p nowhere (its error is above half
+    the floor baseline's), smc_integral slackens at 2.5 kg."""
     out = tmp_path / "results"
     run = {"command": "python -m agents.main --full", "full": True, "episodes": 4}
     run |= {"realistic_episodes": 4, "seed": 0, "episode_time": None}
@@ -62,8 +65,11 @@ def results(tmp_path):
             parts["residual"] += records("p", task, mass, 0.05 if good else 0.2, 0.001)
         for task in ("circle", "random"):
             parts["realistic"] += records("smc", task, mass, 3.0, 0.1)
-            parts["realistic"] += records("smc_integral", task, mass, 0.4, 0.1)
+            slack = 1 if mass == 2.5 else 0
+            parts["realistic"] += records("smc_integral", task, mass, 0.4, 0.1, slack=slack)
             parts["realistic"] += records("p", task, mass, 0.38, 0.11 if mass == 3.5 else 0.099)
+            parts["realistic"] += records("smc_integral_floor", task, mass, 0.5, 0.1, energy=17.0)
+            parts["realistic"] += records("smc_eso_steep", task, mass, 0.1, 0.05, energy=9.5)
     for part, recs in parts.items():
         (out / part).mkdir(parents=True)
         (out / part / "metrics.json").write_text(json.dumps(recs))
@@ -78,14 +84,31 @@ def test_distilled_results_give_the_verdicts_and_the_headline(results):
     assert report.cells_met(data["target_realistic"], "p") == (4, 6)
     missed = [r for r in data["target_realistic"] if r["failed"]]
     assert {(r["mass"], tuple(r["failed"])) for r in missed} == {(3.5, ("chattering",))}
+    assert report.cells_met(data["target_taut"], "p") == (0, 6)
+    assert report.cells_met(data["target_taut"], "smc_eso_steep") == (6, 6)
+    assert data["taut_classical"] == ["smc_integral_floor", "smc_eso_steep"]
     rows = report.headline(data).splitlines()
-    assert len(rows) == 2 + 3  # header, rule, smc, smc_integral, p
-    p_row = rows[-1].split(" | ")
-    assert p_row[-2:] == [
-        "**missed**: 1 of 9 cells met (fails pos in 8)",
-        "**missed**: 4 of 6 cells met (fails chattering in 2) |",
+    # header, rule, smc, smc_integral, smc_integral_floor, smc_eso_steep, p
+    assert [r.split(" | ")[0] for r in rows[2:]] == [
+        "| `smc`",
+        "| `smc_integral`",
+        "| `smc_integral_floor`",
+        "| `smc_eso_steep`",
+        "| [`p`](agents/zoo/p/README.md)",
     ]
-    assert "the baseline" in rows[2] and "the baseline" in rows[3]  # smc for (a), the other (b)
+    p_row = rows[-1].split(" | ")
+    assert p_row[-3:] == [
+        "**missed**: 1 of 9 cells met (fails pos in 8)",
+        "**missed**: 4 of 6 cells met (fails chattering in 2)",
+        "**missed**: 0 of 6 cells met (fails pos in 6, chattering in 2) |",
+    ]
+    # smc is (a)'s baseline, smc_integral (b)'s, the floor the tension target's
+    assert rows[2].split(" | ")[-3] == "the baseline"
+    assert rows[3].split(" | ")[-2] == "the baseline"
+    assert rows[4].endswith("| — | — | the baseline |")
+    steep = rows[5].split(" | ")
+    assert steep[1] == "—"  # not run on the rigid plant
+    assert steep[-1] == "**met**: 6 of 6 cells |"
     assert "Written by `python -m agents.report`" in report.provenance(data)
     assert "the full run (`--full`)" in report.provenance(data)
 
