@@ -219,6 +219,7 @@ def plot_realistic(data: dict[str, Any], path: Path) -> Path:
     axes = fig.subplots(1, 2, sharey=False)
     width = 0.8 / max(len(data["learned"]), 1)
     x = np.arange(len(cells))
+    tallest = 1.2
     for ax, (key, spread, label) in zip(
         axes,
         (
@@ -231,6 +232,7 @@ def plot_realistic(data: dict[str, Any], path: Path) -> Path:
             mine = {(r["task"], r["mass"]): r for r in rows if r["policy"] == policy}
             values = [mine[c][key] for c in cells]
             errors = [mine[c][spread] or 0.0 for c in cells]
+            tallest = max(tallest, *(v + e for v, e in zip(values, errors, strict=True)))
             ax.bar(
                 x + (i - (len(data["learned"]) - 1) / 2) * width,
                 values,
@@ -242,8 +244,9 @@ def plot_realistic(data: dict[str, Any], path: Path) -> Path:
         ax.axhline(1.0, color="k", lw=0.8)
         ax.set_xticks(x, [f"{t}\n{m:g} kg" for t, m in cells], fontsize=8)
         ax.set_ylabel(label)
-        ax.set_ylim(0.6, 1.2)
-    axes[0].legend(fontsize=7, loc="upper left", ncols=2)
+        ax.set_ylim(0.0, tallest * 1.05)  # from 0: a ratio far below 1 stays visible
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncols=4)
     n = data["run"]["realistic_episodes"]
     fig.suptitle(
         f"Target (b) on the realistic plant: below 1 beats smc_integral ({n} episodes per cell)",
