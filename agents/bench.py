@@ -5,7 +5,8 @@
         [--torch-threads N] [--env-seconds 1.0] [--out FILE]
 
 For each algorithm and each (n_envs, batch_size), it trains the algorithm's config
-(``--ppo-config``, default the recommended `agents/configs/ppo_realistic_basecmd_lin.yml`;
+(``--ppo-config``, default the reference `agents/configs/ppo_realistic_basecmd_lin.yml`,
+`ppo_integral_basecmd_lin`'s;
 ``--sac-config``, default `agents/configs/sac.yml`) with those two values, no checkpoints and
 the given number of steps (PPO: rounded up to whole rollouts of n_envs × n_steps), through
 `agents.train.train` itself. While it trains, the methods that the loop's parts run through are
