@@ -51,7 +51,7 @@ from agents.train import resolve_config, train
 COMPARED_BASELINES = ("smc", "smc_integral")
 # The tension-aware baselines and the observer SMC, which keeps the cables taut there too
 # (docs/tension.md), compared on the realistic plant and in its slack figure.
-TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb", "smc_eso", "smc_eso_steep")
+TENSION_BASELINES = ("smc_integral_floor", "smc_integral_tfb", *TAUT_CHECKED_BASELINES)
 SLACK_SEARCH_EPISODES = 64
 QUICK_REALISTIC_EPISODES = 100
 FULL_REALISTIC_EPISODES = 1000

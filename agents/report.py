@@ -47,11 +47,12 @@ DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "results.md")
 FIGURE = ROOT / "docs" / "results.png"  # written beside the tables, not compared (matplotlib)
 PARTS = ("seed_experiments", "residual", "realistic")
 COMPARED = ("smc", "smc_integral")  # the baselines agents.main compares the learned ones with
-# The part each target is checked on, and its key in the distilled file.
-CHECKS = {
-    "target_smc": ("residual", TARGET_SMC),
-    "target_realistic": ("realistic", TARGET_REALISTIC),
-    "target_taut": ("realistic", TARGET_TAUT),
+# Each target's key in the distilled file: the part it is checked on and the classical
+# controllers checked beside the learned policies.
+CHECKS: dict[str, tuple[str, Target, tuple[str, ...]]] = {
+    "target_smc": ("residual", TARGET_SMC, ()),
+    "target_realistic": ("realistic", TARGET_REALISTIC, ()),
+    "target_taut": ("realistic", TARGET_TAUT, TAUT_CHECKED_BASELINES),
 }
 FORMAT = "cablegym-results/1"
 MARKER = re.compile(r"<!-- results:([a-z_-]+) -->\n(.*?)<!-- /results:\1 -->", re.DOTALL)
@@ -69,16 +70,13 @@ def distill(results: Path) -> dict[str, Any]:
     policies = list(dict.fromkeys(r["policy"] for r in data["parts"]["residual"]))
     data["learned"] = [p for p in policies if p not in COMPARED]
     realistic = {r["policy"] for r in data["parts"]["realistic"]}
-    # The tension target's baseline and the classical controllers it is checked for.
+    # The headline's rows for the tension target's baseline and the classical controllers it is
+    # checked for.
     shown = (TARGET_TAUT.baseline, *TAUT_CHECKED_BASELINES)
     data["taut_classical"] = [p for p in shown if p in realistic]
-    for key, (part, target) in CHECKS.items():
+    for key, (part, target, classical) in CHECKS.items():
         summary = data["parts"][part]
-        checked = data["learned"] + (
-            [p for p in data["taut_classical"] if p != target.baseline]
-            if target is TARGET_TAUT
-            else []
-        )
+        checked = data["learned"] + list(classical)
         data[key] = target_rows(summary, checked, target, records_of[part])
     return data
 
@@ -120,7 +118,7 @@ def headline(data: dict[str, Any]) -> str:
         f"plant | tension target: against {TARGET_TAUT.baseline}, realistic plant |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    classical = [*COMPARED, *data.get("taut_classical", [])]
+    classical = [*COMPARED, *data["taut_classical"]]
     for policy in [*classical, *data["learned"]]:
         name = (
             f"`{policy}`" if policy in classical else f"[`{policy}`](agents/zoo/{policy}/README.md)"
@@ -132,7 +130,7 @@ def headline(data: dict[str, Any]) -> str:
             f"| {_mean(realistic, policy, 'slack_episodes', '.1%')} "
             f"| {_verdict(data['target_smc'], policy, TARGET_SMC)} "
             f"| {_verdict(data['target_realistic'], policy, TARGET_REALISTIC)} "
-            f"| {_verdict(data.get('target_taut', []), policy, TARGET_TAUT)} |"
+            f"| {_verdict(data['target_taut'], policy, TARGET_TAUT)} |"
         )
     return "\n".join(lines) + "\n"
 
