@@ -1,14 +1,20 @@
-"""Why the classical controllers let cables go slack: an ablation over the realistic plant's parts.
+"""Which part of the realistic plant does what to a controller: an ablation over its imperfections.
 
     python -m agents.ablation --policies smc,smc_integral,pid --episodes 64 --seed 5 \\
         --out docs/slack_ablation.md
+    python -m agents.ablation --preset hard --metric tracking --policies smc_eso_steep_hard \\
+        --tasks figure8_8s,figure8_4s --mass 2.75 --episodes 100 --seed 2000 \\
+        --out docs/hard_error_budget.md
 
-Every condition runs on elastic cables (``plant="elastic"``) with random references; the
-conditions are the cables alone, each group of the ``randomize="full"`` preset alone, the preset
-without each group, and the whole preset. Episode i of every condition and policy is seeded
-``seed + i``. For each policy and condition the table gives the share of slack episodes (MODEL.md
-§10: any cable at ``τ ≤ 0`` at a physics step), split by when the slack happened (during the
-start transient, ``t < --transient`` s, or after it), and the mean slack time per episode.
+Every condition runs on elastic cables (``plant="elastic"``), on random references unless
+``--tasks`` names others; the conditions are the cables alone, each group of a randomization
+preset's options alone (``--preset``: ``full`` or ``hard``), the preset without each group, and
+the whole preset. Episode i of every condition and policy is seeded ``seed + i``. ``--metric
+slack`` gives, for each policy and condition, the share of slack episodes (MODEL.md §10: any cable
+at ``τ ≤ 0`` at a physics step), split by when the slack happened (during the start transient,
+``t < --transient`` s, or after it), and the mean slack time per episode; ``--metric tracking``
+gives the mean rmse_pos_mm and rmse_phi_mrad (± two standard errors), an error budget: how much of
+a controller's error each imperfection causes.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
+from agents.common import REFERENCE_TASKS, TASK_SECONDS
 from cablegym.config import RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -38,28 +45,52 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "anchor": ("anchor_error",),
     "stiffness": ("cable_stiffness",),
 }
-FULL = RANDOMIZE_PRESETS["full"]
+# Each preset's groups: "hard" adds the softer cables' damping to their stiffness and the drum
+# motor's limits as a group of their own. A preset's ``plant`` is no group: the ablation runs on
+# elastic cables throughout.
+PRESET_GROUPS: dict[str, dict[str, tuple[str, ...]]] = {
+    "full": GROUPS,
+    "hard": GROUPS
+    | {
+        "stiffness": ("cable_stiffness", "cable_damping"),
+        "motor": ("torque_limit", "torque_rate_limit"),
+    },
+}
+METRICS = ("slack", "tracking")
 AGENT_DT = 0.01  # s, the env's default agent step, which the ablation keeps
 
 
-def _check_groups() -> None:
-    covered = sorted(k for g in GROUPS.values() for k in g)
-    if covered != sorted(FULL):
-        raise RuntimeError(f"ablation groups {covered} do not cover the full preset {sorted(FULL)}")
+def _check_groups(preset: str) -> None:
+    covered = sorted(k for g in PRESET_GROUPS[preset].values() for k in g)
+    options = sorted(k for k in RANDOMIZE_PRESETS[preset] if k != "plant")
+    if covered != options:
+        raise RuntimeError(f"ablation groups {covered} do not cover the {preset} preset {options}")
 
 
-def conditions() -> dict[str, dict[str, Any]]:
+def conditions(preset: str = "full") -> dict[str, dict[str, Any]]:
     """The ablation's conditions by name: env options on top of elastic cables."""
-    _check_groups()
+    _check_groups(preset)
+    groups = PRESET_GROUPS[preset]
+    values = RANDOMIZE_PRESETS[preset]
 
-    def options(groups: Sequence[str]) -> dict[str, Any]:
-        return {k: FULL[k] for g in groups for k in GROUPS[g]}
+    def options(names: Sequence[str]) -> dict[str, Any]:
+        return {k: values[k] for g in names for k in groups[g]}
 
     out: dict[str, dict[str, Any]] = {"elastic cables alone": {}}
-    out.update({f"+ {g}": options([g]) for g in GROUPS})
-    out.update({f"full − {g}": options([h for h in GROUPS if h != g]) for g in GROUPS})
-    out["full"] = options(list(GROUPS))
+    out.update({f"+ {g}": options([g]) for g in groups})
+    out.update({f"{preset} − {g}": options([h for h in groups if h != g]) for g in groups})
+    out[preset] = options(list(groups))
     return out
+
+
+def task_options(task: str) -> dict[str, Any]:
+    """The env options of ``task`` (a task of `agents.common.REFERENCE_TASKS` is the custom task
+    on its own CSV)."""
+    if task not in TASK_SECONDS:
+        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
+    if task in REFERENCE_TASKS:
+        return {"task": "custom", "reference": str(REFERENCE_TASKS[task])}
+    return {"task": task}
 
 
 def run_condition(
@@ -69,24 +100,27 @@ def run_condition(
     seed: int,
     transient: float,
     episode_time: float,
+    task: dict[str, Any] | None = None,
 ) -> dict[str, float]:
-    """Slack statistics of ``episodes`` episodes side by side under ``options``."""
-    env = CableRobotVectorEnv(
-        episodes,
-        autoreset_mode=AutoresetMode.NEXT_STEP,
-        plant="elastic",
-        task="random",
-        episode_time=episode_time,
-        **base_kwargs,
-        **options,
+    """Slack and tracking statistics of ``episodes`` episodes side by side under ``options``
+    (with the env options ``task`` on top, such as a task and a fixed mass; default random
+    references)."""
+    kwargs = (
+        {"plant": "elastic", "episode_time": episode_time, "task": "random"}
+        | base_kwargs
+        | options
+        | ({} if task is None else task)
     )
+    env = CableRobotVectorEnv(episodes, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs)
     env.reset(seed=seed)
     actions = np.zeros((episodes, env.single_action_space.shape[0]), dtype=np.float32)
     early = np.zeros(episodes)
     late = np.zeros(episodes)
     done = np.zeros(episodes, dtype=bool)
     events = np.zeros(episodes, dtype=np.int64)
-    metrics_events = np.zeros(episodes, dtype=np.int64)
+    final: dict[str, np.ndarray] = {
+        k: np.zeros(episodes) for k in ("slack_events", "rmse_pos_mm", "rmse_phi_mrad")
+    }
     while not done.all():
         _, _, terminated, truncated, info = env.step(actions)
         live = ~done
@@ -99,66 +133,160 @@ def run_condition(
         ended = (terminated | truncated) & live
         if ended.any():
             m = info["episode_metrics"]
-            metrics_events[ended] = np.asarray(m["slack_events"])[ended]
+            for k, v in final.items():
+                v[ended] = np.asarray(m[k])[ended]
         done |= terminated | truncated
     env.close()
-    if not np.array_equal(events, metrics_events):
+    if not np.array_equal(events, final["slack_events"]):
         raise RuntimeError("per-step slack events disagree with the episode metrics")
-    return {
+    out = {
         "slack_episodes": float(np.mean(events > 0)),
         "slack_early": float(np.mean(early > 0)),
         "slack_late": float(np.mean(late > 0)),
         "slack_time_ms": 1e3 * float(np.mean(early + late)),
     }
+    for k in ("rmse_pos_mm", "rmse_phi_mrad"):
+        v = final[k]
+        out[k] = float(np.mean(v))
+        out[f"{k}_2se"] = (
+            2.0 * float(np.std(v, ddof=1)) / np.sqrt(episodes) if episodes > 1 else 0.0
+        )
+    return out
+
+
+def slack_cells(r: dict[str, float]) -> str:
+    return (
+        f"{r['slack_episodes']:.0%} ({r['slack_early']:.0%} / {r['slack_late']:.0%}) | "
+        f"{r['slack_time_ms']:.2f}"
+    )
+
+
+def tracking_cells(r: dict[str, float]) -> str:
+    return (
+        f"{r['rmse_pos_mm']:.3f} ± {r['rmse_pos_mm_2se']:.3f} | "
+        f"{r['rmse_phi_mrad']:.3f} ± {r['rmse_phi_mrad_2se']:.3f}"
+    )
 
 
 def ablation_table(
-    policies: Sequence[str], episodes: int, seed: int, transient: float, episode_time: float
+    policies: Sequence[str],
+    episodes: int,
+    seed: int,
+    transient: float,
+    episode_time: float | None = None,
+    *,
+    preset: str = "full",
+    tasks: Sequence[str] = ("random",),
+    mass: float | None = None,
+    metric: str = "slack",
 ) -> str:
-    """The markdown table: one row per condition, for each policy its slack-episode share
-    (all, start transient, after), and mean slack time per episode."""
-    header = "| condition | " + " | ".join(
-        f"{p}: slack episodes (t < {transient:g} s / after) | {p}: slack time, ms" for p in policies
-    )
-    lines = [header + " |", "|---|" + "---|---|" * len(policies)]
-    for name, options in conditions().items():
-        cells = []
-        for p in policies:
-            r = run_condition(
-                BASELINES[p].env_kwargs, options, episodes, seed, transient, episode_time
+    """The markdown table: one row per task and condition, for each policy its slack-episode
+    share (all, start transient, after) and mean slack time per episode (``metric="slack"``), or
+    its mean rmse_pos_mm and rmse_phi_mrad (``metric="tracking"``). A ``mass`` (kg) holds the
+    true mass in every condition; without it the load group draws it."""
+    if metric not in METRICS:
+        raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    if metric == "slack":
+        columns = [
+            f"{p}: slack episodes (t < {transient:g} s / after) | {p}: slack time, ms"
+            for p in policies
+        ]
+        cells = slack_cells
+    else:
+        columns = [f"{p}: rmse_pos_mm | {p}: rmse_phi_mrad" for p in policies]
+        cells = tracking_cells
+    several = len(tasks) > 1
+    header = "| " + ("task | " if several else "") + "condition | " + " | ".join(columns)
+    lines = [header + " |", "|---|" + ("---|" if several else "") + "---|---|" * len(policies)]
+    for task in tasks:
+        seconds = TASK_SECONDS[task] if episode_time is None else episode_time
+        for name, options in conditions(preset).items():
+            row = [
+                cells(
+                    run_condition(
+                        BASELINES[p].env_kwargs,
+                        options,
+                        episodes,
+                        seed,
+                        transient,
+                        seconds,
+                        task_options(task) | ({} if mass is None else {"mass": float(mass)}),
+                    )
+                )
+                for p in policies
+            ]
+            lines.append(
+                "| " + (f"{task} | " if several else "") + f"{name} | " + " | ".join(row) + " |"
             )
-            cells.append(
-                f"{r['slack_episodes']:.0%} ({r['slack_early']:.0%} / {r['slack_late']:.0%}) | "
-                f"{r['slack_time_ms']:.2f}"
-            )
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
-def page(table: str, argv: Sequence[str], episodes: int, seed: int, transient: float) -> str:
+def page(table: str, argv: Sequence[str], args: argparse.Namespace) -> str:
     """The markdown page ``--out`` writes: a title, the command and what the columns mean."""
     command = " ".join(["python -m agents.ablation", *argv])
+    seeds = f"seeds {args.seed}–{args.seed + args.episodes - 1}"
+    tasks = ", ".join("random references" if t == "random" else f"`{t}`" for t in args.tasks)
+    mass = "" if args.mass is None else f" at a true mass of {args.mass:g} kg"
+    conditions = (
+        f'zero residual; "+ G" adds one group of the `randomize="{args.preset}"` preset, '
+        f'"{args.preset} − G" is the preset without it (the groups: '
+        f"`agents.ablation.PRESET_GROUPS[{args.preset!r}]`)."
+    )
+    if args.metric == "slack":
+        title = "Slack ablation"
+        columns = (
+            "Slack episodes: the share of episodes with a slack event (MODEL.md §10), in brackets "
+            f"the share with slack in the start transient (t < {args.transient:g} s) and after "
+            "it; slack time: the mean per episode."
+        )
+    else:
+        title = "Tracking-error ablation"
+        columns = (
+            "Each cell is the mean over the episodes ± two standard errors; the tracking metrics "
+            "cover t ≥ 1 s (MODEL.md §10)."
+        )
     return (
-        "# Slack ablation\n\n"
-        f"Written by `{command}`. Random references on elastic cables, {episodes} episodes per "
-        f'cell (seeds {seed}–{seed + episodes - 1}), zero residual; "+ G" adds one group of the '
-        '`randomize="full"` preset, "full − G" is the preset without it (the groups: '
-        "`agents.ablation.GROUPS`). Slack episodes: the share of episodes with a slack event "
-        "(MODEL.md §10), in brackets the share with slack in the start transient "
-        f"(t < {transient:g} s) and after it; slack time: the mean per episode.\n\n" + table
+        f"# {title}\n\n"
+        f"Written by `{command}`. {tasks[0].upper()}{tasks[1:]} on elastic cables{mass}, "
+        f"{args.episodes} episodes "
+        f"per cell ({seeds}), {conditions} {columns}\n\n" + table
     )
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.ablation",
-        description="Slack-episode share and slack time of the classical controllers on elastic "
-        "cables, with each part of the realistic plant alone and left out.",
+        description="Slack or tracking error of the classical controllers on elastic cables, with "
+        "each part of a randomization preset alone and left out.",
     )
     parser.add_argument(
         "--policies",
         default="smc,smc_integral,pid",
         help="comma-separated baselines (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESET_GROUPS),
+        default="full",
+        help="the randomization preset whose groups are ablated (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--metric",
+        choices=METRICS,
+        default="slack",
+        help="slack: slack episodes and time; tracking: rmse_pos_mm and rmse_phi_mrad "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
+        "--tasks",
+        default="random",
+        help=f"comma-separated, from {', '.join(TASK_SECONDS)} (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--mass",
+        type=float,
+        default=None,
+        help="true mass in every condition, kg (default: the load group draws it)",
     )
     parser.add_argument("--episodes", type=int, default=64, help="episodes per cell (default 64)")
     parser.add_argument("--seed", type=int, default=5, help="seed of episode 0 (default 5)")
@@ -169,7 +297,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="end of the start transient, s (default 1, the metrics window's start)",
     )
     parser.add_argument(
-        "--episode-time", type=float, default=10.0, help="episode length, s (default 10)"
+        "--episode-time",
+        type=float,
+        default=None,
+        help="episode length, s (default: each task's own, 10 s for the tracking tasks)",
     )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
@@ -179,23 +310,42 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(
             f"unknown baseline(s) {', '.join(unknown)}; choose from {', '.join(BASELINES)}"
         )
+    args.tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    bad = [t for t in args.tasks if t not in TASK_SECONDS]
+    if bad or not args.tasks:
+        parser.error(
+            f"--tasks: unknown task(s) {', '.join(bad)}; choose from {', '.join(TASK_SECONDS)}"
+        )
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    if not 0.0 < args.transient < args.episode_time:
-        parser.error("--transient must lie between 0 s and --episode-time")
+    if args.mass is not None and not args.mass > 0.0:
+        parser.error("--mass must be positive (kg)")
+    shortest = min(
+        TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
+    )
+    if not 0.0 < args.transient < shortest:
+        parser.error("--transient must lie between 0 s and the episode length")
     return args
 
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     table = ablation_table(
-        args.policies, args.episodes, args.seed, args.transient, args.episode_time
+        args.policies,
+        args.episodes,
+        args.seed,
+        args.transient,
+        args.episode_time,
+        preset=args.preset,
+        tasks=args.tasks,
+        mass=args.mass,
+        metric=args.metric,
     )
     print(table)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         given = sys.argv[1:] if argv is None else argv
-        args.out.write_text(page(table, given, args.episodes, args.seed, args.transient))
+        args.out.write_text(page(table, given, args))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from agents import evaluate, tune_observer
+from agents import ablation, evaluate, tune_observer
 from agents.baselines import BASELINES, ObserverSmc
 from agents.common import REFERENCE_TASKS, task_kwargs
 from agents.evaluate import Scenario, run_episodes
@@ -55,6 +55,7 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_bandwidth": 40.0, "base": "none", "action": "torque"}, "observer_bandwidth"),
         ({"observer_delay": 0.003}, "observer_delay.*observer_bandwidth > 0"),
         ({"observer_bandwidth": 40.0, "observer_delay": 0.1}, "observer_delay"),
+        ({"observer_ignores_residual": True}, "observer_ignores_residual.*observer_bandwidth > 0"),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -64,6 +65,29 @@ def test_the_figure_eights_are_what_their_generator_writes():
 def test_bad_observer_options_are_errors_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):
         cablegym.CableRobotEnv(**kwargs)
+
+
+def steady_x_error_mm(residual_x: float, **kwargs) -> float:
+    """The observer SMC's x error (mm) after 3 s of holding home on the rigid plant, under a
+    constant residual ``residual_x`` (m/s²)."""
+    env = cablegym.CableRobotEnv(
+        task="step_x", base="smc", observer_bandwidth=80.0, residual_scale=1.0, **kwargs
+    )
+    env.reset(seed=0)
+    for _ in range(300):
+        obs, *_ = env.step(np.array([residual_x, 0.0, 0.0], dtype=np.float32))
+    env.close()
+    return 1e3 * 0.01 * float(obs[0])
+
+
+def test_an_observer_that_ignores_the_residual_cancels_its_steady_part():
+    """observer_ignores_residual: the observer counts the residual as disturbance, so a constant
+    residual leaves the error of a zero one; by default the residual is a command that moves the
+    robot (the sliding surface balances 0.5 m/s² with about 1 mm of error)."""
+    still = steady_x_error_mm(0.0)
+    assert steady_x_error_mm(0.0, observer_ignores_residual=True) == still
+    assert abs(steady_x_error_mm(0.5) - still) > 0.5
+    assert steady_x_error_mm(0.5, observer_ignores_residual=True) == pytest.approx(still, abs=1e-3)
 
 
 @pytest.mark.parametrize(
@@ -187,3 +211,55 @@ def test_tune_observer_refuses_a_malformed_steepness(steep, capsys):
     with pytest.raises(SystemExit):
         tune_observer.main(["--steep", steep])
     assert "--steep takes L/C pairs" in capsys.readouterr().err
+
+
+def test_the_error_budget_puts_the_observer_smcs_phi_error_on_coulomb_friction_not_on_noise():
+    """agents.ablation --preset hard --metric tracking: on the slow figure-eight, leaving the drums'
+    Coulomb friction out of `hard` removes most of smc_eso_steep_hard's φ error, leaving the pose
+    noise out changes its error by little (docs/hard.md's error budget)."""
+    conditions = ablation.conditions("hard")
+    assert conditions["hard"] == {
+        k: v for k, v in RANDOMIZE_PRESETS["hard"].items() if k != "plant"
+    }
+    assert "torque_limit" not in conditions["hard − motor"]
+    assert "cable_damping" not in conditions["hard − stiffness"]
+    task = ablation.task_options("figure8_8s") | {"mass": 2.75}
+    base = BASELINES["smc_eso_steep_hard"].env_kwargs
+    r = {
+        name: ablation.run_condition(base, conditions[name], 8, 2000, 1.0, 10.0, task)
+        for name in ("hard", "hard − coulomb", "hard − noise")
+    }
+    assert r["hard − coulomb"]["rmse_phi_mrad"] < 0.5 * r["hard"]["rmse_phi_mrad"]
+    assert r["hard − coulomb"]["rmse_pos_mm"] < r["hard"]["rmse_pos_mm"]
+    assert r["hard − noise"]["rmse_pos_mm"] == pytest.approx(r["hard"]["rmse_pos_mm"], rel=0.05)
+    assert all(v["rmse_pos_mm_2se"] > 0 for v in r.values())
+
+
+def test_the_tracking_ablation_writes_a_row_per_task_and_condition(tmp_path, capsys):
+    out = tmp_path / "budget.md"
+    ablation.main(
+        ["--preset", "hard", "--metric", "tracking", "--policies", "smc_eso", "--tasks",
+         "figure8_8s,figure8_4s", "--mass", "2.75", "--episodes", "2", "--episode-time", "2",
+         "--out", str(out)]
+    )  # fmt: skip
+    text = out.read_text()
+    assert text.startswith("# Tracking-error ablation")
+    rows = [line for line in text.splitlines() if line.startswith("| figure8_")]
+    assert len(rows) == 2 * len(ablation.conditions("hard"))
+    assert "| figure8_4s | hard − coulomb | " in text
+    assert "smc_eso: rmse_phi_mrad" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--tasks", "spiral"], "unknown task"),
+        (["--mass", "0"], "--mass must be positive"),
+        (["--metric", "energy"], "invalid choice"),
+        (["--preset", "nominal"], "invalid choice"),
+    ],
+)
+def test_the_ablation_refuses_bad_arguments_naming_them(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        ablation.parse_args(argv)
+    assert message in capsys.readouterr().err

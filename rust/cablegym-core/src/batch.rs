@@ -639,6 +639,7 @@ fn reset_robot(
             c.observer = (cfg.observer_bandwidth > 0.0).then(|| {
                 DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
             });
+            c.observer_ignores_residual = cfg.observer_ignores_residual;
             Some(c)
         }
         None => None,

@@ -347,6 +347,10 @@ pub struct BaseController {
     /// sees (none by default).
     #[serde(default)]
     pub observer: Option<DisturbanceObserver>,
+    /// Whether the observer is driven by the law's command alone, counting the residual as part
+    /// of the disturbance (false by default: it learns the whole command, residual included).
+    #[serde(default)]
+    pub observer_ignores_residual: bool,
 }
 
 /// What the base controller decided at one tick.
@@ -369,6 +373,7 @@ impl BaseController {
             floor_raise: 0.0,
             tension_feedback: None,
             observer: None,
+            observer_ignores_residual: false,
         }
     }
 
@@ -397,7 +402,8 @@ impl BaseController {
     ) -> ControlOutput {
         // With an observer the law sees the state predicted for now and its command cancels the
         // estimated disturbance; the observer then learns the whole command, residual included,
-        // so that it estimates only what the model leaves out.
+        // so that it estimates only what the model leaves out; or, ignoring the residual, it
+        // estimates the disturbance plus the residual, so that only the residual's changes act.
         let (pose, vel, cancel) = match self.observer.as_mut() {
             Some(o) => {
                 let est = o.observe(&state.pose, &state.vel, dt);
@@ -411,7 +417,14 @@ impl BaseController {
             - cancel;
         let acc_cmd = law_cmd + residual;
         if let Some(o) = self.observer.as_mut() {
-            o.record(&acc_cmd, dt);
+            o.record(
+                if self.observer_ignores_residual {
+                    &law_cmd
+                } else {
+                    &acc_cmd
+                },
+                dt,
+            );
         }
         let model = self.model.params();
         let feedback = self.tension_feedback.map_or(0.0, |f| f.raise);

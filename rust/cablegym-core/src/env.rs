@@ -422,6 +422,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0",
     }
+    "observer_ignores_residual" => observer_ignores_residual: bool = false; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "drive the observer with the law's command alone, so that it counts the residual as part of the disturbance: the residual's steady part is cancelled with the disturbance and its changes act (for about 2/ω), so a residual that steps when the disturbance steps (the drums' friction reversing) cancels the step without the observer's lag; needs `observer_bandwidth` > 0",
+    }
     "terminate_on_slack" => terminate_on_slack: bool = false; {
         kind: Kind::Bool, unit: "", bounds: None,
         per_episode: false, none_default: false,
@@ -600,6 +605,13 @@ impl EnvConfig {
                 "observer_delay",
                 self.observer_delay,
                 "0 unless observer_bandwidth > 0 (there is no observer)",
+            ));
+        }
+        if self.observer_ignores_residual && self.observer_bandwidth == 0.0 {
+            return Err(Error::invalid(
+                "observer_ignores_residual",
+                true,
+                "false unless observer_bandwidth > 0 (there is no observer)",
             ));
         }
         if self.mass.hi + self.payload_change.hi > MAX_MASS {
