@@ -846,12 +846,15 @@ def test_a_policy_trained_over_another_integral_gain_is_evaluated_over_it(traine
 def test_every_switch_that_changes_the_observation_travels_with_a_policy():
     # Regression: a policy trained with observe_base_command must be evaluated with it, or its
     # network gets an observation three entries short.
-    shape = cablegym.CableRobotEnv().observation_space.shape
+    # With an observer, so that every switch is valid flipped alone (observer_ignores_residual
+    # needs one).
+    base = {"observer_bandwidth": 40.0}
+    shape = cablegym.CableRobotEnv(**base).observation_space.shape
     changing = [
         name
         for name, default in OPTION_DEFAULTS.items()
         if isinstance(default, bool)
-        and cablegym.CableRobotEnv(**{name: not default}).observation_space.shape != shape
+        and cablegym.CableRobotEnv(**base, **{name: not default}).observation_space.shape != shape
     ]
     assert "observe_base_command" in changing
     assert set(changing) <= set(POLICY_OPTION_KEYS)

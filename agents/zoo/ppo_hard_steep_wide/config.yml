@@ -17,7 +17,7 @@ env:
   observer_bandwidth: 80.0
   observer_delay: 0.0035
   action: residual
-  residual_scale: 0.3
+  residual_scale: [0.5, 0.5, 3.0]
   observe_base_command: true
   history_length: 8
   chatter_weight: 3.0
