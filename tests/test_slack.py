@@ -93,9 +93,9 @@ def test_the_slack_reward_is_the_share_of_slack_physics_steps():
     assert 0 < max(shares) <= 1
 
 
-@pytest.mark.parametrize("value", [0.0, -1.0, 60.0, 75.0, float("nan")])
+@pytest.mark.parametrize("value", [0.0, 1e-300, -1.0, 60.0, 75.0, float("nan")])
 def test_tension_min_outside_its_range_is_an_error_naming_it(value):
-    with pytest.raises(_core.InvalidParameterError, match=r"tension_min.*\(0, 60\)"):
+    with pytest.raises(_core.InvalidParameterError, match=r"tension_min.*\[0\.001, 60\)"):
         cablegym.CableRobotEnv(tension_min=value)
 
 

@@ -190,7 +190,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, the mean over the step's control ticks of the motor torques' variation (MODEL.md §10's `chattering` over one step) (1/(N·m); in [0, 1e6]). |
     | `action_weight` | float | `0.0` | weight of the action-magnitude penalty, the squared command in force (see Rewards) (in [0, 1e6]). |
     | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step) (in [0, 1e6]). |
-    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction` (N; in (0, 60)). |
+    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction` (N; in [0.001, 60)). |
     | `pretension` | float | `0.0` | pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 60]). |
     | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller (1/s; in [0, 1e4]). |
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |

@@ -220,6 +220,9 @@ impl Range {
     }
 }
 
+/// The smallest planning floor `tension_min`, N: P divides by it, and a subnormal floor made a
+/// slack tick's penalty infinite (a NaN reward under a zero weight; found by the fuzzer).
+pub const MIN_TENSION_MIN: f64 = 1e-3;
 /// The largest cable tension τ_max, N: the upper end of `tension_min` and of
 /// `tension_min + pretension` (the tension distribution's upper bound, [`RobotParams::tau_max`]).
 const TAU_MAX: f64 = 60.0;
@@ -393,7 +396,7 @@ env_options! {
         doc: "weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step)",
     }
     "tension_min" => tension_min: f64 = 5.0; {
-        kind: Kind::Number, unit: "N", bounds: Some(Bounds::open(0.0, TAU_MAX)),
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::right_open(MIN_TENSION_MIN, TAU_MAX)),
         per_episode: false, none_default: false,
         doc: "the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction`",
     }

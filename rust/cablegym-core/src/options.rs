@@ -86,6 +86,16 @@ impl Bounds {
         }
     }
 
+    /// `[lo, hi)`.
+    pub const fn right_open(lo: f64, hi: f64) -> Self {
+        Bounds {
+            lo,
+            hi,
+            lo_open: false,
+            hi_open: true,
+        }
+    }
+
     /// `(lo, hi)`.
     pub const fn open(lo: f64, hi: f64) -> Self {
         Bounds {

@@ -153,3 +153,19 @@ fn an_elastic_plant_of_subnormal_stiffness_keeps_info_finite() {
     };
     run(cfg, 1, 0.0);
 }
+
+#[test]
+fn a_subnormal_tension_min_is_refused_or_keeps_the_reward_finite() {
+    // P = Σ relu(τ_min − τ)/τ_min: with τ_min = 2.2e-308 N a rigid plant's negative tension made
+    // it infinite, and a tension weight of −0.0 turned the reward into NaN.
+    let cfg = EnvConfig {
+        plant: PlantKind::Rigid,
+        tension_min: 2.2250738585072014e-308,
+        tension_weight: -0.0,
+        control_dt: 0.0005,
+        physics_dt: 0.0005,
+        agent_dt: 0.0305,
+        ..EnvConfig::default()
+    };
+    run(cfg, 8, 0.04);
+}
