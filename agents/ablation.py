@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
-from agents.common import REFERENCE_TASKS, TASK_SECONDS
+from agents.common import TASK_SECONDS, task_options
 from cablegym.config import RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -81,16 +81,6 @@ def conditions(preset: str = "full") -> dict[str, dict[str, Any]]:
     out.update({f"{preset} − {g}": options([h for h in groups if h != g]) for g in groups})
     out[preset] = options(list(groups))
     return out
-
-
-def task_options(task: str) -> dict[str, Any]:
-    """The env options of ``task`` (a task of `agents.common.REFERENCE_TASKS` is the custom task
-    on its own CSV)."""
-    if task not in TASK_SECONDS:
-        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
-    if task in REFERENCE_TASKS:
-        return {"task": "custom", "reference": str(REFERENCE_TASKS[task])}
-    return {"task": task}
 
 
 def run_condition(

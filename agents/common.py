@@ -92,6 +92,21 @@ CONDITIONS: dict[str, dict[str, Any]] = {
 }
 
 
+def task_options(task: str, reference: Path | None = None) -> dict[str, Any]:
+    """The env options that select ``task``: a task of `REFERENCE_TASKS` is the custom task on its
+    own CSV, and the custom task reads ``reference`` (default: the shipped rounded square)."""
+    if task not in TASK_SECONDS:
+        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
+    if task == "custom":
+        return {
+            "task": task,
+            "reference": str(DEFAULT_REFERENCE if reference is None else reference),
+        }
+    if task in REFERENCE_TASKS:
+        return {"task": "custom", "reference": str(REFERENCE_TASKS[task])}
+    return {"task": task}
+
+
 def task_kwargs(
     task: str,
     mass: float,
@@ -107,23 +122,17 @@ def task_kwargs(
     custom task only and defaults to the shipped rounded square; a task of `REFERENCE_TASKS` is
     the custom task on its own CSV; the tracking metrics cover t >= ``window_start`` (s).
     """
-    if task not in TASK_SECONDS:
-        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
+    options = task_options(task, reference)
     if condition not in CONDITIONS:
         raise ValueError(f"unknown condition {condition!r}; choose from {', '.join(CONDITIONS)}")
-    kwargs: dict[str, Any] = {
-        "task": task,
+    return {
+        **options,
         # Explicit, so that a randomization preset cannot redraw the mass.
         "mass": float(mass),
         "episode_time": TASK_SECONDS[task] if episode_time is None else float(episode_time),
         "metrics_window_start": float(window_start),
         **CONDITIONS[condition],
     }
-    if task == "custom":
-        kwargs["reference"] = str(DEFAULT_REFERENCE if reference is None else reference)
-    elif task in REFERENCE_TASKS:
-        kwargs.update(task="custom", reference=str(REFERENCE_TASKS[task]))
-    return kwargs
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from agents import ablation, evaluate, tune_observer
 from agents.baselines import BASELINES, ObserverSmc
-from agents.common import REFERENCE_TASKS, task_kwargs
+from agents.common import REFERENCE_TASKS, task_kwargs, task_options
 from agents.evaluate import Scenario, run_episodes
 from agents.references import figure_eight
 from agents.targets import TARGET_HARD
@@ -223,7 +223,7 @@ def test_the_error_budget_puts_the_observer_smcs_phi_error_on_coulomb_friction_n
     }
     assert "torque_limit" not in conditions["hard − motor"]
     assert "cable_damping" not in conditions["hard − stiffness"]
-    task = ablation.task_options("figure8_8s") | {"mass": 2.75}
+    task = task_options("figure8_8s") | {"mass": 2.75}
     base = BASELINES["smc_eso_steep_hard"].env_kwargs
     r = {
         name: ablation.run_condition(base, conditions[name], 8, 2000, 1.0, 10.0, task)
