@@ -66,6 +66,7 @@ POLICY_OPTION_KEYS = (
     "observer_bandwidth",
     "observer_delay",
     "observer_ignores_residual",
+    "friction_compensation",
 )
 
 

@@ -631,7 +631,13 @@ fn reset_robot(
                     .with_boundary_layer(cfg.boundary_layer)
                     .with_switching_gain(cfg.switching_gain)
                     .with_sliding_slope(cfg.sliding_slope),
-                Plant::new(nominal.clone(), cfg.plant.controller_model())?,
+                Plant::new(
+                    RobotParams {
+                        coulomb_friction: cfg.friction_compensation,
+                        ..nominal.clone()
+                    },
+                    cfg.plant.controller_model(),
+                )?,
             );
             c.tension_feedback = (cfg.tension_feedback_gain > 0.0).then(|| {
                 TensionFeedback::new(cfg.tension_feedback_gain, cfg.tension_feedback_time)

@@ -430,7 +430,8 @@ impl BaseController {
         let feedback = self.tension_feedback.map_or(0.0, |f| f.raise);
         // The raised floor stays below τ_max, where the distribution can still meet it.
         let floor = (model.tau_min + self.floor_raise + feedback).min(model.tau_max);
-        let distribution = distribute_with_floor(model, j, jdx, &state.vel, &acc_cmd, floor);
+        // The model's drum friction is that at the velocity the law sees (the prediction for now).
+        let distribution = distribute_with_floor(model, j, jdx, &vel, &acc_cmd, floor);
         ControlOutput {
             acc_cmd,
             law_cmd,

@@ -425,6 +425,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0",
     }
+    "friction_compensation" => friction_compensation: f64 = 0.0; {
+        kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
+        per_episode: false, none_default: false,
+        doc: "Coulomb friction Ĉ the base controller's model gives each drum, fed forward in its torques as Ĉ·tanh(q̇/0.01 rad/s), the drums' speeds q̇ taken from the velocity the law sees (the observer's prediction, or the measured one); 0 leaves it out; needs a base controller",
+    }
     "observer_ignores_residual" => observer_ignores_residual: bool = false; {
         kind: Kind::Bool, unit: "", bounds: None,
         per_episode: false, none_default: false,
@@ -595,6 +600,13 @@ impl EnvConfig {
                 "observer_bandwidth",
                 self.observer_bandwidth,
                 "0 with base=\"none\" (no controller to cancel the disturbance)",
+            ));
+        }
+        if self.friction_compensation > 0.0 && self.base == BaseKind::None {
+            return Err(Error::invalid(
+                "friction_compensation",
+                self.friction_compensation,
+                "0 with base=\"none\" (no controller plans torques)",
             ));
         }
         within(

@@ -63,7 +63,8 @@ pub struct Distribution {
 /// With the platform wrench `W = M̂ Ẍ_cmd + Ĝ`, the tensions are `τ = −(Jᵀ)⁺ W + λ n` with
 /// `λ = maxᵢ (τ_min − τ_p,i)/n_i`, feasible iff `λ ≤ minᵢ (τ_max − τ_p,i)/n_i`. The torques are
 /// those that make the model's drums deliver `τ` while accelerating at `Ẍ_cmd`:
-/// `u = r τ − (I_m (J Ẍ_cmd + J̇Ẋ) + D̂ J Ẋ)/r`.
+/// `u = r τ − (I_m (J Ẍ_cmd + J̇Ẋ) + D̂ J Ẋ)/r − Ĉ s(J Ẋ / r)`, with `Ĉ s` the model's smoothed
+/// Coulomb friction at the drums' speeds.
 ///
 /// Saturation when infeasible: positivity wins. λ keeps the slackest cable at `τ_min`, then any
 /// cable above `τ_max` is clipped to it. Outside the wrench-closure workspace (no positive `n`),
@@ -115,9 +116,11 @@ pub fn distribute_with_floor(
         None => (tau_p.map(|t| t.clamp(lo, hi)), false),
     };
     let r = model.drum_radius;
-    let drum = (j * acc_cmd + jdx) * model.motor_inertia + (j * vel) * model.viscous_friction;
+    let cable_rate = j * vel;
+    let drum = (j * acc_cmd + jdx) * model.motor_inertia + cable_rate * model.viscous_friction;
+    let coulomb = cable_rate.map(|rate| model.coulomb_torque(rate / r));
     Distribution {
-        u: tension * r - drum / r,
+        u: tension * r - drum / r - coulomb,
         tension,
         feasible,
     }

@@ -178,6 +178,32 @@ fn distribution_puts_the_slackest_cable_at_the_floor_and_delivers_the_command() 
 }
 
 #[test]
+fn distribution_feeds_forward_the_models_drum_friction() {
+    // A model with viscous and Coulomb friction, driven by the torques distributed on it,
+    // accelerates as commanded: the torques cancel both frictions at the drums' speeds.
+    let p = RobotParams {
+        viscous_friction: 0.003,
+        coulomb_friction: 0.03,
+        ..RobotParams::default()
+    };
+    let plant = Plant::new(p.clone(), PlantKind::Rigid).unwrap();
+    let frictionless = Plant::new(RobotParams::default(), PlantKind::Rigid).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for _ in 0..200 {
+        let pose = random_pose(&mut rng) * 0.5;
+        let vel = random_vel(&mut rng) * 0.5;
+        let acc = random_vel(&mut rng);
+        let k = Kinematics::at(&p, &pose);
+        let d = distribute(&p, &k.jacobian, &k.jdot_xdot(&vel), &vel, &acc);
+        let state = State::platform(pose, vel);
+        let eval = plant.evaluate(&state, &d.u);
+        assert!((eval.acc - acc).norm() < 1e-9, "{} vs {acc}", eval.acc);
+        // Without the friction the same torques accelerate otherwise.
+        assert!((frictionless.evaluate(&state, &d.u).acc - acc).norm() > 1e-3);
+    }
+}
+
+#[test]
 fn distribution_at_rest_at_home_matches_model_erratum_5() {
     // MODEL.md §6.5: minimum-norm tensions (7.84, 7.84, −7.84, −7.84) N shifted along n = ½·1.
     let p = RobotParams::default();
