@@ -172,8 +172,10 @@ class ObserverSmc(ZeroResidual):
     times their three-field values (``switching_gain`` C·2 m/s² and C·2 rad/s², seed eq. (36)'s
     times C; ``boundary_layer`` C·PHI), so the loop gain K/Φ inside the layer stays that of the
     three-field law and the approach speed K/Λ is (C/L)/(1/5) times its 0.4 m/s; y keeps the
-    three-field law. Raises the env's InvalidParameterError (a ValueError) for a value out of
-    its range.
+    three-field law. ``smc_eso:W/PHI/D/L/C/F`` also feeds forward a Coulomb friction of ``F``
+    N·m per drum in the torques (``friction_compensation``), and ``smc_eso:W/PHI/D/L/C/F/T``
+    plans its tensions above a floor of ``T`` N (``tension_min``; default 5). Raises the env's
+    InvalidParameterError (a ValueError) for a value out of its range.
     """
 
     PREFIX = "smc_eso"
@@ -185,15 +187,20 @@ class ObserverSmc(ZeroResidual):
         delay_ms: float,
         slope: float | None = None,
         gain_scale: float | None = None,
+        friction: float | None = None,
+        floor: float | None = None,
         name: str | None = None,
     ) -> None:
-        steep = slope is not None or gain_scale is not None
+        if floor is not None and friction is None:
+            friction = 0.0
+        steep = slope is not None or gain_scale is not None or friction is not None
         # The boundary-layer law's own slope and switching gain (the env's defaults, MODEL.md §8).
         kx, ky, kphi = OPTION_DEFAULTS["switching_gain"]
         default_slope = OPTION_DEFAULTS["sliding_slope"][1]
         slope = default_slope if slope is None else slope
         c = 1.0 if gain_scale is None else gain_scale
         fields = [bandwidth, boundary, delay_ms] + ([slope, c] if steep else [])
+        fields += ([] if friction is None else [friction]) + ([] if floor is None else [floor])
         super().__init__(
             name or f"{self.PREFIX}:{'/'.join(f'{v:g}' for v in fields)}",
             "smc",
@@ -215,16 +222,24 @@ class ObserverSmc(ZeroResidual):
                 f", in x and φ surface slope {slope:g} 1/s and {c:g}× the switching gain "
                 "and boundary layer"
             )
+        if friction is not None:
+            self.env_kwargs.update(friction_compensation=float(friction))
+            self.description += f", feeding forward {friction:g} N·m of Coulomb friction per drum"
+        if floor is not None:
+            self.env_kwargs.update(tension_min=float(floor))
+            self.description += f", tensions planned above {floor:g} N"
         validate_config(env_options(**self.env_kwargs))
 
     @classmethod
     def parse(cls, spec: str) -> ObserverSmc:
-        """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``) or ``smc_eso:W/PHI/D/L/C``."""
+        """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``), ``smc_eso:W/PHI/D/L/C``,
+        ``smc_eso:W/PHI/D/L/C/F`` or ``smc_eso:W/PHI/D/L/C/F/T``."""
         prefix, _, values = spec.partition(":")
         parts = values.split("/")
-        if prefix != cls.PREFIX or len(parts) not in (3, 5):
+        if prefix != cls.PREFIX or len(parts) not in (3, 5, 6, 7):
             raise ValueError(
-                f"an observer SMC is smc_eso:W/PHI/D or smc_eso:W/PHI/D/L/C, got {spec!r}"
+                "an observer SMC is smc_eso:W/PHI/D, smc_eso:W/PHI/D/L/C, "
+                f"smc_eso:W/PHI/D/L/C/F or smc_eso:W/PHI/D/L/C/F/T, got {spec!r}"
             )
         try:
             numbers = [float(v) for v in parts]
@@ -245,8 +260,12 @@ OBSERVER = (80.0, 0.1, 3.5)
 # slack episode in any cell, then the least geometric-mean rmse_pos_mm (docs/tension.md).
 OBSERVER_STEEP = (120.0, 0.05, 1.0, 10.0, 2.0)
 # The observer SMC steepened in x and φ for the hard benchmark, chosen by the same rule on its
-# validation cells, the strongest classical baseline there (docs/hard.md).
+# validation cells (docs/hard.md).
 OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
+# That controller feeding forward the drums' Coulomb friction (N·m per drum) with its tensions
+# planned above a floor (N), chosen by the same rule on the same cells: the strongest classical
+# baseline on the hard benchmark (docs/hard.md).
+OBSERVER_FRICTION_HARD = (*OBSERVER_STEEP_HARD, 0.025, 6.0)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -260,6 +279,7 @@ BASELINES: dict[str, ZeroResidual] = {
         ObserverSmc(*OBSERVER, name="smc_eso"),
         ObserverSmc(*OBSERVER_STEEP, name="smc_eso_steep"),
         ObserverSmc(*OBSERVER_STEEP_HARD, name="smc_eso_steep_hard"),
+        ObserverSmc(*OBSERVER_FRICTION_HARD, name="smc_eso_fc_hard"),
     )
 }
 

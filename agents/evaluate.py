@@ -107,7 +107,9 @@ def run_episodes(
     scenario: Scenario = Scenario(),
     progress: tqdm | None = None,
 ) -> list[dict[str, float]]:
-    """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions)."""
+    """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions), and
+    ``terminated``: 1.0 for an episode that ended before its time (it left the workspace or its
+    state stopped being finite), whose tracking figures cover only the time it ran, else 0.0."""
     kwargs = eval_env_kwargs(policy, task, mass, scenario)
     env = make_sb3_env(episodes, **kwargs)
     env.seed(seed)
@@ -121,7 +123,8 @@ def run_episodes(
         starts = dones
         for i in np.flatnonzero(dones):
             if metrics[i] is None:
-                metrics[i] = infos[i]["episode_metrics"]
+                ended_early = not infos[i]["TimeLimit.truncated"]
+                metrics[i] = infos[i]["episode_metrics"] | {"terminated": float(ended_early)}
         if progress is not None:
             progress.update(1)
     return [m for m in metrics if m is not None]
@@ -279,8 +282,9 @@ RECORD_KEYS = ("policy", "task", "mass", "condition", "episode")
 
 
 def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Means over episodes per (policy, task, mass), in the records' order, and
-    ``slack_episodes``: the share of slack episodes (``slack_events > 0``, MODEL.md §10)."""
+    """Means over episodes per (policy, task, mass), in the records' order (so ``terminated``
+    is the share of episodes that ended early), and ``slack_episodes``: the share of slack
+    episodes (``slack_events > 0``, MODEL.md §10)."""
     groups: dict[tuple[str, str, float], list[dict[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["policy"], r["task"], r["mass"]), []).append(r)
@@ -557,6 +561,13 @@ def main(argv: list[str] | None = None) -> None:
             scenario,
         )
     print(table)
+    early = [r for r in summary if r["terminated"] > 0]
+    for r in early:
+        print(
+            f"{r['policy']} {r['task']} {r['mass']:g} kg: {r['terminated']:.0%} of the episodes "
+            "ended early (left the workspace or diverged); their tracking figures cover only "
+            "the time they ran"
+        )
     written = [str(args.json or args.out / "metrics.json"), str(args.out / "table.md")]
     if target is not None:
         others = [p.name for p in policies if p.name not in target.baselines]

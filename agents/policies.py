@@ -171,8 +171,8 @@ def resolve_policies(
         else:
             raise ValueError(
                 f"unknown policy {spec!r}: use {', '.join(BASELINES)}, zoo, zoo:NAME, "
-                "const:BASE:AX/AY/APHI, smc_integral:KI, smc_eso:W/PHI/D or the path of a policy "
-                f"directory ({', '.join(POLICY_FILES)})"
+                "const:BASE:AX/AY/APHI, smc_integral:KI, smc_eso:W/PHI/D[/L/C[/F[/T]]] or the "
+                f"path of a policy directory ({', '.join(POLICY_FILES)})"
             )
     names = [p.name for p in policies]
     repeated = sorted({n for n in names if names.count(n) > 1})

@@ -89,12 +89,12 @@ TARGET_TAUT = Target(
 # The classical controllers checked against the tension target beside the learned policies: the
 # observer SMCs, which keep every cable taut without a raised floor (docs/tension.md).
 TAUT_CHECKED_BASELINES = ("smc_eso", "smc_eso_steep")
-# The hard benchmark's target: half the error of the steepened observer SMC, the strongest
-# classical baseline there (agents.tune_observer on its validation cells), on the figure-eights,
-# which neither training nor the observer's tuning uses; φ and chattering no worse, no slack
-# episode.
+# The hard benchmark's target: half the error of the steepened observer SMC with friction
+# feed-forward, the strongest classical baseline there (agents.tune_observer on its validation
+# cells), on the figure-eights, which neither training nor the observer's tuning uses; φ and
+# chattering no worse, no slack episode.
 TARGET_HARD = Target(
-    "smc_eso_steep_hard",
+    "smc_eso_fc_hard",
     pos_ratio=0.5,
     chatter_margin=1.0,
     phi=True,
@@ -105,6 +105,10 @@ TARGET_HARD = Target(
 # Its validation twin, on which checkpoints are chosen (agents.select): the same bounds on the
 # training task's random references and the circle, at masses inside the training range.
 TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses=MASSES)
+# The same target and twin on the steepened observer SMC without the friction feed-forward, which
+# the residuals over that controller were selected and reported against (docs/hard.md).
+TARGET_HARD_STEEP = replace(TARGET_HARD, baseline="smc_eso_steep_hard")
+TARGET_HARD_STEEP_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_steep_hard")
 # The CLIs' --target names.
 TARGETS = {
     "smc": TARGET_SMC,
@@ -112,6 +116,8 @@ TARGETS = {
     "taut": TARGET_TAUT,
     "hard": TARGET_HARD,
     "hard_validation": TARGET_HARD_VALIDATION,
+    "hard_steep": TARGET_HARD_STEEP,
+    "hard_steep_validation": TARGET_HARD_STEEP_VALIDATION,
 }
 SPREAD_NOTE = (
     "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "
@@ -171,6 +177,9 @@ def target_rows(
             "phi": not target.phi or r["rmse_phi_mrad"] <= b["rmse_phi_mrad"],
             "chattering": chatter <= target.chatter_margin,
             "slack": r["slack_episodes"] == 0,
+            # An episode that ended early (left the workspace) has tracking figures of its
+            # shorter run only; records written before `terminated` existed count as complete.
+            "ended early": r.get("terminated", 0.0) == 0,
         }
         energy = None
         if target.energy_baseline is not None:

@@ -2,17 +2,20 @@
 validation episodes.
 
     python -m agents.tune_observer [--condition hard] [--bandwidths 20,40,80,160]
-        [--boundaries 0.05,0.1,0.2] [--delays-ms 0,3.5] [--steep L/C,...] [--episodes 100]
-        [--out docs/observer_tuning.md]
+        [--boundaries 0.05,0.1,0.2] [--delays-ms 0,3.5] [--steep L/C,...] [--frictions F,...]
+        [--tension-mins T,...] [--episodes 100] [--out docs/observer_tuning.md]
 
 Each candidate runs as ``smc_eso:W/PHI/D`` (`agents.baselines.ObserverSmc`: the boundary-layer
 SMC with layer width PHI m/s (rad/s for φ) and an extended-state observer of bandwidth W rad/s
 assuming a measurement delay of D ms), and with ``--steep`` also as ``smc_eso:W/PHI/D/L/C`` for
 each pair L/C (in x and φ, sliding-surface slope L 1/s and C times the switching gain and
-boundary layer). ``--condition hard`` (the default) runs the training task's random references
-and the circle at 1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard
-benchmark reports on are not among these cells); ``--condition full`` runs the tension target's
-cells, the circle and random references at 1.5, 2.5 and 3.5 kg on the realistic plant.
+boundary layer); with ``--frictions`` each steepened candidate runs as ``smc_eso:W/PHI/D/L/C/F``
+for each F instead, feeding forward a Coulomb friction of F N·m per drum, and with
+``--tension-mins`` as ``smc_eso:W/PHI/D/L/C/F/T`` for each planning floor T N as well.
+``--condition hard`` (the default) runs the training task's random references and the circle at
+1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard benchmark reports on are
+not among these cells); ``--condition full`` runs the tension target's cells, the circle and
+random references at 1.5, 2.5 and 3.5 kg on the realistic plant.
 ``--episodes`` per cell from seed 5000 (validation seeds, which no reported evaluation uses).
 The rule, as for the integral gain: among the candidates with no slack episode in any cell, the
 one with the lowest geometric mean of rmse_pos_mm over the cells; if none has, the one with the
@@ -110,12 +113,35 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated L/C pairs: also run each candidate steepened in x and φ "
         "(smc_eso:W/PHI/D/L/C)",
     )
+    parser.add_argument(
+        "--frictions",
+        type=number_list,
+        default=None,
+        help="comma-separated Coulomb frictions (N·m per drum) that each steepened candidate "
+        "feeds forward (smc_eso:W/PHI/D/L/C/F; default: none)",
+    )
+    parser.add_argument(
+        "--tension-mins",
+        type=number_list,
+        default=None,
+        help="comma-separated planning floors (N) for each friction candidate "
+        "(smc_eso:W/PHI/D/L/C/F/T; needs --frictions)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.tension_mins is not None and args.frictions is None:
+        parser.error("--tension-mins needs --frictions")
     steepness: list[tuple[float, ...]] = [(), *args.steep]
+    if args.frictions is not None:
+        floors: list[tuple[float, ...]] = [()]
+        if args.tension_mins is not None:
+            floors = [(t,) for t in args.tension_mins]
+        steepness = [()] + [
+            (*pair, f, *t) for pair in args.steep for f in args.frictions for t in floors
+        ]
     candidates = [
         ObserverSmc(w, phi, d, *steep)
         for phi in args.boundaries

@@ -74,6 +74,7 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
             "smc_eso": observer,
             "smc_eso_steep": observer | STEEP_GAINS,
             "smc_eso_steep_hard": observer | STEEP_GAINS,
+            "smc_eso_fc_hard": observer | STEEP_GAINS | {"friction_compensation", "tension_min"},
         }
         base = "smc" if name in observers else name.split("_floor")[0].split("_tfb")[0]
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}
@@ -105,7 +106,7 @@ def test_baseline_episode_reproduces_run_experiment(name, task, mass):
     expected = cablegym.run_experiment(task, name, mass)["metrics"]
     assert len(metrics) == 2
     for m in metrics:
-        assert set(m) == set(expected)
+        assert set(m) == set(expected) | {"terminated"} and m["terminated"] == 0.0
         for key, value in expected.items():
             assert m[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
 
@@ -203,8 +204,9 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     )
     records = json.loads(json_path.read_text())
     assert len(records) == 2 * len(tasks) * 2
-    keys = {"policy", "task", "mass", "condition", "episode", *_core.METRIC_NAMES}
+    keys = {"policy", "task", "mass", "condition", "episode", "terminated", *_core.METRIC_NAMES}
     assert all(set(r) == keys for r in records)
+    assert not any(r["terminated"] for r in records)
     assert {(r["policy"], r["task"], r["mass"]) for r in records} == {
         (p, t, m) for p in ("smc", "pid") for t in tasks for m in (1.5, 3.5)
     }
@@ -216,6 +218,24 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     expected |= {f"{t}_{k}.png" for t in ("circle", "random", "custom") for k in ("path", "phi")}
     assert figures == expected | {"bars.png"}
     assert all((out / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_an_episode_that_leaves_the_workspace_is_counted_and_fails_a_target():
+    # Regression: evaluation read only the episode's metrics, whose tracking figures cover the
+    # time it ran, so an episode that left the workspace early passed for a short good one. A
+    # constant φ residual of 5 rad/s² overpowers the SMC's 2 rad/s² switching gain.
+    (pushed,) = resolve_policies(["const:smc:0/0/1"])
+    pushed.env_kwargs["residual_scale"] = 5.0
+    (record,) = evaluate.run_episodes(pushed, "circle", 2.5, 1, 0)
+    assert record["terminated"] == 1.0
+    (held,) = evaluate.run_episodes(get_policy("smc"), "circle", 2.5, 1, 0)
+    assert held["terminated"] == 0.0
+    summary = evaluate.summarise(
+        evaluate.cell_records(pushed, "circle", 2.5, Scenario(), [record])
+        + evaluate.cell_records(get_policy("smc"), "circle", 2.5, Scenario(), [held])
+    )
+    (row,) = targets.target_rows(summary, [pushed.name])
+    assert "ended early" in row["failed"]
 
 
 def test_evaluate_checks_a_target_and_writes_target_md(tmp_path, capsys):
@@ -611,10 +631,11 @@ def test_target_rows_flag_each_criterion():
             "rmse_phi_mrad": 1.1,
             "chattering": 1.1e-3,
             "slack_episodes": 0.25,
+            "terminated": 0.25,
         },
     ]
     rows = targets.target_rows(summary, ["good", "bad"])
-    assert [r["failed"] for r in rows] == [[], ["pos", "phi", "chattering", "slack"]]
+    assert [r["failed"] for r in rows] == [[], ["pos", "phi", "chattering", "slack", "ended early"]]
     table = targets.target_table(rows)
     assert "| good | circle | 1.5 | 0.05 |" in table and "missed: pos, phi" in table
 

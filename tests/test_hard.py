@@ -56,6 +56,8 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_delay": 0.003}, "observer_delay.*observer_bandwidth > 0"),
         ({"observer_bandwidth": 40.0, "observer_delay": 0.1}, "observer_delay"),
         ({"observer_ignores_residual": True}, "observer_ignores_residual.*observer_bandwidth > 0"),
+        ({"friction_compensation": -0.01}, r"friction_compensation.*\[0e0, 1e1\]"),
+        ({"friction_compensation": 0.02, "base": "none", "action": "torque"}, "friction_comp"),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -100,10 +102,14 @@ def test_an_observer_that_ignores_the_residual_cancels_its_steady_part():
         "smc_eso:40/0.1/0/10",
         "smc_eso:40/0.1/0/0/2",
         "smc_eso:40/0.1/0/10/-1",
+        "smc_eso:40/0.1/0/10/2/-0.01",
+        "smc_eso:40/0.1/0/10/2/0.01/0",
+        "smc_eso:40/0.1/0/10/2/0.01/6/1",
     ],
 )
 def test_bad_observer_specs_are_value_errors(spec):
-    with pytest.raises(ValueError, match="smc_eso|observer|boundary_layer|sliding_slope|switching"):
+    names = "smc_eso|observer|boundary_layer|sliding_slope|switching|friction|tension_min"
+    with pytest.raises(ValueError, match=names):
         ObserverSmc.parse(spec)
 
 
@@ -132,6 +138,39 @@ def test_the_five_field_observer_spec_steepens_x_and_phi_only():
     cablegym.CableRobotEnv(**kw).close()
 
 
+def test_the_six_field_observer_spec_feeds_forward_its_friction():
+    policy = ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4/0.02")
+    assert policy.name == "smc_eso:80/0.1/3.5/20/4/0.02"
+    five = ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
+    assert policy.env_kwargs == five | {"friction_compensation": 0.02}
+    assert "friction_compensation" not in five
+    floor = ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4/0.02/6")
+    assert floor.env_kwargs == policy.env_kwargs | {"tension_min": 6.0}
+
+
+def rigid_circle_rmse_mm(**kwargs) -> float:
+    """The boundary-layer SMC's rmse_pos_mm over one circle on the rigid plant."""
+    env = cablegym.CableRobotEnv(task="circle", base="smc", **kwargs)
+    env.reset(seed=0)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+    env.close()
+    return info["episode_metrics"]["rmse_pos_mm"]
+
+
+def test_friction_compensation_cancels_the_drums_coulomb_friction():
+    """With the true friction fed forward the SMC tracks as on a plant without friction; with
+    none, with twice it (which a sign error would give), or on a plant without friction, it
+    does not."""
+    clean = rigid_circle_rmse_mm()
+    assert rigid_circle_rmse_mm(coulomb_friction=0.02) > 1.5 * clean
+    compensated = rigid_circle_rmse_mm(coulomb_friction=0.02, friction_compensation=0.02)
+    assert compensated == pytest.approx(clean, rel=0.01)
+    assert rigid_circle_rmse_mm(coulomb_friction=0.02, friction_compensation=0.04) > 1.3 * clean
+    assert rigid_circle_rmse_mm(friction_compensation=0.02) > 1.3 * clean
+
+
 def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():
     # Validation-style episodes (seed 7000, used by no reported table) of the random task at
     # both ends of the hard mass range: the observer cancels the load, delay and wrench errors
@@ -150,22 +189,29 @@ def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():
         assert rmse["smc_eso"] < 0.2 * rmse["smc_integral"], (mass, rmse)
 
 
-def test_the_hard_target_is_defined_on_the_steepened_observer_smc_which_beats_smc_eso():
+def test_the_hard_target_is_defined_on_the_friction_compensated_observer_smc_the_strongest():
     # TARGET_HARD's baseline is the strongest classical controller on the hard benchmark: on
-    # validation-style episodes (seed 7000, used by no reported table) it tracks better than the
-    # unsteepened observer SMC at both ends of the mass range, without a slack episode.
-    assert TARGET_HARD.baseline == "smc_eso_steep_hard"
+    # validation-style episodes (seed 7000, used by no reported table) the steepened observer
+    # SMC tracks better than the unsteepened one at both ends of the mass range, and feeding
+    # forward the drums' friction removes a third of its φ error, neither with a slack episode.
+    assert TARGET_HARD.baseline == "smc_eso_fc_hard"
     steep = BASELINES["smc_eso_steep_hard"]
     assert steep.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
+    fc = BASELINES["smc_eso_fc_hard"]
+    assert fc.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4/0.025/6").env_kwargs
     scenario = Scenario(condition="hard")
+    names = ("smc_eso", "smc_eso_steep_hard", "smc_eso_fc_hard")
     for mass in (1.5, 4.0):
         runs = {
-            name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario)
-            for name in ("smc_eso", "smc_eso_steep_hard")
+            name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario) for name in names
         }
         rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
+        phi = {name: np.mean([m["rmse_phi_mrad"] for m in ms]) for name, ms in runs.items()}
         assert rmse["smc_eso_steep_hard"] < 0.8 * rmse["smc_eso"], (mass, rmse)
-        assert all(m["slack_events"] == 0 for m in runs["smc_eso_steep_hard"])
+        assert rmse["smc_eso_fc_hard"] < rmse["smc_eso_steep_hard"], (mass, rmse)
+        assert phi["smc_eso_fc_hard"] < 0.75 * phi["smc_eso_steep_hard"], (mass, phi)
+        for name in names[1:]:
+            assert all(m["slack_events"] == 0 for m in runs[name]), name
 
 
 def test_a_hard_evaluation_on_a_figure_eight_runs_from_the_cli(tmp_path):
