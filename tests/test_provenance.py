@@ -27,6 +27,40 @@ PREFIX_STEPS = 32768  # 8 of the run's rollouts (16 envs x 256 steps), 320 gradi
 REFERENCE = ROOT / "tests" / "data" / f"ppo_integral_basecmd_lin_step_{PREFIX_STEPS}"
 
 
+# The largest weight difference that float rounding alone explains between machines or library
+# versions (the reference's numerics.json differs from this machine's): other kernels move the
+# weights by about 2e-6 after the prefix's 320 gradient steps, where a 3 % change of one reward
+# weight moves them by 3e-3.
+ROUNDING_TOLERANCE = 1e-4
+
+
+def numerics() -> dict[str, str]:
+    """What fixes a training run's floating-point results besides the code and the command: the
+    numerical libraries' versions and the CPU kernels torch dispatches to."""
+    import numpy
+    import stable_baselines3
+
+    return {
+        "torch": torch.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "numpy": numpy.__version__,
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+    }
+
+
+def assert_close_policy(a: Path, b: Path, tolerance: float) -> None:
+    """The two policy directories' weights differ by at most ``tolerance`` each, and their
+    statistics by at most ``tolerance`` relative to each statistic's size."""
+    wa, wb = load_file(str(a / WEIGHTS_FILE)), load_file(str(b / WEIGHTS_FILE))
+    assert wa.keys() == wb.keys()
+    for name in wa:
+        assert (wa[name] - wb[name]).abs().max().item() <= tolerance, name
+    sa, sb = (json.loads((d / STATS_FILE).read_text()) for d in (a, b))
+    for key in ("mean", "var"):
+        xa, xb = torch.tensor(sa["obs_rms"][key]), torch.tensor(sb["obs_rms"][key])
+        assert torch.allclose(xa, xb, rtol=tolerance, atol=tolerance), key
+
+
 def assert_same_policy(a: Path, b: Path) -> None:
     """The two policy directories hold equal weights (bit for bit) and equal statistics."""
     wa, wb = load_file(str(a / WEIGHTS_FILE)), load_file(str(b / WEIGHTS_FILE))
@@ -67,16 +101,33 @@ def test_the_recommended_policys_command_retrains_its_first_steps_bit_for_bit(tm
     """Guards the reproducibility of agents/zoo/ppo_integral_basecmd_lin/command.txt.
 
     No checkpoint of the shipped run at 32768 steps was kept; the reference in tests/data/ was
-    written by this same command with ``--stop-after 32768`` (x86-64 CPU, torch's single-threaded
-    kernels, as the config's torch_threads: 1 sets), so from then on this test fails when the
-    command no longer trains what it trained: a change of the plant, the env's observations or
-    rewards, the config, agents.train or the libraries' numerics. If such a change is meant, the
-    shipped policy no longer follows from its command either: retrain it (or record the change in
-    its model card) and write the reference again with the command below.
+    written by this same command with ``--stop-after 32768`` (torch's single-threaded kernels, as
+    the config's torch_threads: 1 sets), its ``numerics.json`` the libraries and CPU kernels it ran
+    on, so from then on this test fails when the command no longer trains what it trained: a
+    change of the plant, the env's observations or rewards, the config or agents.train. With the
+    same numerics the retrained weights equal the reference's bit for bit; with others (another
+    torch, another CPU) float rounding moves them, and they must stay within
+    ROUNDING_TOLERANCE. If a change is meant, the shipped policy no longer follows from its
+    command either: retrain it (or record the change in its model card) and write the reference
+    again with the commands in its command.txt.
     """
     command = shlex.split((RECOMMENDED / "command.txt").read_text().splitlines()[0])
     assert command[:3] == ["python", "-m", "agents.train"]
     out = tmp_path / "prefix"
     args = [*command[3:], "--out", str(out), "--stop-after", str(PREFIX_STEPS)]
     subprocess.run([sys.executable, "-m", "agents.train", *args], cwd=ROOT, check=True)
-    assert_same_policy(REFERENCE, out)
+    if json.loads((REFERENCE / "numerics.json").read_text()) == numerics():
+        assert_same_policy(REFERENCE, out)
+    else:
+        assert_close_policy(REFERENCE, out, ROUNDING_TOLERANCE)
+
+
+def test_other_training_is_outside_the_rounding_tolerance(tmp_path):
+    # The tolerance is tight enough to catch a change of what is trained: one more rollout of
+    # the tiny run moves its weights further than rounding may.
+    config = lin_config()
+    train.train(config, tmp_path / "whole", "test", progress_bar=False)
+    checkpoints = tmp_path / "whole" / "checkpoints"
+    with pytest.raises(AssertionError):
+        assert_close_policy(checkpoints / "step_256", tmp_path / "whole", ROUNDING_TOLERANCE)
+    assert_close_policy(checkpoints / "step_256", checkpoints / "step_256", ROUNDING_TOLERANCE)
