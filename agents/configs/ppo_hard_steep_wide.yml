@@ -1,8 +1,8 @@
-# The history residual over the hard benchmark's strongest classical baseline, smc_eso_steep_hard
+# The history residual over the steepened observer SMC smc_eso_steep_hard
 # (agents/configs/ppo_hard_steep_history.yml), with the authority to cancel the drums' Coulomb
 # friction in φ: residual_scale 0.5 m/s² in x and y and 3 rad/s² in φ (docs/hard.md's error
-# budget: Coulomb friction causes most of the base's φ error). The zoo's policy for the hard
-# benchmark (agents/zoo/ppo_hard_steep_wide). Train, bounded by steps:
+# budget: Coulomb friction causes most of the base's φ error). docs/hard.md reports its runs.
+# Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_steep_wide.yml --seed 0 \
 #       --out runs/hard_steep_wide_s0 --no-progress-bar
 algo: ppo

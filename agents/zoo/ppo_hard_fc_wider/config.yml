@@ -16,8 +16,10 @@ env:
   boundary_layer: [0.4, 0.1, 0.4]
   observer_bandwidth: 80.0
   observer_delay: 0.0035
+  friction_compensation: 0.025
+  tension_min: 6.0
   action: residual
-  residual_scale: [0.5, 0.5, 3.0]
+  residual_scale: [1.0, 1.0, 6.0]
   observe_base_command: true
   history_length: 8
   chatter_weight: 3.0
