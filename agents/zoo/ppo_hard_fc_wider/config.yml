@@ -1,6 +1,6 @@
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 4000000
+total_timesteps: 12000000
 n_envs: 1024
 torch_threads: 1
 init_log_std: -2.5
