@@ -14,7 +14,10 @@ slack`` gives, for each policy and condition, the share of slack episodes (MODEL
 at ``τ ≤ 0`` at a physics step), split by when the slack happened (during the start transient,
 ``t < --transient`` s, or after it), and the mean slack time per episode; ``--metric tracking``
 gives the mean rmse_pos_mm and rmse_phi_mrad (± two standard errors), an error budget: how much of
-a controller's error each imperfection causes.
+a controller's error each imperfection causes. ``--delays-ms 2,3.5,5`` adds, for each fixed
+measurement delay, the cables with that delay alone and the whole preset with it, once with the
+observer's own assumed delay and once with the observer told the true one: how much of the
+delay's error is the observer's wrong assumption rather than the delay.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
 from agents.common import TASK_SECONDS, task_options
-from cablegym.config import RANDOMIZE_PRESETS
+from cablegym.config import OPTION_SPECS, RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
 # The groups of the "full" preset, each a set of its options that model one imperfection.
@@ -58,6 +61,8 @@ PRESET_GROUPS: dict[str, dict[str, tuple[str, ...]]] = {
 }
 METRICS = ("slack", "tracking")
 AGENT_DT = 0.01  # s, the env's default agent step, which the ablation keeps
+# The largest measurement delay and observer delay, ms (their option declarations' bound).
+MAX_DELAY_MS = 1e3 * next(s["bounds"][1] for s in OPTION_SPECS if s["name"] == "measurement_delay")
 
 
 def _check_groups(preset: str) -> None:
@@ -65,6 +70,22 @@ def _check_groups(preset: str) -> None:
     options = sorted(k for k in RANDOMIZE_PRESETS[preset] if k != "plant")
     if covered != options:
         raise RuntimeError(f"ablation groups {covered} do not cover the {preset} preset {options}")
+
+
+def delay_conditions(preset: str, delays_ms: Sequence[float]) -> dict[str, dict[str, Any]]:
+    """For each fixed measurement delay d (ms): the elastic cables with that delay alone and the
+    whole ``preset`` with it, each once with the policy's own assumed delay and once with an
+    observer told d (``observer_delay``): how much of the delay's error is the assumption's."""
+    whole = conditions(preset)[preset]
+    out: dict[str, dict[str, Any]] = {}
+    for d in delays_ms:
+        fixed = {"measurement_delay": d / 1e3}
+        told = {"observer_delay": d / 1e3}
+        out[f"elastic cables + delay {d:g} ms"] = fixed
+        out[f"elastic cables + delay {d:g} ms, observer told"] = fixed | told
+        out[f"{preset}, delay {d:g} ms"] = whole | fixed
+        out[f"{preset}, delay {d:g} ms, observer told"] = whole | fixed | told
+    return out
 
 
 def conditions(preset: str = "full") -> dict[str, dict[str, Any]]:
@@ -169,11 +190,13 @@ def ablation_table(
     tasks: Sequence[str] = ("random",),
     mass: float | None = None,
     metric: str = "slack",
+    delays_ms: Sequence[float] = (),
 ) -> str:
     """The markdown table: one row per task and condition, for each policy its slack-episode
     share (all, start transient, after) and mean slack time per episode (``metric="slack"``), or
     its mean rmse_pos_mm and rmse_phi_mrad (``metric="tracking"``). A ``mass`` (kg) holds the
-    true mass in every condition; without it the load group draws it."""
+    true mass in every condition; without it the load group draws it. ``delays_ms`` adds the
+    rows of `delay_conditions`."""
     if metric not in METRICS:
         raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if metric == "slack":
@@ -190,7 +213,8 @@ def ablation_table(
     lines = [header + " |", "|---|" + ("---|" if several else "") + "---|---|" * len(policies)]
     for task in tasks:
         seconds = TASK_SECONDS[task] if episode_time is None else episode_time
-        for name, options in conditions(preset).items():
+        rows = conditions(preset) | delay_conditions(preset, delays_ms)
+        for name, options in rows.items():
             row = [
                 cells(
                     run_condition(
@@ -222,6 +246,11 @@ def page(table: str, argv: Sequence[str], args: argparse.Namespace) -> str:
         f'"{args.preset} − G" is the preset without it (the groups: '
         f"`agents.ablation.PRESET_GROUPS[{args.preset!r}]`)."
     )
+    if args.delays_ms:
+        conditions += (
+            ' "delay d ms" fixes the measurement delay at d; "observer told" also sets the '
+            "observer's assumed delay (`observer_delay`) to d instead of the policy's own."
+        )
     if args.metric == "slack":
         title = "Slack ablation"
         columns = (
@@ -292,6 +321,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="episode length, s (default: each task's own, 10 s for the tracking tasks)",
     )
+    parser.add_argument(
+        "--delays-ms",
+        default="",
+        help="comma-separated fixed measurement delays, ms (0-50): for each, rows with the "
+        "delay fixed, with the policy's own assumed delay and with an observer told it "
+        "(default: none)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
@@ -299,6 +335,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if unknown:
         parser.error(
             f"unknown baseline(s) {', '.join(unknown)}; choose from {', '.join(BASELINES)}"
+        )
+    try:
+        args.delays_ms = [float(d) for d in args.delays_ms.split(",") if d.strip()]
+    except ValueError:
+        parser.error(f"--delays-ms: expected comma-separated numbers of ms, got {args.delays_ms!r}")
+    if not all(0.0 <= d <= MAX_DELAY_MS for d in args.delays_ms):
+        parser.error(f"--delays-ms: each delay must lie in [0, {MAX_DELAY_MS:g}] ms")
+    blind = [p for p in args.policies if not BASELINES[p].env_kwargs.get("observer_bandwidth")]
+    if args.delays_ms and blind:
+        parser.error(
+            f"--delays-ms needs policies with an observer (smc_eso...): {', '.join(blind)} "
+            "have none to tell the delay"
         )
     args.tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     bad = [t for t in args.tasks if t not in TASK_SECONDS]
@@ -330,6 +378,7 @@ def main(argv: list[str] | None = None) -> None:
         tasks=args.tasks,
         mass=args.mass,
         metric=args.metric,
+        delays_ms=args.delays_ms,
     )
     print(table)
     if args.out is not None:

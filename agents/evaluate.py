@@ -379,8 +379,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
         "policy in agents/zoo/), zoo:NAME, a policy directory's path, "
         "const:BASE:AX/AY/APHI (a constant residual in m/s², m/s², rad/s² over BASE's "
-        "controller) or smc_integral:KI (the integral SMC with integral gain KI, 1/s²) "
-        "(default: the four baselines)",
+        "controller), smc_integral:KI (the integral SMC with integral gain KI, 1/s²) "
+        "or LABEL=ITEM (ITEM's one policy, named LABEL) (default: the four baselines)",
     )
     parser.add_argument(
         "--tasks",

@@ -14,6 +14,8 @@ SB3's files unpickle when loaded, and a crafted one runs arbitrary code: they ar
 
 from __future__ import annotations
 
+import copy
+import re
 from pathlib import Path
 from typing import Any
 
@@ -138,15 +140,25 @@ def resolve_policies(
     ``smc_integral:KI`` (the integral SMC with integral gain KI,
     `agents.baselines.IntegralSmc`), ``smc_integral_floor:T`` or ``smc_integral_tfb:G``
     (`agents.baselines.TensionAwareSmc`), ``smc_eso:W/PHI/D`` (the observer SMC,
-    `agents.baselines.ObserverSmc`). Every policy directory loads in the safe format; a path's
+    `agents.baselines.ObserverSmc`), or ``LABEL=ITEM``: the one policy ITEM names, called LABEL in
+    the tables (two checkpoints ``runs/a/checkpoints/step_N`` and ``runs/b/checkpoints/step_N``
+    are otherwise both ``step_N``). Every policy directory loads in the safe format; a path's
     may load from SB3's pickled files where ``trust_pickle`` is set, the zoo's never. Raises
-    ValueError for an unknown item, an empty zoo or a repeated name (`UnsafePolicyError` for a
+    ValueError for an unknown item, an empty zoo, a repeated name or a LABEL that is not a
+    name or names ``zoo`` (`UnsafePolicyError` for a
     directory with only pickled files), FileNotFoundError for an incomplete policy directory.
     """
     zoo = ZOO_DIR if zoo is None else zoo
     policies: list[Policy] = []
     for spec in specs:
-        if spec in BASELINES:
+        label, renamed = split_label(spec)
+        if label is not None:
+            (policy,) = resolve_one(renamed, zoo, trust_pickle=trust_pickle, label=label)
+            # A copy, so that the shared BASELINES entry keeps its own name.
+            policy = copy.copy(policy)
+            policy.name = label
+            policies.append(policy)
+        elif spec in BASELINES:
             policies.append(BASELINES[spec])
         elif spec == "zoo":
             dirs = zoo_dirs(zoo)
@@ -179,3 +191,29 @@ def resolve_policies(
     if repeated:
         raise ValueError(f"policy names must be distinct; repeated: {', '.join(repeated)}")
     return policies
+
+
+# A label is what `agents.evaluate` writes as a policy's name: a word that no other item form
+# starts with (no ':' or path separator), so ``a=b`` is a label only where ``a`` is one.
+LABEL_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_.+-]*")
+
+
+def split_label(spec: str) -> tuple[str | None, str]:
+    """``(LABEL, ITEM)`` for a ``LABEL=ITEM`` item, else ``(None, spec)``. A path that exists
+    as it is stays a path, even with an ``=`` in it."""
+    label, sep, rest = spec.partition("=")
+    if not sep or Path(spec).is_dir() or not LABEL_PATTERN.fullmatch(label):
+        return None, spec
+    if not rest:
+        raise ValueError(f"--policies {spec!r}: LABEL=ITEM needs an item after '='")
+    return label, rest
+
+
+def resolve_one(spec: str, zoo: Path, *, trust_pickle: bool, label: str) -> list[Policy]:
+    """The single policy that item ``spec`` names (for ``LABEL=spec``)."""
+    if spec == "zoo" or split_label(spec)[0] is not None:
+        raise ValueError(
+            f"--policies {label}={spec}: LABEL=ITEM names one policy; {spec!r} is not one item "
+            "(use zoo:NAME, a baseline or a policy directory)"
+        )
+    return resolve_policies([spec], zoo, trust_pickle=trust_pickle)

@@ -431,6 +431,30 @@ def test_zoo_loading_and_the_empty_zoo(trained, tmp_path, monkeypatch):
         resolve_policies(["smc", "smc"], zoo=zoo)
 
 
+def test_labelled_items_rename_one_policy_each_without_renaming_the_baseline(
+    trained, tmp_path, monkeypatch
+):
+    # Two runs' checkpoints of one step share the directory name; labels tell them apart.
+    a = tmp_path / "a" / "step_8"
+    b = tmp_path / "b" / "step_8"
+    for d in (a, b, tmp_path / "x=y"):
+        shutil.copytree(trained, d, ignore=shutil.ignore_patterns("tb", "checkpoints"))
+    with pytest.raises(ValueError, match="repeated: step_8"):
+        resolve_policies([str(a), str(b)])
+    found = resolve_policies([f"s0={a}", f"s1={b}", "base=smc", "smc"])
+    assert [p.name for p in found] == ["s0", "s1", "base", "smc"]
+    assert found[3] is BASELINES["smc"] and found[2].env_kwargs == found[3].env_kwargs
+    # A path with '=' in it stays a path; an item that is not one policy is refused.
+    monkeypatch.chdir(tmp_path)
+    assert [p.name for p in resolve_policies(["x=y"])] == ["x=y"]
+    with pytest.raises(ValueError, match="names one policy"):
+        resolve_policies(["all=zoo"])
+    with pytest.raises(ValueError, match="needs an item"):
+        resolve_policies(["s0="])
+    with pytest.raises(ValueError, match="repeated: s0"):
+        resolve_policies(["s0=smc", "s0=pid"])
+
+
 @pytest.mark.parametrize("path", policies.zoo_dirs(), ids=lambda p: p.name)
 def test_a_shipped_policy_loads_tracks_and_says_how_it_was_trained(path):
     policy = load_policy_dir(path)

@@ -286,19 +286,43 @@ def test_the_tracking_ablation_writes_a_row_per_task_and_condition(tmp_path, cap
     ablation.main(
         ["--preset", "hard", "--metric", "tracking", "--policies", "smc_eso", "--tasks",
          "figure8_8s,figure8_4s", "--mass", "2.75", "--episodes", "2", "--episode-time", "2",
-         "--out", str(out)]
+         "--delays-ms", "2", "--out", str(out)]
     )  # fmt: skip
     text = out.read_text()
     assert text.startswith("# Tracking-error ablation")
     rows = [line for line in text.splitlines() if line.startswith("| figure8_")]
-    assert len(rows) == 2 * len(ablation.conditions("hard"))
+    assert len(rows) == 2 * (len(ablation.conditions("hard")) + 4)
+    assert "| figure8_8s | hard, delay 2 ms, observer told | " in text
     assert "| figure8_4s | hard − coulomb | " in text
     assert "smc_eso: rmse_phi_mrad" in capsys.readouterr().out
+
+
+def test_an_observer_told_the_true_delay_removes_most_of_the_delays_error():
+    """agents.ablation --delays-ms: with the delay as the cables' only imperfection, most of the
+    steepened observer SMC's error at a 2 ms delay is its assumed 3.5 ms; told 3.5 ms, it
+    tracks exactly as with its own assumption."""
+    rows = ablation.delay_conditions("hard", [2.0, 3.5])
+    base = BASELINES["smc_eso_steep_hard"].env_kwargs
+    task = task_options("figure8_4s") | {"mass": 2.75}
+    r = {
+        name: ablation.run_condition(base, rows[name], 4, 2000, 1.0, 4.0, task)
+        for name in rows
+        if name.startswith("elastic cables")
+    }
+    assumed = r["elastic cables + delay 2 ms"]["rmse_pos_mm"]
+    told = r["elastic cables + delay 2 ms, observer told"]["rmse_pos_mm"]
+    assert told < 0.2 * assumed
+    assert r["elastic cables + delay 3.5 ms, observer told"] == r["elastic cables + delay 3.5 ms"]
+    assert rows["hard, delay 2 ms"]["measurement_delay"] == 0.002
+    assert "observer_delay" not in rows["hard, delay 2 ms"]
 
 
 @pytest.mark.parametrize(
     "argv, message",
     [
+        (["--policies", "smc_eso", "--delays-ms", "60"], "[0, 50] ms"),
+        (["--policies", "smc_eso", "--delays-ms", "2,x"], "comma-separated numbers"),
+        (["--policies", "smc_eso,smc", "--delays-ms", "2"], "smc have none"),
         (["--tasks", "spiral"], "unknown task"),
         (["--mass", "0"], "--mass must be positive"),
         (["--metric", "energy"], "invalid choice"),

@@ -112,6 +112,8 @@ pub struct BatchInput {
     action_weight: Real,
     terminate_on_slack: bool,
     observe_base_command: bool,
+    /// Taken modulo 40, so that lengths above the largest (32) are refused.
+    history_length: u8,
     workspace: [Real; 3],
     metrics_window_start: Real,
     cable_stiffness: [Real; 2],
@@ -300,7 +302,7 @@ impl BatchInput {
             sliding_slope: vec3(&self.sliding_slope, d.sliding_slope),
             terminate_on_slack: self.terminate_on_slack,
             observe_base_command: self.observe_base_command,
-            history_length: d.history_length,
+            history_length: usize::from(self.history_length % 40),
             workspace: vec3(&self.workspace, d.workspace),
             metrics_window_start: self.metrics_window_start.value(d.metrics_window_start),
             cable_stiffness: range(&self.cable_stiffness, &d.cable_stiffness),
