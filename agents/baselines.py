@@ -263,9 +263,12 @@ OBSERVER_STEEP = (120.0, 0.05, 1.0, 10.0, 2.0)
 # validation cells (docs/hard.md).
 OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
 # That controller feeding forward the drums' Coulomb friction (N·m per drum) with its tensions
-# planned above a floor (N), chosen by the same rule on the same cells: the strongest classical
-# baseline on the hard benchmark (docs/hard.md).
+# planned above a floor (N), chosen by the same rule on the same cells (docs/hard.md).
 OBSERVER_FRICTION_HARD = (*OBSERVER_STEEP_HARD, 0.025, 6.0)
+# The same assuming a delay of 3 ms, one control tick less than 3.5 ms rounds to, chosen by the
+# same rule on the same cells among 2, 3 and 4 ms: the strongest classical baseline on the hard
+# benchmark (docs/hard.md).
+OBSERVER_HARD = (80.0, 0.1, 3.0, *OBSERVER_FRICTION_HARD[3:])
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -280,6 +283,7 @@ BASELINES: dict[str, ZeroResidual] = {
         ObserverSmc(*OBSERVER_STEEP, name="smc_eso_steep"),
         ObserverSmc(*OBSERVER_STEEP_HARD, name="smc_eso_steep_hard"),
         ObserverSmc(*OBSERVER_FRICTION_HARD, name="smc_eso_fc_hard"),
+        ObserverSmc(*OBSERVER_HARD, name="smc_eso_hard"),
     )
 }
 

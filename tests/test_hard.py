@@ -189,18 +189,21 @@ def test_the_observer_smc_cuts_the_integral_smcs_error_on_the_hard_benchmark():
         assert rmse["smc_eso"] < 0.2 * rmse["smc_integral"], (mass, rmse)
 
 
-def test_the_hard_target_is_defined_on_the_friction_compensated_observer_smc_the_strongest():
+def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
     # TARGET_HARD's baseline is the strongest classical controller on the hard benchmark: on
     # validation-style episodes (seed 7000, used by no reported table) the steepened observer
-    # SMC tracks better than the unsteepened one at both ends of the mass range, and feeding
-    # forward the drums' friction removes a third of its φ error, neither with a slack episode.
-    assert TARGET_HARD.baseline == "smc_eso_fc_hard"
+    # SMC tracks better than the unsteepened one at both ends of the mass range, feeding
+    # forward the drums' friction removes a third of its φ error, and assuming 3 ms instead of
+    # the 4 ticks 3.5 ms rounds to tracks better still, none with a slack episode.
+    assert TARGET_HARD.baseline == "smc_eso_hard"
     steep = BASELINES["smc_eso_steep_hard"]
     assert steep.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
     fc = BASELINES["smc_eso_fc_hard"]
     assert fc.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4/0.025/6").env_kwargs
+    best = BASELINES["smc_eso_hard"]
+    assert best.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3/20/4/0.025/6").env_kwargs
     scenario = Scenario(condition="hard")
-    names = ("smc_eso", "smc_eso_steep_hard", "smc_eso_fc_hard")
+    names = ("smc_eso", "smc_eso_steep_hard", "smc_eso_fc_hard", "smc_eso_hard")
     for mass in (1.5, 4.0):
         runs = {
             name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario) for name in names
@@ -210,6 +213,7 @@ def test_the_hard_target_is_defined_on_the_friction_compensated_observer_smc_the
         assert rmse["smc_eso_steep_hard"] < 0.8 * rmse["smc_eso"], (mass, rmse)
         assert rmse["smc_eso_fc_hard"] < rmse["smc_eso_steep_hard"], (mass, rmse)
         assert phi["smc_eso_fc_hard"] < 0.75 * phi["smc_eso_steep_hard"], (mass, phi)
+        assert rmse["smc_eso_hard"] < rmse["smc_eso_fc_hard"], (mass, rmse)
         for name in names[1:]:
             assert all(m["slack_events"] == 0 for m in runs[name]), name
 
