@@ -32,7 +32,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
-from agents.common import TASK_SECONDS, task_options
+from agents.common import TASK_SECONDS, number_list, task_options
 from cablegym.config import OPTION_SPECS, RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -211,9 +211,9 @@ def ablation_table(
     several = len(tasks) > 1
     header = "| " + ("task | " if several else "") + "condition | " + " | ".join(columns)
     lines = [header + " |", "|---|" + ("---|" if several else "") + "---|---|" * len(policies)]
+    rows = conditions(preset) | delay_conditions(preset, delays_ms)
     for task in tasks:
         seconds = TASK_SECONDS[task] if episode_time is None else episode_time
-        rows = conditions(preset) | delay_conditions(preset, delays_ms)
         for name, options in rows.items():
             row = [
                 cells(
@@ -337,7 +337,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             f"unknown baseline(s) {', '.join(unknown)}; choose from {', '.join(BASELINES)}"
         )
     try:
-        args.delays_ms = [float(d) for d in args.delays_ms.split(",") if d.strip()]
+        args.delays_ms = number_list(args.delays_ms)
     except ValueError:
         parser.error(f"--delays-ms: expected comma-separated numbers of ms, got {args.delays_ms!r}")
     if not all(0.0 <= d <= MAX_DELAY_MS for d in args.delays_ms):

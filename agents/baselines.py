@@ -266,9 +266,9 @@ OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
 # planned above a floor (N), chosen by the same rule on the same cells (docs/hard.md).
 OBSERVER_FRICTION_HARD = (*OBSERVER_STEEP_HARD, 0.025, 6.0)
 # The same assuming a delay of 3 ms, one control tick less than 3.5 ms rounds to, chosen by the
-# same rule on the same cells among 2, 3 and 4 ms: the strongest classical baseline on the hard
+# same rule on the same cells among 2, 3 and 3.5 ms: the strongest classical baseline on the hard
 # benchmark (docs/hard.md).
-OBSERVER_HARD = (80.0, 0.1, 3.0, *OBSERVER_FRICTION_HARD[3:])
+OBSERVER_HARD = (*OBSERVER_FRICTION_HARD[:2], 3.0, *OBSERVER_FRICTION_HARD[3:])
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
