@@ -17,7 +17,9 @@ gives the mean rmse_pos_mm and rmse_phi_mrad (± two standard errors), an error 
 a controller's error each imperfection causes. ``--delays-ms 2,3.5,5`` adds, for each fixed
 measurement delay, the cables with that delay alone and the whole preset with it, once with the
 observer's own assumed delay and once with the observer told the true one: how much of the
-delay's error is the observer's wrong assumption rather than the delay.
+delay's error is the observer's wrong assumption rather than the delay. ``--without
+wrench+payload`` adds the preset without those groups (and, with ``--delays-ms``, with each delay
+told to the observer): what is left when several imperfections are taken away at once.
 """
 
 from __future__ import annotations
@@ -72,11 +74,28 @@ def _check_groups(preset: str) -> None:
         raise RuntimeError(f"ablation groups {covered} do not cover the {preset} preset {options}")
 
 
-def delay_conditions(preset: str, delays_ms: Sequence[float]) -> dict[str, dict[str, Any]]:
+def _groups_removed(preset: str, removed: Sequence[str]) -> tuple[str, dict[str, Any]]:
+    """The name and the options of ``preset`` without the groups ``removed``."""
+    groups = PRESET_GROUPS[preset]
+    unknown = [g for g in removed if g not in groups]
+    if unknown:
+        raise ValueError(
+            f"no group {', '.join(unknown)} in the {preset} preset; choose from {', '.join(groups)}"
+        )
+    values = RANDOMIZE_PRESETS[preset]
+    kept = {k: values[k] for g in groups if g not in removed for k in groups[g]}
+    return " − ".join([preset, *removed]), kept
+
+
+def delay_conditions(
+    preset: str, delays_ms: Sequence[float], without: Sequence[Sequence[str]] = ()
+) -> dict[str, dict[str, Any]]:
     """For each fixed measurement delay d (ms): the elastic cables with that delay alone and the
     whole ``preset`` with it, each once with the policy's own assumed delay and once with an
-    observer told d (``observer_delay``): how much of the delay's error is the assumption's."""
+    observer told d (``observer_delay``): how much of the delay's error is the assumption's. Each
+    set of groups in ``without`` adds the preset without them, with the delay d and told it."""
     whole = conditions(preset)[preset]
+    reduced = [_groups_removed(preset, groups) for groups in without]
     out: dict[str, dict[str, Any]] = {}
     for d in delays_ms:
         fixed = {"measurement_delay": d / 1e3}
@@ -85,7 +104,14 @@ def delay_conditions(preset: str, delays_ms: Sequence[float]) -> dict[str, dict[
         out[f"elastic cables + delay {d:g} ms, observer told"] = fixed | told
         out[f"{preset}, delay {d:g} ms"] = whole | fixed
         out[f"{preset}, delay {d:g} ms, observer told"] = whole | fixed | told
+        for name, options in reduced:
+            out[f"{name}, delay {d:g} ms, observer told"] = options | fixed | told
     return out
+
+
+def removal_conditions(preset: str, without: Sequence[Sequence[str]]) -> dict[str, dict[str, Any]]:
+    """The preset without each set of groups in ``without`` ("hard − wrench − payload")."""
+    return dict(_groups_removed(preset, groups) for groups in without)
 
 
 def conditions(preset: str = "full") -> dict[str, dict[str, Any]]:
@@ -191,12 +217,13 @@ def ablation_table(
     mass: float | None = None,
     metric: str = "slack",
     delays_ms: Sequence[float] = (),
+    without: Sequence[Sequence[str]] = (),
 ) -> str:
     """The markdown table: one row per task and condition, for each policy its slack-episode
     share (all, start transient, after) and mean slack time per episode (``metric="slack"``), or
     its mean rmse_pos_mm and rmse_phi_mrad (``metric="tracking"``). A ``mass`` (kg) holds the
-    true mass in every condition; without it the load group draws it. ``delays_ms`` adds the
-    rows of `delay_conditions`."""
+    true mass in every condition; without it the load group draws it. ``without`` adds the rows
+    of `removal_conditions`, ``delays_ms`` those of `delay_conditions`."""
     if metric not in METRICS:
         raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if metric == "slack":
@@ -211,7 +238,11 @@ def ablation_table(
     several = len(tasks) > 1
     header = "| " + ("task | " if several else "") + "condition | " + " | ".join(columns)
     lines = [header + " |", "|---|" + ("---|" if several else "") + "---|---|" * len(policies)]
-    rows = conditions(preset) | delay_conditions(preset, delays_ms)
+    rows = (
+        conditions(preset)
+        | removal_conditions(preset, without)
+        | delay_conditions(preset, delays_ms, without)
+    )
     for task in tasks:
         seconds = TASK_SECONDS[task] if episode_time is None else episode_time
         for name, options in rows.items():
@@ -246,6 +277,10 @@ def page(table: str, argv: Sequence[str], args: argparse.Namespace) -> str:
         f'"{args.preset} − G" is the preset without it (the groups: '
         f"`agents.ablation.PRESET_GROUPS[{args.preset!r}]`)."
     )
+    if args.without:
+        conditions += (
+            ' "hard − G − H" leaves out several groups; with a delay d, the observer is told d.'
+        ).replace("hard", args.preset)
     if args.delays_ms:
         conditions += (
             ' "delay d ms" fixes the measurement delay at d; "observer told" also sets the '
@@ -328,8 +363,24 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "delay fixed, with the policy's own assumed delay and with an observer told it "
         "(default: none)",
     )
+    parser.add_argument(
+        "--without",
+        default="",
+        help="comma-separated sets of groups joined by '+' (wrench+payload): for each, a row of "
+        "the preset without them, and with each --delays-ms delay told to the observer "
+        "(default: none)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
+    args.without = [
+        [g.strip() for g in item.split("+") if g.strip()]
+        for item in args.without.split(",")
+        if item.strip()
+    ]
+    try:
+        removal_conditions(args.preset, args.without)
+    except ValueError as e:
+        parser.error(f"--without: {e}")
     args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
     unknown = [p for p in args.policies if p not in BASELINES]
     if unknown:
@@ -379,6 +430,7 @@ def main(argv: list[str] | None = None) -> None:
         mass=args.mass,
         metric=args.metric,
         delays_ms=args.delays_ms,
+        without=args.without,
     )
     print(table)
     if args.out is not None:

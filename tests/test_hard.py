@@ -321,9 +321,30 @@ def test_an_observer_told_the_true_delay_removes_most_of_the_delays_error():
     assert "observer_delay" not in rows["hard, delay 2 ms"]
 
 
+def test_the_ablation_leaves_several_groups_out_and_tells_the_delay_there():
+    """agents.ablation --without wrench+payload: the preset without both step disturbances, and
+    with each fixed delay told to the observer; smc_eso_hard tracks better without the steps."""
+    removed = ablation.removal_conditions("hard", [["wrench", "payload"]])
+    options = removed["hard − wrench − payload"]
+    assert "disturbance_wrench" not in options and "payload_change" not in options
+    assert options["coulomb_friction"] == RANDOMIZE_PRESETS["hard"]["coulomb_friction"]
+    rows = ablation.delay_conditions("hard", [2.0], [["wrench", "payload"]])
+    told = rows["hard − wrench − payload, delay 2 ms, observer told"]
+    assert told == options | {"measurement_delay": 0.002, "observer_delay": 0.002}
+    base = BASELINES["smc_eso_hard"].env_kwargs
+    task = task_options("figure8_8s") | {"mass": 2.75}
+    whole = ablation.conditions("hard")["hard"]
+    r = {
+        name: ablation.run_condition(base, o, 6, 2000, 1.0, 10.0, task)
+        for name, o in (("hard", whole), ("without", options))
+    }
+    assert r["without"]["rmse_pos_mm"] < r["hard"]["rmse_pos_mm"]
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
+        (["--preset", "hard", "--without", "wrench+spin"], "no group spin in the hard preset"),
         (["--policies", "smc_eso", "--delays-ms", "60"], "[0, 50] ms"),
         (["--policies", "smc_eso", "--delays-ms", "2,x"], "comma-separated numbers"),
         (["--policies", "smc_eso,smc", "--delays-ms", "2"], "smc have none"),
