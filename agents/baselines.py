@@ -174,7 +174,10 @@ class ObserverSmc(ZeroResidual):
     three-field law and the approach speed K/Λ is (C/L)/(1/5) times its 0.4 m/s; y keeps the
     three-field law. ``smc_eso:W/PHI/D/L/C/F`` also feeds forward a Coulomb friction of ``F``
     N·m per drum in the torques (``friction_compensation``), and ``smc_eso:W/PHI/D/L/C/F/T``
-    plans its tensions above a floor of ``T`` N (``tension_min``; default 5). Raises the env's
+    plans its tensions above a floor of ``T`` N (``tension_min``; default 5). ``W`` written
+    ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``) schedules the bandwidth on the
+    estimated mass: ``W0`` rad/s up to ``M0`` kg, ``W1`` from ``M1`` kg on, linear between
+    (``observer_bandwidth_heavy``, ``observer_schedule_masses``). Raises the env's
     InvalidParameterError (a ValueError) for a value out of its range.
     """
 
@@ -190,6 +193,7 @@ class ObserverSmc(ZeroResidual):
         friction: float | None = None,
         floor: float | None = None,
         name: str | None = None,
+        schedule: tuple[float, float, float] | None = None,
     ) -> None:
         if floor is not None and friction is None:
             friction = 0.0
@@ -199,19 +203,34 @@ class ObserverSmc(ZeroResidual):
         default_slope = OPTION_DEFAULTS["sliding_slope"][1]
         slope = default_slope if slope is None else slope
         c = 1.0 if gain_scale is None else gain_scale
-        fields = [bandwidth, boundary, delay_ms] + ([slope, c] if steep else [])
-        fields += ([] if friction is None else [friction]) + ([] if floor is None else [floor])
+        w = f"{bandwidth:g}"
+        if schedule is not None:
+            w += "-{:g}@{:g}-{:g}".format(*schedule)
+        fields = [w] + [f"{v:g}" for v in [boundary, delay_ms] + ([slope, c] if steep else [])]
+        fields += [f"{v:g}" for v in ([] if friction is None else [friction])]
+        fields += [f"{v:g}" for v in ([] if floor is None else [floor])]
+        bandwidth_text = (
+            f"{bandwidth:g} rad/s"
+            if schedule is None
+            else f"{bandwidth:g} rad/s up to an estimated {schedule[1]:g} kg, rising to "
+            f"{schedule[0]:g} rad/s at {schedule[2]:g} kg"
+        )
         super().__init__(
-            name or f"{self.PREFIX}:{'/'.join(f'{v:g}' for v in fields)}",
+            name or f"{self.PREFIX}:{'/'.join(fields)}",
             "smc",
             f"SMC (boundary layer {boundary:g}) with an extended-state observer of bandwidth "
-            f"{bandwidth:g} rad/s assuming {delay_ms:g} ms of measurement delay",
+            f"{bandwidth_text} assuming {delay_ms:g} ms of measurement delay",
         )
         self.env_kwargs.update(
             observer_bandwidth=float(bandwidth),
             boundary_layer=float(boundary),
             observer_delay=float(delay_ms) / 1000.0,
         )
+        if schedule is not None:
+            heavy, light_mass, heavy_mass = (float(v) for v in schedule)
+            self.env_kwargs.update(
+                observer_bandwidth_heavy=heavy, observer_schedule_masses=(light_mass, heavy_mass)
+            )
         if steep:
             self.env_kwargs.update(
                 sliding_slope=(float(slope), default_slope, float(slope)),
@@ -233,7 +252,8 @@ class ObserverSmc(ZeroResidual):
     @classmethod
     def parse(cls, spec: str) -> ObserverSmc:
         """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``), ``smc_eso:W/PHI/D/L/C``,
-        ``smc_eso:W/PHI/D/L/C/F`` or ``smc_eso:W/PHI/D/L/C/F/T``."""
+        ``smc_eso:W/PHI/D/L/C/F`` or ``smc_eso:W/PHI/D/L/C/F/T``; ``W`` may be a schedule
+        ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``)."""
         prefix, _, values = spec.partition(":")
         parts = values.split("/")
         if prefix != cls.PREFIX or len(parts) not in (3, 5, 6, 7):
@@ -241,11 +261,21 @@ class ObserverSmc(ZeroResidual):
                 "an observer SMC is smc_eso:W/PHI/D, smc_eso:W/PHI/D/L/C, "
                 f"smc_eso:W/PHI/D/L/C/F or smc_eso:W/PHI/D/L/C/F/T, got {spec!r}"
             )
+        bands, at, masses = parts[0].partition("@")
         try:
+            if at:
+                (w0, w1), (m0, m1) = bands.split("-"), masses.split("-")
+                schedule: tuple[float, float, float] | None = (float(w1), float(m0), float(m1))
+                parts[0] = w0
+            else:
+                schedule = None
             numbers = [float(v) for v in parts]
         except ValueError:
-            raise ValueError(f"smc_eso: the fields must be numbers, got {values!r}") from None
-        return cls(*numbers)
+            raise ValueError(
+                "smc_eso: the fields must be numbers, W a number or a schedule W0-W1@M0-M1, "
+                f"got {values!r}"
+            ) from None
+        return cls(*numbers, schedule=schedule)
 
 
 # The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule
@@ -266,9 +296,13 @@ OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
 # planned above a floor (N), chosen by the same rule on the same cells (docs/hard.md).
 OBSERVER_FRICTION_HARD = (*OBSERVER_STEEP_HARD, 0.025, 6.0)
 # The same assuming a delay of 3 ms, one control tick less than 3.5 ms rounds to, chosen by the
-# same rule on the same cells among 2, 3 and 3.5 ms: the strongest classical baseline on the hard
-# benchmark (docs/hard.md).
+# same rule on the same cells among 2, 3 and 3.5 ms (docs/hard.md).
 OBSERVER_HARD = (*OBSERVER_FRICTION_HARD[:2], 3.0, *OBSERVER_FRICTION_HARD[3:])
+# That controller with its observer's bandwidth scheduled on the estimated mass: 80 rad/s up to
+# 1.6 kg, rising to 320 rad/s at 2 kg (heavy bandwidth, light and heavy mass), chosen by the same
+# rule on the same cells among heavy bandwidths of 160-400 rad/s and ramps from 1.6-2 to 2.5-3 kg
+# (docs/hard.md): the strongest classical baseline on the hard benchmark.
+OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -284,6 +318,7 @@ BASELINES: dict[str, ZeroResidual] = {
         ObserverSmc(*OBSERVER_STEEP_HARD, name="smc_eso_steep_hard"),
         ObserverSmc(*OBSERVER_FRICTION_HARD, name="smc_eso_fc_hard"),
         ObserverSmc(*OBSERVER_HARD, name="smc_eso_hard"),
+        ObserverSmc(*OBSERVER_HARD, name="smc_eso_sched_hard", schedule=OBSERVER_SCHEDULE_HARD),
     )
 }
 

@@ -3,7 +3,8 @@ validation episodes.
 
     python -m agents.tune_observer [--condition hard] [--bandwidths 20,40,80,160]
         [--boundaries 0.05,0.1,0.2] [--delays-ms 0,3.5] [--steep L/C,...] [--frictions F,...]
-        [--tension-mins T,...] [--episodes 100] [--out docs/observer_tuning.md]
+        [--tension-mins T,...] [--schedules W1@M0-M1,...] [--episodes 100]
+        [--out docs/observer_tuning.md]
 
 Each candidate runs as ``smc_eso:W/PHI/D`` (`agents.baselines.ObserverSmc`: the boundary-layer
 SMC with layer width PHI m/s (rad/s for φ) and an extended-state observer of bandwidth W rad/s
@@ -11,7 +12,9 @@ assuming a measurement delay of D ms), and with ``--steep`` also as ``smc_eso:W/
 each pair L/C (in x and φ, sliding-surface slope L 1/s and C times the switching gain and
 boundary layer); with ``--frictions`` each steepened candidate runs as ``smc_eso:W/PHI/D/L/C/F``
 for each F instead, feeding forward a Coulomb friction of F N·m per drum, and with
-``--tension-mins`` as ``smc_eso:W/PHI/D/L/C/F/T`` for each planning floor T N as well.
+``--tension-mins`` as ``smc_eso:W/PHI/D/L/C/F/T`` for each planning floor T N as well. With
+``--schedules``, every candidate also runs with each bandwidth schedule W1@M0-M1 (W rad/s up to
+an estimated mass of M0 kg, rising to W1 rad/s at M1 kg: ``smc_eso:W-W1@M0-M1/...``).
 ``--condition hard`` (the default) runs the training task's random references and the circle at
 1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard benchmark reports on are
 not among these cells); ``--condition full`` runs the tension target's cells, the circle and
@@ -73,6 +76,22 @@ def steepness_list(text: str) -> list[tuple[float, float]]:
     return pairs
 
 
+def schedule_list(text: str) -> list[tuple[float, float, float]]:
+    """``"240@2-2.5"`` as [(240, 2, 2.5)]: heavy bandwidth (rad/s) and the masses (kg) of a
+    bandwidth schedule."""
+    schedules = []
+    for part in text.split(","):
+        bandwidth, _, masses = part.strip().partition("@")
+        try:
+            light, heavy = (float(m) for m in masses.split("-"))
+            schedules.append((float(bandwidth), light, heavy))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--schedules takes W1@M0-M1 (rad/s, kg), got {part!r}"
+            ) from None
+    return schedules
+
+
 def choose(scores: dict[str, dict[str, float]]) -> str:
     """The rule of the module's docstring over ``{name: score}``."""
     return min(scores, key=lambda n: (scores[n]["slack_episodes"], scores[n]["rmse_pos_mm"]))
@@ -127,6 +146,14 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated planning floors (N) for each friction candidate "
         "(smc_eso:W/PHI/D/L/C/F/T; needs --frictions)",
     )
+    parser.add_argument(
+        "--schedules",
+        type=schedule_list,
+        default=[],
+        help="comma-separated bandwidth schedules W1@M0-M1: also run each candidate with its "
+        "bandwidth rising to W1 rad/s between estimated masses M0 and M1 kg "
+        "(smc_eso:W-W1@M0-M1/...)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
@@ -143,11 +170,12 @@ def main(argv: list[str] | None = None) -> None:
             (*pair, f, *t) for pair in args.steep for f in args.frictions for t in floors
         ]
     candidates = [
-        ObserverSmc(w, phi, d, *steep)
+        ObserverSmc(w, phi, d, *steep, schedule=schedule)
         for phi in args.boundaries
         for w in args.bandwidths
         for d in args.delays_ms
         for steep in steepness
+        for schedule in [None, *args.schedules]
     ]
     tasks, masses = CELLS[args.condition]
     records = evaluate(

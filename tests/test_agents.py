@@ -76,6 +76,10 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
             "smc_eso_steep_hard": observer | STEEP_GAINS,
             "smc_eso_fc_hard": observer | STEEP_GAINS | {"friction_compensation", "tension_min"},
             "smc_eso_hard": observer | STEEP_GAINS | {"friction_compensation", "tension_min"},
+            "smc_eso_sched_hard": observer
+            | STEEP_GAINS
+            | {"friction_compensation", "tension_min"}
+            | {"observer_bandwidth_heavy", "observer_schedule_masses"},
         }
         base = "smc" if name in observers else name.split("_floor")[0].split("_tfb")[0]
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}

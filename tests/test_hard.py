@@ -58,6 +58,11 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_ignores_residual": True}, "observer_ignores_residual.*observer_bandwidth > 0"),
         ({"friction_compensation": -0.01}, r"friction_compensation.*\[0e0, 1e1\]"),
         ({"friction_compensation": 0.02, "base": "none", "action": "torque"}, "friction_comp"),
+        ({"observer_bandwidth_heavy": 240.0}, "observer_bandwidth_heavy.*observer_bandwidth > 0"),
+        ({"observer_bandwidth": 80.0, "observer_bandwidth_heavy": 40.0}, r"heavy.*\[8e1, 5e2\]"),
+        ({"observer_bandwidth": 80.0, "observer_bandwidth_heavy": 600.0}, "heavy.*5e2"),
+        ({"observer_schedule_masses": (2.5, 2.0)}, "observer_schedule_masses.*light < heavy"),
+        ({"observer_schedule_masses": (0.0, 2.0)}, "observer_schedule_masses"),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -105,6 +110,9 @@ def test_an_observer_that_ignores_the_residual_cancels_its_steady_part():
         "smc_eso:40/0.1/0/10/2/-0.01",
         "smc_eso:40/0.1/0/10/2/0.01/0",
         "smc_eso:40/0.1/0/10/2/0.01/6/1",
+        "smc_eso:80-240@2/0.1/3",
+        "smc_eso:80-20@2-2.5/0.1/3",
+        "smc_eso:80-240@2.5-2/0.1/3",
     ],
 )
 def test_bad_observer_specs_are_value_errors(spec):
@@ -121,6 +129,33 @@ def test_the_observer_baseline_is_named_and_parsed_alike():
         f"{kw['observer_delay'] * 1000:g}"
     )
     assert same.env_kwargs == kw and kw["base"] == "smc"
+
+
+def test_a_scheduled_observer_spec_names_its_schedule_and_sets_both_options():
+    policy = ObserverSmc.parse("smc_eso:80-240@2-2.5/0.1/3/20/4/0.025/6")
+    assert policy.name == "smc_eso:80-240@2-2.5/0.1/3/20/4/0.025/6"
+    kw = policy.env_kwargs
+    assert kw["observer_bandwidth"] == 80.0 and kw["observer_bandwidth_heavy"] == 240.0
+    assert kw["observer_schedule_masses"] == (2.0, 2.5)
+    assert BASELINES["smc_eso_sched_hard"].name == "smc_eso_sched_hard"
+    cablegym.CableRobotEnv(**kw).close()
+
+
+def test_the_scheduled_observer_raises_its_bandwidth_on_a_heavy_platform_only():
+    """smc_eso_sched_hard: at 4.0 kg on the slow figure-eight under `hard` its observer's
+    bandwidth rises and it tracks with less error than smc_eso_hard at 80 rad/s; at 1.5 kg
+    (estimated below 1.6 kg until a payload is added) it tracks within 10 % of it."""
+    base = {"hard": BASELINES["smc_eso_hard"], "sched": BASELINES["smc_eso_sched_hard"]}
+    whole = ablation.conditions("hard")["hard"]
+    err = {
+        (name, mass): ablation.run_condition(
+            p.env_kwargs, whole, 6, 2000, 1.0, 10.0, task_options("figure8_8s") | {"mass": mass}
+        )["rmse_pos_mm"]
+        for name, p in base.items()
+        for mass in (1.5, 4.0)
+    }
+    assert err["sched", 4.0] < 0.8 * err["hard", 4.0]
+    assert err["sched", 1.5] == pytest.approx(err["hard", 1.5], rel=0.1)
 
 
 def test_the_five_field_observer_spec_steepens_x_and_phi_only():
@@ -193,9 +228,11 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
     # TARGET_HARD's baseline is the strongest classical controller on the hard benchmark: on
     # validation-style episodes (seed 7000, used by no reported table) the steepened observer
     # SMC tracks better than the unsteepened one at both ends of the mass range, feeding
-    # forward the drums' friction removes a third of its φ error, and assuming 3 ms instead of
-    # the 4 ticks 3.5 ms rounds to tracks better still, none with a slack episode.
-    assert TARGET_HARD.baseline == "smc_eso_hard"
+    # forward the drums' friction removes a third of its φ error, assuming 3 ms instead of
+    # the 4 ticks 3.5 ms rounds to tracks better still, and scheduling its observer's bandwidth
+    # on the estimated mass better again at 4.0 kg and no worse at 1.5 kg, none with a slack
+    # episode.
+    assert TARGET_HARD.baseline == "smc_eso_sched_hard"
     steep = BASELINES["smc_eso_steep_hard"]
     assert steep.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
     fc = BASELINES["smc_eso_fc_hard"]
@@ -203,7 +240,16 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
     best = BASELINES["smc_eso_hard"]
     assert best.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3/20/4/0.025/6").env_kwargs
     scenario = Scenario(condition="hard")
-    names = ("smc_eso", "smc_eso_steep_hard", "smc_eso_fc_hard", "smc_eso_hard")
+    sched = BASELINES["smc_eso_sched_hard"]
+    parsed = ObserverSmc.parse("smc_eso:80-320@1.6-2/0.1/3/20/4/0.025/6")
+    assert sched.env_kwargs == parsed.env_kwargs
+    names = (
+        "smc_eso",
+        "smc_eso_steep_hard",
+        "smc_eso_fc_hard",
+        "smc_eso_hard",
+        "smc_eso_sched_hard",
+    )
     for mass in (1.5, 4.0):
         runs = {
             name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario) for name in names
@@ -214,6 +260,8 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
         assert rmse["smc_eso_fc_hard"] < rmse["smc_eso_steep_hard"], (mass, rmse)
         assert phi["smc_eso_fc_hard"] < 0.75 * phi["smc_eso_steep_hard"], (mass, phi)
         assert rmse["smc_eso_hard"] < rmse["smc_eso_fc_hard"], (mass, rmse)
+        bound = 0.8 if mass == 4.0 else 1.02
+        assert rmse["smc_eso_sched_hard"] < bound * rmse["smc_eso_hard"], (mass, rmse)
         for name in names[1:]:
             assert all(m["slack_events"] == 0 for m in runs[name]), name
 
@@ -254,6 +302,13 @@ def test_tune_observer_runs_the_steepened_candidates_on_the_tension_targets_cell
     # The steep law closes the circle's start offset before the window opens (docs/tension.md).
     assert "chosen: smc_eso:120/0.05/1/10/2\n" in text
     assert text in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("schedule", ["240", "240@2", "x@2-2.5"])
+def test_tune_observer_refuses_a_malformed_schedule(schedule, capsys):
+    with pytest.raises(SystemExit):
+        tune_observer.main(["--schedules", schedule])
+    assert "--schedules takes W1@M0-M1" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("steep", ["10", "10/2/3", "a/2"])

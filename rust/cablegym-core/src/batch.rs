@@ -6,7 +6,7 @@ use crate::controller::{BaseController, Law, TensionFeedback};
 use crate::env::{ActionMode, EnvConfig, OBS_BASE_DIM, OBS_BOUND};
 use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
-use crate::observer::DisturbanceObserver;
+use crate::observer::{BandwidthSchedule, DisturbanceObserver};
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
@@ -643,7 +643,20 @@ fn reset_robot(
                 TensionFeedback::new(cfg.tension_feedback_gain, cfg.tension_feedback_time)
             });
             c.observer = (cfg.observer_bandwidth > 0.0).then(|| {
-                DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
+                let observer =
+                    DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks());
+                if cfg.observer_bandwidth_heavy > 0.0 {
+                    let (light_mass, heavy_mass) = cfg.observer_schedule_masses;
+                    observer.with_schedule(BandwidthSchedule {
+                        heavy_bandwidth: cfg.observer_bandwidth_heavy,
+                        light_mass,
+                        heavy_mass,
+                        nominal_mass: c.nominal().mass,
+                        gravity: c.nominal().g(),
+                    })
+                } else {
+                    observer
+                }
             });
             c.observer_ignores_residual = cfg.observer_ignores_residual;
             Some(c)

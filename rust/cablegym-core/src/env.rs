@@ -425,6 +425,16 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0",
     }
+    "observer_bandwidth_heavy" => observer_bandwidth_heavy: f64 = 0.0; {
+        kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
+        per_episode: false, none_default: false,
+        doc: "schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt`",
+    }
+    "observer_schedule_masses" => observer_schedule_masses: (f64, f64) = (2.0, 2.5); {
+        kind: Kind::Pair, unit: "kg", bounds: Some(Bounds::left_open(0.0, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "the estimated masses between which `observer_bandwidth_heavy`'s schedule rises from `observer_bandwidth` to it, the first less than the second",
+    }
     "friction_compensation" => friction_compensation: f64 = 0.0; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
         per_episode: false, none_default: false,
@@ -620,6 +630,29 @@ impl EnvConfig {
                 "observer_delay",
                 self.observer_delay,
                 "0 unless observer_bandwidth > 0 (there is no observer)",
+            ));
+        }
+        if self.observer_bandwidth_heavy > 0.0 {
+            if self.observer_bandwidth == 0.0 {
+                return Err(Error::invalid(
+                    "observer_bandwidth_heavy",
+                    self.observer_bandwidth_heavy,
+                    "0 unless observer_bandwidth > 0 (there is no observer)",
+                ));
+            }
+            within(
+                "observer_bandwidth_heavy",
+                self.observer_bandwidth_heavy,
+                self.observer_bandwidth,
+                0.5 / self.control_dt,
+            )?;
+        }
+        let (light, heavy) = self.observer_schedule_masses;
+        if light >= heavy {
+            return Err(Error::invalid(
+                "observer_schedule_masses",
+                format!("({light}, {heavy})"),
+                "(light, heavy) kg with light < heavy",
             ));
         }
         if self.observer_ignores_residual && self.observer_bandwidth == 0.0 {

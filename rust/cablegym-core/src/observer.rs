@@ -17,6 +17,12 @@
 //! its input and its measurement belong to the same instant), and the controller is given the
 //! state predicted forward to now over the commands since, `v = v_m + Σ (u_k + d̂) dt` and the
 //! pose likewise (a Smith predictor on the double integrator).
+//!
+//! The bandwidth may be scheduled on the platform's mass, estimated from the vertical
+//! disturbance (a [`BandwidthSchedule`]): the planner realises a command `u` on the nominal mass
+//! `m₀`, so that on a platform of mass `m` under gravity `g`, `d_y = (m₀/m − 1)(u_y + g)` and
+//! `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`. The elastic cables bound the bandwidth of a light
+//! platform, not of a heavy one (docs/hard.md).
 
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
@@ -26,11 +32,60 @@ use std::collections::VecDeque;
 /// (gravity is 9.81 m/s²; a saturated distribution must not wind the estimate up without end).
 pub const ESTIMATE_LIMIT: f64 = 50.0;
 
+/// The time constant with which a scheduled bandwidth rises, s (it falls at once).
+pub const SCHEDULE_RISE_TIME: f64 = 0.5;
+
+/// A bandwidth scheduled on the estimated mass: the observer's own bandwidth up to
+/// `light_mass`, `heavy_bandwidth` from `heavy_mass` on, linear in between.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BandwidthSchedule {
+    /// The bandwidth from `heavy_mass` on, rad/s.
+    pub heavy_bandwidth: f64,
+    /// The estimated mass up to which the observer keeps its own bandwidth, kg.
+    pub light_mass: f64,
+    /// The estimated mass from which it runs at `heavy_bandwidth`, kg (> `light_mass`).
+    pub heavy_mass: f64,
+    /// The controller's nominal mass `m₀`, kg.
+    pub nominal_mass: f64,
+    /// Gravity along −y, m/s² (0 without gravity: the mass is then not observable and the
+    /// observer keeps its own bandwidth).
+    pub gravity: f64,
+}
+
+impl BandwidthSchedule {
+    /// The mass estimate from the vertical disturbance estimate `d_y` and the vertical command
+    /// `u_y` it was estimated under, kg; `None` where the vertical force is too small to tell.
+    pub fn mass_estimate(&self, d_y: f64, u_y: f64) -> Option<f64> {
+        let planned = u_y + self.gravity;
+        let realised = planned + d_y;
+        // Below 1 m/s² of planned or realised vertical acceleration the ratio is noise.
+        (planned > 1.0 && realised > 1.0).then(|| self.nominal_mass * planned / realised)
+    }
+
+    /// The bandwidth for the estimated mass `mass`, given the observer's own `bandwidth`.
+    pub fn bandwidth(&self, bandwidth: f64, mass: f64) -> f64 {
+        let share =
+            ((mass - self.light_mass) / (self.heavy_mass - self.light_mass)).clamp(0.0, 1.0);
+        bandwidth + share * (self.heavy_bandwidth - bandwidth)
+    }
+}
+
 /// The disturbance observer of one robot's base controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DisturbanceObserver {
-    /// Bandwidth `ω`, rad/s: both poles of the estimation error at `−ω`.
+    /// Bandwidth `ω`, rad/s: both poles of the estimation error at `−ω` (without a schedule, or
+    /// while the estimated mass is light).
     pub bandwidth: f64,
+    /// The schedule of the bandwidth on the estimated mass, if any.
+    #[serde(default)]
+    pub schedule: Option<BandwidthSchedule>,
+    /// The bandwidth in use, rad/s.
+    #[serde(default)]
+    current_bandwidth: f64,
+    /// The command the last propagation applied (that of `delay_ticks` ago), m/s², m/s², rad/s²:
+    /// the command under which the estimate was made.
+    #[serde(default)]
+    last_applied: Vec3,
     /// The measurement delay the observer assumes, in control ticks.
     pub delay_ticks: usize,
     /// The estimate `v̂` of the (delayed) measured velocity, m/s, m/s, rad/s.
@@ -59,6 +114,9 @@ impl DisturbanceObserver {
     pub fn new(bandwidth: f64, delay_ticks: usize) -> Self {
         let mut observer = DisturbanceObserver {
             bandwidth,
+            schedule: None,
+            current_bandwidth: bandwidth,
+            last_applied: Vec3::zeros(),
             delay_ticks,
             velocity: Vec3::zeros(),
             estimate: Vec3::zeros(),
@@ -69,10 +127,23 @@ impl DisturbanceObserver {
         observer
     }
 
+    /// The observer with its bandwidth scheduled on the estimated mass.
+    pub fn with_schedule(mut self, schedule: BandwidthSchedule) -> Self {
+        self.schedule = Some(schedule);
+        self
+    }
+
+    /// The bandwidth in use now, rad/s.
+    pub fn current_bandwidth(&self) -> f64 {
+        self.current_bandwidth
+    }
+
     /// Starts an episode: no estimate, no past commands (a robot held at rest was commanded 0).
     pub fn restart(&mut self) {
         self.velocity = Vec3::zeros();
         self.estimate = Vec3::zeros();
+        self.current_bandwidth = self.bandwidth;
+        self.last_applied = Vec3::zeros();
         self.commands.clear();
         self.commands
             .extend(std::iter::repeat_n(Vec3::zeros(), self.delay_ticks));
@@ -91,13 +162,30 @@ impl DisturbanceObserver {
             self.velocity = *vel;
             self.started = true;
         }
+        if let Some(schedule) = &self.schedule {
+            // The mass behind the estimate so far sets the bandwidth of this tick's correction;
+            // where it cannot be told, the last bandwidth stays.
+            if let Some(mass) = schedule.mass_estimate(self.estimate.y, self.last_applied.y) {
+                let target = schedule.bandwidth(self.bandwidth, mass);
+                // Down at once, up over SCHEDULE_RISE_TIME: a slack cable lets the platform
+                // sag, which reads as a heavier mass, and a bandwidth raised at once on a light
+                // platform would excite the cables further.
+                self.current_bandwidth = if target < self.current_bandwidth {
+                    target
+                } else {
+                    self.current_bandwidth
+                        + (target - self.current_bandwidth) * (dt / SCHEDULE_RISE_TIME).min(1.0)
+                };
+            }
+        }
+        let bandwidth = self.current_bandwidth;
         let innovation = vel - self.velocity;
-        let gain = self.bandwidth * self.bandwidth * dt;
+        let gain = bandwidth * bandwidth * dt;
         // A NaN innovation (a diverged tick) stays NaN: the episode ends on its state.
         self.estimate =
             (self.estimate + innovation * gain).map(|d| d.clamp(-ESTIMATE_LIMIT, ESTIMATE_LIMIT));
         // The correction of v̂ is applied here, its propagation once the command is known.
-        self.velocity += innovation * (2.0 * self.bandwidth * dt).min(1.0);
+        self.velocity += innovation * (2.0 * bandwidth * dt).min(1.0);
         let (mut p, mut v) = (*pose, *vel);
         for u in self.commands.iter() {
             let a = u + self.estimate;
@@ -116,6 +204,7 @@ impl DisturbanceObserver {
     pub fn record(&mut self, u: &Vec3, dt: f64) {
         self.commands.push_back(*u);
         let applied = self.commands.pop_front().unwrap_or(*u);
+        self.last_applied = applied;
         self.velocity += (applied + self.estimate) * dt;
     }
 }
@@ -184,6 +273,70 @@ mod tests {
         let est = obs.observe(&Vec3::zeros(), &Vec3::zeros(), dt);
         assert!((est.vel.x - 3.0 * dt).abs() < 1e-12);
         assert!((est.pose.x - 0.5 * (3.0 * dt) * (3.0 * dt)).abs() < 1e-12);
+    }
+
+    const SCHEDULE: BandwidthSchedule = BandwidthSchedule {
+        heavy_bandwidth: 320.0,
+        light_mass: 1.6,
+        heavy_mass: 2.0,
+        nominal_mass: 2.5,
+        gravity: 9.8,
+    };
+
+    #[test]
+    fn the_schedule_reads_the_mass_from_the_vertical_disturbance() {
+        // d_y = (m₀/m − 1)(u_y + g) on a platform of mass m.
+        for (mass, u_y) in [(4.0, 0.5), (1.5, -2.0), (2.5, 0.0)] {
+            let d_y = (2.5 / mass - 1.0) * (u_y + 9.8);
+            let estimate = SCHEDULE.mass_estimate(d_y, u_y).unwrap();
+            assert!((estimate - mass).abs() < 1e-12, "{estimate} for {mass} kg");
+        }
+        // A platform in free fall (no vertical force planned) tells nothing.
+        assert_eq!(SCHEDULE.mass_estimate(0.0, -9.8), None);
+        assert_eq!(SCHEDULE.bandwidth(80.0, 1.0), 80.0);
+        assert_eq!(SCHEDULE.bandwidth(80.0, 1.8), 200.0);
+        assert_eq!(SCHEDULE.bandwidth(80.0, 5.0), 320.0);
+    }
+
+    /// A vertical axis `ÿ = (m₀/m)(u + g) − g + w(t)` (the planner's nominal mass m₀ = 2.5 kg)
+    /// held at 0 by `u = −d̂ − 400 y − 40 ẏ` under the scheduled observer; the bandwidth at
+    /// each millisecond tick of `seconds`.
+    fn scheduled_bandwidths(mass: f64, w: impl Fn(f64) -> f64, seconds: usize) -> Vec<f64> {
+        let dt = 1e-3;
+        let mut obs = DisturbanceObserver::new(80.0, 0).with_schedule(SCHEDULE);
+        let (mut y, mut v) = (0.0, 0.0);
+        let mut out = Vec::new();
+        for k in 0..seconds * 1000 {
+            let est = obs.observe(&Vec3::new(0.0, y, 0.0), &Vec3::new(0.0, v, 0.0), dt);
+            let u = -est.disturbance.y - 400.0 * y - 40.0 * v;
+            obs.record(&Vec3::new(0.0, u, 0.0), dt);
+            let a = 2.5 / mass * (u + 9.8) - 9.8 + w(k as f64 * dt);
+            y += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+            out.push(obs.current_bandwidth());
+        }
+        out
+    }
+
+    #[test]
+    fn the_scheduled_bandwidth_rises_on_a_heavy_platform_and_stays_on_a_light_one() {
+        let heavy = scheduled_bandwidths(4.0, |_| 0.0, 3);
+        assert!(heavy[2999] > 319.0, "{}", heavy[2999]);
+        // The estimate starts at 0, which reads as the nominal 2.5 kg until it converges.
+        let light = scheduled_bandwidths(1.5, |_| 0.0, 3);
+        assert!(light[1000..].iter().all(|&b| b == 80.0));
+        assert!(light.iter().all(|&b| b < 130.0));
+    }
+
+    #[test]
+    fn a_short_sag_of_a_light_platform_barely_raises_the_scheduled_bandwidth() {
+        // 50 ms of 6 m/s² downward (a slack cable) reads as a platform of several kg; the
+        // bandwidth rises over 0.5 s, so the sag leaves it near 80 rad/s.
+        let sag = |t: f64| if (1.0..1.05).contains(&t) { -6.0 } else { 0.0 };
+        let highest = scheduled_bandwidths(1.5, sag, 2)
+            .into_iter()
+            .fold(0.0, f64::max);
+        assert!(highest < 130.0, "{highest} rad/s");
     }
 
     #[test]
