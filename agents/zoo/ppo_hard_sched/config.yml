@@ -15,6 +15,8 @@ env:
   switching_gain: [8.0, 5.0, 8.0]
   boundary_layer: [0.4, 0.1, 0.4]
   observer_bandwidth: 80.0
+  observer_bandwidth_heavy: 320.0
+  observer_schedule_masses: [1.6, 2.0]
   observer_delay: 0.003
   friction_compensation: 0.025
   tension_min: 6.0
