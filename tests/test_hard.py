@@ -304,6 +304,20 @@ def test_tune_observer_runs_the_steepened_candidates_on_the_tension_targets_cell
     assert text in capsys.readouterr().out
 
 
+def test_tune_observer_runs_each_candidate_with_each_bandwidth_schedule(tmp_path):
+    out = tmp_path / "tuning.md"
+    tune_observer.main(
+        ["--condition", "full", "--bandwidths", "80", "--boundaries", "0.1", "--delays-ms", "3"]
+        + ["--schedules", "160@2-2.5,240@1.6-2", "--episodes", "1", "--out", str(out)]
+    )
+    rows = [line.split(" | ")[0] for line in out.read_text().splitlines() if "| smc_eso:" in line]
+    assert rows == [
+        "| smc_eso:80/0.1/3",
+        "| smc_eso:80-160@2-2.5/0.1/3",
+        "| smc_eso:80-240@1.6-2/0.1/3",
+    ]
+
+
 @pytest.mark.parametrize("schedule", ["240", "240@2", "x@2-2.5"])
 def test_tune_observer_refuses_a_malformed_schedule(schedule, capsys):
     with pytest.raises(SystemExit):
