@@ -279,8 +279,9 @@ def page(table: str, argv: Sequence[str], args: argparse.Namespace) -> str:
     )
     if args.without:
         conditions += (
-            ' "hard − G − H" leaves out several groups; with a delay d, the observer is told d.'
-        ).replace("hard", args.preset)
+            f' "{args.preset} − G − H" leaves out several groups; with a delay d, the observer is '
+            "told d."
+        )
     if args.delays_ms:
         conditions += (
             ' "delay d ms" fixes the measurement delay at d; "observer told" also sets the '

@@ -206,9 +206,9 @@ class ObserverSmc(ZeroResidual):
         w = f"{bandwidth:g}"
         if schedule is not None:
             w += "-{:g}@{:g}-{:g}".format(*schedule)
-        fields = [w] + [f"{v:g}" for v in [boundary, delay_ms] + ([slope, c] if steep else [])]
-        fields += [f"{v:g}" for v in ([] if friction is None else [friction])]
-        fields += [f"{v:g}" for v in ([] if floor is None else [floor])]
+        numbers = [boundary, delay_ms] + ([slope, c] if steep else [])
+        numbers += ([] if friction is None else [friction]) + ([] if floor is None else [floor])
+        fields = [w] + [f"{v:g}" for v in numbers]
         bandwidth_text = (
             f"{bandwidth:g} rad/s"
             if schedule is None

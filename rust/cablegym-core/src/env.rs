@@ -625,21 +625,30 @@ impl EnvConfig {
             0.0,
             0.5 / self.control_dt,
         )?;
-        if self.observer_delay > 0.0 && self.observer_bandwidth == 0.0 {
-            return Err(Error::invalid(
+        // An option of the observer set while there is none: `unset` is its value that means off.
+        let no_observer = |field: &str, value: String, unset: &str| {
+            Error::invalid(
+                field,
+                value,
+                &format!("{unset} unless observer_bandwidth > 0 (there is no observer)"),
+            )
+        };
+        let has_observer = self.observer_bandwidth > 0.0;
+        if self.observer_delay > 0.0 && !has_observer {
+            return Err(no_observer(
                 "observer_delay",
-                self.observer_delay,
-                "0 unless observer_bandwidth > 0 (there is no observer)",
+                self.observer_delay.to_string(),
+                "0",
+            ));
+        }
+        if self.observer_bandwidth_heavy > 0.0 && !has_observer {
+            return Err(no_observer(
+                "observer_bandwidth_heavy",
+                self.observer_bandwidth_heavy.to_string(),
+                "0",
             ));
         }
         if self.observer_bandwidth_heavy > 0.0 {
-            if self.observer_bandwidth == 0.0 {
-                return Err(Error::invalid(
-                    "observer_bandwidth_heavy",
-                    self.observer_bandwidth_heavy,
-                    "0 unless observer_bandwidth > 0 (there is no observer)",
-                ));
-            }
             within(
                 "observer_bandwidth_heavy",
                 self.observer_bandwidth_heavy,
@@ -655,11 +664,11 @@ impl EnvConfig {
                 "(light, heavy) kg with light < heavy",
             ));
         }
-        if self.observer_ignores_residual && self.observer_bandwidth == 0.0 {
-            return Err(Error::invalid(
+        if self.observer_ignores_residual && !has_observer {
+            return Err(no_observer(
                 "observer_ignores_residual",
-                true,
-                "false unless observer_bandwidth > 0 (there is no observer)",
+                true.to_string(),
+                "false",
             ));
         }
         if self.mass.hi + self.payload_change.hi > MAX_MASS {
