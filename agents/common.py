@@ -65,6 +65,7 @@ POLICY_OPTION_KEYS = (
     "sliding_slope",
     "observer_bandwidth",
     "observer_delay",
+    "observer_delay_action",
     "observer_bandwidth_heavy",
     "observer_schedule_masses",
     "observer_ignores_residual",

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym
 from cablegym import _core
-from cablegym.config import OPTION_DEFAULTS, env_options
+from cablegym.config import OPTION_DEFAULTS, OPTION_SPECS, env_options
 from helpers import save_config_file, tiny_config
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -907,4 +907,25 @@ def test_every_switch_that_changes_the_observation_travels_with_a_policy():
         and cablegym.CableRobotEnv(**base, **{name: not default}).observation_space.shape != shape
     ]
     assert "observe_base_command" in changing
+    assert set(changing) <= set(POLICY_OPTION_KEYS)
+
+
+def test_every_number_that_lengthens_the_action_travels_with_a_policy():
+    # Regression: a policy trained with an extra action entry (pretension, the observer's delay)
+    # must be evaluated with it, or its network's action is one entry too long.
+    base = {"observer_bandwidth": 40.0}
+    plain = cablegym.CableRobotEnv(**base)
+    shapes = (plain.action_space.shape, plain.observation_space.shape)
+    changing = []
+    for spec in OPTION_SPECS:
+        if spec["kind"] != "number" or spec["default"] != 0.0 or spec["bounds"] is None:
+            continue
+        value = 0.5 * spec["bounds"][0] + 0.5 * min(spec["bounds"][1], 1.0)
+        try:
+            env = cablegym.CableRobotEnv(**(base | {spec["name"]: value}))
+        except ValueError:
+            continue
+        if (env.action_space.shape, env.observation_space.shape) != shapes:
+            changing.append(spec["name"])
+    assert {"pretension", "observer_delay_action"} <= set(changing)
     assert set(changing) <= set(POLICY_OPTION_KEYS)

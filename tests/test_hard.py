@@ -63,6 +63,17 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_bandwidth": 80.0, "observer_bandwidth_heavy": 600.0}, "heavy.*5e2"),
         ({"observer_schedule_masses": (2.5, 2.0)}, "observer_schedule_masses.*light < heavy"),
         ({"observer_schedule_masses": (0.0, 2.0)}, "observer_schedule_masses"),
+        ({"observer_delay_action": 0.002}, "observer_delay_action.*observer_bandwidth > 0"),
+        ({"observer_bandwidth": 40.0, "observer_delay_action": -0.001}, "observer_delay_action"),
+        ({"observer_bandwidth": 40.0, "observer_delay_action": 0.1}, r"delay_action.*5e-2"),
+        (
+            {
+                "observer_bandwidth": 40.0,
+                "observer_delay_action": 0.002,
+                "action": "residual_torque",
+            },
+            "observer_delay_action.*residual_rate",
+        ),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -72,6 +83,49 @@ def test_the_figure_eights_are_what_their_generator_writes():
 def test_bad_observer_options_are_errors_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):
         cablegym.CableRobotEnv(**kwargs)
+
+
+def delayed_figure_eight(action: list[float], **kwargs) -> tuple[float, dict]:
+    """The return and the metrics of a figure-eight at 4 kg under `randomize="hard"` with the
+    sensors 5 ms late, the base smc_eso_sched_hard's, under a constant ``action``."""
+    options = task_kwargs("figure8_8s", 4.0, condition="hard", episode_time=3.0)
+    base = BASELINES["smc_eso_sched_hard"].env_kwargs
+    env = cablegym.CableRobotEnv(**(options | base | {"measurement_delay": 0.005} | kwargs))
+    env.reset(seed=3)
+    total, done = 0.0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(np.array(action, dtype=np.float32))
+        total, done = total + reward, terminated or truncated
+    env.close()
+    return total, info["episode_metrics"]
+
+
+def test_the_observer_delay_action_sets_the_delay_the_observer_assumes():
+    """a_d = 0.5 at 4 ms per unit: the observer assumes 3 + 2 = 5 ms, exactly as if told 5 ms;
+    a_d = 0 keeps the base's 3 ms, which tracks worse against the 5 ms sensors."""
+    _, told = delayed_figure_eight([0.0, 0.0, 0.0], observer_delay=0.005)
+    _, own = delayed_figure_eight([0.0, 0.0, 0.0])
+    _, chosen = delayed_figure_eight([0.0, 0.0, 0.0, 0.5], observer_delay_action=0.004)
+    _, zero = delayed_figure_eight([0.0, 0.0, 0.0, 0.0], observer_delay_action=0.004)
+    assert chosen == told and zero == own
+    assert told["rmse_pos_mm"] < 0.7 * own["rmse_pos_mm"]
+    # After the pretension entry when there is one.
+    env = cablegym.CableRobotEnv(
+        observer_bandwidth=40.0, pretension=5.0, observer_delay_action=0.004
+    )
+    assert env.action_space.shape == (5,)
+    env.close()
+
+
+def test_the_magnitude_penalty_leaves_the_observer_delay_entry_out():
+    """a_d = 0.1 (3.4 ms, still 3 ticks) changes nothing in the dynamics, and with the smoothness
+    penalty off, nothing in the return: the magnitude penalty does not count it."""
+    weights = {"action_weight": 1.0, "smooth_weight": 0.0, "observer_delay_action": 0.004}
+    still, metrics = delayed_figure_eight([0.0, 0.0, 0.0, 0.0], **weights)
+    nudged, nudged_metrics = delayed_figure_eight([0.0, 0.0, 0.0, 0.1], **weights)
+    assert nudged_metrics == metrics and nudged == still
+    # The residual's entries do count.
+    assert delayed_figure_eight([0.1, 0.0, 0.0, 0.0], **weights)[0] < still
 
 
 def steady_x_error_mm(residual_x: float, **kwargs) -> float:

@@ -46,7 +46,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     jitter a policy passes on from noisy observations reaches the motors attenuated.
 
     ## Action Space
-    `Box(-1, 1, (3,) or (4,), float32)`, by `action`:
+    `Box(-1, 1, (3,), (4,) or (5,), float32)`, by `action`:
 
     | action              | size | meaning | unit per unit action |
     |---------------------|------|---------|----------------------|
@@ -61,6 +61,12 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     tension along the null space of Jᵀ (MODEL.md §7's λ) without changing the wrench; a_p ≤ 0
     adds none, so a zero action leaves the base controller as it is. `tension_min + pretension`
     is at most τ_max = 60 N, so the raised floor never exceeds the distribution's upper bound.
+
+    With `observer_delay_action` > 0 (and an observer), they take one entry more, a_d, after
+    a_p if there is one: from the step on, the observer assumes the measurement delay
+    `observer_delay + observer_delay_action·a_d` (at least 0, rounded to control ticks), so a
+    zero action keeps the base controller's own assumption and a policy can set the delay it
+    identifies from what it observes (docs/hard.md). The magnitude penalty leaves a_d out.
 
     ## Observation Space
     `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command` and
@@ -196,6 +202,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
     | `observer_bandwidth` | float | `0.0` | bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller (rad/s; in [0, 1e4]). |
     | `observer_delay` | float | `0.0` | the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0 (s; in [0, 0.05]). |
+    | `observer_delay_action` | float | `0.0` | observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space); needs `observer_bandwidth` > 0; `"residual"` and `"residual_rate"` only (s; in [0, 0.05]). |
     | `observer_bandwidth_heavy` | float | `0.0` | schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt` (rad/s; in [0, 1e4]). |
     | `observer_schedule_masses` | (float, float) | `(2.0, 2.5)` | the estimated masses between which `observer_bandwidth_heavy`'s schedule rises from `observer_bandwidth` to it, the first less than the second (kg; in (0, 100]). |
     | `friction_compensation` | float | `0.0` | Coulomb friction Ĉ the base controller's model gives each drum, fed forward in its torques as Ĉ·tanh(q̇/0.01 rad/s), the drums' speeds q̇ taken from the velocity the law sees (the observer's prediction, or the measured one); 0 leaves it out; needs a base controller (N·m; in [0, 10]). |

@@ -3,7 +3,7 @@
 
 use crate::closed_loop::{ClosedLoop, Command, Control, Tick, MIN_MASS};
 use crate::controller::{BaseController, Law, TensionFeedback};
-use crate::env::{ActionMode, EnvConfig, OBS_BASE_DIM, OBS_BOUND};
+use crate::env::{ActionMode, EnvConfig, MAX_ACTION_DIM, OBS_BASE_DIM, OBS_BOUND};
 use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::observer::{BandwidthSchedule, DisturbanceObserver};
@@ -101,7 +101,7 @@ struct Robot {
     /// What the last step's command was made of: its action, in `residual_rate` mode the
     /// residual that the rates have integrated to, with `action_filter_time` the filtered
     /// action (the observation's last block).
-    held: [f64; 4],
+    held: [f64; MAX_ACTION_DIM],
     /// The base law's command averaged over the last step's control ticks (zero at reset), for
     /// `observe_base_command`.
     base_command: Vec3,
@@ -581,7 +581,7 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         reference: Reference::Step(Vec3::zeros()),
         rng: ChaCha8Rng::seed_from_u64(seed),
         integral: Vec3::zeros(),
-        held: [0.0; 4],
+        held: [0.0; MAX_ACTION_DIM],
         base_command: Vec3::zeros(),
         history: Vec::new(),
         last_u: Vec4::zeros(),
@@ -644,7 +644,8 @@ fn reset_robot(
             });
             c.observer = (cfg.observer_bandwidth > 0.0).then(|| {
                 let observer =
-                    DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks());
+                    DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
+                        .with_max_delay_ticks(cfg.observer_max_delay_ticks());
                 if cfg.observer_bandwidth_heavy > 0.0 {
                     let (light_mass, heavy_mass) = cfg.observer_schedule_masses;
                     observer.with_schedule(BandwidthSchedule {
@@ -670,7 +671,7 @@ fn reset_robot(
     );
     robot.lp.hold_in_equilibrium();
     robot.integral = Vec3::zeros();
-    robot.held = [0.0; 4];
+    robot.held = [0.0; MAX_ACTION_DIM];
     robot.base_command = Vec3::zeros();
     robot.history.clear();
     robot
@@ -694,7 +695,8 @@ fn reset_robot(
     Ok(())
 }
 
-fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
+fn command(cfg: &EnvConfig, action: &[f64; MAX_ACTION_DIM]) -> Command {
+    let torques = || Vec4::new(action[0], action[1], action[2], action[3]);
     match cfg.action {
         ActionMode::Residual | ActionMode::ResidualRate => Command {
             residual_acc: Vec3::new(action[0], action[1], action[2])
@@ -702,16 +704,17 @@ fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
             torque: Vec4::zeros(),
             // The fourth entry exists only with `pretension` (which is 0 otherwise).
             pretension: cfg.pretension * action[3].max(0.0),
+            observer_delay_ticks: cfg
+                .observer_delay_entry()
+                .map(|i| cfg.observer_delay_ticks_for(action[i])),
         },
         ActionMode::ResidualTorque => Command {
-            residual_acc: Vec3::zeros(),
-            torque: Vec4::from(*action) * cfg.residual_torque_scale,
-            pretension: 0.0,
+            torque: torques() * cfg.residual_torque_scale,
+            ..Command::default()
         },
         ActionMode::Torque => Command {
-            residual_acc: Vec3::zeros(),
-            torque: Vec4::from(*action) * cfg.torque_scale,
-            pretension: 0.0,
+            torque: torques() * cfg.torque_scale,
+            ..Command::default()
         },
     }
 }
@@ -719,8 +722,8 @@ fn command(cfg: &EnvConfig, action: &[f64; 4]) -> Command {
 /// A robot's agent step between its command and its readout.
 struct Pending {
     /// The clipped action, and what the command is made of (see [`Robot::held`]).
-    action: [f64; 4],
-    held: [f64; 4],
+    action: [f64; MAX_ACTION_DIM],
+    held: [f64; MAX_ACTION_DIM],
     cmd: Command,
     /// The state, torques and time before the step, which stand in if the step diverges.
     before: State,
@@ -874,7 +877,7 @@ fn begin_step(
         *row.truncated = false;
         return Ok(None);
     }
-    let mut action = [0.0; 4];
+    let mut action = [0.0; MAX_ACTION_DIM];
     for (a, v) in action.iter_mut().zip(act) {
         // NaN maps to 0 so that no input can poison the state (the Python layer rejects NaN).
         *a = if v.is_nan() {

@@ -24,6 +24,9 @@ pub struct Command {
     /// Pretension added to the base controller's planning floor, N (≥ 0; ignored without a base
     /// controller).
     pub pretension: f64,
+    /// The measurement delay the base controller's observer is to assume from this tick on,
+    /// control ticks (None keeps its assumption; ignored without an observer).
+    pub observer_delay_ticks: Option<usize>,
 }
 
 /// What happened during one tick.
@@ -335,6 +338,10 @@ impl ClosedLoop {
         let (mut u, feasible, law_cmd) = match self.controller.as_mut() {
             Some(c) => {
                 c.floor_raise = command.pretension;
+                if let (Some(ticks), Some(o)) = (command.observer_delay_ticks, c.observer.as_mut())
+                {
+                    o.set_delay_ticks(ticks);
+                }
                 let out = match geometry.as_ref().filter(|_| shares) {
                     Some(g) => c.compute_with(
                         &measured,

@@ -425,6 +425,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0",
     }
+    "observer_delay_action" => observer_delay_action: f64 = 0.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
+        per_episode: false, none_default: false,
+        doc: "observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space); needs `observer_bandwidth` > 0; `\"residual\"` and `\"residual_rate\"` only",
+    }
     "observer_bandwidth_heavy" => observer_bandwidth_heavy: f64 = 0.0; {
         kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
@@ -641,6 +646,22 @@ impl EnvConfig {
                 "0",
             ));
         }
+        if self.observer_delay_action > 0.0 && !has_observer {
+            return Err(no_observer(
+                "observer_delay_action",
+                self.observer_delay_action.to_string(),
+                "0",
+            ));
+        }
+        if self.observer_delay_action > 0.0
+            && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
+        {
+            return Err(Error::invalid(
+                "observer_delay_action",
+                self.observer_delay_action,
+                "0 unless action is \"residual\" or \"residual_rate\"",
+            ));
+        }
         if self.observer_bandwidth_heavy > 0.0 && !has_observer {
             return Err(no_observer(
                 "observer_bandwidth_heavy",
@@ -765,6 +786,25 @@ impl EnvConfig {
         (self.observer_delay / self.control_dt).round() as usize
     }
 
+    /// The index of the observer delay action's entry, if there is one: after the action mode's
+    /// entries and the pretension entry.
+    pub fn observer_delay_entry(&self) -> Option<usize> {
+        (self.observer_delay_action > 0.0)
+            .then(|| self.action.dim() + usize::from(self.pretension > 0.0))
+    }
+
+    /// The delay the observer assumes under the observer delay action's entry `a` (in [−1, 1]),
+    /// control ticks.
+    pub fn observer_delay_ticks_for(&self, a: f64) -> usize {
+        let delay = (self.observer_delay + self.observer_delay_action * a).max(0.0);
+        (delay / self.control_dt).round() as usize
+    }
+
+    /// The longest delay the observer may be asked to assume, control ticks.
+    pub fn observer_max_delay_ticks(&self) -> usize {
+        self.observer_delay_ticks_for(1.0)
+    }
+
     /// Control ticks per agent step.
     pub fn ticks_per_step(&self) -> usize {
         ratio(self.agent_dt, self.control_dt).unwrap_or(1)
@@ -780,9 +820,12 @@ impl EnvConfig {
         (self.episode_time / self.agent_dt).round().max(1.0) as usize
     }
 
-    /// Length of the action: the action mode's, plus one entry with `pretension`.
+    /// Length of the action: the action mode's, plus one entry with `pretension` and one with
+    /// `observer_delay_action` (at most [`MAX_ACTION_DIM`]).
     pub fn action_dim(&self) -> usize {
-        self.action.dim() + usize::from(self.pretension > 0.0)
+        self.action.dim()
+            + usize::from(self.pretension > 0.0)
+            + usize::from(self.observer_delay_action > 0.0)
     }
 
     /// Length of one entry of the observation's history: a tracking error (3) and a previous
@@ -799,6 +842,10 @@ impl EnvConfig {
             + self.history_length * self.history_entry_dim()
     }
 }
+
+/// The longest action: 3 residual entries, the pretension's and the observer delay's (the torque
+/// modes' 4 entries have neither).
+pub const MAX_ACTION_DIM: usize = 5;
 
 /// The largest `history_length`.
 pub const MAX_HISTORY_LENGTH: usize = 32;

@@ -86,13 +86,17 @@ pub struct DisturbanceObserver {
     /// the command under which the estimate was made.
     #[serde(default)]
     last_applied: Vec3,
-    /// The measurement delay the observer assumes, in control ticks.
+    /// The measurement delay the observer assumes, in control ticks (at most `max_delay_ticks`).
     pub delay_ticks: usize,
+    /// The longest delay it may be set to ([`DisturbanceObserver::set_delay_ticks`]), ticks: the
+    /// length of its command history (never below `delay_ticks`).
+    #[serde(default)]
+    max_delay_ticks: usize,
     /// The estimate `v̂` of the (delayed) measured velocity, m/s, m/s, rad/s.
     velocity: Vec3,
     /// The disturbance estimate `d̂`, m/s², m/s², rad/s².
     estimate: Vec3,
-    /// The commands of the last `delay_ticks` ticks, oldest first.
+    /// The commands of the last `max_delay_ticks` ticks, oldest first.
     commands: VecDeque<Vec3>,
     /// Whether the observer has seen a measurement since its restart.
     started: bool,
@@ -118,6 +122,7 @@ impl DisturbanceObserver {
             current_bandwidth: bandwidth,
             last_applied: Vec3::zeros(),
             delay_ticks,
+            max_delay_ticks: delay_ticks,
             velocity: Vec3::zeros(),
             estimate: Vec3::zeros(),
             commands: VecDeque::with_capacity(delay_ticks + 1),
@@ -133,6 +138,21 @@ impl DisturbanceObserver {
         self
     }
 
+    /// The observer with room to assume delays of up to `max_delay_ticks` ticks (at least its
+    /// own), so that [`DisturbanceObserver::set_delay_ticks`] can change its assumption.
+    pub fn with_max_delay_ticks(mut self, max_delay_ticks: usize) -> Self {
+        self.max_delay_ticks = max_delay_ticks.max(self.delay_ticks);
+        self.restart();
+        self
+    }
+
+    /// Assumes a delay of `ticks` from the next tick on (at most `max_delay_ticks`): the
+    /// propagation takes the command of that long ago and the prediction runs over the commands
+    /// since, both from the history the observer keeps.
+    pub fn set_delay_ticks(&mut self, ticks: usize) {
+        self.delay_ticks = ticks.min(self.commands.len());
+    }
+
     /// The bandwidth in use now, rad/s.
     pub fn current_bandwidth(&self) -> f64 {
         self.current_bandwidth
@@ -145,8 +165,9 @@ impl DisturbanceObserver {
         self.current_bandwidth = self.bandwidth;
         self.last_applied = Vec3::zeros();
         self.commands.clear();
+        let length = self.max_delay_ticks.max(self.delay_ticks);
         self.commands
-            .extend(std::iter::repeat_n(Vec3::zeros(), self.delay_ticks));
+            .extend(std::iter::repeat_n(Vec3::zeros(), length));
         self.started = false;
     }
 
@@ -187,7 +208,8 @@ impl DisturbanceObserver {
         // The correction of v̂ is applied here, its propagation once the command is known.
         self.velocity += innovation * (2.0 * bandwidth * dt).min(1.0);
         let (mut p, mut v) = (*pose, *vel);
-        for u in self.commands.iter() {
+        let since = self.commands.len().saturating_sub(self.delay_ticks);
+        for u in self.commands.iter().skip(since) {
             let a = u + self.estimate;
             p += v * dt + a * (0.5 * dt * dt);
             v += a * dt;
@@ -203,7 +225,11 @@ impl DisturbanceObserver {
     /// velocity estimate with the command of `delay_ticks` ago.
     pub fn record(&mut self, u: &Vec3, dt: f64) {
         self.commands.push_back(*u);
-        let applied = self.commands.pop_front().unwrap_or(*u);
+        // The history, of constant length since the restart, holds one command more now: this
+        // one last, that of `delay_ticks` ago `delay_ticks` before it.
+        let newest = self.commands.len() - 1;
+        let applied = self.commands[newest.saturating_sub(self.delay_ticks)];
+        self.commands.pop_front();
         self.last_applied = applied;
         self.velocity += (applied + self.estimate) * dt;
     }
@@ -273,6 +299,56 @@ mod tests {
         let est = obs.observe(&Vec3::zeros(), &Vec3::zeros(), dt);
         assert!((est.vel.x - 3.0 * dt).abs() < 1e-12);
         assert!((est.pose.x - 0.5 * (3.0 * dt) * (3.0 * dt)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn room_for_longer_delays_changes_nothing_at_the_same_delay() {
+        // The same run with a history of 3 ticks and of 8 ticks, both assuming 3.
+        let mut plain = DisturbanceObserver::new(60.0, 3);
+        let mut roomy = DisturbanceObserver::new(60.0, 3).with_max_delay_ticks(8);
+        for k in 0..200 {
+            let x = Vec3::new((k as f64 * 0.1).sin(), 0.0, 0.0);
+            let (a, b) = (plain.observe(&x, &x, 1e-3), roomy.observe(&x, &x, 1e-3));
+            assert_eq!(
+                (a.pose, a.vel, a.disturbance),
+                (b.pose, b.vel, b.disturbance)
+            );
+            let u = Vec3::new((k as f64 * 0.37).cos(), 1.0, 0.0);
+            plain.record(&u, 1e-3);
+            roomy.record(&u, 1e-3);
+        }
+    }
+
+    #[test]
+    fn an_observer_set_to_the_true_delay_mid_run_converges_on_it() {
+        // Sensors 4 ticks late, the observer assuming 1 tick for the first second, then told 4:
+        // the estimate of a constant load becomes exact, as if it had assumed 4 throughout.
+        let dt = 1e-3;
+        let mut obs = DisturbanceObserver::new(40.0, 1).with_max_delay_ticks(6);
+        let (mut x, mut v, d) = (0.0, 0.0, 1.5);
+        let mut past = VecDeque::from(vec![(0.0, 0.0); 4]);
+        for k in 0..3000 {
+            if k == 1000 {
+                obs.set_delay_ticks(4);
+            }
+            past.push_back((x, v));
+            let (xm, vm) = past.pop_front().unwrap();
+            let est = obs.observe(&Vec3::new(xm, 0.0, 0.0), &Vec3::new(vm, 0.0, 0.0), dt);
+            let u = -est.disturbance.x - 20.0 * est.vel.x - 100.0 * est.pose.x;
+            obs.record(&Vec3::new(u, 0.0, 0.0), dt);
+            let a = u + d;
+            x += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+        }
+        assert_eq!(obs.delay_ticks, 4);
+        assert!(
+            (obs.disturbance().x - d).abs() < 1e-6,
+            "{}",
+            obs.disturbance().x
+        );
+        // Beyond its history the assumption stops at the longest delay it has room for.
+        obs.set_delay_ticks(9);
+        assert_eq!(obs.delay_ticks, 6);
     }
 
     const SCHEDULE: BandwidthSchedule = BandwidthSchedule {
