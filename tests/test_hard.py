@@ -117,6 +117,30 @@ def test_the_observer_delay_action_sets_the_delay_the_observer_assumes():
     env.close()
 
 
+def test_the_info_reports_the_true_delay_and_the_one_the_observer_assumes():
+    env = cablegym.CableRobotEnv(
+        **BASELINES["smc_eso_sched_hard"].env_kwargs,
+        plant="elastic",
+        randomize="hard",
+        observer_delay_action=0.004,
+    )
+    true_delays = set()
+    for seed in range(12):
+        _, info = env.reset(seed=seed)
+        assert info["observer_delay"] == pytest.approx(0.003)
+        for a_d, assumed in ((0.5, 0.005), (-0.25, 0.002), (0.0, 0.003)):
+            _, _, _, _, info = env.step(np.array([0.0, 0.0, 0.0, a_d], dtype=np.float32))
+            assert info["observer_delay"] == pytest.approx(assumed)
+        true_delays.add(round(info["measurement_delay"] * 1e3, 9))
+    env.close()
+    # The preset draws 2-5 ms, rounded to the 1 ms control ticks.
+    assert true_delays <= {2.0, 3.0, 4.0, 5.0} and len(true_delays) >= 3
+    plain = cablegym.CableRobotEnv()
+    assert plain.reset(seed=0)[1]["observer_delay"] == 0.0
+    assert plain.reset(seed=0)[1]["measurement_delay"] == 0.0
+    plain.close()
+
+
 def test_the_magnitude_penalty_leaves_the_observer_delay_entry_out():
     """a_d = 0.1 (3.4 ms, still 3 ticks) changes nothing in the dynamics, and with the smoothness
     penalty off, nothing in the return: the magnitude penalty does not count it."""

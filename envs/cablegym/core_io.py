@@ -45,6 +45,8 @@ def decode_info(rows: np.ndarray) -> dict[str, np.ndarray]:
         "time": rows[:, _core.INFO_TIME],
         "mass": rows[:, _core.INFO_MASS],
         "torque": rows[:, _core.INFO_TORQUE : _core.INFO_TORQUE + 4],
+        "observer_delay": rows[:, _core.INFO_OBSERVER_DELAY],
+        "measurement_delay": rows[:, _core.INFO_MEASUREMENT_DELAY],
     }
 
 
@@ -74,4 +76,6 @@ def single_info(row: np.ndarray) -> dict[str, Any]:
         "time": v[_core.INFO_TIME],
         "mass": v[_core.INFO_MASS],
         "torque": np.array(v[q : q + 4]),
+        "observer_delay": v[_core.INFO_OBSERVER_DELAY],
+        "measurement_delay": v[_core.INFO_MEASUREMENT_DELAY],
     }

@@ -158,7 +158,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
     step's entries of a cable into slack, τᵢ ≤ 0, counted at every physics step and summed over
     cables), `"slack_time_s"` (the step's time with any cable slack, s), `"infeasible_ticks"`
-    (control ticks with a saturated tension distribution), and, at the end of an episode,
+    (control ticks with a saturated tension distribution), `"measurement_delay"` (the
+    episode's true measurement delay, s), `"observer_delay"` (the delay the base controller's
+    observer assumes after the step, s; 0 without an observer), and, at the end of an episode,
     `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode).
 
     ## Arguments

@@ -73,8 +73,13 @@ pub const INFO_TIME: usize = 17;
 pub const INFO_MASS: usize = 18;
 /// Columns of the motor torques applied during the step's last control tick (4), N·m.
 pub const INFO_TORQUE: usize = 19;
+/// Column of the measurement delay the base controller's observer assumes after the step, s (0
+/// without an observer; it changes with `observer_delay_action`).
+pub const INFO_OBSERVER_DELAY: usize = 23;
+/// Column of the episode's true measurement delay, s.
+pub const INFO_MEASUREMENT_DELAY: usize = 24;
 /// Length of an info row.
-pub const INFO_DIM: usize = 23;
+pub const INFO_DIM: usize = 25;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -1137,6 +1142,14 @@ fn write_tension_and_error(robot: &Robot, now: &Readout, info: &mut [f64]) {
     info[INFO_TIME] = robot.lp.time;
     info[INFO_MASS] = robot.lp.plant.params().mass;
     info[INFO_TORQUE..INFO_TORQUE + 4].copy_from_slice(robot.last_u.as_slice());
+    let dt = robot.lp.control_dt;
+    info[INFO_OBSERVER_DELAY] = robot
+        .lp
+        .controller
+        .as_ref()
+        .and_then(|c| c.observer.as_ref())
+        .map_or(0.0, |o| o.delay_ticks as f64 * dt);
+    info[INFO_MEASUREMENT_DELAY] = robot.lp.imperfections().delay_ticks as f64 * dt;
 }
 
 fn write_reset_info(robot: &Robot, now: &Readout, info: &mut [f64]) {

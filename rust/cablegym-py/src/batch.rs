@@ -319,6 +319,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INFO_TIME", batch::INFO_TIME)?;
     m.add("INFO_MASS", batch::INFO_MASS)?;
     m.add("INFO_TORQUE", batch::INFO_TORQUE)?;
+    m.add("INFO_OBSERVER_DELAY", batch::INFO_OBSERVER_DELAY)?;
+    m.add("INFO_MEASUREMENT_DELAY", batch::INFO_MEASUREMENT_DELAY)?;
     m.add("TERMINATION_REASONS", Reason::NAMES.to_vec())?;
     m.add("OBS_BOUND", cablegym_core::env::OBS_BOUND)?;
     Ok(())
