@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from agents import ablation, evaluate, tune_observer
+from agents import ablation, delay_probe, evaluate, tune_observer
 from agents.baselines import BASELINES, ObserverSmc
 from agents.common import REFERENCE_TASKS, task_kwargs, task_options
 from agents.evaluate import Scenario, run_episodes
@@ -505,3 +505,32 @@ def test_the_ablation_refuses_bad_arguments_naming_them(argv, message, capsys):
     with pytest.raises(SystemExit):
         ablation.parse_args(argv)
     assert message in capsys.readouterr().err
+
+
+class _FixedDelayPolicy:
+    """smc_eso_sched_hard with an observer delay action held at ``a_d``."""
+
+    name = "fixed_delay"
+
+    def __init__(self, a_d: float) -> None:
+        self.env_kwargs = BASELINES["smc_eso_sched_hard"].env_kwargs | {
+            "observer_delay_action": 0.004
+        }
+        self.a_d = a_d
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        actions = np.zeros((len(obs), 4), dtype=np.float32)
+        actions[:, 3] = self.a_d
+        return actions, None
+
+
+def test_the_delay_probe_reports_the_delay_each_policy_assumes_per_true_delay():
+    base = delay_probe.assumed_delays(BASELINES["smc_eso_sched_hard"], "figure8_4s", 2.75, 12, 7)
+    assert set(base) <= {2.0, 3.0, 4.0, 5.0} and len(base) >= 2
+    assert sum(n for _, n in base.values()) == 12
+    assert all(assumed == pytest.approx(3.0) for assumed, _ in base.values())
+    held = delay_probe.assumed_delays(_FixedDelayPolicy(0.5), "figure8_4s", 2.75, 12, 7)
+    assert held.keys() == base.keys()
+    assert all(assumed == pytest.approx(5.0) for assumed, _ in held.values())
+    table = delay_probe.markdown_table({"smc_eso_sched_hard": base})
+    assert "| smc_eso_sched_hard |" in table and "3.00 |" in table

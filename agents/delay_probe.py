@@ -1,0 +1,109 @@
+"""Which measurement delay a policy's observer assumes, against the episode's true one.
+
+`assumed_delays` runs ``--episodes`` episodes of one cell side by side (deterministic actions)
+and, for each true measurement delay the episodes drew (``info["measurement_delay"]``), the mean
+delay the base controller's observer assumed over the metrics window (``info["observer_delay"]``):
+a policy with an observer delay action (``observer_delay_action``) that identified the delay
+would assume it. A baseline assumes its own throughout.
+
+    python -m agents.delay_probe --policies smc_eso_sched_hard,NAME=RUN_DIR --task figure8_8s \\
+        --mass 4.0 --episodes 100 --seed 2000
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from agents.baselines import Policy
+from agents.common import CONDITIONS, TASK_SECONDS
+from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
+from agents.policies import resolve_policies
+from cablegym.vector_env import CableRobotVectorEnv
+
+# The hard benchmark, the condition whose preset draws the delay (2-5 ms).
+HARD = Scenario(condition="hard")
+
+
+def assumed_delays(
+    policy: Policy,
+    task: str,
+    mass: float,
+    episodes: int,
+    seed: int,
+    scenario: Scenario = HARD,
+) -> dict[float, tuple[float, int]]:
+    """For each true measurement delay (ms) of ``episodes`` episodes (seeds ``seed``, ...): the
+    mean delay (ms) the observer assumed after the steps from ``scenario.window_start`` on, and
+    the number of episodes."""
+    kwargs = eval_env_kwargs(policy, task, mass, scenario)
+    # Episodes that end are reset on the next step (autoreset), which `running` leaves out.
+    env = CableRobotVectorEnv(episodes, **kwargs)
+    obs, info = env.reset(seed=seed)
+    true_ms = np.round(info["measurement_delay"] * 1e3, 6)
+    total, count = np.zeros(episodes), np.zeros(episodes)
+    running = np.ones(episodes, dtype=bool)
+    state: Any = None
+    starts = np.ones(episodes, dtype=bool)
+    while running.any():
+        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(actions)
+        starts = np.zeros(episodes, dtype=bool)
+        counted = running & (info["time"] > scenario.window_start)
+        total += np.where(counted, info["observer_delay"] * 1e3, 0.0)
+        count += counted
+        running &= ~(terminated | truncated)
+    env.close()
+    mean = total / np.maximum(count, 1)
+    return {
+        float(d): (float(mean[true_ms == d].mean()), int((true_ms == d).sum()))
+        for d in np.unique(true_ms)
+    }
+
+
+def markdown_table(rows: dict[str, dict[float, tuple[float, int]]]) -> str:
+    """One row per policy and true delay: the mean assumed delay and the episode count."""
+    lines = [
+        "| policy | true delay (ms) | episodes | mean assumed delay (ms) |",
+        "|---|---|---|---|",
+    ]
+    for name, delays in rows.items():
+        for d, (assumed, n) in delays.items():
+            lines.append(f"| {name} | {d:g} | {n} | {assumed:.2f} |")
+    return "\n".join(lines)
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.delay_probe",
+        description="The mean delay a policy's observer assumes, per true measurement delay.",
+    )
+    parser.add_argument("--policies", required=True, help="comma-separated, as agents.evaluate")
+    parser.add_argument("--task", default="figure8_8s", choices=sorted(TASK_SECONDS))
+    parser.add_argument("--mass", type=float, default=4.0, help="true mass, kg")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=2000)
+    parser.add_argument("--condition", default="hard", choices=sorted(CONDITIONS))
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = parse_args(argv)
+    scenario = Scenario(condition=args.condition, window_start=WINDOW_START)
+    rows = {
+        policy.name: assumed_delays(
+            policy, args.task, args.mass, args.episodes, args.seed, scenario
+        )
+        for policy in resolve_policies(args.policies.split(","))
+    }
+    print(markdown_table(rows))
+
+
+if __name__ == "__main__":
+    main()
