@@ -55,6 +55,7 @@ POLICY_OPTION_KEYS = (
     "torque_scale",
     "integral_time",
     "observe_base_command",
+    "observe_delay_evidence",
     "history_length",
     "tension_min",
     "pretension",

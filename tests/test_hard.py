@@ -74,6 +74,7 @@ def test_the_figure_eights_are_what_their_generator_writes():
             },
             "observer_delay_action.*residual_rate",
         ),
+        ({"observe_delay_evidence": True}, "observe_delay_evidence.*observer_bandwidth > 0"),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -534,3 +535,42 @@ def test_the_delay_probe_reports_the_delay_each_policy_assumes_per_true_delay():
     assert all(assumed == pytest.approx(5.0) for assumed, _ in held.values())
     table = delay_probe.markdown_table({"smc_eso_sched_hard": base})
     assert "| smc_eso_sched_hard |" in table and "3.00 |" in table
+    # With the evidence: the fast band's implied delay grows with the sensors' at 1.5 kg.
+    seen = delay_probe.assumed_delays(
+        BASELINES["smc_eso_sched_hard"], "figure8_4s", 1.5, 12, 7, evidence=True
+    )
+    fast = {d: values[2] for d, values in seen.items()}
+    assert all(len(values) == 4 for values in seen.values())
+    assert fast[max(fast)] > fast[min(fast)]
+    assert "fast band implies" in delay_probe.markdown_table({"smc_eso_sched_hard": seen})
+
+
+def delay_evidence_after(seconds: float, delay: float) -> tuple[np.ndarray, np.ndarray]:
+    """The delay-evidence entries (fast band, slow band) of smc_eso_sched_hard's observation at
+    1 s and after ``seconds`` on a figure-eight at 1.5 kg under `randomize="hard"`, the sensors
+    ``delay`` s late."""
+    options = task_kwargs("figure8_8s", 1.5, condition="hard")
+    base = BASELINES["smc_eso_sched_hard"].env_kwargs
+    env = cablegym.CableRobotEnv(
+        **(options | base | {"measurement_delay": delay, "observe_delay_evidence": True})
+    )
+    obs, _ = env.reset(seed=4)
+    assert env.observation_space.shape == (25 + 3 + 2,)
+    entries = []
+    for step in range(int(seconds / 0.01)):
+        obs, *_ = env.step(np.zeros(3, dtype=np.float32))
+        if step in (98, int(seconds / 0.01) - 1):
+            entries.append(obs[28:30].copy())
+    env.close()
+    return entries[0], entries[1]
+
+
+def test_the_delay_evidence_grows_with_the_sensors_delay():
+    """0 (the observer's own 3 ms) for the first second; then the fast band's estimate of a
+    5 ms delay is longer than that of a 2 ms one (docs/hard.md: it reads the cables' lag as
+    more delay, so it is no exact measurement)."""
+    early_short, short = delay_evidence_after(4.0, 0.002)
+    early_long, long = delay_evidence_after(4.0, 0.005)
+    assert np.all(early_short == 0.0) and np.all(early_long == 0.0)
+    # Entries are (implied − 3 ms)/5 ms.
+    assert long[0] - short[0] > 1.0 / 5.0

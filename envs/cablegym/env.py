@@ -69,9 +69,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     identifies from what it observes (docs/hard.md). The magnitude penalty leaves a_d out.
 
     ## Observation Space
-    `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command` and
-    k·(3 + action size) more with `history_length` = k; each block is divided by its scale and
-    clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
+    `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command`, 2 more with
+    `observe_delay_evidence` and k·(3 + action size) more with `history_length` = k; each block
+    is divided by its scale and clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
 
     | index | observation | unit | scale |
     |-------|-------------|------|-------|
@@ -92,7 +92,17 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     al., 2018); here it carries the load error that the base's switching term is cancelling,
     which the error alone does not show.
 
-    With `history_length` = k > 0, k entries follow (after the base command, if observed), oldest
+    With `observe_delay_evidence` (and an observer) two entries follow those: the sensors'
+    delay that the observer's disturbance estimate implies, less `observer_delay`, over 5 ms (0
+    for the episode's first second). An observer assuming D̂ where the sensors are D late takes
+    up (D̂ − D)·Δu in its estimate, Δu the command's change per tick; regressing the estimate on
+    the command's changes (high-passed over 0.03 s in the first entry, 0.3 s in the second,
+    faded over 5 s) estimates D whatever D̂ was. On elastic cables the fast band reads the
+    cables' lag as more delay, the slow one friction as less; which to trust is the policy's
+    (`cablegym_core::observer::DelayEvidence`, docs/hard.md).
+
+    With `history_length` = k > 0, k entries follow (after the base command and the delay
+    evidence, if observed), oldest
     first, each 3 + action size long: the tracking-error block (indices 0–2) and the
     previous-action block of one of the k observations before this one, as they were written
     (the newest entry is the previous observation's). With this observation's own two blocks the
@@ -211,6 +221,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `observer_ignores_residual` | bool | `False` | drive the observer with the law's command alone, so that it counts the residual as part of the disturbance: the residual's steady part is cancelled with the disturbance and its changes act (for about 2/ω), so a residual that steps when the disturbance steps (the drums' friction reversing) cancels the step without the observer's lag; needs `observer_bandwidth` > 0. |
     | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
+    | `observe_delay_evidence` | bool | `False` | append the sensors' delay that the observer's estimate implies, in a high and a low band, to the observation (see Observation Space); needs `observer_bandwidth` > 0. |
     | `history_length` | int | `0` | k: append the last k steps' tracking errors and applied commands (the error and previous-action blocks of the k observations before this one), oldest first, zeros before the episode's start (see Observation Space) (steps; in [0, 32]). |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (s; finite). |

@@ -3,10 +3,13 @@
 
 use crate::closed_loop::{ClosedLoop, Command, Control, Tick, MIN_MASS};
 use crate::controller::{BaseController, Law, TensionFeedback};
-use crate::env::{ActionMode, EnvConfig, MAX_ACTION_DIM, OBS_BASE_DIM, OBS_BOUND};
+use crate::env::{
+    ActionMode, EnvConfig, DELAY_EVIDENCE_BANDS, DELAY_EVIDENCE_MEMORY, DELAY_EVIDENCE_SCALE,
+    MAX_ACTION_DIM, OBS_BASE_DIM, OBS_BOUND,
+};
 use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder};
-use crate::observer::{BandwidthSchedule, DisturbanceObserver};
+use crate::observer::{BandwidthSchedule, DelayEvidence, DisturbanceObserver};
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
@@ -648,9 +651,18 @@ fn reset_robot(
                 TensionFeedback::new(cfg.tension_feedback_gain, cfg.tension_feedback_time)
             });
             c.observer = (cfg.observer_bandwidth > 0.0).then(|| {
-                let observer =
+                let longest = cfg.observer_max_delay_ticks();
+                let mut observer =
                     DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
-                        .with_max_delay_ticks(cfg.observer_max_delay_ticks());
+                        .with_max_delay_ticks(longest);
+                if cfg.observe_delay_evidence {
+                    observer = observer.with_evidence(
+                        DELAY_EVIDENCE_BANDS
+                            .iter()
+                            .map(|&band| DelayEvidence::new(band, DELAY_EVIDENCE_MEMORY, longest))
+                            .collect(),
+                    );
+                }
                 if cfg.observer_bandwidth_heavy > 0.0 {
                     let (light_mass, heavy_mass) = cfg.observer_schedule_masses;
                     observer.with_schedule(BandwidthSchedule {
@@ -1161,7 +1173,9 @@ fn write_reset_info(robot: &Robot, now: &Readout, info: &mut [f64]) {
 /// error `X_d − X̃` (/0.01), its rate (/0.1), leaky integral (/0.01), measured pose (/0.5),
 /// velocity (/[0.5, 0.5, 1]), reference velocity (same), reference acceleration (/1), measured
 /// tensions (τ̃ − 30)/30, previous action, with `observe_base_command` the base law's mean
-/// command over the last step (/1), and the `history_length` entries of [`Robot::history`].
+/// command over the last step (/1), with `observe_delay_evidence` the delay each band's evidence
+/// implies less `observer_delay` (/[`DELAY_EVIDENCE_SCALE`]), and the `history_length` entries
+/// of [`Robot::history`].
 /// The error and previous-action blocks written then join the history, for the robot's next
 /// observation.
 fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32]) {
@@ -1192,7 +1206,23 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
     if cfg.observe_base_command {
         robot.base_command.iter().for_each(|v| put(v / ACC_SCALE));
     }
-    let tail = OBS_BASE_DIM + cfg.action_dim() + if cfg.observe_base_command { 3 } else { 0 };
+    if cfg.observe_delay_evidence {
+        let observer = robot
+            .lp
+            .controller
+            .as_ref()
+            .and_then(|c| c.observer.as_ref());
+        let implied: Vec<Option<f64>> =
+            observer.map_or(Vec::new(), |o| o.delay_evidence().collect());
+        for band in 0..DELAY_EVIDENCE_BANDS.len() {
+            // 0 until there is evidence: the observer's own assumption.
+            let delay = implied.get(band).copied().flatten();
+            put(delay.map_or(0.0, |d| {
+                (d * cfg.control_dt - cfg.observer_delay) / DELAY_EVIDENCE_SCALE
+            }));
+        }
+    }
+    let tail = OBS_BASE_DIM + cfg.action_dim() + cfg.extra_obs_dim();
     obs[tail..].copy_from_slice(&robot.history);
     let entry = cfg.history_entry_dim();
     if !robot.history.is_empty() {

@@ -460,6 +460,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "append the base controller's own command to the observation (see Observation Space); needs a base controller",
     }
+    "observe_delay_evidence" => observe_delay_evidence: bool = false; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "append the sensors' delay that the observer's estimate implies, in a high and a low band, to the observation (see Observation Space); needs `observer_bandwidth` > 0",
+    }
     "history_length" => history_length: usize = 0; {
         kind: Kind::Integer, unit: "steps", bounds: Some(Bounds::closed(0.0, MAX_HISTORY_LENGTH as f64)),
         per_episode: false, none_default: false,
@@ -685,6 +690,13 @@ impl EnvConfig {
                 "(light, heavy) kg with light < heavy",
             ));
         }
+        if self.observe_delay_evidence && !has_observer {
+            return Err(no_observer(
+                "observe_delay_evidence",
+                true.to_string(),
+                "false",
+            ));
+        }
         if self.observer_ignores_residual && !has_observer {
             return Err(no_observer(
                 "observer_ignores_residual",
@@ -828,6 +840,17 @@ impl EnvConfig {
             + usize::from(self.observer_delay_action > 0.0)
     }
 
+    /// Length of the optional blocks between the previous action and the history: the base
+    /// command (3) and the delay evidence ([`DELAY_EVIDENCE_BANDS`]).
+    pub fn extra_obs_dim(&self) -> usize {
+        (if self.observe_base_command { 3 } else { 0 })
+            + if self.observe_delay_evidence {
+                DELAY_EVIDENCE_BANDS.len()
+            } else {
+                0
+            }
+    }
+
     /// Length of one entry of the observation's history: a tracking error (3) and a previous
     /// action (`action_dim`).
     pub fn history_entry_dim(&self) -> usize {
@@ -838,10 +861,21 @@ impl EnvConfig {
     pub fn obs_dim(&self) -> usize {
         OBS_BASE_DIM
             + self.action_dim()
-            + if self.observe_base_command { 3 } else { 0 }
+            + self.extra_obs_dim()
             + self.history_length * self.history_entry_dim()
     }
 }
+
+/// The high-pass time constants of the delay evidence's bands (`observe_delay_evidence`), s: the
+/// cables' lag biases the fast band towards longer delays, friction the slow one towards shorter.
+pub const DELAY_EVIDENCE_BANDS: [f64; 2] = [0.03, 0.3];
+
+/// The memory of the delay evidence, s.
+pub const DELAY_EVIDENCE_MEMORY: f64 = 5.0;
+
+/// The scale of the delay evidence in the observation, s: an entry is the implied delay less
+/// `observer_delay`, over this.
+pub const DELAY_EVIDENCE_SCALE: f64 = 0.005;
 
 /// The longest action: 3 residual entries, the pretension's and the observer delay's (the torque
 /// modes' 4 entries have neither).

@@ -70,6 +70,114 @@ impl BandwidthSchedule {
     }
 }
 
+/// Evidence of the sensors' delay in the disturbance estimate.
+///
+/// An observer that assumes a delay `D̂` where the sensors' is `D` is driven by `u(t − D̂)` while
+/// its measurement answers `u(t − D)`, so its estimate takes up the difference:
+/// `d̂ = H·(d + u(t − D) − u(t − D̂)) ≈ H·d + (D̂ − D)·H·Δu`, with `H = ω²/(s + ω)²` the
+/// estimate's response, `Δu` the change per tick of the law's part of the applied command (the
+/// part that does not cancel `d̂` itself) and delays in ticks. The evidence passes `Δu` through
+/// `H` (the regressor `x`), high-passes `x` and `y = d̂` over `high_pass` s (removing the load and
+/// the slow disturbances) and regresses `y` on `x` over a fading memory: accumulating
+/// `D̂·|x|² − x·y` over `|x|²` estimates `D` whatever `D̂` was when each sample was taken. On a
+/// rigid double integrator the estimate is exact (a test below); on elastic cables the cables'
+/// lag reads as more delay in a high band and disturbances in phase with the command's rate
+/// (friction) as less in a low one, which is why it is an observation for a policy to weigh
+/// (`observe_delay_evidence`) rather than an assumption the observer adopts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DelayEvidence {
+    /// The time constant of the high-pass, s.
+    pub high_pass: f64,
+    /// The memory over which the evidence fades, s.
+    pub memory: f64,
+    /// The law's part of the last `max_ticks + 1` applied commands, oldest first.
+    laws: VecDeque<Vec3>,
+    /// The law's part of the applied command of the last tick.
+    previous: Vec3,
+    /// `Δu` through the two first-order stages of `H`.
+    stages: [Vec3; 2],
+    /// The slow parts of `x` and `y` that the regression leaves out.
+    slow_x: Vec3,
+    slow_y: Vec3,
+    /// `Σ |x|²` and `Σ (D̂·|x|² − x·y)` over the fading memory.
+    energy: f64,
+    evidence: f64,
+    /// Time since the restart, s.
+    elapsed: f64,
+}
+
+/// The time over which the evidence's slow parts follow its signals at the start of an episode
+/// (the start's transients are no evidence), s; estimates are given from twice this on.
+pub const EVIDENCE_WARMUP: f64 = 0.5;
+
+impl DelayEvidence {
+    /// Evidence high-passed over `high_pass` s with a memory of `memory` s, for assumed delays of
+    /// up to `max_ticks` ticks.
+    pub fn new(high_pass: f64, memory: f64, max_ticks: usize) -> Self {
+        DelayEvidence {
+            high_pass,
+            memory,
+            laws: VecDeque::from(vec![Vec3::zeros(); max_ticks + 1]),
+            previous: Vec3::zeros(),
+            stages: [Vec3::zeros(); 2],
+            slow_x: Vec3::zeros(),
+            slow_y: Vec3::zeros(),
+            energy: 0.0,
+            evidence: 0.0,
+            elapsed: 0.0,
+        }
+    }
+
+    /// Forgets everything (an episode starts).
+    pub fn restart(&mut self) {
+        *self = DelayEvidence::new(self.high_pass, self.memory, self.laws.len() - 1);
+    }
+
+    /// The delay the evidence implies, ticks (continuous), from `2·EVIDENCE_WARMUP` on.
+    pub fn estimate(&self) -> Option<f64> {
+        (self.energy > 0.0 && self.elapsed >= 2.0 * EVIDENCE_WARMUP)
+            .then(|| self.evidence / self.energy)
+    }
+
+    /// Takes the tick's command `law` (its law's part), the estimate `d̂` after the tick's
+    /// correction and the assumed delay (ticks) and bandwidth under which it was made, over `dt`.
+    fn update(&mut self, law: &Vec3, estimate: &Vec3, assumed: usize, bandwidth: f64, dt: f64) {
+        self.laws.push_back(*law);
+        self.laws.pop_front();
+        let applied = self.laws[self.laws.len() - 1 - assumed.min(self.laws.len() - 1)];
+        let change = applied - self.previous;
+        self.previous = applied;
+        let gain = (bandwidth * dt).min(1.0);
+        self.stages[0] += (change - self.stages[0]) * gain;
+        let inner = self.stages[0];
+        self.stages[1] += (inner - self.stages[1]) * gain;
+        let slow = if self.elapsed < EVIDENCE_WARMUP {
+            1.0
+        } else {
+            (dt / self.high_pass).min(1.0)
+        };
+        self.slow_x += (self.stages[1] - self.slow_x) * slow;
+        self.slow_y += (estimate - self.slow_y) * slow;
+        let (x, y) = (self.stages[1] - self.slow_x, estimate - self.slow_y);
+        let (xx, xy) = (x.norm_squared(), x.dot(&y));
+        if self.elapsed >= EVIDENCE_WARMUP && xx.is_finite() && xy.is_finite() {
+            let fade = (-dt / self.memory).exp();
+            self.energy = fade * self.energy + xx;
+            self.evidence = fade * self.evidence + assumed as f64 * xx - xy;
+        }
+        self.elapsed += dt;
+    }
+
+    /// Where the assumed delay changed to `assumed`: the next applied command is of another age,
+    /// so its change is no evidence.
+    fn skip_change(&mut self, assumed: usize) {
+        let next = self.laws.len() - assumed.min(self.laws.len() - 1);
+        if let Some(u) = self.laws.get(next) {
+            self.previous = *u;
+        }
+    }
+}
+
 /// The disturbance observer of one robot's base controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DisturbanceObserver {
@@ -100,6 +208,9 @@ pub struct DisturbanceObserver {
     commands: VecDeque<Vec3>,
     /// Whether the observer has seen a measurement since its restart.
     started: bool,
+    /// Evidence of the sensors' delay it gathers, if any, one per band.
+    #[serde(default)]
+    pub evidence: Vec<DelayEvidence>,
 }
 
 /// What the observer gives the controller at a tick.
@@ -127,6 +238,7 @@ impl DisturbanceObserver {
             estimate: Vec3::zeros(),
             commands: VecDeque::with_capacity(delay_ticks + 1),
             started: false,
+            evidence: Vec::new(),
         };
         observer.restart();
         observer
@@ -146,11 +258,26 @@ impl DisturbanceObserver {
         self
     }
 
+    /// The observer gathering evidence of the sensors' delay in each of these bands.
+    pub fn with_evidence(mut self, evidence: Vec<DelayEvidence>) -> Self {
+        self.evidence = evidence;
+        self
+    }
+
+    /// The delay each band's evidence implies, ticks (None before there is any).
+    pub fn delay_evidence(&self) -> impl Iterator<Item = Option<f64>> + '_ {
+        self.evidence.iter().map(DelayEvidence::estimate)
+    }
+
     /// Assumes a delay of `ticks` from the next tick on (at most `max_delay_ticks`): the
     /// propagation takes the command of that long ago and the prediction runs over the commands
     /// since, both from the history the observer keeps.
     pub fn set_delay_ticks(&mut self, ticks: usize) {
-        self.delay_ticks = ticks.min(self.commands.len());
+        let ticks = ticks.min(self.commands.len());
+        if ticks != self.delay_ticks {
+            self.evidence.iter_mut().for_each(|e| e.skip_change(ticks));
+        }
+        self.delay_ticks = ticks;
     }
 
     /// The bandwidth in use now, rad/s.
@@ -169,6 +296,7 @@ impl DisturbanceObserver {
         self.commands
             .extend(std::iter::repeat_n(Vec3::zeros(), length));
         self.started = false;
+        self.evidence.iter_mut().for_each(DelayEvidence::restart);
     }
 
     /// The disturbance estimate `d̂` now.
@@ -232,6 +360,12 @@ impl DisturbanceObserver {
         self.commands.pop_front();
         self.last_applied = applied;
         self.velocity += (applied + self.estimate) * dt;
+        // The command cancelled this tick's estimate: the law's part is the command plus it.
+        let law = u + self.estimate;
+        let (assumed, bandwidth) = (self.delay_ticks, self.current_bandwidth);
+        for e in self.evidence.iter_mut() {
+            e.update(&law, &self.estimate, assumed, bandwidth, dt);
+        }
     }
 }
 
@@ -349,6 +483,51 @@ mod tests {
         // Beyond its history the assumption stops at the longest delay it has room for.
         obs.set_delay_ticks(9);
         assert_eq!(obs.delay_ticks, 6);
+    }
+
+    /// A unit axis `ẍ = u + d` with a constant load `d`, tracking a sinusoid of 0.1 m and 2 s
+    /// with `u = a_ref − d̂ + 400 (x_ref − x̂) + 40 (v_ref − v̂)` under an observer assuming
+    /// `assumed` ticks, the sensors `delay` ticks late; the evidence's estimate after 6 s.
+    fn evidence_of(delay: usize, assumed: usize, high_pass: f64) -> f64 {
+        let dt = 1e-3;
+        let mut obs = DisturbanceObserver::new(80.0, assumed)
+            .with_max_delay_ticks(8)
+            .with_evidence(vec![DelayEvidence::new(high_pass, 5.0, 8)]);
+        let (mut x, mut v, d) = (0.0, 0.0, 0.7);
+        let mut past = VecDeque::from(vec![(0.0, 0.0); delay]);
+        let w = std::f64::consts::TAU / 2.0;
+        for k in 0..6000 {
+            let t = k as f64 * dt;
+            past.push_back((x, v));
+            let (xm, vm) = past.pop_front().unwrap();
+            let est = obs.observe(&Vec3::new(xm, 0.0, 0.0), &Vec3::new(vm, 0.0, 0.0), dt);
+            let (r, rv, ra) = (
+                0.1 * (w * t).sin(),
+                0.1 * w * (w * t).cos(),
+                -0.1 * w * w * (w * t).sin(),
+            );
+            let u = ra - est.disturbance.x + 400.0 * (r - est.pose.x) + 40.0 * (rv - est.vel.x);
+            obs.record(&Vec3::new(u, 0.0, 0.0), dt);
+            let a = u + d;
+            x += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+        }
+        let estimate = obs.delay_evidence().next().flatten();
+        estimate.unwrap()
+    }
+
+    #[test]
+    fn the_delay_evidence_finds_the_sensors_delay_on_a_double_integrator() {
+        // Whatever the observer assumes, in both bands.
+        for (delay, assumed) in [(2, 3), (5, 3), (3, 3), (4, 0)] {
+            for high_pass in [0.03, 0.3] {
+                let estimate = evidence_of(delay, assumed, high_pass);
+                assert!(
+                    (estimate - delay as f64).abs() < 0.05,
+                    "{estimate} for {delay}"
+                );
+            }
+        }
     }
 
     const SCHEDULE: BandwidthSchedule = BandwidthSchedule {

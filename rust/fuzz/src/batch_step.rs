@@ -112,6 +112,7 @@ pub struct BatchInput {
     action_weight: Real,
     terminate_on_slack: bool,
     observe_base_command: bool,
+    observe_delay_evidence: bool,
     /// Taken modulo 40, so that lengths above the largest (32) are refused.
     history_length: u8,
     workspace: [Real; 3],
@@ -308,6 +309,7 @@ impl BatchInput {
             sliding_slope: vec3(&self.sliding_slope, d.sliding_slope),
             terminate_on_slack: self.terminate_on_slack,
             observe_base_command: self.observe_base_command,
+            observe_delay_evidence: self.observe_delay_evidence,
             history_length: usize::from(self.history_length % 40),
             workspace: vec3(&self.workspace, d.workspace),
             metrics_window_start: self.metrics_window_start.value(d.metrics_window_start),
