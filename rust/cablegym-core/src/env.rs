@@ -599,15 +599,7 @@ impl EnvConfig {
             0.0,
             TAU_MAX - self.tension_min,
         )?;
-        if self.pretension > 0.0
-            && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
-        {
-            return Err(Error::invalid(
-                "pretension",
-                self.pretension,
-                "0 unless action is \"residual\" or \"residual_rate\"",
-            ));
-        }
+        self.residual_entry("pretension", self.pretension)?;
         if self.tension_feedback_gain > 0.0 && self.base == BaseKind::None {
             return Err(Error::invalid(
                 "tension_feedback_gain",
@@ -658,15 +650,7 @@ impl EnvConfig {
                 "0",
             ));
         }
-        if self.observer_delay_action > 0.0
-            && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
-        {
-            return Err(Error::invalid(
-                "observer_delay_action",
-                self.observer_delay_action,
-                "0 unless action is \"residual\" or \"residual_rate\"",
-            ));
-        }
+        self.residual_entry("observer_delay_action", self.observer_delay_action)?;
         if self.observer_bandwidth_heavy > 0.0 && !has_observer {
             return Err(no_observer(
                 "observer_bandwidth_heavy",
@@ -791,6 +775,19 @@ impl EnvConfig {
             },
             payload_change: (delta != 0.0).then_some((when, delta)),
         }
+    }
+
+    /// An option that adds an entry to the residual's action (`value` > 0 turns it on) is valid
+    /// only with `action="residual"` or `"residual_rate"`.
+    fn residual_entry(&self, field: &str, value: f64) -> Result<()> {
+        if value > 0.0 && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate) {
+            return Err(Error::invalid(
+                field,
+                value,
+                "0 unless action is \"residual\" or \"residual_rate\"",
+            ));
+        }
+        Ok(())
     }
 
     /// The observer's assumed delay in control ticks.
