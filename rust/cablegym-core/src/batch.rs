@@ -719,7 +719,8 @@ fn command(cfg: &EnvConfig, action: &[f64; MAX_ACTION_DIM]) -> Command {
             residual_acc: Vec3::new(action[0], action[1], action[2])
                 .component_mul(&cfg.residual_scale),
             torque: Vec4::zeros(),
-            // The fourth entry exists only with `pretension` (which is 0 otherwise).
+            // The fourth entry is the pretension's only with `pretension` (which is 0 otherwise;
+            // the entry is then the observer delay's, if any).
             pretension: cfg.pretension * action[3].max(0.0),
             observer_delay_ticks: cfg
                 .observer_delay_entry()
