@@ -656,12 +656,11 @@ fn reset_robot(
                     DisturbanceObserver::new(cfg.observer_bandwidth, cfg.observer_delay_ticks())
                         .with_max_delay_ticks(longest);
                 if cfg.observe_delay_evidence {
-                    observer = observer.with_evidence(
-                        DELAY_EVIDENCE_BANDS
-                            .iter()
-                            .map(|&band| DelayEvidence::new(band, DELAY_EVIDENCE_MEMORY, longest))
-                            .collect(),
-                    );
+                    observer = observer.with_evidence(DelayEvidence::new(
+                        &DELAY_EVIDENCE_BANDS,
+                        DELAY_EVIDENCE_MEMORY,
+                        longest,
+                    ));
                 }
                 if cfg.observer_bandwidth_heavy > 0.0 {
                     let (light_mass, heavy_mass) = cfg.observer_schedule_masses;
@@ -1213,11 +1212,10 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
             .controller
             .as_ref()
             .and_then(|c| c.observer.as_ref());
-        let implied: Vec<Option<f64>> =
-            observer.map_or(Vec::new(), |o| o.delay_evidence().collect());
-        for band in 0..DELAY_EVIDENCE_BANDS.len() {
-            // 0 until there is evidence: the observer's own assumption.
-            let delay = implied.get(band).copied().flatten();
+        let implied = observer.into_iter().flat_map(|o| o.delay_evidence());
+        // 0 until there is evidence: the observer's own assumption.
+        let padded = implied.chain(std::iter::repeat(None));
+        for delay in padded.take(DELAY_EVIDENCE_BANDS.len()) {
             put(delay.map_or(0.0, |d| {
                 (d * cfg.control_dt - cfg.observer_delay) / DELAY_EVIDENCE_SCALE
             }));

@@ -764,7 +764,7 @@ impl EnvConfig {
         Imperfections {
             torque_limit: self.torque_limit,
             torque_rate_limit: self.torque_rate_limit,
-            delay_ticks: (delay / self.control_dt).round() as usize,
+            delay_ticks: self.control_ticks(delay),
             pose_noise: self.pose_noise,
             disturbance: Disturbance {
                 kind: self.disturbance,
@@ -790,9 +790,14 @@ impl EnvConfig {
         Ok(())
     }
 
+    /// A time of `seconds` (≥ 0) as the nearest whole number of control ticks.
+    fn control_ticks(&self, seconds: f64) -> usize {
+        (seconds / self.control_dt).round() as usize
+    }
+
     /// The observer's assumed delay in control ticks.
     pub fn observer_delay_ticks(&self) -> usize {
-        (self.observer_delay / self.control_dt).round() as usize
+        self.control_ticks(self.observer_delay)
     }
 
     /// The index of the observer delay action's entry, if there is one: after the action mode's
@@ -805,8 +810,7 @@ impl EnvConfig {
     /// The delay the observer assumes under the observer delay action's entry `a` (in [−1, 1]),
     /// control ticks.
     pub fn observer_delay_ticks_for(&self, a: f64) -> usize {
-        let delay = (self.observer_delay + self.observer_delay_action * a).max(0.0);
-        (delay / self.control_dt).round() as usize
+        self.control_ticks((self.observer_delay + self.observer_delay_action * a).max(0.0))
     }
 
     /// The longest delay the observer may be asked to assume, control ticks.

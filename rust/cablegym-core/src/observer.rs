@@ -77,8 +77,9 @@ impl BandwidthSchedule {
 /// `d̂ = H·(d + u(t − D) − u(t − D̂)) ≈ H·d + (D̂ − D)·H·Δu`, with `H = ω²/(s + ω)²` the
 /// estimate's response, `Δu` the change per tick of the law's part of the applied command (the
 /// part that does not cancel `d̂` itself) and delays in ticks. The evidence passes `Δu` through
-/// `H` (the regressor `x`), high-passes `x` and `y = d̂` over `high_pass` s (removing the load and
-/// the slow disturbances) and regresses `y` on `x` over a fading memory: accumulating
+/// `H` (the regressor `x`, once for every band), and in each [`EvidenceBand`] high-passes `x` and
+/// `y = d̂` over the band's `high_pass` s (removing the load and the slow disturbances) and
+/// regresses `y` on `x` over a fading memory: accumulating
 /// `D̂·|x|² − x·y` over `|x|²` estimates `D` whatever `D̂` was when each sample was taken. On a
 /// rigid double integrator the estimate is exact (a test below); on elastic cables the cables'
 /// lag reads as more delay in a high band and disturbances in phase with the command's rate
@@ -86,24 +87,45 @@ impl BandwidthSchedule {
 /// (`observe_delay_evidence`) rather than an assumption the observer adopts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DelayEvidence {
-    /// The time constant of the high-pass, s.
-    pub high_pass: f64,
     /// The memory over which the evidence fades, s.
     pub memory: f64,
     /// The law's part of the last `max_ticks + 1` applied commands, oldest first.
     laws: VecDeque<Vec3>,
     /// The law's part of the applied command of the last tick.
     previous: Vec3,
-    /// `Δu` through the two first-order stages of `H`.
+    /// `Δu` through the two first-order stages of `H`: the regressor `x`, before the bands'
+    /// high-passes.
     stages: [Vec3; 2],
+    /// The regression of each band.
+    bands: Vec<EvidenceBand>,
+    /// Time since the restart, s.
+    elapsed: f64,
+}
+
+/// One band of the [`DelayEvidence`]: the regression of the estimate on the regressor, both
+/// high-passed over `high_pass` s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvidenceBand {
+    /// The time constant of the high-pass, s.
+    pub high_pass: f64,
     /// The slow parts of `x` and `y` that the regression leaves out.
     slow_x: Vec3,
     slow_y: Vec3,
     /// `Σ |x|²` and `Σ (D̂·|x|² − x·y)` over the fading memory.
     energy: f64,
     evidence: f64,
-    /// Time since the restart, s.
-    elapsed: f64,
+}
+
+impl EvidenceBand {
+    fn new(high_pass: f64) -> Self {
+        EvidenceBand {
+            high_pass,
+            slow_x: Vec3::zeros(),
+            slow_y: Vec3::zeros(),
+            energy: 0.0,
+            evidence: 0.0,
+        }
+    }
 }
 
 /// The time over which the evidence's slow parts follow its signals at the start of an episode
@@ -111,32 +133,31 @@ pub struct DelayEvidence {
 pub const EVIDENCE_WARMUP: f64 = 0.5;
 
 impl DelayEvidence {
-    /// Evidence high-passed over `high_pass` s with a memory of `memory` s, for assumed delays of
-    /// up to `max_ticks` ticks.
-    pub fn new(high_pass: f64, memory: f64, max_ticks: usize) -> Self {
+    /// Evidence in one band per high-pass time constant of `high_passes` (s), with a memory of
+    /// `memory` s, for assumed delays of up to `max_ticks` ticks.
+    pub fn new(high_passes: &[f64], memory: f64, max_ticks: usize) -> Self {
         DelayEvidence {
-            high_pass,
             memory,
             laws: VecDeque::from(vec![Vec3::zeros(); max_ticks + 1]),
             previous: Vec3::zeros(),
             stages: [Vec3::zeros(); 2],
-            slow_x: Vec3::zeros(),
-            slow_y: Vec3::zeros(),
-            energy: 0.0,
-            evidence: 0.0,
+            bands: high_passes.iter().map(|&h| EvidenceBand::new(h)).collect(),
             elapsed: 0.0,
         }
     }
 
     /// Forgets everything (an episode starts).
     pub fn restart(&mut self) {
-        *self = DelayEvidence::new(self.high_pass, self.memory, self.laws.len() - 1);
+        let high_passes: Vec<f64> = self.bands.iter().map(|b| b.high_pass).collect();
+        *self = DelayEvidence::new(&high_passes, self.memory, self.laws.len() - 1);
     }
 
-    /// The delay the evidence implies, ticks (continuous), from `2·EVIDENCE_WARMUP` on.
-    pub fn estimate(&self) -> Option<f64> {
-        (self.energy > 0.0 && self.elapsed >= 2.0 * EVIDENCE_WARMUP)
-            .then(|| self.evidence / self.energy)
+    /// The delay each band implies, ticks (continuous), from `2·EVIDENCE_WARMUP` on.
+    pub fn estimates(&self) -> impl Iterator<Item = Option<f64>> + '_ {
+        let ready = self.elapsed >= 2.0 * EVIDENCE_WARMUP;
+        self.bands
+            .iter()
+            .map(move |b| (ready && b.energy > 0.0).then(|| b.evidence / b.energy))
     }
 
     /// Takes the tick's command `law` (its law's part), the estimate `d̂` after the tick's
@@ -151,19 +172,23 @@ impl DelayEvidence {
         self.stages[0] += (change - self.stages[0]) * gain;
         let inner = self.stages[0];
         self.stages[1] += (inner - self.stages[1]) * gain;
-        let slow = if self.elapsed < EVIDENCE_WARMUP {
-            1.0
-        } else {
-            (dt / self.high_pass).min(1.0)
-        };
-        self.slow_x += (self.stages[1] - self.slow_x) * slow;
-        self.slow_y += (estimate - self.slow_y) * slow;
-        let (x, y) = (self.stages[1] - self.slow_x, estimate - self.slow_y);
-        let (xx, xy) = (x.norm_squared(), x.dot(&y));
-        if self.elapsed >= EVIDENCE_WARMUP && xx.is_finite() && xy.is_finite() {
-            let fade = (-dt / self.memory).exp();
-            self.energy = fade * self.energy + xx;
-            self.evidence = fade * self.evidence + assumed as f64 * xx - xy;
+        let regressor = self.stages[1];
+        let warming = self.elapsed < EVIDENCE_WARMUP;
+        let fade = (-dt / self.memory).exp();
+        for band in self.bands.iter_mut() {
+            let slow = if warming {
+                1.0
+            } else {
+                (dt / band.high_pass).min(1.0)
+            };
+            band.slow_x += (regressor - band.slow_x) * slow;
+            band.slow_y += (estimate - band.slow_y) * slow;
+            let (x, y) = (regressor - band.slow_x, estimate - band.slow_y);
+            let (xx, xy) = (x.norm_squared(), x.dot(&y));
+            if !warming && xx.is_finite() && xy.is_finite() {
+                band.energy = fade * band.energy + xx;
+                band.evidence = fade * band.evidence + assumed as f64 * xx - xy;
+            }
         }
         self.elapsed += dt;
     }
@@ -208,9 +233,9 @@ pub struct DisturbanceObserver {
     commands: VecDeque<Vec3>,
     /// Whether the observer has seen a measurement since its restart.
     started: bool,
-    /// Evidence of the sensors' delay it gathers, if any, one per band.
+    /// Evidence of the sensors' delay it gathers, if any.
     #[serde(default)]
-    pub evidence: Vec<DelayEvidence>,
+    pub evidence: Option<DelayEvidence>,
 }
 
 /// What the observer gives the controller at a tick.
@@ -238,7 +263,7 @@ impl DisturbanceObserver {
             estimate: Vec3::zeros(),
             commands: VecDeque::with_capacity(delay_ticks + 1),
             started: false,
-            evidence: Vec::new(),
+            evidence: None,
         };
         observer.restart();
         observer
@@ -258,15 +283,16 @@ impl DisturbanceObserver {
         self
     }
 
-    /// The observer gathering evidence of the sensors' delay in each of these bands.
-    pub fn with_evidence(mut self, evidence: Vec<DelayEvidence>) -> Self {
-        self.evidence = evidence;
+    /// The observer gathering evidence of the sensors' delay.
+    pub fn with_evidence(mut self, evidence: DelayEvidence) -> Self {
+        self.evidence = Some(evidence);
         self
     }
 
-    /// The delay each band's evidence implies, ticks (None before there is any).
+    /// The delay each band's evidence implies, ticks (None before there is any); nothing
+    /// without evidence.
     pub fn delay_evidence(&self) -> impl Iterator<Item = Option<f64>> + '_ {
-        self.evidence.iter().map(DelayEvidence::estimate)
+        self.evidence.iter().flat_map(DelayEvidence::estimates)
     }
 
     /// Assumes a delay of `ticks` from the next tick on (at most `max_delay_ticks`): the
@@ -492,7 +518,7 @@ mod tests {
         let dt = 1e-3;
         let mut obs = DisturbanceObserver::new(80.0, assumed)
             .with_max_delay_ticks(8)
-            .with_evidence(vec![DelayEvidence::new(high_pass, 5.0, 8)]);
+            .with_evidence(DelayEvidence::new(&[high_pass], 5.0, 8));
         let (mut x, mut v, d) = (0.0, 0.0, 0.7);
         let mut past = VecDeque::from(vec![(0.0, 0.0); delay]);
         let w = std::f64::consts::TAU / 2.0;
