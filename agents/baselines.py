@@ -177,7 +177,9 @@ class ObserverSmc(ZeroResidual):
     plans its tensions above a floor of ``T`` N (``tension_min``; default 5). ``W`` written
     ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``) schedules the bandwidth on the
     estimated mass: ``W0`` rad/s up to ``M0`` kg, ``W1`` from ``M1`` kg on, linear between
-    (``observer_bandwidth_heavy``, ``observer_schedule_masses``). Raises the env's
+    (``observer_bandwidth_heavy``, ``observer_schedule_masses``). ``D`` written ``D~A`` (e.g.
+    ``smc_eso:80/0.1/3~0.05``) assumes ``D`` ms until the observer identifies the sensors' delay
+    under a dither of ``A`` m/s² (``observer_delay_dither``), then that. Raises the env's
     InvalidParameterError (a ValueError) for a value out of its range.
     """
 
@@ -194,6 +196,7 @@ class ObserverSmc(ZeroResidual):
         floor: float | None = None,
         name: str | None = None,
         schedule: tuple[float, float, float] | None = None,
+        dither: float | None = None,
     ) -> None:
         if floor is not None and friction is None:
             friction = 0.0
@@ -209,6 +212,8 @@ class ObserverSmc(ZeroResidual):
         numbers = [boundary, delay_ms] + ([slope, c] if steep else [])
         numbers += ([] if friction is None else [friction]) + ([] if floor is None else [floor])
         fields = [w] + [f"{v:g}" for v in numbers]
+        if dither is not None:
+            fields[2] += f"~{dither:g}"
         bandwidth_text = (
             f"{bandwidth:g} rad/s"
             if schedule is None
@@ -219,13 +224,20 @@ class ObserverSmc(ZeroResidual):
             name or f"{self.PREFIX}:{'/'.join(fields)}",
             "smc",
             f"SMC (boundary layer {boundary:g}) with an extended-state observer of bandwidth "
-            f"{bandwidth_text} assuming {delay_ms:g} ms of measurement delay",
+            f"{bandwidth_text} assuming {delay_ms:g} ms of measurement delay"
+            + (
+                ""
+                if dither is None
+                else f" until it identifies the delay under a dither of {dither:g} m/s²"
+            ),
         )
         self.env_kwargs.update(
             observer_bandwidth=float(bandwidth),
             boundary_layer=float(boundary),
             observer_delay=float(delay_ms) / 1000.0,
         )
+        if dither is not None:
+            self.env_kwargs.update(observer_delay_dither=float(dither))
         if schedule is not None:
             heavy, light_mass, heavy_mass = (float(v) for v in schedule)
             self.env_kwargs.update(
@@ -253,7 +265,8 @@ class ObserverSmc(ZeroResidual):
     def parse(cls, spec: str) -> ObserverSmc:
         """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``), ``smc_eso:W/PHI/D/L/C``,
         ``smc_eso:W/PHI/D/L/C/F`` or ``smc_eso:W/PHI/D/L/C/F/T``; ``W`` may be a schedule
-        ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``)."""
+        ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``) and ``D`` a delay identified
+        under a dither ``D~A`` (e.g. ``smc_eso:80/0.1/3~0.05``)."""
         prefix, _, values = spec.partition(":")
         parts = values.split("/")
         if prefix != cls.PREFIX or len(parts) not in (3, 5, 6, 7):
@@ -269,13 +282,15 @@ class ObserverSmc(ZeroResidual):
                 parts[0] = w0
             else:
                 schedule = None
+            parts[2], tilde, amplitude = parts[2].partition("~")
+            dither = float(amplitude) if tilde else None
             numbers = [float(v) for v in parts]
         except ValueError:
             raise ValueError(
                 "smc_eso: the fields must be numbers, W a number or a schedule W0-W1@M0-M1, "
-                f"got {values!r}"
+                f"D a number or a delay identified under a dither D~A, got {values!r}"
             ) from None
-        return cls(*numbers, schedule=schedule)
+        return cls(*numbers, schedule=schedule, dither=dither)
 
 
 # The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule
@@ -303,6 +318,12 @@ OBSERVER_HARD = (*OBSERVER_FRICTION_HARD[:2], 3.0, *OBSERVER_FRICTION_HARD[3:])
 # rule on the same cells among heavy bandwidths of 160-400 rad/s and ramps from 1.6-2 to 2.5-3 kg
 # (docs/hard.md): the strongest classical baseline on the hard benchmark.
 OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
+# That controller identifying the sensors' delay under a dither (m/s², observer_delay_dither)
+# with its tensions planned above a higher floor (N), chosen by the same rule on the same cells
+# among dithers of 0.03-0.1 m/s² and floors of 8-12 N (docs/hard.md): the strongest classical
+# baseline on the hard benchmark.
+OBSERVER_DITHER_HARD = 0.05
+OBSERVER_ID_HARD = (*OBSERVER_HARD[:-1], 12.0)
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -319,6 +340,12 @@ BASELINES: dict[str, ZeroResidual] = {
         ObserverSmc(*OBSERVER_FRICTION_HARD, name="smc_eso_fc_hard"),
         ObserverSmc(*OBSERVER_HARD, name="smc_eso_hard"),
         ObserverSmc(*OBSERVER_HARD, name="smc_eso_sched_hard", schedule=OBSERVER_SCHEDULE_HARD),
+        ObserverSmc(
+            *OBSERVER_ID_HARD,
+            name="smc_eso_id_hard",
+            schedule=OBSERVER_SCHEDULE_HARD,
+            dither=OBSERVER_DITHER_HARD,
+        ),
     )
 }
 

@@ -67,6 +67,7 @@ POLICY_OPTION_KEYS = (
     "observer_bandwidth",
     "observer_delay",
     "observer_delay_action",
+    "observer_delay_dither",
     "observer_bandwidth_heavy",
     "observer_schedule_masses",
     "observer_ignores_residual",

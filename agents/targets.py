@@ -90,12 +90,12 @@ TARGET_TAUT = Target(
 # observer SMCs, which keep every cable taut without a raised floor (docs/tension.md).
 TAUT_CHECKED_BASELINES = ("smc_eso", "smc_eso_steep")
 # The hard benchmark's target: half the error of the steepened observer SMC with friction
-# feed-forward assuming a 3 ms delay, its bandwidth scheduled on the estimated mass, the strongest
-# classical baseline there (agents.tune_observer on its validation cells), on the figure-eights,
-# which neither training nor the observer's tuning uses; φ and chattering no worse, no slack
-# episode.
+# feed-forward, its bandwidth scheduled on the estimated mass, identifying the sensors' delay
+# under a dither, the strongest classical baseline there (agents.tune_observer on its validation
+# cells), on the figure-eights, which neither training nor the observer's tuning uses; φ and
+# chattering no worse, no slack episode.
 TARGET_HARD = Target(
-    "smc_eso_sched_hard",
+    "smc_eso_id_hard",
     pos_ratio=0.5,
     chatter_margin=1.0,
     phi=True,
@@ -106,9 +106,12 @@ TARGET_HARD = Target(
 # Its validation twin, on which checkpoints are chosen (agents.select): the same bounds on the
 # training task's random references and the circle, at masses inside the training range.
 TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses=MASSES)
-# The same target and twin on the observer SMCs of a fixed bandwidth: assuming 3 ms
-# (smc_eso_hard), and 3.5 ms with and without the friction feed-forward, which the residuals over
-# those controllers were selected and reported against (docs/hard.md).
+# The same target and twin on the observer SMCs that assume a fixed delay: scheduled
+# (smc_eso_sched_hard), of a fixed bandwidth assuming 3 ms (smc_eso_hard), and 3.5 ms with and
+# without the friction feed-forward, which the residuals over those controllers were selected and
+# reported against (docs/hard.md).
+TARGET_HARD_SCHED = replace(TARGET_HARD, baseline="smc_eso_sched_hard")
+TARGET_HARD_SCHED_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_sched_hard")
 TARGET_HARD_FIXED = replace(TARGET_HARD, baseline="smc_eso_hard")
 TARGET_HARD_FIXED_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_hard")
 TARGET_HARD_FC = replace(TARGET_HARD, baseline="smc_eso_fc_hard")
@@ -122,6 +125,8 @@ TARGETS = {
     "taut": TARGET_TAUT,
     "hard": TARGET_HARD,
     "hard_validation": TARGET_HARD_VALIDATION,
+    "hard_sched": TARGET_HARD_SCHED,
+    "hard_sched_validation": TARGET_HARD_SCHED_VALIDATION,
     "hard_fixed": TARGET_HARD_FIXED,
     "hard_fixed_validation": TARGET_HARD_FIXED_VALIDATION,
     "hard_fc": TARGET_HARD_FC,

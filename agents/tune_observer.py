@@ -15,6 +15,8 @@ for each F instead, feeding forward a Coulomb friction of F N·m per drum, and w
 ``--tension-mins`` as ``smc_eso:W/PHI/D/L/C/F/T`` for each planning floor T N as well. With
 ``--schedules``, every candidate also runs with each bandwidth schedule W1@M0-M1 (W rad/s up to
 an estimated mass of M0 kg, rising to W1 rad/s at M1 kg: ``smc_eso:W-W1@M0-M1/...``).
+With ``--dithers``, every candidate also runs identifying the sensors' delay under each dither
+amplitude A m/s² (``smc_eso:W/PHI/D~A/...``).
 ``--condition hard`` (the default) runs the training task's random references and the circle at
 1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard benchmark reports on are
 not among these cells); ``--condition full`` runs the tension target's cells, the circle and
@@ -154,6 +156,13 @@ def main(argv: list[str] | None = None) -> None:
         "bandwidth rising to W1 rad/s between estimated masses M0 and M1 kg "
         "(smc_eso:W-W1@M0-M1/...)",
     )
+    parser.add_argument(
+        "--dithers",
+        type=number_list,
+        default=[],
+        help="comma-separated dither amplitudes A (m/s²): also run each candidate identifying "
+        "the sensors' delay under a dither of A (smc_eso:W/PHI/D~A/...)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
@@ -170,12 +179,13 @@ def main(argv: list[str] | None = None) -> None:
             (*pair, f, *t) for pair in args.steep for f in args.frictions for t in floors
         ]
     candidates = [
-        ObserverSmc(w, phi, d, *steep, schedule=schedule)
+        ObserverSmc(w, phi, d, *steep, schedule=schedule, dither=dither)
         for phi in args.boundaries
         for w in args.bandwidths
         for d in args.delays_ms
         for steep in steepness
         for schedule in [None, *args.schedules]
+        for dither in [None, *args.dithers]
     ]
     tasks, masses = CELLS[args.condition]
     records = evaluate(

@@ -80,6 +80,10 @@ def test_baselines_predict_zero_residuals_of_batch_shape():
             | STEEP_GAINS
             | {"friction_compensation", "tension_min"}
             | {"observer_bandwidth_heavy", "observer_schedule_masses"},
+            "smc_eso_id_hard": observer
+            | STEEP_GAINS
+            | {"friction_compensation", "tension_min"}
+            | {"observer_bandwidth_heavy", "observer_schedule_masses", "observer_delay_dither"},
         }
         base = "smc" if name in observers else name.split("_floor")[0].split("_tfb")[0]
         extra = {k: v for k, v in policy.env_kwargs.items() if k not in ("base", "action")}

@@ -75,6 +75,26 @@ def test_the_figure_eights_are_what_their_generator_writes():
             "observer_delay_action.*residual_rate",
         ),
         ({"observe_delay_evidence": True}, "observe_delay_evidence.*observer_bandwidth > 0"),
+        ({"observer_delay_dither": 0.05}, "observer_delay_dither.*observer_bandwidth > 0"),
+        ({"observer_bandwidth": 40.0, "observer_delay_dither": -0.1}, "observer_delay_dither"),
+        ({"observer_bandwidth": 40.0, "observer_delay_dither": 2.0}, r"delay_dither.*1e0"),
+        (
+            {
+                "observer_bandwidth": 40.0,
+                "observer_delay_dither": 0.05,
+                "observer_delay_action": 0.004,
+            },
+            "observer_delay_dither.*observer_delay_action",
+        ),
+        (
+            {
+                "observer_bandwidth": 40.0,
+                "observer_delay_dither": 0.05,
+                "control_dt": 0.0002,
+                "physics_dt": 0.0001,
+            },
+            r"observer_delay_dither.*control_dt ≥ 0\.00025",
+        ),
         ({"boundary_layer": 0.0}, "boundary_layer"),
         ({"boundary_layer": (0.1, 0.1, 20.0)}, "boundary_layer"),
         ({"sliding_slope": 0.0}, r"sliding_slope.*\[1e-1, 1e2\]"),
@@ -142,6 +162,70 @@ def test_the_info_reports_the_true_delay_and_the_one_the_observer_assumes():
     plain.close()
 
 
+IDENTIFYING = BASELINES["smc_eso_id_hard"].env_kwargs
+
+
+def test_the_dithered_observer_identifies_the_sensors_delay_and_assumes_it_from_half_a_second():
+    env = cablegym.CableRobotEnv(
+        **IDENTIFYING, **task_kwargs("figure8_8s", 2.75, condition="hard", episode_time=1.5)
+    )
+    identified = []
+    for seed in range(16):
+        _, info = env.reset(seed=seed)
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+            done = terminated or truncated
+            if info["time"] < 0.5 - 1e-9:
+                assert info["observer_delay"] == pytest.approx(0.003)
+        identified.append((info["observer_delay"], info["measurement_delay"]))
+    env.close()
+    assumed, true = np.array(identified).T
+    assert len(set(np.round(true, 6))) >= 3
+    np.testing.assert_allclose(assumed, true, atol=1e-9)
+
+
+def test_identifying_the_delay_tracks_a_late_figure_eight_nearly_as_if_told():
+    """5 ms late sensors at 4 kg: the fixed 3 ms observer tracks worse than one told 5 ms; the
+    identifying one, told nothing, within 10 % of it."""
+    _, told = delayed_figure_eight([0.0, 0.0, 0.0], observer_delay=0.005)
+    _, own = delayed_figure_eight([0.0, 0.0, 0.0])
+    _, identified = delayed_figure_eight([0.0, 0.0, 0.0], observer_delay_dither=0.05)
+    assert identified["rmse_pos_mm"] < 0.75 * own["rmse_pos_mm"]
+    assert identified["rmse_pos_mm"] < 1.1 * told["rmse_pos_mm"]
+
+
+def test_the_dither_is_the_same_for_an_episode_whatever_the_batch():
+    kwargs = IDENTIFYING | task_kwargs("random", 2.0, condition="hard", episode_time=1.0)
+    metrics = []
+    for n in (1, 3):
+        env = cablegym.CableRobotVectorEnv(n, **kwargs)
+        env.reset(seed=40)
+        done = np.zeros(n, dtype=bool)
+        while not done[0]:
+            _, _, terminated, truncated, info = env.step(np.zeros((n, 3), dtype=np.float32))
+            done = terminated | truncated
+        metrics.append({k: float(v[0]) for k, v in info["episode_metrics"].items()})
+        env.close()
+    assert metrics[0] == metrics[1]
+
+
+def test_identifying_the_delay_beats_the_scheduled_observer_at_both_ends_of_the_masses():
+    """smc_eso_id_hard against smc_eso_sched_hard, the same controller assuming 3 ms, on
+    validation-style episodes (seed 7000) of the random task: less error at 1.5 and 4.0 kg
+    (0.97× and 0.87×: more at 4.0 kg, where the heavy bandwidth makes the delay matter), no slack
+    episode."""
+    scenario = Scenario(condition="hard")
+    for mass, bound in ((1.5, 0.99), (4.0, 0.92)):
+        runs = {
+            name: run_episodes(BASELINES[name], "random", mass, 8, 7000, scenario)
+            for name in ("smc_eso_sched_hard", "smc_eso_id_hard")
+        }
+        rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
+        assert rmse["smc_eso_id_hard"] < bound * rmse["smc_eso_sched_hard"], (mass, rmse)
+        assert all(m["slack_events"] == 0 for m in runs["smc_eso_id_hard"])
+
+
 def test_the_magnitude_penalty_leaves_the_observer_delay_entry_out():
     """a_d = 0.1 (3.4 ms, still 3 ticks) changes nothing in the dynamics, and with the smoothness
     penalty off, nothing in the return: the magnitude penalty does not count it."""
@@ -192,6 +276,9 @@ def test_an_observer_that_ignores_the_residual_cancels_its_steady_part():
         "smc_eso:80-240@2/0.1/3",
         "smc_eso:80-20@2-2.5/0.1/3",
         "smc_eso:80-240@2.5-2/0.1/3",
+        "smc_eso:80/0.1/3~x",
+        "smc_eso:80/0.1/3~-0.05",
+        "smc_eso:80/0.1~0.05/3",
     ],
 )
 def test_bad_observer_specs_are_value_errors(spec):
@@ -218,6 +305,16 @@ def test_a_scheduled_observer_spec_names_its_schedule_and_sets_both_options():
     assert kw["observer_schedule_masses"] == (2.0, 2.5)
     assert BASELINES["smc_eso_sched_hard"].name == "smc_eso_sched_hard"
     cablegym.CableRobotEnv(**kw).close()
+
+
+def test_an_identifying_observer_spec_names_its_dither_and_sets_the_option():
+    policy = ObserverSmc.parse("smc_eso:80-320@1.6-2/0.1/3~0.05/20/4/0.025/12")
+    assert policy.name == "smc_eso:80-320@1.6-2/0.1/3~0.05/20/4/0.025/12"
+    assert policy.env_kwargs == BASELINES["smc_eso_id_hard"].env_kwargs
+    assert policy.env_kwargs["observer_delay_dither"] == 0.05
+    assert policy.env_kwargs["observer_delay"] == 0.003
+    assert "dither of 0.05 m/s²" in policy.description
+    assert "observer_delay_dither" not in ObserverSmc.parse("smc_eso:80/0.1/3").env_kwargs
 
 
 def test_the_scheduled_observer_raises_its_bandwidth_on_a_heavy_platform_only():
@@ -310,8 +407,8 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
     # forward the drums' friction removes a third of its φ error, assuming 3 ms instead of
     # the 4 ticks 3.5 ms rounds to tracks better still, and scheduling its observer's bandwidth
     # on the estimated mass better again at 4.0 kg and no worse at 1.5 kg, none with a slack
-    # episode.
-    assert TARGET_HARD.baseline == "smc_eso_sched_hard"
+    # episode; identifying the delay is better still (below).
+    assert TARGET_HARD.baseline == "smc_eso_id_hard"
     steep = BASELINES["smc_eso_steep_hard"]
     assert steep.env_kwargs == ObserverSmc.parse("smc_eso:80/0.1/3.5/20/4").env_kwargs
     fc = BASELINES["smc_eso_fc_hard"]

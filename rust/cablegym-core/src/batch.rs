@@ -8,6 +8,7 @@ use crate::env::{
     MAX_ACTION_DIM, OBS_BASE_DIM, OBS_BOUND,
 };
 use crate::error::{positive_at_most, Error, Result};
+use crate::identify::DelayIdentifier;
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::observer::{BandwidthSchedule, DelayEvidence, DisturbanceObserver};
 use crate::params::{RobotParams, MAX_MASS};
@@ -660,6 +661,13 @@ fn reset_robot(
                         &DELAY_EVIDENCE_BANDS,
                         DELAY_EVIDENCE_MEMORY,
                         longest,
+                    ));
+                }
+                if cfg.observer_delay_dither > 0.0 {
+                    observer = observer.with_identifier(DelayIdentifier::new(
+                        cfg.observer_delay_dither,
+                        cfg.identified_delay_ticks(),
+                        noise_seed,
                     ));
                 }
                 if cfg.observer_bandwidth_heavy > 0.0 {

@@ -415,13 +415,18 @@ impl BaseController {
             .law
             .command(&(r.pose - pose), &(r.vel - vel), &r.acc, dt)
             - cancel;
-        let acc_cmd = law_cmd + residual;
+        // An identifier's dither is part of the command the observer learns either way.
+        let dither = self
+            .observer
+            .as_mut()
+            .map_or(Vec3::zeros(), DisturbanceObserver::excitation);
+        let acc_cmd = law_cmd + residual + dither;
         if let Some(o) = self.observer.as_mut() {
             o.record(
-                if self.observer_ignores_residual {
-                    &law_cmd
+                &if self.observer_ignores_residual {
+                    law_cmd + dither
                 } else {
-                    &acc_cmd
+                    acc_cmd
                 },
                 dt,
             );

@@ -430,6 +430,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space); needs `observer_bandwidth` > 0; `\"residual\"` and `\"residual_rate\"` only",
     }
+    "observer_delay_dither" => observer_delay_dither: f64 = 0.0; {
+        kind: Kind::Number, unit: "m/s²", bounds: Some(Bounds::closed(0.0, 1.0)),
+        per_episode: false, none_default: false,
+        doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action`",
+    }
     "observer_bandwidth_heavy" => observer_bandwidth_heavy: f64 = 0.0; {
         kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
@@ -651,6 +656,31 @@ impl EnvConfig {
             ));
         }
         self.residual_entry("observer_delay_action", self.observer_delay_action)?;
+        if self.observer_delay_dither > 0.0 && !has_observer {
+            return Err(no_observer(
+                "observer_delay_dither",
+                self.observer_delay_dither.to_string(),
+                "0",
+            ));
+        }
+        if self.observer_delay_dither > 0.0 && self.observer_delay_action > 0.0 {
+            return Err(Error::invalid(
+                "observer_delay_dither",
+                self.observer_delay_dither,
+                "0 while observer_delay_action > 0 (both would set the observer's delay)",
+            ));
+        }
+        if self.observer_delay_dither > 0.0 && self.identified_delay_ticks() > MAX_IDENTIFIED_TICKS
+        {
+            return Err(Error::invalid(
+                "observer_delay_dither",
+                self.observer_delay_dither,
+                &format!(
+                    "0 unless control_dt ≥ {} s (the identifier spans at most {MAX_IDENTIFIED_TICKS} ticks)",
+                    MAX_IDENTIFIED_DELAY / MAX_IDENTIFIED_TICKS as f64
+                ),
+            ));
+        }
         if self.observer_bandwidth_heavy > 0.0 && !has_observer {
             return Err(no_observer(
                 "observer_bandwidth_heavy",
@@ -818,6 +848,11 @@ impl EnvConfig {
         self.observer_delay_ticks_for(1.0)
     }
 
+    /// The longest delay the identifier identifies ([`MAX_IDENTIFIED_DELAY`]), control ticks.
+    pub fn identified_delay_ticks(&self) -> usize {
+        self.control_ticks(MAX_IDENTIFIED_DELAY)
+    }
+
     /// Control ticks per agent step.
     pub fn ticks_per_step(&self) -> usize {
         ratio(self.agent_dt, self.control_dt).unwrap_or(1)
@@ -866,6 +901,13 @@ impl EnvConfig {
             + self.history_length * self.history_entry_dim()
     }
 }
+
+/// The longest sensors' delay the identifier (`observer_delay_dither`) identifies, s.
+pub const MAX_IDENTIFIED_DELAY: f64 = 0.01;
+
+/// The most ticks the identifier's delay may span: its regression solves a system of this many
+/// lags and [`crate::identify::LAGS_BEYOND_DELAY`] more every few ticks.
+pub const MAX_IDENTIFIED_TICKS: usize = 40;
 
 /// The high-pass time constants of the delay evidence's bands (`observe_delay_evidence`), s: the
 /// cables' lag biases the fast band towards longer delays, friction the slow one towards shorter.

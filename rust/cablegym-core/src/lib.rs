@@ -14,6 +14,7 @@ pub mod controller;
 pub mod env;
 pub mod error;
 pub mod experiment;
+pub mod identify;
 pub mod kinematics;
 pub mod lanes;
 pub mod metrics;

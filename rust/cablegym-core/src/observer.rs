@@ -24,6 +24,7 @@
 //! `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`. The elastic cables bound the bandwidth of a light
 //! platform, not of a heavy one (docs/hard.md).
 
+use crate::identify::DelayIdentifier;
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -236,6 +237,9 @@ pub struct DisturbanceObserver {
     /// Evidence of the sensors' delay it gathers, if any.
     #[serde(default)]
     pub evidence: Option<DelayEvidence>,
+    /// The identifier of the sensors' delay whose estimate it assumes, if any.
+    #[serde(default)]
+    pub identifier: Option<DelayIdentifier>,
 }
 
 /// What the observer gives the controller at a tick.
@@ -264,6 +268,7 @@ impl DisturbanceObserver {
             commands: VecDeque::with_capacity(delay_ticks + 1),
             started: false,
             evidence: None,
+            identifier: None,
         };
         observer.restart();
         observer
@@ -287,6 +292,22 @@ impl DisturbanceObserver {
     pub fn with_evidence(mut self, evidence: DelayEvidence) -> Self {
         self.evidence = Some(evidence);
         self
+    }
+
+    /// The observer assuming the delay `identifier` identifies, once it does (with room for the
+    /// longest it can).
+    pub fn with_identifier(mut self, identifier: DelayIdentifier) -> Self {
+        let longest = identifier.max_delay_ticks.max(self.max_delay_ticks);
+        self.identifier = Some(identifier);
+        self.with_max_delay_ticks(longest)
+    }
+
+    /// This tick's dither of the command, m/s², m/s², rad/s² (zero without an identifier): the
+    /// controller adds it to the command it records.
+    pub fn excitation(&mut self) -> Vec3 {
+        self.identifier
+            .as_mut()
+            .map_or(Vec3::zeros(), DelayIdentifier::excitation)
     }
 
     /// The delay each band's evidence implies, ticks (None before there is any); nothing
@@ -323,6 +344,9 @@ impl DisturbanceObserver {
             .extend(std::iter::repeat_n(Vec3::zeros(), length));
         self.started = false;
         self.evidence.iter_mut().for_each(DelayEvidence::restart);
+        self.identifier
+            .iter_mut()
+            .for_each(DelayIdentifier::restart);
     }
 
     /// The disturbance estimate `d̂` now.
@@ -336,6 +360,12 @@ impl DisturbanceObserver {
         if !self.started {
             self.velocity = *vel;
             self.started = true;
+        }
+        if let Some(identifier) = self.identifier.as_mut() {
+            identifier.observe(vel, dt);
+            if let Some(ticks) = identifier.estimate() {
+                self.set_delay_ticks(ticks);
+            }
         }
         if let Some(schedule) = &self.schedule {
             // The mass behind the estimate so far sets the bandwidth of this tick's correction;
