@@ -195,19 +195,22 @@ def test_identifying_the_delay_tracks_a_late_figure_eight_nearly_as_if_told():
     assert identified["rmse_pos_mm"] < 1.1 * told["rmse_pos_mm"]
 
 
-def test_the_dither_is_the_same_for_an_episode_whatever_the_batch():
+def test_the_dither_is_the_same_for_an_episode_whatever_the_batch_and_the_threads():
+    # 64 robots: above the 32 from which the Rust batch splits the work across threads.
     kwargs = IDENTIFYING | task_kwargs("random", 2.0, condition="hard", episode_time=1.0)
-    metrics = []
-    for n in (1, 3):
-        env = cablegym.CableRobotVectorEnv(n, **kwargs)
+    runs = {}
+    for n, threads in ((1, 1), (64, 1), (64, 2)):
+        env = cablegym.CableRobotVectorEnv(n, num_threads=threads, **kwargs)
         env.reset(seed=40)
         done = np.zeros(n, dtype=bool)
         while not done[0]:
             _, _, terminated, truncated, info = env.step(np.zeros((n, 3), dtype=np.float32))
             done = terminated | truncated
-        metrics.append({k: float(v[0]) for k, v in info["episode_metrics"].items()})
+        runs[n, threads] = {k: np.asarray(v) for k, v in info["episode_metrics"].items()}
         env.close()
-    assert metrics[0] == metrics[1]
+    for key, single in runs[1, 1].items():
+        assert single[0] == runs[64, 1][key][0], key
+        np.testing.assert_array_equal(runs[64, 1][key], runs[64, 2][key], err_msg=key)
 
 
 def test_identifying_the_delay_beats_the_scheduled_observer_at_both_ends_of_the_masses():
