@@ -170,7 +170,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     cables), `"slack_time_s"` (the step's time with any cable slack, s), `"infeasible_ticks"`
     (control ticks with a saturated tension distribution), `"measurement_delay"` (the
     episode's true measurement delay, s), `"observer_delay"` (the delay the base controller's
-    observer assumes after the step, s; 0 without an observer), and, at the end of an episode,
+    observer assumes after the step, s: set by `observer_delay_action`, or identified with
+    `observer_delay_dither`; 0 without an observer), and, at the end of an episode,
     `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode).
 
     ## Arguments
