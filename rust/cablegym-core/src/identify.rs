@@ -65,6 +65,8 @@ pub struct DelayIdentifier {
     /// `Σ x xᵀ` and `Σ x y` over the fading memory.
     gram: DMatrix<f64>,
     cross: DVector<f64>,
+    /// The regressor `x` of the sample being taken (kept to take it without allocating).
+    regressor: DVector<f64>,
     /// The delay identified at the last solution, ticks.
     estimate: Option<usize>,
     /// Ticks and time since the restart.
@@ -87,6 +89,7 @@ impl DelayIdentifier {
             last_change: None,
             gram: DMatrix::zeros(lags, lags),
             cross: DVector::zeros(lags),
+            regressor: DVector::zeros(lags),
             estimate: None,
             ticks: 0,
             elapsed: 0.0,
@@ -139,11 +142,11 @@ impl DelayIdentifier {
             let newest = self.dither.len() - 1;
             for axis in 0..2 {
                 let y = (now[axis] - last[axis]) / dt;
-                let x = DVector::from_fn(self.lags(), |k, _| {
-                    self.dither[newest - k][axis] - self.dither[newest - k - 1][axis]
-                });
-                self.gram.ger(1.0, &x, &x, 1.0);
-                self.cross.axpy(y, &x, 1.0);
+                for (k, x) in self.regressor.iter_mut().enumerate() {
+                    *x = self.dither[newest - k][axis] - self.dither[newest - k - 1][axis];
+                }
+                self.gram.ger(1.0, &self.regressor, &self.regressor, 1.0);
+                self.cross.axpy(y, &self.regressor, 1.0);
             }
         }
         self.last_velocity = Some(velocity);
