@@ -4,6 +4,7 @@ its strongest classical baseline, the SMC with an extended-state observer (`smc_
 from __future__ import annotations
 
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -227,6 +228,27 @@ def test_identifying_the_delay_beats_the_scheduled_observer_at_both_ends_of_the_
         rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
         assert rmse["smc_eso_id_hard"] < bound * rmse["smc_eso_sched_hard"], (mass, rmse)
         assert all(m["slack_events"] == 0 for m in runs["smc_eso_id_hard"])
+
+
+def test_a_snapshot_mid_identification_continues_exactly():
+    """Restored at 0.3 s (the regression under way, no estimate yet), a fresh env steps the
+    dither, the identification and the episode exactly as the original does."""
+    kwargs = IDENTIFYING | task_kwargs("random", 2.0, condition="hard", episode_time=1.0)
+    zeros = np.zeros((2, 3), dtype=np.float32)
+    original = cablegym.CableRobotVectorEnv(2, **kwargs)
+    original.reset(seed=11)
+    for _ in range(30):
+        original.step(zeros)
+    state = pickle.loads(pickle.dumps(original.snapshot()))
+    resumed = cablegym.CableRobotVectorEnv(2, **kwargs)
+    resumed.restore(state)
+    for _ in range(70):
+        expected, got = original.step(zeros), resumed.step(zeros)
+        np.testing.assert_array_equal(expected[0], got[0])
+        np.testing.assert_array_equal(expected[4]["observer_delay"], got[4]["observer_delay"])
+    np.testing.assert_allclose(got[4]["observer_delay"], got[4]["measurement_delay"])
+    original.close()
+    resumed.close()
 
 
 def test_the_magnitude_penalty_leaves_the_observer_delay_entry_out():
