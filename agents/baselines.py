@@ -316,7 +316,7 @@ OBSERVER_HARD = (*OBSERVER_FRICTION_HARD[:2], 3.0, *OBSERVER_FRICTION_HARD[3:])
 # That controller with its observer's bandwidth scheduled on the estimated mass: 80 rad/s up to
 # 1.6 kg, rising to 320 rad/s at 2 kg (heavy bandwidth, light and heavy mass), chosen by the same
 # rule on the same cells among heavy bandwidths of 160-400 rad/s and ramps from 1.6-2 to 2.5-3 kg
-# (docs/hard.md): the strongest classical baseline on the hard benchmark.
+# (docs/hard.md): the strongest classical baseline there that assumes a fixed delay.
 OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
 # That controller identifying the sensors' delay under a dither (m/s², observer_delay_dither)
 # with its tensions planned above a higher floor (N), chosen by the same rule on the same cells

@@ -1,5 +1,5 @@
 # A residual over the observer SMC (smc_eso: the boundary-layer SMC with an extended-state
-# observer, the hard benchmark's strongest classical baseline) trained on the hard benchmark's
+# observer) trained on the hard benchmark's
 # random references at 1.5-3.5 kg; evaluated on the figure-eights at 1.5, 2.75 and 4.0 kg
 # (trajectories it never sees, and a mass beyond its range). Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_eso.yml --seed 0 \

@@ -1,4 +1,4 @@
-# The history residual over the hard benchmark's strongest classical baseline, smc_eso_fc_hard
+# The history residual over the hard benchmark's friction-compensated observer SMC, smc_eso_fc_hard
 # (the steepened observer SMC feeding forward 0.025 N·m of Coulomb friction per drum, its
 # tensions planned above 6 N), with agents/configs/ppo_hard_steep_wide.yml's residual scale
 # (0.5 m/s² in x and y, 3 rad/s² in φ: the drums' friction, 0-0.04 N·m, differs from the

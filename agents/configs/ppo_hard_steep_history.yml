@@ -1,4 +1,4 @@
-# A residual over the hard benchmark's strongest classical baseline, smc_eso_steep_hard
+# A residual over the hard benchmark's steepened observer SMC, smc_eso_steep_hard
 # (smc_eso:80/0.1/3.5/20/4: the observer SMC with, in x and φ, slope 20 1/s and 4 times seed
 # eq. (36)'s switching gain and boundary layer; docs/hard.md), observing the last 8 steps'
 # tracking errors and applied commands (history_length), in the fast config's layout (1024 envs,
