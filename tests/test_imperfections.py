@@ -59,6 +59,25 @@ def test_pose_noise_reaches_the_observation_and_the_controller():
     )
 
 
+def test_velocity_noise_reaches_the_observation_and_the_controller():
+    # Observation block 12–14 is the measured velocity / (0.5, 0.5, 1): at the reset, before
+    # any control, the noisy and the clean envs differ by exactly one draw of the noise.
+    sigma = (0.002, 0.002, 0.004)
+    clean = cablegym.CableRobotVectorEnv(400, task="step_x")
+    noisy = cablegym.CableRobotVectorEnv(400, task="step_x", velocity_noise=sigma)
+    difference = (noisy.reset(seed=5)[0] - clean.reset(seed=5)[0])[:, 12:15] * [0.5, 0.5, 1.0]
+    clean.close()
+    noisy.close()
+    np.testing.assert_allclose(difference.std(axis=0), sigma, rtol=0.15)
+    assert np.abs(difference.mean(axis=0)).max() < 0.3 * min(sigma)
+    # The controller sees it too: its torques jitter where the clean ones are smooth.
+    clean_run, noisy_run = run(task="step_x"), run(task="step_x", velocity_noise=sigma)
+    assert (
+        np.abs(np.diff(noisy_run["torque"], axis=0)).mean()
+        > 10 * np.abs(np.diff(clean_run["torque"], axis=0)).mean()
+    )
+
+
 def test_the_error_integral_observes_the_measured_error_not_the_true_one():
     # Regression: the integral block once integrated the true error, handing the policy a
     # noise-free signal under pose_noise that no sensor provides.

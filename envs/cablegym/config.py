@@ -368,6 +368,7 @@ RESET_OPTIONS: tuple[str, ...] = (
     "init_pose",
     "init_pose_noise",
     "pose_noise",
+    "velocity_noise",
     "tension_noise",
     "disturbance",
     "disturbance_wrench",

@@ -1115,7 +1115,8 @@ struct Readout {
     reference: RefSample,
     /// The true tensions under the last torques.
     tension: Vec4,
-    /// The measured state: delayed by `measurement_delay`, its pose with `pose_noise`.
+    /// The measured state: delayed by `measurement_delay`, its pose with `pose_noise` and its
+    /// velocity with `velocity_noise`.
     measured: State,
     /// The measured tensions, with `tension_noise`.
     measured_tension: Vec4,
@@ -1140,6 +1141,7 @@ impl Readout {
         };
         let mut measured = robot.lp.delayed_state();
         measured.pose += Vec3::from_fn(|i, _| noisy(cfg.pose_noise[i]));
+        measured.vel += Vec3::from_fn(|i, _| noisy(cfg.velocity_noise[i]));
         let measured_tension = tension.map(|t| t + noisy(cfg.tension_noise));
         Readout {
             reference: robot.reference.sample(robot.lp.time),

@@ -136,6 +136,9 @@ pub struct Imperfections {
     pub delay_ticks: usize,
     /// Standard deviation of the controller's pose measurement noise, m, m, rad.
     pub pose_noise: Vec3,
+    /// Standard deviation of the controller's velocity measurement noise, m/s, m/s, rad/s.
+    #[serde(default)]
+    pub velocity_noise: Vec3,
     /// External wrench on the platform.
     pub disturbance: Disturbance,
     /// A payload change: at `.0` s the true mass changes by `.1` kg.
@@ -149,6 +152,7 @@ impl Default for Imperfections {
             torque_rate_limit: f64::INFINITY,
             delay_ticks: 0,
             pose_noise: Vec3::zeros(),
+            velocity_noise: Vec3::zeros(),
             disturbance: Disturbance::none(),
             payload_change: None,
         }
@@ -323,12 +327,21 @@ impl ClosedLoop {
             measured.pose +=
                 Vec3::from_fn(|i, _| imp.pose_noise[i] * noise.sample::<f64, _>(StandardNormal));
         }
+        // Drawn only where there is velocity noise, after the pose's: without it the stream
+        // and every figure stay as they are.
+        if imp.velocity_noise != Vec3::zeros() {
+            let noise = &mut self.noise;
+            measured.vel += Vec3::from_fn(|i, _| {
+                imp.velocity_noise[i] * noise.sample::<f64, _>(StandardNormal)
+            });
+        }
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
         let shares = self.controller.as_ref().is_some_and(|c| {
             self.history.is_empty()
                 && imp.pose_noise == Vec3::zeros()
+                && imp.velocity_noise == Vec3::zeros()
                 && c.model.kind() == PlantKind::Rigid
                 && same_geometry(c.model.params(), self.plant.params())
         });

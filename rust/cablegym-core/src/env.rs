@@ -350,6 +350,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "standard deviation of the measured pose's noise (the observation's and the base controller's)",
     }
+    "velocity_noise" => velocity_noise: Vec3 = Vec3::zeros(); {
+        kind: Kind::Triple, unit: "m/s, m/s, rad/s", bounds: Some(Bounds::closed(0.0, 10.0)),
+        per_episode: false, none_default: false,
+        doc: "standard deviation of the measured velocity's noise (the observation's and the base controller's, which its observer and its delay identifier read)",
+    }
     "tension_noise" => tension_noise: f64 = 0.0; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, 1e3)),
         per_episode: false, none_default: false,
@@ -796,6 +801,7 @@ impl EnvConfig {
             torque_rate_limit: self.torque_rate_limit,
             delay_ticks: self.control_ticks(delay),
             pose_noise: self.pose_noise,
+            velocity_noise: self.velocity_noise,
             disturbance: Disturbance {
                 kind: self.disturbance,
                 wrench: self.disturbance_wrench,
