@@ -68,6 +68,7 @@ POLICY_OPTION_KEYS = (
     "observer_delay",
     "observer_delay_action",
     "observer_delay_dither",
+    "observer_delay_confidence",
     "observer_bandwidth_heavy",
     "observer_schedule_masses",
     "observer_ignores_residual",

@@ -80,6 +80,18 @@ def test_the_figure_eights_are_what_their_generator_writes():
         ({"observer_bandwidth": 40.0, "observer_delay_dither": -0.1}, "observer_delay_dither"),
         ({"observer_bandwidth": 40.0, "observer_delay_dither": 2.0}, r"delay_dither.*1e0"),
         (
+            {"observer_bandwidth": 40.0, "observer_delay_confidence": 10.0},
+            "observer_delay_confidence.*observer_delay_dither > 0",
+        ),
+        (
+            {
+                "observer_bandwidth": 40.0,
+                "observer_delay_dither": 0.05,
+                "observer_delay_confidence": -1.0,
+            },
+            "observer_delay_confidence",
+        ),
+        (
             {
                 "observer_bandwidth": 40.0,
                 "observer_delay_dither": 0.05,
@@ -228,6 +240,29 @@ def test_identifying_the_delay_beats_the_scheduled_observer_at_both_ends_of_the_
         rmse = {name: np.mean([m["rmse_pos_mm"] for m in ms]) for name, ms in runs.items()}
         assert rmse["smc_eso_id_hard"] < bound * rmse["smc_eso_sched_hard"], (mass, rmse)
         assert all(m["slack_events"] == 0 for m in runs["smc_eso_id_hard"])
+
+
+def test_a_confident_identifier_keeps_its_assumption_where_velocity_noise_buries_the_dither():
+    """0.3 mm/s of velocity noise at 4.0 kg (validation-style seeds): the identifier misreads the
+    delay and tracks far worse than the fixed 3 ms; with observer_delay_confidence it reads
+    none, keeps 3 ms and tracks about as the fixed observer does. Without noise the gate
+    changes little."""
+    whole = ablation.conditions("hard")["hard"]
+    noise = {"velocity_noise": (0.0003, 0.0003, 0.0006)}
+    gate = {"observer_delay_confidence": 10.0}
+
+    def rmse(name: str, **extra) -> float:
+        options = whole | {k: v for k, v in extra.items() if k == "velocity_noise"}
+        policy = BASELINES[name].env_kwargs | {k: v for k, v in extra.items() if k in gate}
+        return ablation.run_condition(policy, options, 8, 7000, 1.0, 10.0, {"mass": 4.0})[
+            "rmse_pos_mm"
+        ]
+
+    fixed = rmse("smc_eso_sched_hard", **noise)
+    assert rmse("smc_eso_id_hard", **noise) > 1.3 * fixed
+    assert rmse("smc_eso_id_hard", **noise, **gate) < 1.1 * fixed
+    clean = rmse("smc_eso_id_hard")
+    assert rmse("smc_eso_id_hard", **gate) == pytest.approx(clean, rel=0.05)
 
 
 def test_a_snapshot_mid_identification_continues_exactly():

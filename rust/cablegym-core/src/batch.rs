@@ -664,11 +664,14 @@ fn reset_robot(
                     ));
                 }
                 if cfg.observer_delay_dither > 0.0 {
-                    observer = observer.with_identifier(DelayIdentifier::new(
-                        cfg.observer_delay_dither,
-                        cfg.identified_delay_ticks(),
-                        noise_seed,
-                    ));
+                    observer = observer.with_identifier(
+                        DelayIdentifier::new(
+                            cfg.observer_delay_dither,
+                            cfg.identified_delay_ticks(),
+                            noise_seed,
+                        )
+                        .with_confidence(cfg.observer_delay_confidence),
+                    );
                 }
                 if cfg.observer_bandwidth_heavy > 0.0 {
                     let (light_mass, heavy_mass) = cfg.observer_schedule_masses;

@@ -440,6 +440,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action`",
     }
+    "observer_delay_confidence" => observer_delay_confidence: f64 = 0.0; {
+        kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e3)),
+        per_episode: false, none_default: false,
+        doc: "the least t-statistic of the identifier's largest response at which it reads the delay (the response over its standard error from the regression's residual); below it the observer keeps the delay it assumes, so that velocity noise that buries the dither's response leaves `observer_delay` in force; 0 reads any onset; needs `observer_delay_dither` > 0",
+    }
     "observer_bandwidth_heavy" => observer_bandwidth_heavy: f64 = 0.0; {
         kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
@@ -684,6 +689,13 @@ impl EnvConfig {
                     "0 unless control_dt ≥ {} s (the identifier spans at most {MAX_IDENTIFIED_TICKS} ticks)",
                     MAX_IDENTIFIED_DELAY / MAX_IDENTIFIED_TICKS as f64
                 ),
+            ));
+        }
+        if self.observer_delay_confidence > 0.0 && self.observer_delay_dither <= 0.0 {
+            return Err(Error::invalid(
+                "observer_delay_confidence",
+                self.observer_delay_confidence,
+                "0 unless observer_delay_dither > 0 (there is no identifier)",
             ));
         }
         if self.observer_bandwidth_heavy > 0.0 && !has_observer {

@@ -67,6 +67,14 @@ pub struct DelayIdentifier {
     cross: DVector<f64>,
     /// The regressor `x` of the sample being taken (kept to take it without allocating).
     regressor: DVector<f64>,
+    /// The least t-statistic of the largest response at which an onset is read (0: any).
+    #[serde(default)]
+    pub confidence: f64,
+    /// `Σ y²` and the number of samples over the fading memory (the residual's variance).
+    #[serde(default)]
+    energy: f64,
+    #[serde(default)]
+    samples: f64,
     /// The delay identified at the last solution, ticks.
     estimate: Option<usize>,
     /// Ticks and time since the restart.
@@ -90,12 +98,24 @@ impl DelayIdentifier {
             gram: DMatrix::zeros(lags, lags),
             cross: DVector::zeros(lags),
             regressor: DVector::zeros(lags),
+            confidence: 0.0,
+            energy: 0.0,
+            samples: 0.0,
             estimate: None,
             ticks: 0,
             elapsed: 0.0,
         };
         identifier.restart();
         identifier
+    }
+
+    /// The identifier reading an onset only where the largest response is `confidence`
+    /// standard errors above zero (the regression's residual variance times the diagonal of
+    /// its inverse Gram matrix): where noise buries the dither's response it gives no estimate,
+    /// and the observer keeps the delay it assumes.
+    pub fn with_confidence(mut self, confidence: f64) -> Self {
+        self.confidence = confidence;
+        self
     }
 
     /// The number of lags the regression spans.
@@ -114,6 +134,8 @@ impl DelayIdentifier {
         self.last_change = None;
         self.gram.fill(0.0);
         self.cross.fill(0.0);
+        self.energy = 0.0;
+        self.samples = 0.0;
         self.estimate = None;
         self.ticks = 0;
         self.elapsed = 0.0;
@@ -137,6 +159,8 @@ impl DelayIdentifier {
             let fade = (-dt / IDENTIFY_MEMORY).exp();
             self.gram *= fade;
             self.cross *= fade;
+            self.energy *= fade;
+            self.samples *= fade;
             // The change reported now follows the dither of the last tick and before: lag k is
             // the dither of k + 1 ticks ago, the newest entry of the history.
             let newest = self.dither.len() - 1;
@@ -147,6 +171,8 @@ impl DelayIdentifier {
                 }
                 self.gram.ger(1.0, &self.regressor, &self.regressor, 1.0);
                 self.cross.axpy(y, &self.regressor, 1.0);
+                self.energy += y * y;
+                self.samples += 1.0;
             }
         }
         self.last_velocity = Some(velocity);
@@ -181,13 +207,26 @@ impl DelayIdentifier {
 
     /// The onset of the regression's impulse response, ticks: the first lag whose response
     /// exceeds [`ONSET_FRACTION`] of the largest, if the largest is positive and lies within
-    /// the lags searched.
+    /// the lags searched (and, with a `confidence`, is that many standard errors above zero).
     fn onset(&self) -> Option<usize> {
-        let response = self.gram.clone().cholesky()?.solve(&self.cross);
+        let cholesky = self.gram.clone().cholesky()?;
+        let response = cholesky.solve(&self.cross);
         // A NaN peak (a diverged sample) or none above zero: no onset to read.
         let peak = response.max();
         if peak.is_nan() || peak <= 0.0 {
             return None;
+        }
+        if self.confidence > 0.0 {
+            let at = response.imax();
+            // The residual's variance: Σ (y − xᵀh)² = Σ y² − hᵀ Σ x y at the least squares.
+            let dof = (self.samples - self.lags() as f64).max(1.0);
+            let variance = (self.energy - response.dot(&self.cross)).max(0.0) / dof;
+            let unit = DVector::from_fn(self.lags(), |k, _| if k == at { 1.0 } else { 0.0 });
+            let spread = (variance * cholesky.solve(&unit)[at]).sqrt();
+            // A NaN spread (no residual to judge by) is no confidence either.
+            if spread.is_nan() || peak <= self.confidence * spread {
+                return None;
+            }
         }
         let onset = response.iter().position(|&h| h > ONSET_FRACTION * peak)?;
         (onset <= self.max_delay_ticks).then_some(onset)
@@ -219,6 +258,30 @@ mod tests {
         for delay in 0..=10 {
             assert_eq!(identified(delay, 1.0), Some(delay), "delay {delay} ticks");
         }
+    }
+
+    #[test]
+    fn a_confident_identifier_reads_a_clean_onset_and_none_in_noise() {
+        let dt = 1e-3;
+        let run = |noise: f64, confidence: f64| {
+            let mut id = DelayIdentifier::new(0.05, 10, 7).with_confidence(confidence);
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            let mut reported = VecDeque::from(vec![Vec3::zeros(); 4]);
+            let mut v = Vec3::zeros();
+            for _ in 0..2000 {
+                let jitter = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0);
+                id.observe(&(reported[0] + jitter * noise), dt);
+                v += id.excitation() * dt;
+                reported.push_back(v);
+                reported.pop_front();
+            }
+            id.estimate()
+        };
+        assert_eq!(run(1e-6, 10.0), Some(3));
+        // 10 mm/s of velocity noise buries a 0.05 m/s² dither's 50 µm/s per tick: without the
+        // gate the identifier reads an onset in the noise, with it none.
+        assert!(run(1e-2, 0.0).is_some());
+        assert_eq!(run(1e-2, 10.0), None);
     }
 
     #[test]
