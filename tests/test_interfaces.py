@@ -216,6 +216,7 @@ def test_every_reset_option_is_an_env_option_that_keeps_the_spaces():
         "init_pose": (0.05, -0.02, 0.01),
         "init_pose_noise": 0.01,
         "pose_noise": 1e-4,
+        "velocity_noise": 1e-4,
         "tension_noise": 0.5,
         "disturbance": "step",
         "disturbance_wrench": (1.0, 0.0, 0.0),
