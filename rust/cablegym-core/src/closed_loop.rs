@@ -322,19 +322,10 @@ impl ClosedLoop {
             self.plant.set_external_wrench(imp.disturbance.at(t));
         }
         let mut measured = self.delayed_state();
-        if imp.pose_noise != Vec3::zeros() {
-            let noise = &mut self.noise;
-            measured.pose +=
-                Vec3::from_fn(|i, _| imp.pose_noise[i] * noise.sample::<f64, _>(StandardNormal));
-        }
-        // Drawn only where there is velocity noise, after the pose's: without it the stream
-        // and every figure stay as they are.
-        if imp.velocity_noise != Vec3::zeros() {
-            let noise = &mut self.noise;
-            measured.vel += Vec3::from_fn(|i, _| {
-                imp.velocity_noise[i] * noise.sample::<f64, _>(StandardNormal)
-            });
-        }
+        // Each noise is drawn only where it is set, the pose's first: without velocity noise
+        // the stream and every figure stay as they are.
+        add_gaussian(&mut measured.pose, &imp.pose_noise, &mut self.noise);
+        add_gaussian(&mut measured.vel, &imp.velocity_noise, &mut self.noise);
         let r = reference.sample(t);
         // The controller measures the true state and models the true geometry: it shares the
         // plant's cable terms at this state instead of computing them again.
@@ -445,3 +436,10 @@ fn same_geometry(a: &RobotParams, b: &RobotParams) -> bool {
 
 /// The smallest true mass a payload change can leave, kg.
 pub const MIN_MASS: f64 = 0.1;
+/// Adds to `value` a draw of zero-mean Gaussian noise of standard deviations `std` from
+/// `noise`; where `std` is zero, leaves it as it is and draws nothing.
+fn add_gaussian(value: &mut Vec3, std: &Vec3, noise: &mut ChaCha8Rng) {
+    if *std != Vec3::zeros() {
+        *value += Vec3::from_fn(|i, _| std[i] * noise.sample::<f64, _>(StandardNormal));
+    }
+}

@@ -68,12 +68,9 @@ pub struct DelayIdentifier {
     /// The regressor `x` of the sample being taken (kept to take it without allocating).
     regressor: DVector<f64>,
     /// The least t-statistic of the largest response at which an onset is read (0: any).
-    #[serde(default)]
     pub confidence: f64,
     /// `Σ y²` and the number of samples over the fading memory (the residual's variance).
-    #[serde(default)]
     energy: f64,
-    #[serde(default)]
     samples: f64,
     /// The delay identified at the last solution, ticks.
     estimate: Option<usize>,
