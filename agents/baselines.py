@@ -179,7 +179,11 @@ class ObserverSmc(ZeroResidual):
     estimated mass: ``W0`` rad/s up to ``M0`` kg, ``W1`` from ``M1`` kg on, linear between
     (``observer_bandwidth_heavy``, ``observer_schedule_masses``). ``D`` written ``D~A`` (e.g.
     ``smc_eso:80/0.1/3~0.05``) assumes ``D`` ms until the observer identifies the sensors' delay
-    under a dither of ``A`` m/s² (``observer_delay_dither``), then that. Raises the env's
+    under a dither of ``A`` m/s² (``observer_delay_dither``), then that. ``W`` ending in ``+T``
+    (e.g. ``smc_eso:160-320@1.6-2+0.1/0.1/3``) plans the tensions on the mass the observer
+    estimates, followed with a time constant of ``T`` s (``observer_mass_adaptation``), instead
+    of the nominal mass, and ``+T^M`` (e.g. ``smc_eso:80+0.1^2.5/0.1/3``) plans on no mass below
+    ``M`` kg (``observer_adapted_mass_min``; default 0.25). Raises the env's
     InvalidParameterError (a ValueError) for a value out of its range.
     """
 
@@ -197,6 +201,8 @@ class ObserverSmc(ZeroResidual):
         name: str | None = None,
         schedule: tuple[float, float, float] | None = None,
         dither: float | None = None,
+        mass_adaptation: float | None = None,
+        adapted_mass_min: float | None = None,
     ) -> None:
         if floor is not None and friction is None:
             friction = 0.0
@@ -209,6 +215,10 @@ class ObserverSmc(ZeroResidual):
         w = f"{bandwidth:g}"
         if schedule is not None:
             w += "-{:g}@{:g}-{:g}".format(*schedule)
+        if mass_adaptation is not None:
+            w += f"+{mass_adaptation:g}"
+            if adapted_mass_min is not None:
+                w += f"^{adapted_mass_min:g}"
         numbers = [boundary, delay_ms] + ([slope, c] if steep else [])
         numbers += ([] if friction is None else [friction]) + ([] if floor is None else [floor])
         fields = [w] + [f"{v:g}" for v in numbers]
@@ -229,6 +239,13 @@ class ObserverSmc(ZeroResidual):
                 ""
                 if dither is None
                 else f" until it identifies the delay under a dither of {dither:g} m/s²"
+            )
+            + (
+                ""
+                if mass_adaptation is None
+                else f", planning on the mass it estimates (time constant {mass_adaptation:g} s"
+                + ("" if adapted_mass_min is None else f", at least {adapted_mass_min:g} kg")
+                + ")"
             ),
         )
         self.env_kwargs.update(
@@ -238,6 +255,10 @@ class ObserverSmc(ZeroResidual):
         )
         if dither is not None:
             self.env_kwargs.update(observer_delay_dither=float(dither))
+        if mass_adaptation is not None:
+            self.env_kwargs.update(observer_mass_adaptation=float(mass_adaptation))
+        if adapted_mass_min is not None:
+            self.env_kwargs.update(observer_adapted_mass_min=float(adapted_mass_min))
         if schedule is not None:
             heavy, light_mass, heavy_mass = (float(v) for v in schedule)
             self.env_kwargs.update(
@@ -265,8 +286,9 @@ class ObserverSmc(ZeroResidual):
     def parse(cls, spec: str) -> ObserverSmc:
         """``smc_eso:W/PHI/D`` (e.g. ``smc_eso:80/0.1/3.5``), ``smc_eso:W/PHI/D/L/C``,
         ``smc_eso:W/PHI/D/L/C/F`` or ``smc_eso:W/PHI/D/L/C/F/T``; ``W`` may be a schedule
-        ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``) and ``D`` a delay identified
-        under a dither ``D~A`` (e.g. ``smc_eso:80/0.1/3~0.05``)."""
+        ``W0-W1@M0-M1`` (e.g. ``smc_eso:80-240@2-2.5/0.1/3``), either followed by ``+T`` or
+        ``+T^M``, a mass adaptation (e.g. ``smc_eso:80+0.1^2.5/0.1/3``), and ``D`` a delay
+        identified under a dither ``D~A`` (e.g. ``smc_eso:80/0.1/3~0.05``)."""
         prefix, _, values = spec.partition(":")
         parts = values.split("/")
         if prefix != cls.PREFIX or len(parts) not in (3, 5, 6, 7):
@@ -274,8 +296,12 @@ class ObserverSmc(ZeroResidual):
                 "an observer SMC is smc_eso:W/PHI/D, smc_eso:W/PHI/D/L/C, "
                 f"smc_eso:W/PHI/D/L/C/F or smc_eso:W/PHI/D/L/C/F/T, got {spec!r}"
             )
-        bands, at, masses = parts[0].partition("@")
         try:
+            parts[0], plus, adaptation = parts[0].partition("+")
+            lag, caret, lightest = adaptation.partition("^")
+            mass_adaptation = float(lag) if plus else None
+            adapted_mass_min = float(lightest) if caret else None
+            bands, at, masses = parts[0].partition("@")
             if at:
                 (w0, w1), (m0, m1) = bands.split("-"), masses.split("-")
                 schedule: tuple[float, float, float] | None = (float(w1), float(m0), float(m1))
@@ -288,9 +314,16 @@ class ObserverSmc(ZeroResidual):
         except ValueError:
             raise ValueError(
                 "smc_eso: the fields must be numbers, W a number or a schedule W0-W1@M0-M1, "
-                f"D a number or a delay identified under a dither D~A, got {values!r}"
+                "either followed by a mass adaptation +T or +T^M, D a number or a delay identified "
+                f"under a dither D~A, got {values!r}"
             ) from None
-        return cls(*numbers, schedule=schedule, dither=dither)
+        return cls(
+            *numbers,
+            schedule=schedule,
+            dither=dither,
+            mass_adaptation=mass_adaptation,
+            adapted_mass_min=adapted_mass_min,
+        )
 
 
 # The tension-aware baselines' values, chosen by `agents.tune_tension`'s validation rule
@@ -324,6 +357,12 @@ OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
 # baseline on the hard benchmark.
 OBSERVER_DITHER_HARD = 0.05
 OBSERVER_ID_HARD = (*OBSERVER_HARD[:-1], 12.0)
+# That controller planning on the mass its observer estimates, followed with a time constant
+# (s, observer_mass_adaptation), with a light platform's bandwidth (rad/s) raised, chosen by the
+# same rule on the same cells among lags of 0.05-0.2 s and light bandwidths of 80-200 rad/s
+# (docs/hard.md): the strongest classical baseline on the hard benchmark.
+OBSERVER_MASS_ADAPTATION_HARD = 0.1
+OBSERVER_ADAPT_HARD = (200.0, *OBSERVER_ID_HARD[1:])
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -345,6 +384,13 @@ BASELINES: dict[str, ZeroResidual] = {
             name="smc_eso_id_hard",
             schedule=OBSERVER_SCHEDULE_HARD,
             dither=OBSERVER_DITHER_HARD,
+        ),
+        ObserverSmc(
+            *OBSERVER_ADAPT_HARD,
+            name="smc_eso_adapt_hard",
+            schedule=OBSERVER_SCHEDULE_HARD,
+            dither=OBSERVER_DITHER_HARD,
+            mass_adaptation=OBSERVER_MASS_ADAPTATION_HARD,
         ),
     )
 }

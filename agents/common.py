@@ -71,6 +71,8 @@ POLICY_OPTION_KEYS = (
     "observer_delay_confidence",
     "observer_bandwidth_heavy",
     "observer_schedule_masses",
+    "observer_mass_adaptation",
+    "observer_adapted_mass_min",
     "observer_ignores_residual",
     "friction_compensation",
 )

@@ -3,7 +3,8 @@ validation episodes.
 
     python -m agents.tune_observer [--condition hard] [--bandwidths 20,40,80,160]
         [--boundaries 0.05,0.1,0.2] [--delays-ms 0,3.5] [--steep L/C,...] [--frictions F,...]
-        [--tension-mins T,...] [--schedules W1@M0-M1,...] [--episodes 100]
+        [--tension-mins T,...] [--schedules W1@M0-M1,...] [--dithers A,...]
+        [--mass-adaptations T,...] [--episodes 100] [--confirm K [--confirm-episodes 1000]]
         [--out docs/observer_tuning.md]
 
 Each candidate runs as ``smc_eso:W/PHI/D`` (`agents.baselines.ObserverSmc`: the boundary-layer
@@ -16,7 +17,9 @@ for each F instead, feeding forward a Coulomb friction of F N·m per drum, and w
 ``--schedules``, every candidate also runs with each bandwidth schedule W1@M0-M1 (W rad/s up to
 an estimated mass of M0 kg, rising to W1 rad/s at M1 kg: ``smc_eso:W-W1@M0-M1/...``).
 With ``--dithers``, every candidate also runs identifying the sensors' delay under each dither
-amplitude A m/s² (``smc_eso:W/PHI/D~A/...``).
+amplitude A m/s² (``smc_eso:W/PHI/D~A/...``), and with ``--mass-adaptations`` planning on the
+mass its observer estimates, followed with each time constant T s, or T^M down to M kg only
+(``smc_eso:W+T/...``, ``smc_eso:W+T^M/...``).
 ``--condition hard`` (the default) runs the training task's random references and the circle at
 1.5, 2.75 and 4.0 kg under the hard preset (the figure-eights the hard benchmark reports on are
 not among these cells); ``--condition full`` runs the tension target's cells, the circle and
@@ -24,7 +27,9 @@ random references at 1.5, 2.5 and 3.5 kg on the realistic plant.
 ``--episodes`` per cell from seed 5000 (validation seeds, which no reported evaluation uses).
 The rule, as for the integral gain: among the candidates with no slack episode in any cell, the
 one with the lowest geometric mean of rmse_pos_mm over the cells; if none has, the one with the
-fewest slack episodes, then the lowest mean.
+fewest slack episodes, then the lowest mean. With ``--confirm K``, the K best by the rule run
+again on ``--confirm-episodes`` per cell (default 1000, from the same seed), and the rule
+chooses among them there: 100 episodes per cell cannot tell a slack rate of 0.2 % from none.
 """
 
 from __future__ import annotations
@@ -94,9 +99,29 @@ def schedule_list(text: str) -> list[tuple[float, float, float]]:
     return schedules
 
 
+def adaptation_list(text: str) -> list[tuple[float, float | None]]:
+    """``T`` or ``T^M`` items, comma-separated: a mass adaptation's lag (s) and its lightest
+    mass (kg; None: the env's default)."""
+    adaptations: list[tuple[float, float | None]] = []
+    for part in text.split(","):
+        lag, caret, lightest = part.partition("^")
+        try:
+            adaptations.append((float(lag), float(lightest) if caret else None))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--mass-adaptations takes T or T^M (s, kg), got {part!r}"
+            ) from None
+    return adaptations
+
+
+def rank(score: dict[str, float]) -> tuple[float, float]:
+    """The rule's order: fewer slack episodes first, then the lower geometric-mean error."""
+    return score["slack_episodes"], score["rmse_pos_mm"]
+
+
 def choose(scores: dict[str, dict[str, float]]) -> str:
     """The rule of the module's docstring over ``{name: score}``."""
-    return min(scores, key=lambda n: (scores[n]["slack_episodes"], scores[n]["rmse_pos_mm"]))
+    return min(scores, key=lambda n: rank(scores[n]))
 
 
 def table(scores: dict[str, dict[str, float]], chosen: str, cells: int) -> str:
@@ -163,11 +188,34 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated dither amplitudes A (m/s²): also run each candidate identifying "
         "the sensors' delay under a dither of A (smc_eso:W/PHI/D~A/...)",
     )
+    parser.add_argument(
+        "--mass-adaptations",
+        type=adaptation_list,
+        default=[],
+        help="comma-separated time constants T (s), or T^M: also run each candidate planning on "
+        "the mass its observer estimates, followed with a lag of T, down to M kg "
+        "(smc_eso:W+T/..., smc_eso:W+T^M/...)",
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
+    parser.add_argument(
+        "--confirm",
+        type=int,
+        default=0,
+        help="rerun the K best candidates by the rule on --confirm-episodes per cell and choose "
+        "among them on that run (default 0: choose on the first run)",
+    )
+    parser.add_argument(
+        "--confirm-episodes",
+        type=int,
+        default=1000,
+        help="episodes per cell of the --confirm run (default %(default)s)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.confirm < 0 or args.confirm_episodes < 1:
+        parser.error("--confirm must be at least 0 and --confirm-episodes at least 1")
     if args.tension_mins is not None and args.frictions is None:
         parser.error("--tension-mins needs --frictions")
     steepness: list[tuple[float, ...]] = [(), *args.steep]
@@ -179,24 +227,51 @@ def main(argv: list[str] | None = None) -> None:
             (*pair, f, *t) for pair in args.steep for f in args.frictions for t in floors
         ]
     candidates = [
-        ObserverSmc(w, phi, d, *steep, schedule=schedule, dither=dither)
+        ObserverSmc(
+            w,
+            phi,
+            d,
+            *steep,
+            schedule=schedule,
+            dither=dither,
+            mass_adaptation=None if adaptation is None else adaptation[0],
+            adapted_mass_min=None if adaptation is None else adaptation[1],
+        )
         for phi in args.boundaries
         for w in args.bandwidths
         for d in args.delays_ms
         for steep in steepness
         for schedule in [None, *args.schedules]
         for dither in [None, *args.dithers]
+        for adaptation in [None, *args.mass_adaptations]
     ]
     tasks, masses = CELLS[args.condition]
+    scores = run_rule(candidates, args.condition, args.episodes)
+    chosen = choose(scores)
+    cells = len(tasks) * len(masses)
+    text = table(scores, chosen, cells * args.episodes)
+    if args.confirm:
+        ranked = sorted(scores, key=lambda n: rank(scores[n]))[: args.confirm]
+        finalists = [p for p in candidates if p.name in ranked]
+        scores = run_rule(finalists, args.condition, args.confirm_episodes)
+        chosen = choose(scores)
+        text += (
+            f"\nThe {len(finalists)} best, confirmed on {args.confirm_episodes} episodes per cell "
+            f"(from seed {SEED}, the first {args.episodes} those above):\n\n"
+            + table(scores, chosen, cells * args.confirm_episodes)
+        )
+    text += f"\nchosen: {chosen}\n"
+    print_and_write(text, args.out)
+
+
+def run_rule(candidates: list[ObserverSmc], condition: str, episodes: int) -> dict[str, Any]:
+    """Every candidate's `score` on ``episodes`` validation episodes per cell."""
+    tasks, masses = CELLS[condition]
     records = evaluate(
-        candidates, tasks, masses, args.episodes, SEED, Scenario(condition=args.condition), False
+        candidates, tasks, masses, episodes, SEED, Scenario(condition=condition), False
     )
     summary = summarise(records)
-    scores = {p.name: score(summary, p.name, args.episodes) for p in candidates}
-    chosen = choose(scores)
-    cells = len(tasks) * len(masses) * args.episodes
-    text = table(scores, chosen, cells) + f"\nchosen: {chosen}\n"
-    print_and_write(text, args.out)
+    return {p.name: score(summary, p.name, episodes) for p in candidates}
 
 
 if __name__ == "__main__":

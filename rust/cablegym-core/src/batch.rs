@@ -10,7 +10,7 @@ use crate::env::{
 use crate::error::{positive_at_most, Error, Result};
 use crate::identify::DelayIdentifier;
 use crate::metrics::{Metrics, MetricsRecorder};
-use crate::observer::{BandwidthSchedule, DelayEvidence, DisturbanceObserver};
+use crate::observer::{BandwidthSchedule, DelayEvidence, DisturbanceObserver, MassAdaptation};
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
@@ -675,16 +675,23 @@ fn reset_robot(
                 }
                 if cfg.observer_bandwidth_heavy > 0.0 {
                     let (light_mass, heavy_mass) = cfg.observer_schedule_masses;
-                    observer.with_schedule(BandwidthSchedule {
+                    observer = observer.with_schedule(BandwidthSchedule {
                         heavy_bandwidth: cfg.observer_bandwidth_heavy,
                         light_mass,
                         heavy_mass,
                         nominal_mass: c.nominal().mass,
                         gravity: c.nominal().g(),
-                    })
-                } else {
-                    observer
+                    });
                 }
+                if cfg.observer_mass_adaptation > 0.0 {
+                    observer = observer.with_mass_adaptation(MassAdaptation::new(
+                        cfg.observer_mass_adaptation,
+                        c.nominal().mass,
+                        c.nominal().g(),
+                        cfg.observer_adapted_mass_min,
+                    ));
+                }
+                observer
             });
             c.observer_ignores_residual = cfg.observer_ignores_residual;
             Some(c)

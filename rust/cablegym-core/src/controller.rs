@@ -7,7 +7,7 @@ use crate::observer::DisturbanceObserver;
 use crate::params::RobotParams;
 use crate::plant::{Plant, State};
 use crate::reference::RefSample;
-use crate::tension::{distribute_with_floor, Distribution};
+use crate::tension::{distribute_on_mass, Distribution};
 use crate::{Jacobian, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
@@ -435,8 +435,14 @@ impl BaseController {
         let feedback = self.tension_feedback.map_or(0.0, |f| f.raise);
         // The raised floor stays below τ_max, where the distribution can still meet it.
         let floor = (model.tau_min + self.floor_raise + feedback).min(model.tau_max);
-        // The model's drum friction is that at the velocity the law sees (the prediction for now).
-        let distribution = distribute_with_floor(model, j, jdx, &vel, &acc_cmd, floor);
+        // The model's drum friction is that at the velocity the law sees (the prediction for now);
+        // a mass adaptation plans on the mass the observer estimates.
+        let mass = self
+            .observer
+            .as_ref()
+            .and_then(DisturbanceObserver::planner_mass)
+            .unwrap_or(model.mass);
+        let distribution = distribute_on_mass(model, mass, j, jdx, &vel, &acc_cmd, floor);
         ControlOutput {
             acc_cmd,
             law_cmd,

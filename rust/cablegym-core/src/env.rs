@@ -455,6 +455,16 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the estimated masses between which `observer_bandwidth_heavy`'s schedule rises from `observer_bandwidth` to it, the first less than the second",
     }
+    "observer_mass_adaptation" => observer_mass_adaptation: f64 = 0.0; {
+        kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "time constant with which the mass the base controller plans its tensions on follows the platform's mass, estimated from the observer's vertical disturbance estimate (as for `observer_bandwidth_heavy`), from `observer_adapted_mass_min` up to 3× the nominal mass: the loop's gain then stays the nominal design's on a platform lighter or heavier than the nominal (docs/hard.md); 0 plans on the nominal mass throughout; needs `observer_bandwidth` > 0",
+    }
+    "observer_adapted_mass_min" => observer_adapted_mass_min: f64 = 0.25; {
+        kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(0.1, 7.5)),
+        per_episode: false, none_default: false,
+        doc: "the lightest mass `observer_mass_adaptation` plans on, at most 3× the nominal mass (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0",
+    }
     "friction_compensation" => friction_compensation: f64 = 0.0; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
         per_episode: false, none_default: false,
@@ -712,6 +722,22 @@ impl EnvConfig {
                 self.observer_bandwidth,
                 0.5 / self.control_dt,
             )?;
+        }
+        if self.observer_mass_adaptation <= 0.0
+            && self.observer_adapted_mass_min != Self::default().observer_adapted_mass_min
+        {
+            return Err(Error::invalid(
+                "observer_adapted_mass_min",
+                self.observer_adapted_mass_min,
+                "its default unless observer_mass_adaptation > 0 (nothing adapts)",
+            ));
+        }
+        if self.observer_mass_adaptation > 0.0 && !has_observer {
+            return Err(no_observer(
+                "observer_mass_adaptation",
+                self.observer_mass_adaptation.to_string(),
+                "0",
+            ));
         }
         let (light, heavy) = self.observer_schedule_masses;
         if light >= heavy {

@@ -23,6 +23,11 @@
 //! `m₀`, so that on a platform of mass `m` under gravity `g`, `d_y = (m₀/m − 1)(u_y + g)` and
 //! `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`. The elastic cables bound the bandwidth of a light
 //! platform, not of a heavy one (docs/hard.md).
+//!
+//! The planner's mass may follow the same estimate (a [`MassAdaptation`]): planning on `m̂`
+//! instead of `m₀` keeps the loop's gain `m_p/m` near that of the nominal design, where a
+//! payload dropped from a light platform would multiply it (a 0.34 kg platform planned on 2.5 kg
+//! sees 7.4 times the command the law meant).
 
 use crate::identify::DelayIdentifier;
 use crate::Vec3;
@@ -53,14 +58,21 @@ pub struct BandwidthSchedule {
     pub gravity: f64,
 }
 
+/// The platform's mass implied by the vertical disturbance estimate `d_y` under the vertical
+/// command `u_y`, for a planner that realised it on `planned_mass` under gravity `gravity`, kg;
+/// `None` where the vertical force is too small to tell.
+pub fn mass_estimate(planned_mass: f64, gravity: f64, d_y: f64, u_y: f64) -> Option<f64> {
+    let planned = u_y + gravity;
+    let realised = planned + d_y;
+    // Below 1 m/s² of planned or realised vertical acceleration the ratio is noise.
+    (planned > 1.0 && realised > 1.0).then(|| planned_mass * planned / realised)
+}
+
 impl BandwidthSchedule {
     /// The mass estimate from the vertical disturbance estimate `d_y` and the vertical command
-    /// `u_y` it was estimated under, kg; `None` where the vertical force is too small to tell.
+    /// `u_y` it was estimated under, planned on the nominal mass, kg ([`mass_estimate`]).
     pub fn mass_estimate(&self, d_y: f64, u_y: f64) -> Option<f64> {
-        let planned = u_y + self.gravity;
-        let realised = planned + d_y;
-        // Below 1 m/s² of planned or realised vertical acceleration the ratio is noise.
-        (planned > 1.0 && realised > 1.0).then(|| self.nominal_mass * planned / realised)
+        mass_estimate(self.nominal_mass, self.gravity, d_y, u_y)
     }
 
     /// The bandwidth for the estimated mass `mass`, given the observer's own `bandwidth`.
@@ -68,6 +80,68 @@ impl BandwidthSchedule {
         let share =
             ((mass - self.light_mass) / (self.heavy_mass - self.light_mass)).clamp(0.0, 1.0);
         bandwidth + share * (self.heavy_bandwidth - bandwidth)
+    }
+}
+
+/// The planner's mass stays below this share of the nominal mass (an anti-windup bound: a
+/// saturated distribution or a slack cable must not drive it without end).
+pub const ADAPTED_MASS_MAX_SHARE: f64 = 3.0;
+
+/// The mass the planner realises the command on, following the observer's estimate of the
+/// platform's mass ([`mass_estimate`] on the mass planned so far) with a first-order lag.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MassAdaptation {
+    /// The lag's time constant, s.
+    pub time_constant: f64,
+    /// The controller's nominal mass `m₀`, kg: the planner's at the start of an episode.
+    pub nominal_mass: f64,
+    /// Gravity along −y, m/s² (0 without gravity: the mass is then not observable and the
+    /// planner keeps the nominal mass).
+    pub gravity: f64,
+    /// The lightest mass the planner adapts to, kg (below [`ADAPTED_MASS_MAX_SHARE`] times the
+    /// nominal mass).
+    pub min_mass: f64,
+    /// The planner's mass now, kg.
+    mass: f64,
+}
+
+impl MassAdaptation {
+    /// An adaptation with lag `time_constant` (s) from `nominal_mass` (kg) under `gravity`, down
+    /// to `min_mass` kg.
+    pub fn new(time_constant: f64, nominal_mass: f64, gravity: f64, min_mass: f64) -> Self {
+        let mut adaptation = MassAdaptation {
+            time_constant,
+            nominal_mass,
+            gravity,
+            min_mass,
+            mass: nominal_mass,
+        };
+        adaptation.restart();
+        adaptation
+    }
+
+    /// Starts an episode on the nominal mass (or the lightest allowed, if heavier).
+    pub fn restart(&mut self) {
+        self.mass = self.nominal_mass.max(self.min_mass);
+    }
+
+    /// The heaviest mass the planner adapts to, kg.
+    pub fn max_mass(&self) -> f64 {
+        ADAPTED_MASS_MAX_SHARE * self.nominal_mass
+    }
+
+    /// The planner's mass now, kg.
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// Moves the planner's mass over `dt` toward the mass the vertical estimate `d_y` implies
+    /// under the command `u_y` (planned on the current mass); where it cannot be told, it stays.
+    fn update(&mut self, d_y: f64, u_y: f64, dt: f64) {
+        if let Some(target) = mass_estimate(self.mass, self.gravity, d_y, u_y) {
+            let target = target.clamp(self.min_mass, self.max_mass());
+            self.mass += (target - self.mass) * (dt / self.time_constant).min(1.0);
+        }
     }
 }
 
@@ -240,6 +314,9 @@ pub struct DisturbanceObserver {
     /// The identifier of the sensors' delay whose estimate it assumes, if any.
     #[serde(default)]
     pub identifier: Option<DelayIdentifier>,
+    /// The planner's mass following the estimate, if it does.
+    #[serde(default)]
+    pub mass_adaptation: Option<MassAdaptation>,
 }
 
 /// What the observer gives the controller at a tick.
@@ -269,6 +346,7 @@ impl DisturbanceObserver {
             started: false,
             evidence: None,
             identifier: None,
+            mass_adaptation: None,
         };
         observer.restart();
         observer
@@ -278,6 +356,19 @@ impl DisturbanceObserver {
     pub fn with_schedule(mut self, schedule: BandwidthSchedule) -> Self {
         self.schedule = Some(schedule);
         self
+    }
+
+    /// The observer whose estimate the planner's mass follows.
+    pub fn with_mass_adaptation(mut self, adaptation: MassAdaptation) -> Self {
+        self.mass_adaptation = Some(adaptation);
+        self.restart();
+        self
+    }
+
+    /// The mass the planner realises the command on now, kg; `None` without a mass adaptation
+    /// (the nominal mass).
+    pub fn planner_mass(&self) -> Option<f64> {
+        self.mass_adaptation.as_ref().map(MassAdaptation::mass)
     }
 
     /// The observer with room to assume delays of up to `max_delay_ticks` ticks (at least its
@@ -347,6 +438,9 @@ impl DisturbanceObserver {
         self.identifier
             .iter_mut()
             .for_each(DelayIdentifier::restart);
+        self.mass_adaptation
+            .iter_mut()
+            .for_each(MassAdaptation::restart);
     }
 
     /// The disturbance estimate `d̂` now.
@@ -367,10 +461,20 @@ impl DisturbanceObserver {
                 self.set_delay_ticks(ticks);
             }
         }
+        let planned_mass = self.planner_mass();
+        if let Some(a) = self.mass_adaptation.as_mut() {
+            a.update(self.estimate.y, self.last_applied.y, dt);
+        }
         if let Some(schedule) = &self.schedule {
             // The mass behind the estimate so far sets the bandwidth of this tick's correction;
             // where it cannot be told, the last bandwidth stays.
-            if let Some(mass) = schedule.mass_estimate(self.estimate.y, self.last_applied.y) {
+            let planned_on = planned_mass.unwrap_or(schedule.nominal_mass);
+            if let Some(mass) = mass_estimate(
+                planned_on,
+                schedule.gravity,
+                self.estimate.y,
+                self.last_applied.y,
+            ) {
                 let target = schedule.bandwidth(self.bandwidth, mass);
                 // Down at once, up over SCHEDULE_RISE_TIME: a slack cable lets the platform
                 // sag, which reads as a heavier mass, and a bandwidth raised at once on a light
@@ -648,6 +752,77 @@ mod tests {
             .into_iter()
             .fold(0.0, f64::max);
         assert!(highest < 130.0, "{highest} rad/s");
+    }
+
+    /// The vertical axis of `scheduled_bandwidths` planned on the adapted mass,
+    /// `ÿ = (m_p/m)(u + g) − g` with a payload change of `change` kg at 1 s, under the observer
+    /// at 80 rad/s with a mass adaptation of 0.1 s down to `min_mass` kg; the planner's mass at
+    /// each tick.
+    fn adapted_masses(mass: f64, change: f64, min_mass: f64, seconds: usize) -> Vec<f64> {
+        let dt = 1e-3;
+        let mut obs = DisturbanceObserver::new(80.0, 0)
+            .with_mass_adaptation(MassAdaptation::new(0.1, 2.5, 9.8, min_mass));
+        let (mut y, mut v) = (0.0, 0.0);
+        let mut out = Vec::new();
+        for k in 0..seconds * 1000 {
+            let t = k as f64 * dt;
+            let est = obs.observe(&Vec3::new(0.0, y, 0.0), &Vec3::new(0.0, v, 0.0), dt);
+            let u = -est.disturbance.y - 400.0 * y - 40.0 * v;
+            obs.record(&Vec3::new(0.0, u, 0.0), dt);
+            let planned = obs.planner_mass().unwrap();
+            let m = if t < 1.0 { mass } else { mass + change };
+            let a = planned / m * (u + 9.8) - 9.8;
+            y += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+            out.push(planned);
+        }
+        out
+    }
+
+    #[test]
+    fn the_planners_mass_follows_the_platforms_through_a_payload_change() {
+        // From the nominal 2.5 kg to the platform's within 1 s, and to its new mass after a
+        // payload is dropped or added.
+        for (mass, change) in [(1.5, -1.16), (4.0, -1.2), (1.5, 1.2)] {
+            let planned = adapted_masses(mass, change, 0.25, 3);
+            let before = planned[999];
+            let after = planned[2999];
+            assert!(
+                (before - mass).abs() < 0.01 * mass,
+                "{before} kg for {mass} kg"
+            );
+            let now = mass + change;
+            assert!((after - now).abs() < 0.01 * now, "{after} kg for {now} kg");
+        }
+        // Down to the nominal mass only: a light platform keeps it, a heavy one is followed.
+        let light = adapted_masses(1.5, 0.0, 2.5, 2);
+        assert!(light.iter().all(|&m| m == 2.5));
+        let heavy = adapted_masses(4.0, 0.0, 2.5, 2);
+        assert!((heavy[1999] - 4.0).abs() < 0.04, "{} kg", heavy[1999]);
+        // Without an adaptation, the planner's mass is the nominal one.
+        assert_eq!(DisturbanceObserver::new(80.0, 0).planner_mass(), None);
+    }
+
+    #[test]
+    fn the_adapted_mass_stays_within_its_bounds() {
+        // A measured velocity that rises at 30 m/s² whatever the command reads as an ever
+        // lighter platform; one that falls at 8 m/s² (nearly free fall) as an ever heavier one.
+        let (lo, hi) = (0.25, ADAPTED_MASS_MAX_SHARE * 2.5);
+        for (acceleration, bound) in [(30.0, lo), (-8.0, hi)] {
+            let mut obs = DisturbanceObserver::new(100.0, 0)
+                .with_mass_adaptation(MassAdaptation::new(0.05, 2.5, 9.8, lo));
+            for k in 0..3000 {
+                let v = acceleration * k as f64 * 1e-3;
+                obs.observe(&Vec3::zeros(), &Vec3::new(0.0, v, 0.0), 1e-3);
+                obs.record(&Vec3::zeros(), 1e-3);
+                let m = obs.planner_mass().unwrap();
+                assert!((lo - 1e-12..=hi + 1e-12).contains(&m), "{m} kg");
+            }
+            let m = obs.planner_mass().unwrap();
+            assert!((m - bound).abs() < 1e-9, "{m} kg: the bound is reached");
+            obs.restart();
+            assert_eq!(obs.planner_mass(), Some(2.5));
+        }
     }
 
     #[test]

@@ -92,9 +92,22 @@ pub fn distribute_with_floor(
     acc_cmd: &Vec3,
     floor: f64,
 ) -> Distribution {
+    distribute_on_mass(model, model.mass, j, jdx, vel, acc_cmd, floor)
+}
+
+/// [`distribute_with_floor`] for a platform of mass `mass` (kg) instead of the model's.
+pub fn distribute_on_mass(
+    model: &RobotParams,
+    mass: f64,
+    j: &Jacobian,
+    jdx: &Vec4,
+    vel: &Vec3,
+    acc_cmd: &Vec3,
+    floor: f64,
+) -> Distribution {
     let wrench = Vec3::new(
-        model.mass * acc_cmd.x,
-        model.mass * acc_cmd.y + model.mass * model.g(),
+        mass * acc_cmd.x,
+        mass * acc_cmd.y + mass * model.g(),
         model.inertia * acc_cmd.z,
     );
     // (Jᵀ)⁺ = J (JᵀJ)⁻¹; JᵀJ is invertible wherever the cables span the plane's wrenches.
