@@ -357,12 +357,6 @@ OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
 # baseline on the hard benchmark.
 OBSERVER_DITHER_HARD = 0.05
 OBSERVER_ID_HARD = (*OBSERVER_HARD[:-1], 12.0)
-# That controller planning on the mass its observer estimates, followed with a time constant
-# (s, observer_mass_adaptation), with a light platform's bandwidth (rad/s) raised, chosen by the
-# same rule on the same cells among lags of 0.05-0.2 s and light bandwidths of 80-200 rad/s
-# (docs/hard.md): the strongest classical baseline on the hard benchmark.
-OBSERVER_MASS_ADAPTATION_HARD = 0.1
-OBSERVER_ADAPT_HARD = (200.0, *OBSERVER_ID_HARD[1:])
 
 BASELINES: dict[str, ZeroResidual] = {
     p.name: p
@@ -384,13 +378,6 @@ BASELINES: dict[str, ZeroResidual] = {
             name="smc_eso_id_hard",
             schedule=OBSERVER_SCHEDULE_HARD,
             dither=OBSERVER_DITHER_HARD,
-        ),
-        ObserverSmc(
-            *OBSERVER_ADAPT_HARD,
-            name="smc_eso_adapt_hard",
-            schedule=OBSERVER_SCHEDULE_HARD,
-            dither=OBSERVER_DITHER_HARD,
-            mass_adaptation=OBSERVER_MASS_ADAPTATION_HARD,
         ),
     )
 }
