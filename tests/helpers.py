@@ -71,3 +71,25 @@ def save_config_file(config: dict, path: Path) -> Path:
     resolve_config put in (the CLI's ``--seed`` sets it); returns ``path``."""
     save_yaml({k: v for k, v in config.items() if k != "seed"}, path)
     return path
+
+
+def assert_episode_the_same_for_any_batch_and_threads(kwargs: dict, seed: int) -> None:
+    """Runs the env with ``kwargs`` (zero actions) as a batch of 1 on one thread and of 64 on one
+    and two (above the 32 robots from which the Rust batch splits the work across threads), and
+    asserts the first episode's metrics equal across the three, and the batches' all of them."""
+    import cablegym
+
+    runs = {}
+    for n, threads in ((1, 1), (64, 1), (64, 2)):
+        env = cablegym.CableRobotVectorEnv(n, num_threads=threads, **kwargs)
+        env.reset(seed=seed)
+        done = np.zeros(n, dtype=bool)
+        info: dict = {}
+        while not done[0]:
+            _, _, terminated, truncated, info = env.step(np.zeros((n, 3), dtype=np.float32))
+            done = terminated | truncated
+        runs[n, threads] = {k: np.asarray(v) for k, v in info["episode_metrics"].items()}
+        env.close()
+    for key, single in runs[1, 1].items():
+        assert single[0] == runs[64, 1][key][0], key
+        np.testing.assert_array_equal(runs[64, 1][key], runs[64, 2][key], err_msg=key)

@@ -19,6 +19,7 @@ from agents.tune_observer import choose
 import cablegym
 from cablegym import _core
 from cablegym.config import RANDOMIZE_PRESETS, env_options
+from helpers import assert_episode_the_same_for_any_batch_and_threads
 
 
 def test_the_hard_preset_is_a_valid_config_harder_than_full_in_every_shared_range():
@@ -209,21 +210,8 @@ def test_identifying_the_delay_tracks_a_late_figure_eight_nearly_as_if_told():
 
 
 def test_the_dither_is_the_same_for_an_episode_whatever_the_batch_and_the_threads():
-    # 64 robots: above the 32 from which the Rust batch splits the work across threads.
     kwargs = IDENTIFYING | task_kwargs("random", 2.0, condition="hard", episode_time=1.0)
-    runs = {}
-    for n, threads in ((1, 1), (64, 1), (64, 2)):
-        env = cablegym.CableRobotVectorEnv(n, num_threads=threads, **kwargs)
-        env.reset(seed=40)
-        done = np.zeros(n, dtype=bool)
-        while not done[0]:
-            _, _, terminated, truncated, info = env.step(np.zeros((n, 3), dtype=np.float32))
-            done = terminated | truncated
-        runs[n, threads] = {k: np.asarray(v) for k, v in info["episode_metrics"].items()}
-        env.close()
-    for key, single in runs[1, 1].items():
-        assert single[0] == runs[64, 1][key][0], key
-        np.testing.assert_array_equal(runs[64, 1][key], runs[64, 2][key], err_msg=key)
+    assert_episode_the_same_for_any_batch_and_threads(kwargs, seed=40)
 
 
 def test_identifying_the_delay_beats_the_scheduled_observer_at_both_ends_of_the_masses():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from agents import tune_observer
 from agents.baselines import BASELINES, ObserverSmc
@@ -10,6 +9,7 @@ from agents.common import task_kwargs
 from agents.evaluate import Scenario, run_episodes
 
 import cablegym
+from helpers import assert_episode_the_same_for_any_batch_and_threads
 
 ADAPTING = "smc_eso:80-320@1.6-2+0.1/0.1/3~0.05/20/4/0.025/12"
 
@@ -73,23 +73,10 @@ def test_a_payload_dropped_from_a_light_platform_starts_no_limit_cycle():
 
 
 def test_the_adaptation_is_the_same_for_an_episode_whatever_the_batch_and_the_threads():
-    # 64 robots: above the 32 from which the Rust batch splits the work across threads.
     kwargs = ObserverSmc.parse(ADAPTING).env_kwargs | task_kwargs(
         "random", 1.5, condition="hard", episode_time=2.0
     )
-    runs = {}
-    for n, threads in ((1, 1), (64, 1), (64, 2)):
-        env = cablegym.CableRobotVectorEnv(n, num_threads=threads, **kwargs)
-        env.reset(seed=40)
-        done = np.zeros(n, dtype=bool)
-        while not done[0]:
-            _, _, terminated, truncated, info = env.step(np.zeros((n, 3), dtype=np.float32))
-            done = terminated | truncated
-        runs[n, threads] = {k: np.asarray(v) for k, v in info["episode_metrics"].items()}
-        env.close()
-    for key, single in runs[1, 1].items():
-        assert single[0] == runs[64, 1][key][0], key
-        np.testing.assert_array_equal(runs[64, 1][key], runs[64, 2][key], err_msg=key)
+    assert_episode_the_same_for_any_batch_and_threads(kwargs, seed=40)
 
 
 def test_tune_observer_runs_each_candidate_with_each_mass_adaptation(tmp_path):
