@@ -107,9 +107,9 @@ TARGET_HARD = Target(
 # training task's random references and the circle, at masses inside the training range.
 TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses=MASSES)
 # The same target and twin on the observer SMCs that assume a fixed delay: scheduled
-# (smc_eso_sched_hard), of a fixed bandwidth assuming 3 ms (smc_eso_hard), and 3.5 ms with and
-# without the friction feed-forward, which the residuals over those controllers were selected and
-# reported against (docs/hard.md).
+# (smc_eso_sched_hard), of a fixed bandwidth assuming 3 ms (smc_eso_hard), 3.5 ms with and
+# without the friction feed-forward, and unsteepened (smc_eso), which the residuals over those
+# controllers were selected and reported against (docs/hard.md).
 TARGET_HARD_SCHED = replace(TARGET_HARD, baseline="smc_eso_sched_hard")
 TARGET_HARD_SCHED_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_sched_hard")
 TARGET_HARD_FIXED = replace(TARGET_HARD, baseline="smc_eso_hard")
@@ -118,6 +118,8 @@ TARGET_HARD_FC = replace(TARGET_HARD, baseline="smc_eso_fc_hard")
 TARGET_HARD_FC_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_fc_hard")
 TARGET_HARD_STEEP = replace(TARGET_HARD, baseline="smc_eso_steep_hard")
 TARGET_HARD_STEEP_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso_steep_hard")
+TARGET_HARD_ESO = replace(TARGET_HARD, baseline="smc_eso")
+TARGET_HARD_ESO_VALIDATION = replace(TARGET_HARD_VALIDATION, baseline="smc_eso")
 # The CLIs' --target names.
 TARGETS = {
     "smc": TARGET_SMC,
@@ -133,6 +135,8 @@ TARGETS = {
     "hard_fc_validation": TARGET_HARD_FC_VALIDATION,
     "hard_steep": TARGET_HARD_STEEP,
     "hard_steep_validation": TARGET_HARD_STEEP_VALIDATION,
+    "hard_eso": TARGET_HARD_ESO,
+    "hard_eso_validation": TARGET_HARD_ESO_VALIDATION,
 }
 SPREAD_NOTE = (
     "The verdict compares means; ± is two standard errors of each ratio, from the per-episode "

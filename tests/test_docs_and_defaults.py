@@ -222,3 +222,21 @@ def test_env_options_defaults_agree_with_rust_defaults():
             # A range option given as one number is the point range (v, v).
             value = (value,) * len(rust[key])
         assert value == rust[key], key
+
+
+def test_every_target_the_docs_name_exists():
+    """A `--target NAME` in a command of the README, docs/ or a model card names one of
+    agents.targets.TARGETS, so that the command runs as printed."""
+    from pathlib import Path
+
+    from agents.targets import TARGETS
+
+    root = Path(__file__).resolve().parents[1]
+    pages = [root / "README.md", *root.glob("docs/*.md"), *root.glob("agents/**/README.md")]
+    named = {
+        (page.name, name)
+        for page in pages
+        for name in re.findall(r"--target ([a-z_]+)", page.read_text(encoding="utf-8"))
+    }
+    assert len({name for _, name in named}) > 5
+    assert [(page, name) for page, name in sorted(named) if name not in TARGETS] == []
