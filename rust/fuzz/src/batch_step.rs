@@ -149,6 +149,8 @@ pub struct BatchInput {
     friction_compensation: Real,
     observer_bandwidth_heavy: Real,
     observer_schedule_masses: [Real; 2],
+    observer_mass_adaptation: Real,
+    observer_adapted_mass_min: Real,
     boundary_layer: [Real; 3],
     switching_gain: [Real; 3],
     sliding_slope: [Real; 3],
@@ -310,6 +312,10 @@ impl BatchInput {
             friction_compensation: self.friction_compensation.value(0.02),
             observer_bandwidth_heavy: self.observer_bandwidth_heavy.value(240.0),
             observer_schedule_masses: pair(&self.observer_schedule_masses, (1.6, 2.0)),
+            observer_mass_adaptation: self.observer_mass_adaptation.value(0.1),
+            observer_adapted_mass_min: self
+                .observer_adapted_mass_min
+                .value(d.observer_adapted_mass_min),
             boundary_layer: vec3(&self.boundary_layer, d.boundary_layer),
             switching_gain: vec3(&self.switching_gain, d.switching_gain),
             sliding_slope: vec3(&self.sliding_slope, d.sliding_slope),
