@@ -69,12 +69,6 @@ pub fn mass_estimate(planned_mass: f64, gravity: f64, d_y: f64, u_y: f64) -> Opt
 }
 
 impl BandwidthSchedule {
-    /// The mass estimate from the vertical disturbance estimate `d_y` and the vertical command
-    /// `u_y` it was estimated under, planned on the nominal mass, kg ([`mass_estimate`]).
-    pub fn mass_estimate(&self, d_y: f64, u_y: f64) -> Option<f64> {
-        mass_estimate(self.nominal_mass, self.gravity, d_y, u_y)
-    }
-
     /// The bandwidth for the estimated mass `mass`, given the observer's own `bandwidth`.
     pub fn bandwidth(&self, bandwidth: f64, mass: f64) -> f64 {
         let share =
@@ -135,10 +129,10 @@ impl MassAdaptation {
         self.mass
     }
 
-    /// Moves the planner's mass over `dt` toward the mass the vertical estimate `d_y` implies
-    /// under the command `u_y` (planned on the current mass); where it cannot be told, it stays.
-    fn update(&mut self, d_y: f64, u_y: f64, dt: f64) {
-        if let Some(target) = mass_estimate(self.mass, self.gravity, d_y, u_y) {
+    /// Moves the planner's mass over `dt` toward `estimate`, the platform's mass estimated on
+    /// the current one; where it cannot be told (`None`), it stays.
+    fn follow(&mut self, estimate: Option<f64>, dt: f64) {
+        if let Some(target) = estimate {
             let target = target.clamp(self.min_mass, self.max_mass());
             self.mass += (target - self.mass) * (dt / self.time_constant).min(1.0);
         }
@@ -448,6 +442,18 @@ impl DisturbanceObserver {
         self.estimate
     }
 
+    /// The platform's mass the disturbance estimate so far implies, on the mass the planner used
+    /// (the adapted one, else the nominal), kg; `None` without a schedule or an adaptation, or
+    /// where the vertical force is too small to tell ([`mass_estimate`]).
+    fn platform_mass(&self) -> Option<f64> {
+        let (planned, gravity) = match (&self.mass_adaptation, &self.schedule) {
+            (Some(a), _) => (a.mass, a.gravity),
+            (None, Some(s)) => (s.nominal_mass, s.gravity),
+            (None, None) => return None,
+        };
+        mass_estimate(planned, gravity, self.estimate.y, self.last_applied.y)
+    }
+
     /// Corrects the estimate with the measured `pose` and `vel` (delayed by the sensors) over a
     /// control period `dt`, and predicts the pose and velocity now.
     pub fn observe(&mut self, pose: &Vec3, vel: &Vec3, dt: f64) -> Estimate {
@@ -461,20 +467,14 @@ impl DisturbanceObserver {
                 self.set_delay_ticks(ticks);
             }
         }
-        let planned_mass = self.planner_mass();
+        // The mass behind the estimate so far moves the planner's and sets the bandwidth of this
+        // tick's correction; where it cannot be told, both stay.
+        let mass = self.platform_mass();
         if let Some(a) = self.mass_adaptation.as_mut() {
-            a.update(self.estimate.y, self.last_applied.y, dt);
+            a.follow(mass, dt);
         }
         if let Some(schedule) = &self.schedule {
-            // The mass behind the estimate so far sets the bandwidth of this tick's correction;
-            // where it cannot be told, the last bandwidth stays.
-            let planned_on = planned_mass.unwrap_or(schedule.nominal_mass);
-            if let Some(mass) = mass_estimate(
-                planned_on,
-                schedule.gravity,
-                self.estimate.y,
-                self.last_applied.y,
-            ) {
+            if let Some(mass) = mass {
                 let target = schedule.bandwidth(self.bandwidth, mass);
                 // Down at once, up over SCHEDULE_RISE_TIME: a slack cable lets the platform
                 // sag, which reads as a heavier mass, and a bandwidth raised at once on a light
@@ -703,11 +703,15 @@ mod tests {
         // d_y = (m₀/m − 1)(u_y + g) on a platform of mass m.
         for (mass, u_y) in [(4.0, 0.5), (1.5, -2.0), (2.5, 0.0)] {
             let d_y = (2.5 / mass - 1.0) * (u_y + 9.8);
-            let estimate = SCHEDULE.mass_estimate(d_y, u_y).unwrap();
+            let estimate =
+                mass_estimate(SCHEDULE.nominal_mass, SCHEDULE.gravity, d_y, u_y).unwrap();
             assert!((estimate - mass).abs() < 1e-12, "{estimate} for {mass} kg");
         }
         // A platform in free fall (no vertical force planned) tells nothing.
-        assert_eq!(SCHEDULE.mass_estimate(0.0, -9.8), None);
+        assert_eq!(
+            mass_estimate(SCHEDULE.nominal_mass, SCHEDULE.gravity, 0.0, -9.8),
+            None
+        );
         assert_eq!(SCHEDULE.bandwidth(80.0, 1.0), 80.0);
         assert_eq!(SCHEDULE.bandwidth(80.0, 1.8), 200.0);
         assert_eq!(SCHEDULE.bandwidth(80.0, 5.0), 320.0);
