@@ -246,14 +246,14 @@ def main(argv: list[str] | None = None) -> None:
         for adaptation in [None, *args.mass_adaptations]
     ]
     tasks, masses = CELLS[args.condition]
-    scores = run_rule(candidates, args.condition, args.episodes)
+    scores = score_candidates(candidates, args.condition, args.episodes)
     chosen = choose(scores)
     cells = len(tasks) * len(masses)
     text = table(scores, chosen, cells * args.episodes)
     if args.confirm:
         ranked = sorted(scores, key=lambda n: rank(scores[n]))[: args.confirm]
         finalists = [p for p in candidates if p.name in ranked]
-        scores = run_rule(finalists, args.condition, args.confirm_episodes)
+        scores = score_candidates(finalists, args.condition, args.confirm_episodes)
         chosen = choose(scores)
         text += (
             f"\nThe {len(finalists)} best, confirmed on {args.confirm_episodes} episodes per cell "
@@ -264,7 +264,9 @@ def main(argv: list[str] | None = None) -> None:
     print_and_write(text, args.out)
 
 
-def run_rule(candidates: list[ObserverSmc], condition: str, episodes: int) -> dict[str, Any]:
+def score_candidates(
+    candidates: list[ObserverSmc], condition: str, episodes: int
+) -> dict[str, Any]:
     """Every candidate's `score` on ``episodes`` validation episodes per cell."""
     tasks, masses = CELLS[condition]
     records = evaluate(
