@@ -557,7 +557,7 @@ def test_an_integral_smc_spec_is_the_integral_base_with_that_gain():
         with pytest.raises(ValueError, match="smc_integral: gain must be a number"):
             resolve_policies([bad])
     for out_of_range in ("smc_integral:-1", "smc_integral:nan", "smc_integral:2e4"):
-        with pytest.raises(_core.InvalidParameterError, match=r"integral_gain .*\[0e0, 1e4\]"):
+        with pytest.raises(_core.InvalidParameterError, match=r"integral_gain .*\[0, 1e4\]"):
             resolve_policies([out_of_range])
 
 

@@ -206,6 +206,27 @@ def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
         _core.validate_config(env_options(**kwargs))
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"agent_dt": 0.0105}, r"agent_dt = 0\.0105: expected a whole multiple of control_dt = 0\.001 s"),
+        ({"control_dt": 0.003}, r"control_dt = 0\.003: expected a divisor of agent_dt = 0\.01 s"),
+        (
+            {"control_dt": 0.00125},
+            r"control_dt = 0\.00125: expected a whole multiple of physics_dt = 0\.0005 s",
+        ),
+        ({"physics_dt": 0.0003}, r"physics_dt = 0\.0003: expected a divisor of control_dt = 0\.001 s"),
+        ({"integral_gain": -1.0}, r"integral_gain = -1: expected a number in \[0, 1e4\]"),
+        ({"observer_delay_action": -0.001, "observer_bandwidth": 40.0}, r"\[0, 0\.05\]"),
+    ],
+)
+def test_a_time_step_error_names_the_step_the_user_changed_with_both_values(kwargs, message):
+    """agent_dt alone, not a multiple of the default control_dt, is agent_dt's error (it was
+    control_dt's, which the user never passed); ranges read as the Arguments table writes them."""
+    with pytest.raises(InvalidParameterError, match=message):
+        cablegym.CableRobotEnv(**kwargs)
+
+
 def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
     assert _core.validate_config(env_options(task="random", mass=(1.0, 4.0))) is None

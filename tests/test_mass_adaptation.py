@@ -19,7 +19,7 @@ ADAPTING = "smc_eso:80-320@1.6-2+0.1/0.1/3~0.05/20/4/0.025/12"
     [
         ({"observer_mass_adaptation": 0.1}, "observer_mass_adaptation.*observer_bandwidth"),
         ({"observer_bandwidth": 80.0, "observer_mass_adaptation": -0.1}, "observer_mass_adapt"),
-        ({"observer_bandwidth": 80.0, "observer_mass_adaptation": 200.0}, r"1e2"),
+        ({"observer_bandwidth": 80.0, "observer_mass_adaptation": 200.0}, r"\[0, 100\]"),
         (
             {"observer_bandwidth": 80.0, "observer_adapted_mass_min": 2.5},
             "observer_adapted_mass_min.*observer_mass_adaptation > 0",

@@ -8,6 +8,7 @@ a checkpoint kept in tests/data/.
 """
 
 import json
+import platform
 import shlex
 import subprocess
 import sys
@@ -34,9 +35,22 @@ REFERENCE = ROOT / "tests" / "data" / f"ppo_integral_basecmd_lin_step_{PREFIX_ST
 ROUNDING_TOLERANCE = 1e-4
 
 
+def cpu_model() -> str:
+    """The CPU's model as the kernel names it (``platform.processor()`` elsewhere)."""
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor()
+
+
 def numerics() -> dict[str, str]:
     """What fixes a training run's floating-point results besides the code and the command: the
-    numerical libraries' versions and the CPU kernels torch dispatches to."""
+    numerical libraries' versions, the CPU kernels torch dispatches to and the CPU they run on
+    (its math libraries take other paths on another vendor's CPU of the same capability: with the
+    same three versions and AVX-512, the prefix retrained on an AMD EPYC differed from a reference
+    written on another CPU by 3e-6)."""
     import numpy
     import stable_baselines3
 
@@ -45,6 +59,7 @@ def numerics() -> dict[str, str]:
         "stable_baselines3": stable_baselines3.__version__,
         "numpy": numpy.__version__,
         "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "cpu_model": cpu_model(),
     }
 
 

@@ -583,6 +583,26 @@ fn ratio(big: f64, small: f64) -> Option<usize> {
     ((n >= 1.0) && ((n * small - big).abs() <= 1e-9 * big)).then_some(n as usize)
 }
 
+/// The error for a `step` that is not a whole multiple of the `tick` it is made of: it names the
+/// step where the tick is at its default (the user changed the step, as `agent_dt` for a
+/// frame skip), else the tick, and gives both values.
+fn not_a_multiple(step: (&str, f64), tick: (&str, f64), tick_is_default: bool) -> Error {
+    let ((step_name, step_value), (tick_name, tick_value)) = (step, tick);
+    if tick_is_default {
+        Error::invalid(
+            step_name,
+            step_value,
+            &format!("a whole multiple of {tick_name} = {tick_value} s"),
+        )
+    } else {
+        Error::invalid(
+            tick_name,
+            tick_value,
+            &format!("a divisor of {step_name} = {step_value} s"),
+        )
+    }
+}
+
 impl EnvConfig {
     /// Checks every field; the error names the first invalid one.
     pub fn validate(&self) -> Result<()> {
@@ -590,18 +610,19 @@ impl EnvConfig {
         // buffers such as the delay line and every product in the dynamics finite; the fuzzers
         // found overflows and huge allocations past them), then the constraints between options.
         self.check_bounds()?;
+        let default = EnvConfig::default();
         if ratio(self.agent_dt, self.control_dt).is_none() {
-            return Err(Error::invalid(
-                "control_dt",
-                self.control_dt,
-                "a divisor of agent_dt",
+            return Err(not_a_multiple(
+                ("agent_dt", self.agent_dt),
+                ("control_dt", self.control_dt),
+                self.control_dt == default.control_dt,
             ));
         }
         if ratio(self.control_dt, self.physics_dt).is_none() {
-            return Err(Error::invalid(
-                "physics_dt",
-                self.physics_dt,
-                "a divisor of control_dt",
+            return Err(not_a_multiple(
+                ("control_dt", self.control_dt),
+                ("physics_dt", self.physics_dt),
+                self.physics_dt == default.physics_dt,
             ));
         }
         if self.episode_time < self.agent_dt {
@@ -724,7 +745,7 @@ impl EnvConfig {
             )?;
         }
         if self.observer_mass_adaptation <= 0.0
-            && self.observer_adapted_mass_min != Self::default().observer_adapted_mass_min
+            && self.observer_adapted_mass_min != default.observer_adapted_mass_min
         {
             return Err(Error::invalid(
                 "observer_adapted_mass_min",

@@ -134,7 +134,7 @@ pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
         Err(Error::invalid(
             field,
             value,
-            &format!("a number in [{lo:e}, {hi:e}]"),
+            &crate::options::Bounds::closed(lo, hi).describe(),
         ))
     }
 }
@@ -147,7 +147,7 @@ pub fn positive_at_most(field: &str, value: f64, hi: f64) -> Result<f64> {
         Err(Error::invalid(
             field,
             value,
-            &format!("a number in (0, {hi:e}]"),
+            &crate::options::Bounds::left_open(0.0, hi).describe(),
         ))
     }
 }

@@ -133,7 +133,8 @@ impl Bounds {
         !v.is_nan() && above && below
     }
 
-    /// What a valid value is, for error messages.
+    /// What a valid value is, for error messages, its numbers written as the environment's
+    /// Arguments table writes them (`cablegym.option_docs`): `"a number in [0, 1e4]"`.
     pub fn describe(&self) -> String {
         match (self.lo, self.hi, self.hi_open) {
             (lo, hi, true) if lo == f64::NEG_INFINITY && hi == f64::INFINITY => {
@@ -145,14 +146,13 @@ impl Bounds {
                     if self.lo_open { ">" } else { ">=" }
                 )
             }
-            // The forms of the checks these bounds replaced: [1e-3, 1e3], (0, 1e6], (0, 60).
-            (lo, hi, _) => match (self.lo_open, self.hi_open) {
-                (false, false) => format!("a number in [{lo:e}, {hi:e}]"),
-                (true, false) if lo == 0.0 => format!("a number in (0, {hi:e}]"),
-                (true, false) => format!("a number in ({lo:e}, {hi:e}]"),
-                (false, true) => format!("a number in [{lo}, {hi})"),
-                (true, true) => format!("a number in ({lo}, {hi})"),
-            },
+            (lo, hi, _) => format!(
+                "a number in {}{}, {}{}",
+                if self.lo_open { "(" } else { "[" },
+                compact(lo),
+                compact(hi),
+                if self.hi_open { ")" } else { "]" }
+            ),
         }
     }
 
@@ -178,6 +178,15 @@ impl Bounds {
         } else {
             Err(Error::invalid(field, v, &self.describe()))
         }
+    }
+}
+
+/// `x` as the Arguments table writes it (`cablegym.option_docs._number`): 0, 0.05, 60, 1e4, 1e-5.
+fn compact(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -543,13 +552,18 @@ mod tests {
         assert_eq!(Bounds::NON_NEGATIVE.describe(), "a finite number >= 0");
         assert_eq!(
             Bounds::closed(0.0, 1e4).describe(),
-            "a number in [0e0, 1e4]"
+            "a number in [0, 1e4]"
         );
         assert_eq!(
             Bounds::left_open(0.0, 1e6).describe(),
             "a number in (0, 1e6]"
         );
         assert_eq!(Bounds::open(0.0, 60.0).describe(), "a number in (0, 60)");
+        assert_eq!(
+            Bounds::closed(1e-5, 0.1).describe(),
+            "a number in [1e-5, 0.1]"
+        );
+        assert_eq!(Bounds::closed(0.1, 7.5).describe(), "a number in [0.1, 7.5]");
         assert!(Bounds::left_open(0.0, f64::INFINITY).contains(f64::INFINITY));
         assert!(!Bounds::POSITIVE.contains(f64::INFINITY));
         assert!(!Bounds::FINITE.contains(f64::NAN));
