@@ -163,8 +163,8 @@ class TensionAwareSmc(ZeroResidual):
 
 
 class ObserverSmc(ZeroResidual):
-    """The boundary-layer SMC with an extended-state observer (ADRC; docs/hard.md), for tuning
-    and as a baseline: ``smc_eso:W/PHI/D`` has observer bandwidth ``W`` rad/s
+    """The boundary-layer SMC with an extended-state observer (ADRC; docs/hard_classical.md), for
+    tuning and as a baseline: ``smc_eso:W/PHI/D`` has observer bandwidth ``W`` rad/s
     (``observer_bandwidth``), boundary layer ``PHI`` m/s, m/s, rad/s (``boundary_layer``) and
     assumed measurement delay ``D`` ms (``observer_delay``). ``smc_eso:W/PHI/D/L/C`` steepens
     the law in x and φ, the axes gravity does not load: there the sliding-surface slope is ``L``
@@ -338,23 +338,23 @@ OBSERVER = (80.0, 0.1, 3.5)
 # slack episode in any cell, then the least geometric-mean rmse_pos_mm (docs/tension.md).
 OBSERVER_STEEP = (120.0, 0.05, 1.0, 10.0, 2.0)
 # The observer SMC steepened in x and φ for the hard benchmark, chosen by the same rule on its
-# validation cells (docs/hard.md).
+# validation cells (docs/hard_classical.md).
 OBSERVER_STEEP_HARD = (80.0, 0.1, 3.5, 20.0, 4.0)
 # That controller feeding forward the drums' Coulomb friction (N·m per drum) with its tensions
-# planned above a floor (N), chosen by the same rule on the same cells (docs/hard.md).
+# planned above a floor (N), chosen by the same rule on the same cells (docs/hard_classical.md).
 OBSERVER_FRICTION_HARD = (*OBSERVER_STEEP_HARD, 0.025, 6.0)
 # The same assuming a delay of 3 ms, one control tick less than 3.5 ms rounds to, chosen by the
-# same rule on the same cells among 2, 3 and 3.5 ms (docs/hard.md).
+# same rule on the same cells among 2, 3 and 3.5 ms (docs/hard_classical.md).
 OBSERVER_HARD = (*OBSERVER_FRICTION_HARD[:2], 3.0, *OBSERVER_FRICTION_HARD[3:])
 # That controller with its observer's bandwidth scheduled on the estimated mass: 80 rad/s up to
 # 1.6 kg, rising to 320 rad/s at 2 kg (heavy bandwidth, light and heavy mass), chosen by the same
 # rule on the same cells among heavy bandwidths of 160-400 rad/s and ramps from 1.6-2 to 2.5-3 kg
-# (docs/hard.md): the strongest classical baseline there that assumes a fixed delay.
+# (docs/hard_classical.md): the strongest classical baseline there that assumes a fixed delay.
 OBSERVER_SCHEDULE_HARD = (320.0, 1.6, 2.0)
 # That controller identifying the sensors' delay under a dither (m/s², observer_delay_dither)
 # with its tensions planned above a higher floor (N), chosen by the same rule on the same cells
-# among dithers of 0.03-0.1 m/s² and floors of 8-12 N (docs/hard.md): the strongest classical
-# baseline on the hard benchmark.
+# among dithers of 0.03-0.1 m/s² and floors of 8-12 N (docs/hard_classical.md): the strongest
+# classical baseline on the hard benchmark.
 OBSERVER_DITHER_HARD = 0.05
 OBSERVER_ID_HARD = (*OBSERVER_HARD[:-1], 12.0)
 

@@ -209,13 +209,19 @@ def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"agent_dt": 0.0105}, r"agent_dt = 0\.0105: expected a whole multiple of control_dt = 0\.001 s"),
+        (
+            {"agent_dt": 0.0105},
+            r"agent_dt = 0\.0105: expected a whole multiple of control_dt = 0\.001 s",
+        ),
         ({"control_dt": 0.003}, r"control_dt = 0\.003: expected a divisor of agent_dt = 0\.01 s"),
         (
             {"control_dt": 0.00125},
             r"control_dt = 0\.00125: expected a whole multiple of physics_dt = 0\.0005 s",
         ),
-        ({"physics_dt": 0.0003}, r"physics_dt = 0\.0003: expected a divisor of control_dt = 0\.001 s"),
+        (
+            {"physics_dt": 0.0003},
+            r"physics_dt = 0\.0003: expected a divisor of control_dt = 0\.001 s",
+        ),
         ({"integral_gain": -1.0}, r"integral_gain = -1: expected a number in \[0, 1e4\]"),
         ({"observer_delay_action": -0.001, "observer_bandwidth": 40.0}, r"\[0, 0\.05\]"),
     ],

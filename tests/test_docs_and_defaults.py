@@ -3,6 +3,7 @@
 import ast
 import inspect
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,8 +228,6 @@ def test_env_options_defaults_agree_with_rust_defaults():
 def test_every_target_the_docs_name_exists():
     """A `--target NAME` in a command of the README, docs/ or a model card names one of
     agents.targets.TARGETS, so that the command runs as printed."""
-    from pathlib import Path
-
     from agents.targets import TARGETS
 
     root = Path(__file__).resolve().parents[1]
@@ -240,3 +239,50 @@ def test_every_target_the_docs_name_exists():
     }
     assert len({name for _, name in named}) > 5
     assert [(page, name) for page, name in sorted(named) if name not in TARGETS] == []
+
+
+def _without_fences(text: str) -> str:
+    """``text`` without its fenced code blocks."""
+    return re.sub(r"^(```|~~~).*?^\1", "", text, flags=re.MULTILINE | re.DOTALL)
+
+
+def _without_code(text: str) -> str:
+    """``text`` without its fenced code blocks and inline code spans, where a ``](...)`` is code,
+    not a link."""
+    return re.sub(r"`[^`\n]*`", "", _without_fences(text))
+
+
+def _anchors(page: Path) -> set[str]:
+    """The anchors GitHub gives the page's headings: lower case, punctuation but ``-`` and ``_``
+    dropped, spaces as ``-``, a repeated one suffixed ``-1``, ``-2``, ..."""
+    text = _without_fences(page.read_text(encoding="utf-8"))
+    seen: dict[str, int] = {}
+    anchors = set()
+    for heading in re.findall(r"^#{1,6} +(.+?) *#*$", text, flags=re.MULTILINE):
+        slug = re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+        anchors.add(slug if slug not in seen else f"{slug}-{seen[slug]}")
+        seen[slug] = seen.get(slug, 0) + 1
+    return anchors
+
+
+def test_every_relative_link_of_the_docs_reaches_its_file_and_heading():
+    """A relative link of the README, docs/ or agents/' READMEs names a file of the repository,
+    and its ``#anchor`` one of that page's headings (GitHub's anchors), so that a page can be
+    split or a heading renamed without leaving a link that leads nowhere."""
+    root = Path(__file__).resolve().parents[1]
+    pages = [root / "README.md", *root.glob("docs/*.md"), *root.glob("agents/**/README.md")]
+    broken, checked = [], 0
+    for page in pages:
+        text = _without_code(page.read_text(encoding="utf-8"))
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+:", target):
+                continue  # https:, mailto:
+            path, _, anchor = target.partition("#")
+            linked = (page.parent / path).resolve() if path else page
+            checked += 1
+            if not linked.exists():
+                broken.append(f"{page.relative_to(root)}: {target} (no such file)")
+            elif anchor and linked.suffix == ".md" and anchor not in _anchors(linked):
+                broken.append(f"{page.relative_to(root)}: {target} (no such heading)")
+    assert checked > 50
+    assert broken == []

@@ -559,7 +559,7 @@ def test_tune_observer_refuses_a_malformed_steepness(steep, capsys):
 def test_the_error_budget_puts_the_observer_smcs_phi_error_on_coulomb_friction_not_on_noise():
     """agents.ablation --preset hard --metric tracking: on the slow figure-eight, leaving the drums'
     Coulomb friction out of `hard` removes most of smc_eso_steep_hard's φ error, leaving the pose
-    noise out changes its error by little (docs/hard.md's error budget)."""
+    noise out changes its error by little (docs/hard_classical.md's error budget)."""
     conditions = ablation.conditions("hard")
     assert conditions["hard"] == {
         k: v for k, v in RANDOMIZE_PRESETS["hard"].items() if k != "plant"
@@ -712,8 +712,8 @@ def delay_evidence_after(seconds: float, delay: float) -> tuple[np.ndarray, np.n
 
 def test_the_delay_evidence_grows_with_the_sensors_delay():
     """0 (the observer's own 3 ms) for the first second; then the fast band's estimate of a
-    5 ms delay is longer than that of a 2 ms one (docs/hard.md: it reads the cables' lag as
-    more delay, so it is no exact measurement)."""
+    5 ms delay is longer than that of a 2 ms one (docs/hard_classical.md: it reads the cables' lag
+    as more delay, so it is no exact measurement)."""
     early_short, short = delay_evidence_after(4.0, 0.002)
     early_long, long = delay_evidence_after(4.0, 0.005)
     assert np.all(early_short == 0.0) and np.all(early_long == 0.0)

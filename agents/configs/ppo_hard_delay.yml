@@ -1,7 +1,7 @@
 # agents/configs/ppo_hard_sched.yml with a fourth action entry that sets the delay its base's
 # observer assumes (observer_delay_action): 3 + 4·a_d ms, rounded to 1 ms ticks, so a zero
 # action is smc_eso_sched_hard and the preset's 2-5 ms lie at a_d in [-0.25, 0.5]. Train,
-# bounded by steps (docs/hard.md):
+# bounded by steps (docs/hard_residuals.md):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_delay.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_delay_12m_s0 --no-progress-bar
 algo: ppo

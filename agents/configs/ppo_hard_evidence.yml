@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_delay.yml observing the delay evidence (observe_delay_evidence: the
 # sensors' delay the observer's estimate implies, in a fast and a slow band). Train, bounded by
-# steps (docs/hard.md):
+# steps (docs/hard_residuals.md):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_evidence.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_evidence_12m_s0 --no-progress-bar
 algo: ppo

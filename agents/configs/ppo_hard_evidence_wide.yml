@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_evidence.yml with 10 ms per unit of the delay entry, so that
 # exploration (std 0.08) moves the assumed delay by about a tick (the observer assumes
-# 3 + 10·a_d ms). Train, bounded by steps (docs/hard.md):
+# 3 + 10·a_d ms). Train, bounded by steps (docs/hard_residuals.md):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_evidence_wide.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_evidence_wide_12m_s0 --no-progress-bar
 algo: ppo

@@ -1,5 +1,5 @@
 # agents/configs/ppo_hard_fc.yml with twice its residual scale (1 m/s² in x and y, 6 rad/s² in
-# φ). docs/hard.md reports its run. Train, bounded by steps:
+# φ). docs/hard_residuals.md reports its run. Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_fc_wider.yml --seed 0 \
 #       --out runs/hard_fc_wider_s0 --no-progress-bar
 algo: ppo

@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_sched.yml over smc_eso_id_hard: its base's observer identifies the
 # sensors' delay under a 0.05 m/s² dither and plans its tensions above 12 N. Train, bounded by
-# steps (docs/hard.md):
+# steps (docs/hard_residuals.md):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_id.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_id_12m_s0 --no-progress-bar
 algo: ppo

@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_wider.yml over smc_eso_sched_hard: its base's observer bandwidth is
 # scheduled on the estimated mass (80 rad/s up to 1.6 kg, 320 rad/s from 2 kg). Train, bounded
-# by steps (docs/hard.md):
+# by steps (docs/hard_residuals.md):
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_sched.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_sched_12m_s0 --no-progress-bar
 algo: ppo

@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_steep_wide.yml with the agent acting at 500 Hz (agent_dt 2 ms, every
 # second tick of the 1 kHz observer loop), a smoothness weight of 6 (the per-step penalty comes
-# five times as often) and a learning rate of 3·10⁻⁴. docs/hard.md reports its run. Train,
+# five times as often) and a learning rate of 3·10⁻⁴. docs/hard_residuals.md reports its run. Train,
 # bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_steep_500hz.yml --seed 0 \
 #       --out runs/hard_500_s0 --no-progress-bar

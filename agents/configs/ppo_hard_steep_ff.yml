@@ -2,7 +2,7 @@
 # feed-forward (observer_ignores_residual: the observer counts the residual as disturbance, so
 # its steady part is cancelled and a step of it cancels a step of the disturbance, such as the
 # drums' friction reversing, without the observer's lag) and a smaller smoothness weight (1), so
-# that such steps are not penalised away. docs/hard.md reports its run. Train, bounded by steps:
+# that such steps are not penalised away. docs/hard_residuals.md reports its run. Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_steep_ff.yml --seed 0 \
 #       --out runs/hard_ff_s0 --no-progress-bar
 algo: ppo

@@ -1,6 +1,6 @@
 # A residual over the hard benchmark's steepened observer SMC, smc_eso_steep_hard
 # (smc_eso:80/0.1/3.5/20/4: the observer SMC with, in x and φ, slope 20 1/s and 4 times seed
-# eq. (36)'s switching gain and boundary layer; docs/hard.md), observing the last 8 steps'
+# eq. (36)'s switching gain and boundary layer; docs/hard_residuals.md), observing the last 8 steps'
 # tracking errors and applied commands (history_length), in the fast config's layout (1024 envs,
 # short rollouts, large minibatches). Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_steep_history.yml --seed 0 \

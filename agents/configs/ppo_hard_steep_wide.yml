@@ -1,7 +1,7 @@
 # The history residual over the steepened observer SMC smc_eso_steep_hard
 # (agents/configs/ppo_hard_steep_history.yml), with the authority to cancel the drums' Coulomb
-# friction in φ: residual_scale 0.5 m/s² in x and y and 3 rad/s² in φ (docs/hard.md's error
-# budget: Coulomb friction causes most of the base's φ error). docs/hard.md reports its runs.
+# friction in φ: residual_scale 0.5 m/s² in x and y and 3 rad/s² in φ (docs/hard_classical.md's error
+# budget: Coulomb friction causes most of the base's φ error). docs/hard_residuals.md reports its runs.
 # Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_steep_wide.yml --seed 0 \
 #       --out runs/hard_steep_wide_s0 --no-progress-bar

@@ -1,6 +1,6 @@
 # agents/configs/ppo_hard_fc_wider.yml over smc_eso_hard: its base's observer assumes a 3 ms
 # delay instead of 3.5 ms (4 control ticks). agents/zoo/ppo_hard_wider is a checkpoint of its
-# 12 M-step run (docs/hard.md). Train, bounded by steps:
+# 12 M-step run (docs/hard_residuals.md). Train, bounded by steps:
 #   python -m agents.train --algo ppo --config agents/configs/ppo_hard_wider.yml --seed 0 \
 #       --total-timesteps 12000000 --out runs/hard_wider_12m_s0 --no-progress-bar
 algo: ppo

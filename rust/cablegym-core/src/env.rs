@@ -423,7 +423,7 @@ env_options! {
     "observer_bandwidth" => observer_bandwidth: f64 = 0.0; {
         kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
-        doc: "bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller",
+        doc: "bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard_classical.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller",
     }
     "observer_delay" => observer_delay: f64 = 0.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
@@ -438,7 +438,7 @@ env_options! {
     "observer_delay_dither" => observer_delay_dither: f64 = 0.0; {
         kind: Kind::Number, unit: "m/s²", bounds: Some(Bounds::closed(0.0, 1.0)),
         per_episode: false, none_default: false,
-        doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action`",
+        doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard_classical.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action`",
     }
     "observer_delay_confidence" => observer_delay_confidence: f64 = 0.0; {
         kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e3)),
@@ -448,7 +448,7 @@ env_options! {
     "observer_bandwidth_heavy" => observer_bandwidth_heavy: f64 = 0.0; {
         kind: Kind::Number, unit: "rad/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
-        doc: "schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt`",
+        doc: "schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard_classical.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt`",
     }
     "observer_schedule_masses" => observer_schedule_masses: (f64, f64) = (2.0, 2.5); {
         kind: Kind::Pair, unit: "kg", bounds: Some(Bounds::left_open(0.0, 100.0)),
@@ -458,7 +458,7 @@ env_options! {
     "observer_mass_adaptation" => observer_mass_adaptation: f64 = 0.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 100.0)),
         per_episode: false, none_default: false,
-        doc: "time constant with which the mass the base controller plans its tensions on follows the platform's mass, estimated from the observer's vertical disturbance estimate (as for `observer_bandwidth_heavy`), from `observer_adapted_mass_min` up to 3× the nominal mass: the loop's gain then stays the nominal design's on a platform lighter or heavier than the nominal (docs/hard.md); 0 plans on the nominal mass throughout; needs `observer_bandwidth` > 0",
+        doc: "time constant with which the mass the base controller plans its tensions on follows the platform's mass, estimated from the observer's vertical disturbance estimate (as for `observer_bandwidth_heavy`), from `observer_adapted_mass_min` up to 3× the nominal mass: the loop's gain then stays the nominal design's on a platform lighter or heavier than the nominal (docs/hard_classical.md); 0 plans on the nominal mass throughout; needs `observer_bandwidth` > 0",
     }
     "observer_adapted_mass_min" => observer_adapted_mass_min: f64 = 0.25; {
         kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(0.1, 7.5)),

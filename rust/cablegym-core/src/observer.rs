@@ -22,7 +22,7 @@
 //! disturbance (a [`BandwidthSchedule`]): the planner realises a command `u` on the nominal mass
 //! `m₀`, so that on a platform of mass `m` under gravity `g`, `d_y = (m₀/m − 1)(u_y + g)` and
 //! `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`. The elastic cables bound the bandwidth of a light
-//! platform, not of a heavy one (docs/hard.md).
+//! platform, not of a heavy one (docs/hard_classical.md).
 //!
 //! The planner's mass may follow the same estimate (a [`MassAdaptation`]): planning on `m̂`
 //! instead of `m₀` keeps the loop's gain `m_p/m` near that of the nominal design, where a

@@ -550,10 +550,7 @@ mod tests {
         assert_eq!(Bounds::FINITE.describe(), "a finite number");
         assert_eq!(Bounds::POSITIVE.describe(), "a finite number > 0");
         assert_eq!(Bounds::NON_NEGATIVE.describe(), "a finite number >= 0");
-        assert_eq!(
-            Bounds::closed(0.0, 1e4).describe(),
-            "a number in [0, 1e4]"
-        );
+        assert_eq!(Bounds::closed(0.0, 1e4).describe(), "a number in [0, 1e4]");
         assert_eq!(
             Bounds::left_open(0.0, 1e6).describe(),
             "a number in (0, 1e6]"
@@ -563,7 +560,10 @@ mod tests {
             Bounds::closed(1e-5, 0.1).describe(),
             "a number in [1e-5, 0.1]"
         );
-        assert_eq!(Bounds::closed(0.1, 7.5).describe(), "a number in [0.1, 7.5]");
+        assert_eq!(
+            Bounds::closed(0.1, 7.5).describe(),
+            "a number in [0.1, 7.5]"
+        );
         assert!(Bounds::left_open(0.0, f64::INFINITY).contains(f64::INFINITY));
         assert!(!Bounds::POSITIVE.contains(f64::INFINITY));
         assert!(!Bounds::FINITE.contains(f64::NAN));
