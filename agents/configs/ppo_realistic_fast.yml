@@ -7,9 +7,9 @@
 # Its time-to-quality against target (b), over seeds 0-7:
 #   python -m agents.time_to_quality --config agents/configs/ppo_realistic_fast.yml \
 #       --seeds 0-7 --out runs/ttq_fast --table docs/data/time_to_quality_fast.md
-# reached in 0 of 8 seeds within the 4 M steps (2.9-3.8 min of learning each); seed 0's
-# checkpoints have no slack episode and miss the position bound (strictly less error than
-# smc_integral) in 3 to 5 of 6 cells (docs/performance.md, "Time-to-quality").
+# reached in 0 of 8 seeds within the 4 M steps (0.91-1.15 min of learning each on a 2-vCPU
+# machine); seed 0's checkpoints have no slack episode and miss the position bound (strictly less
+# error than smc_integral) in 2 to 5 of 6 cells (docs/performance.md, "Time-to-quality").
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 4000000
