@@ -222,13 +222,24 @@ def test_validate_config_refuses_what_the_env_refuses(kwargs, error):
             {"physics_dt": 0.0003},
             r"physics_dt = 0\.0003: expected a divisor of control_dt = 0\.001 s",
         ),
-        ({"integral_gain": -1.0}, r"integral_gain = -1: expected a number in \[0, 1e4\]"),
-        ({"observer_delay_action": -0.001, "observer_bandwidth": 40.0}, r"\[0, 0\.05\]"),
     ],
 )
 def test_a_time_step_error_names_the_step_the_user_changed_with_both_values(kwargs, message):
     """agent_dt alone, not a multiple of the default control_dt, is agent_dt's error (it was
-    control_dt's, which the user never passed); ranges read as the Arguments table writes them."""
+    control_dt's, which the user never passed)."""
+    with pytest.raises(InvalidParameterError, match=message):
+        cablegym.CableRobotEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"integral_gain": -1.0}, r"integral_gain = -1: expected a number in \[0, 1e4\]"),
+        ({"observer_delay_action": -0.001, "observer_bandwidth": 40.0}, r"\[0, 0\.05\]"),
+    ],
+)
+def test_a_range_error_writes_its_bounds_as_the_arguments_table_does(kwargs, message):
+    """[0, 1e4] and [0, 0.05], as cablegym.option_docs writes them, not [0e0, 1e4]."""
     with pytest.raises(InvalidParameterError, match=message):
         cablegym.CableRobotEnv(**kwargs)
 

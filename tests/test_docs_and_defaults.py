@@ -1,6 +1,7 @@
 """CableRobotEnv's docstring tables agree with the code, and Python's defaults with Rust's."""
 
 import ast
+import functools
 import inspect
 import re
 from pathlib import Path
@@ -252,9 +253,11 @@ def _without_code(text: str) -> str:
     return re.sub(r"`[^`\n]*`", "", _without_fences(text))
 
 
-def _anchors(page: Path) -> set[str]:
+@functools.cache
+def _anchors(page: Path) -> frozenset[str]:
     """The anchors GitHub gives the page's headings: lower case, punctuation but ``-`` and ``_``
-    dropped, spaces as ``-``, a repeated one suffixed ``-1``, ``-2``, ..."""
+    dropped, spaces as ``-``, a repeated one suffixed ``-1``, ``-2``, ... (read once per page,
+    however many links point into it)."""
     text = _without_fences(page.read_text(encoding="utf-8"))
     seen: dict[str, int] = {}
     anchors = set()
@@ -262,7 +265,7 @@ def _anchors(page: Path) -> set[str]:
         slug = re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
         anchors.add(slug if slug not in seen else f"{slug}-{seen[slug]}")
         seen[slug] = seen.get(slug, 0) + 1
-    return anchors
+    return frozenset(anchors)
 
 
 def test_every_relative_link_of_the_docs_reaches_its_file_and_heading():
