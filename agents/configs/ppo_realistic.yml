@@ -39,8 +39,8 @@
 #     smooth_weight 100                     rmse 0.68-1.04, met 3
 #     smooth 1 + action_filter_time 0.1 s   rmse 0.76-1.05, met 1; 0.2 s: 0.66-1.16, met 2
 # The filter cuts the command's variation 8x but not the extra chattering: a constant residual
-# toward the true load raises smc_integral's chattering too (docs/results.md, "Cancelling the
-# load raises the chattering"), so it comes from the correction itself. The superseded
+# toward the true load raises smc_integral's chattering too (docs/results_superseded.md,
+# "Cancelling the load raises the chattering"), so it comes from the correction itself. The superseded
 # ppo_integral_full is the weight-30 run's 10.0M-step checkpoint, chosen by agents.select on 30
 # episodes from seed 200.
 # The env's chatter_weight on top of this file (20 min each, two at a time,

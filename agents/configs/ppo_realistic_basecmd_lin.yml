@@ -18,7 +18,7 @@
 #   seed 7    5 of 6 (1.0334: its 1.0 M-step checkpoint; later ones 2-4)
 # So the decay settles some runs (seeds 3 and 4) and not others.
 # On the 1000 test episodes per cell from seed 2000, seed 4's final model meets 6 of 6 (slack
-# counted as tau < 0; docs/results.md, "How slack is counted").
+# counted as tau < 0; docs/results_superseded.md, "How slack is counted").
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 6000000
