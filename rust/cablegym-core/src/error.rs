@@ -128,26 +128,53 @@ pub fn finite(field: &str, value: f64) -> Result<f64> {
 
 /// `Ok(value)` when `lo <= value <= hi` (finite), else an error naming `field` and the range.
 pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
-        Ok(value)
-    } else {
-        Err(Error::invalid(
-            field,
-            value,
-            &crate::options::Bounds::closed(lo, hi).describe(),
-        ))
-    }
+    // Finite bounds, so that `Bounds::contains` rejects an infinite value as the doc says.
+    debug_assert!(lo.is_finite() && hi.is_finite(), "{field}: [{lo}, {hi}]");
+    crate::options::Bounds::closed(lo, hi).check(field, value)
 }
 
 /// `Ok(value)` when `0 < value <= hi`, else an error naming `field` and the range.
 pub fn positive_at_most(field: &str, value: f64, hi: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 && value <= hi {
-        Ok(value)
-    } else {
-        Err(Error::invalid(
-            field,
-            value,
-            &crate::options::Bounds::left_open(0.0, hi).describe(),
-        ))
+    debug_assert!(hi.is_finite(), "{field}: (0, {hi}]");
+    crate::options::Bounds::left_open(0.0, hi).check(field, value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn expected(r: Result<f64>) -> String {
+        match r {
+            Err(Error::InvalidParameter { expected, .. }) => expected,
+            other => panic!("expected an InvalidParameter, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn range_checks_keep_their_ends_and_reject_nan_and_infinities() {
+        assert_eq!(within("k", 0.0, 0.0, 1e4), Ok(0.0));
+        assert_eq!(within("k", 1e4, 0.0, 1e4), Ok(1e4));
+        for bad in [
+            -1e-12,
+            1e4 + 1e-9,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            assert_eq!(
+                expected(within("k", bad, 0.0, 1e4)),
+                "a number in [0, 1e4]",
+                "{bad}"
+            );
+        }
+        assert_eq!(positive_at_most("m", 100.0, 100.0), Ok(100.0));
+        assert_eq!(positive_at_most("m", 1e-300, 100.0), Ok(1e-300));
+        for bad in [0.0, -1.0, 100.5, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                expected(positive_at_most("m", bad, 100.0)),
+                "a number in (0, 100]",
+                "{bad}"
+            );
+        }
     }
 }
