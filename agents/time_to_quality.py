@@ -2,7 +2,8 @@
 target's validation rule, over several seeds.
 
     python -m agents.time_to_quality --config agents/configs/ppo_realistic_fast.yml --seeds 0-7 \\
-        --out runs/ttq_fast [--target realistic] [--episodes 300] [--seed 5000] [--table FILE]
+        --out runs/ttq_fast [--target realistic] [--episodes 300] [--seed 5000] \\
+        [--screen-episodes 100] [--table FILE]
 
 Trains the config once per seed, one run at a time (wall times compare only between runs that
 had the machine to themselves), into ``OUT/seed_<S>/``; a seed whose run already finished there
@@ -13,6 +14,16 @@ episodes for every seed; the baseline is evaluated once). The first candidate th
 target in every cell is the run's; its time-to-quality is the run's wall time of learning up to
 it (`agents.train.TIMING_FILE`; the time spent judging is not counted). A run none of whose
 candidates meets the target has not reached quality.
+
+With ``--screen-episodes N`` (0 < N < episodes) a candidate is first judged on the first N of
+those episodes and set aside, unjudged on the rest, where it `clearly_misses` the target there:
+a slack episode or one that ended early (which the whole set holds too), or a cell whose
+rmse_pos or chattering ratio lies above its bound by more than ``SCREEN_MARGIN`` times its
+paired spread (two standard errors, `agents.targets.paired_spread`), i.e. three standard errors.
+Every other candidate is judged on all the episodes, as without screening (its network then
+runs at batches of N and of episodes - N, which rounds its actions differently: ratios agree to
+about 1e-9); so screening changes which candidate is first only where the whole set would pass a
+candidate three standard errors worse on its first N episodes.
 
 Prints, and with ``--table`` writes, one row per seed and the summary: how many seeds reached
 quality, and the median time-to-quality over every seed (a run that never reached it counts as
@@ -33,16 +44,17 @@ from typing import Any
 from agents.baselines import BASELINES
 from agents.common import load_yaml, parse_seeds, print_and_write, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
-from agents.policies import load_policy_dir
+from agents.policies import Policy, load_policy_dir
 from agents.select import DEFAULT_SEED, Candidate, candidate_dirs, judge
-from agents.targets import TARGETS, Target
+from agents.targets import TARGETS, Target, target_rows
 from agents.train import TIMING_FILE, read_timing, resolve_config, train
 
 
 @dataclass(frozen=True)
 class Outcome:
     """One seed's run: its first candidate meeting the target (None if none did), that
-    candidate's step and wall time of learning, and the run's whole wall time and steps."""
+    candidate's step and wall time of learning, the run's whole wall time and steps, how many
+    candidates were judged and how many of those the screen set aside."""
 
     seed: int
     reached: Candidate | None
@@ -51,6 +63,7 @@ class Outcome:
     run_seconds: float
     run_steps: int
     judged: int
+    screened_out: int = 0
 
 
 def median_time(outcomes: list[Outcome]) -> float:
@@ -91,6 +104,51 @@ def train_seed(config_path: Path, seed: int, out: Path) -> None:
     )
 
 
+# How far above its bound, in paired spreads (two standard errors each), a screened cell's ratio
+# must lie for the screen to set its candidate aside: three standard errors.
+SCREEN_MARGIN = 1.5
+
+
+def clearly_misses(rows: list[dict[str, Any]], target: Target) -> bool:
+    """Whether a candidate's `target_rows` (with records, so with spreads) on a screen of the
+    validation episodes miss ``target`` where the whole set would too: a slack episode or one that
+    ended early in a cell, or a rmse_pos or chattering ratio above its bound by more than
+    `SCREEN_MARGIN` spreads. A cell without a spread (fewer than two episodes) is never clear."""
+
+    def beyond(ratio: float, bound: float, spread: float | None) -> bool:
+        return spread is not None and ratio - bound > SCREEN_MARGIN * spread
+
+    for r in rows:
+        if "slack" in r["failed"] or "ended early" in r["failed"]:
+            return True
+        if beyond(r["pos_ratio"], target.pos_ratio, r["pos_spread"]):
+            return True
+        if beyond(r["chatter_ratio"], target.chatter_margin, r["chatter_spread"]):
+            return True
+    return False
+
+
+def validation_records(
+    policy: Policy,
+    target: Target,
+    scenario: Scenario,
+    episodes: range,
+    validation_seed: int,
+) -> list[dict[str, Any]]:
+    """``policy``'s records of validation ``episodes`` (a range of episode numbers, the episodes
+    of `evaluate` from ``validation_seed`` with the same numbers)."""
+    records = evaluate(
+        [policy],
+        target.tasks,
+        list(target.masses),
+        len(episodes),
+        validation_seed + episodes.start,
+        scenario,
+        False,
+    )
+    return [r | {"episode": r["episode"] + episodes.start} for r in records]
+
+
 def first_reaching(
     run: Path,
     seed: int,
@@ -99,19 +157,31 @@ def first_reaching(
     scenario: Scenario,
     episodes: int,
     validation_seed: int,
+    screen_episodes: int = 0,
 ) -> Outcome:
     """Judge ``run``'s candidates in step order until one meets ``target`` in every cell
-    (``baseline``: the baseline's validation records, evaluated once for every run)."""
+    (``baseline``: the baseline's validation records, evaluated once for every run), each first
+    screened on its first ``screen_episodes`` episodes where 0 < ``screen_episodes`` <
+    ``episodes``."""
     final = read_timing(run)
     if final is None:
         raise FileNotFoundError(f"{run} has no {TIMING_FILE}: train it with agents.train first")
-    judged = 0
+    screen = screen_episodes if 0 < screen_episodes < episodes else 0
+    screened_baseline = [r for r in baseline if r["episode"] < screen]
+    judged = screened_out = 0
     for name, path in candidate_dirs(run):
         policy = load_policy_dir(path, f"{run.name}/{name}")
-        records = evaluate(
-            [policy], target.tasks, list(target.masses), episodes, validation_seed, scenario, False
-        )
         judged += 1
+        records = []
+        if screen:
+            records = validation_records(policy, target, scenario, range(screen), validation_seed)
+            both = screened_baseline + records
+            if clearly_misses(target_rows(summarise(both), [policy.name], target, both), target):
+                screened_out += 1
+                continue
+        records += validation_records(
+            policy, target, scenario, range(screen, episodes), validation_seed
+        )
         (candidate,) = judge([(name, path, policy)], summarise(baseline + records), target)
         if candidate.cells_met == candidate.cells:
             timing = read_timing(path)
@@ -125,9 +195,17 @@ def first_reaching(
                 float(final["train_seconds"]),
                 int(final["num_timesteps"]),
                 judged,
+                screened_out,
             )
     return Outcome(
-        seed, None, None, None, float(final["train_seconds"]), int(final["num_timesteps"]), judged
+        seed,
+        None,
+        None,
+        None,
+        float(final["train_seconds"]),
+        int(final["num_timesteps"]),
+        judged,
+        screened_out,
     )
 
 
@@ -135,8 +213,9 @@ def table(outcomes: list[Outcome]) -> str:
     """Per seed the first candidate meeting the target, its step and time, then the summary."""
     lines = [
         "| seed | first candidate meeting the target | its step | time-to-quality (min) "
-        "| run: steps | run: minutes | run: agent-steps/s | candidates judged |",
-        "|---|---|---|---|---|---|---|---|",
+        "| run: steps | run: minutes | run: agent-steps/s | candidates judged "
+        "| set aside by the screen |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for o in outcomes:
         name = "none" if o.reached is None else o.reached.name
@@ -145,7 +224,7 @@ def table(outcomes: list[Outcome]) -> str:
         lines.append(
             f"| {o.seed} | {name} | {step} | {minutes} | {o.run_steps:,} | "
             f"{o.run_seconds / 60:.2f} | {o.run_steps / max(o.run_seconds, 1e-9):,.0f} "
-            f"| {o.judged} |"
+            f"| {o.judged} | {o.screened_out} |"
         )
     reached = sum(o.reached is not None for o in outcomes)
     median = median_time(outcomes)
@@ -184,10 +263,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=DEFAULT_SEED,
         help="seed of validation episode 0 (default: %(default)s)",
     )
+    parser.add_argument(
+        "--screen-episodes",
+        type=int,
+        default=0,
+        help="judge each candidate on its first N validation episodes first and set it aside "
+        "where it clearly misses the target there (module docstring); 0, or N >= --episodes, "
+        "judges every candidate on every episode (default: %(default)s)",
+    )
     parser.add_argument("--table", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.screen_episodes < 0:
+        parser.error("--screen-episodes must be at least 0")
     if not args.config.is_file():
         parser.error(f"--config: no such file {args.config}")
     return args
@@ -216,7 +305,14 @@ def main(argv: list[str] | None = None) -> None:
     )
     outcomes = [
         first_reaching(
-            args.out / f"seed_{s}", s, target, baseline, scenario, args.episodes, args.seed
+            args.out / f"seed_{s}",
+            s,
+            target,
+            baseline,
+            scenario,
+            args.episodes,
+            args.seed,
+            args.screen_episodes,
         )
         for s in args.seeds
     ]
@@ -225,7 +321,14 @@ def main(argv: list[str] | None = None) -> None:
     )
     text = (
         f"Command: `{command}`. Target {args.target!r} against {target.baseline}, "
-        f"{args.episodes} validation episodes per cell from seed {args.seed}.\n\n" + table(outcomes)
+        f"{args.episodes} validation episodes per cell from seed {args.seed}"
+        + (
+            f", each candidate screened on the first {args.screen_episodes}"
+            if 0 < args.screen_episodes < args.episodes
+            else ""
+        )
+        + ".\n\n"
+        + table(outcomes)
     )
     print_and_write(text, args.table)
 

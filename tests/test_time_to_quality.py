@@ -55,10 +55,17 @@ def test_a_finished_run_is_not_trained_again(runs):
     assert timing.read_text() == before
 
 
-def judge(run, target):
+# Random references under every imperfection: each episode differs from the next, so records
+# stitched from the wrong episodes would change the ratios.
+EASY_RANDOM = Target("smc", 1e9, 1e9, False, ("random",), "full", masses=(2.5,))
+
+
+def judge(run, target, episodes=2, screen=0):
     scenario = Scenario(condition=target.condition)
-    baseline = evaluate([BASELINES["smc"]], target.tasks, target.masses, 2, 5000, scenario, False)
-    return ttq.first_reaching(run, 0, target, baseline, scenario, 2, 5000)
+    baseline = evaluate(
+        [BASELINES["smc"]], target.tasks, target.masses, episodes, 5000, scenario, False
+    )
+    return ttq.first_reaching(run, 0, target, baseline, scenario, episodes, 5000, screen)
 
 
 def test_the_first_checkpoint_meeting_the_target_gives_the_time(runs):
@@ -77,6 +84,65 @@ def test_a_run_that_never_meets_the_target_has_no_time(runs):
     assert outcome.judged == 4  # three checkpoints and the final model
     text = ttq.table([outcome])
     assert "not reached" in text and "Reached quality: 0 of 1 seeds" in text
+
+
+def test_the_screen_sets_aside_every_candidate_that_clearly_misses(runs):
+    tmp, _ = runs
+    outcome = judge(tmp / "seed_0", IMPOSSIBLE, episodes=4, screen=2)
+    assert outcome.reached is None
+    assert (outcome.judged, outcome.screened_out) == (4, 4)
+    assert "| 4 | 4 |" in ttq.table([outcome])
+
+
+def test_a_candidate_the_screen_keeps_is_judged_on_every_episode_as_without_it(runs):
+    tmp, _ = runs
+    screened = judge(tmp / "seed_0", EASY_RANDOM, episodes=4, screen=2)
+    whole = judge(tmp / "seed_0", EASY_RANDOM, episodes=4)
+    assert screened.reached is not None and screened.screened_out == 0
+    assert screened.reached.name == whole.reached.name == "step_128"
+    # The network's batched inference rounds differently at another batch size (2 episodes, then
+    # 2, against 4): the same ratio to about 1e-9.
+    assert screened.reached.worst_ratio == pytest.approx(whole.reached.worst_ratio, rel=1e-6)
+
+
+def test_records_of_a_range_of_episodes_are_those_episodes_of_the_whole_evaluation():
+    target, scenario = EASY_RANDOM, Scenario(condition="full")
+    policy = BASELINES["smc_integral"]
+    whole = evaluate([policy], target.tasks, target.masses, 4, 5000, scenario, False)
+    parts = [
+        r
+        for episodes in (range(0, 1), range(1, 4))
+        for r in ttq.validation_records(policy, target, scenario, episodes, 5000)
+    ]
+    assert [r["episode"] for r in parts] == [0, 1, 2, 3]
+    assert parts == whole
+
+
+def row(pos=1.0, pos_spread=0.01, chatter=1.0, chatter_spread=0.01, failed=()):
+    return {
+        "pos_ratio": pos,
+        "pos_spread": pos_spread,
+        "chatter_ratio": chatter,
+        "chatter_spread": chatter_spread,
+        "failed": list(failed),
+    }
+
+
+@pytest.mark.parametrize(
+    ("rows", "clear"),
+    [
+        ([row(pos=1.014)], False),  # 1.4 spreads above the bound: might pass on the whole set
+        ([row(pos=1.016)], True),  # 1.6 spreads
+        ([row(pos=0.9), row(chatter=1.02)], True),  # one cell is enough
+        ([row(pos=1.5, pos_spread=None)], False),  # no spread, no verdict
+        ([row(pos=0.9, failed=["slack"])], True),  # the whole set holds the slack episode
+        ([row(pos=0.9, failed=["ended early"])], True),
+        ([row(pos=0.999, failed=["pos"])], False),
+    ],
+)
+def test_a_candidate_clearly_misses_only_beyond_the_margin_or_on_a_certain_failure(rows, clear):
+    target = Target("smc", 1.0, 1.0, False, ("circle",), "nominal")
+    assert ttq.clearly_misses(rows, target) is clear
 
 
 def outcome(seconds):
