@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from tqdm import tqdm
 
 from agents.baselines import BASELINES, Policy
@@ -72,13 +73,53 @@ class Scenario:
     ``reference``: the custom task's CSV (default: the shipped rounded square);
     ``episode_time``: episode length, s (default: each task's own); ``condition``: the benchmark
     condition (`agents.common.CONDITIONS`); ``window_start``: start of the tracking metrics'
-    window, s.
+    window, s; ``stochastic``: learned policies act as in PPO's training, their mean action plus
+    their exploration noise (`ExplorationNoise`), instead of the mean action alone.
     """
 
     reference: Path | None = None
     episode_time: float | None = None
     condition: str = "nominal"
     window_start: float = WINDOW_START
+    stochastic: bool = False
+
+
+class ExplorationNoise:
+    """The actions a PPO policy takes in training, for evaluation: its mean action plus a draw
+    of its diagonal Gaussian (std ``exp(log_std)``, the same in every state), clipped to the
+    action space's [-1, 1] as SB3's rollouts clip them.
+
+    Episode i's draws come from a generator of its own, seeded ``seed + i``, so an episode acts
+    the same in any batch (`evaluate`'s ``chunk`` included). A classical baseline has no noise.
+    """
+
+    def __init__(self, policy: Policy, episodes: int, seed: int) -> None:
+        self.std = exploration_std(policy)
+        self.generators = [np.random.default_rng(seed + i) for i in range(episodes)]
+
+    def perturb(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` (episodes x action dim, the mean actions) with one draw each."""
+        if self.std is None:
+            return actions
+        draws = np.stack([g.standard_normal(actions.shape[1]) for g in self.generators])
+        return np.clip(actions + self.std * draws, -1.0, 1.0).astype(actions.dtype)
+
+
+def exploration_std(policy: Policy) -> np.ndarray | None:
+    """A learned PPO policy's exploration std per action entry (None for a classical
+    baseline); ValueError for a policy whose noise is not a state-independent Gaussian (SAC's
+    squashed one, gSDE, TD3's action noise, a recurrent policy)."""
+    network = getattr(policy, "policy", None)
+    if network is None:
+        return None
+    log_std = getattr(network, "log_std", None)
+    plain = isinstance(log_std, torch.Tensor) and log_std.ndim == 1
+    if not plain or getattr(network, "use_sde", False) or getattr(policy, "recurrent", False):
+        raise ValueError(
+            f"stochastic: {policy.name} is not a PPO policy with a state-independent Gaussian; "
+            "evaluate it with its mean action"
+        )
+    return np.exp(log_std.detach().cpu().numpy().astype(np.float64))
 
 
 def eval_env_kwargs(
@@ -107,10 +148,12 @@ def run_episodes(
     scenario: Scenario = Scenario(),
     progress: tqdm | None = None,
 ) -> list[dict[str, float]]:
-    """The §10 metrics of ``episodes`` episodes run side by side (deterministic actions), and
-    ``terminated``: 1.0 for an episode that ended before its time (it left the workspace or its
-    state stopped being finite), whose tracking figures cover only the time it ran, else 0.0."""
+    """The §10 metrics of ``episodes`` episodes run side by side (mean actions, or with
+    ``scenario.stochastic`` the training's noisy ones), and ``terminated``: 1.0 for an episode
+    that ended before its time (it left the workspace or its state stopped being finite), whose
+    tracking figures cover only the time it ran, else 0.0."""
     kwargs = eval_env_kwargs(policy, task, mass, scenario)
+    noise = ExplorationNoise(policy, episodes, seed) if scenario.stochastic else None
     env = make_sb3_env(episodes, **kwargs)
     env.seed(seed)
     obs: Any = env.reset()
@@ -119,6 +162,8 @@ def run_episodes(
     state, starts = None, np.ones(episodes, dtype=bool)
     while any(m is None for m in metrics):
         actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+        if noise is not None:
+            actions = noise.perturb(actions)
         obs, _, dones, infos = env.step(actions)
         starts = dones
         for i in np.flatnonzero(dones):
@@ -440,6 +485,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help=f"start of the tracking metrics' window, s (default: {WINDOW_START:g}, MODEL.md §10)",
     )
     parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="learned PPO policies act with their exploration noise, as in training (episode i's "
+        "draws seeded seed + i), not with their mean action (the figures' traces keep the mean "
+        "action)",
+    )
+    parser.add_argument(
         "--target",
         choices=list(TARGETS),
         default=None,
@@ -508,6 +560,9 @@ def main(argv: list[str] | None = None) -> None:
     set_torch_threads(1)
     try:
         policies = resolve_policies(args.policies, trust_pickle=args.trust_pickle)
+        if args.stochastic:
+            for policy in policies:
+                exploration_std(policy)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None
     target = None if args.target is None else TARGETS[args.target]
@@ -517,7 +572,9 @@ def main(argv: list[str] | None = None) -> None:
             f"error: --target {args.target} compares with {', '.join(target.baselines)}: "
             f"add {', '.join(missing)} to --policies"
         )
-    scenario = Scenario(args.reference, args.episode_time, args.condition, args.window_start)
+    scenario = Scenario(
+        args.reference, args.episode_time, args.condition, args.window_start, args.stochastic
+    )
     if args.ray is None:
         records = evaluate(
             policies,
