@@ -109,6 +109,12 @@ def train_seed(config_path: Path, seed: int, out: Path) -> None:
 SCREEN_MARGIN = 1.5
 
 
+def screen_size(screen_episodes: int, episodes: int) -> int:
+    """The episodes the screen judges a candidate on first: ``screen_episodes`` where it is a
+    part of the ``episodes``, else 0 (no screen)."""
+    return screen_episodes if 0 < screen_episodes < episodes else 0
+
+
 def clearly_misses(rows: list[dict[str, Any]], target: Target) -> bool:
     """Whether a candidate's `target_rows` (with records, so with spreads) on a screen of the
     validation episodes miss ``target`` where the whole set would too: a slack episode or one that
@@ -166,7 +172,7 @@ def first_reaching(
     final = read_timing(run)
     if final is None:
         raise FileNotFoundError(f"{run} has no {TIMING_FILE}: train it with agents.train first")
-    screen = screen_episodes if 0 < screen_episodes < episodes else 0
+    screen = screen_size(screen_episodes, episodes)
     screened_baseline = [r for r in baseline if r["episode"] < screen]
     judged = screened_out = 0
     for name, path in candidate_dirs(run):
@@ -324,7 +330,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{args.episodes} validation episodes per cell from seed {args.seed}"
         + (
             f", each candidate screened on the first {args.screen_episodes}"
-            if 0 < args.screen_episodes < args.episodes
+            if screen_size(args.screen_episodes, args.episodes)
             else ""
         )
         + ".\n\n"
