@@ -80,6 +80,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "chatter_weight": [0.0, 1.0, 30.0],
     "action_weight": [0.0, 0.1, 10.0],
     "terminate_on_slack": [False, True],
+    "reward_relative_to_base": [False, True],
     "observe_base_command": [False, True],
     "history_length": [0, 1, 4, 32, 8.0],
     "workspace": [(0.6, 0.7, 0.6), 0.05, (0.3, 0.3, 0.2)],

@@ -11,6 +11,7 @@ __all__ = [
     "ATTACHMENTS",
     "BatchCore",
     "EXPERIMENTS",
+    "INFO_BASE_REWARD",
     "INFO_DIM",
     "INFO_INFEASIBLE_TICKS",
     "INFO_MASS",
@@ -130,6 +131,7 @@ INFO_MASS: int
 INFO_TORQUE: int
 INFO_OBSERVER_DELAY: int
 INFO_MEASUREMENT_DELAY: int
+INFO_BASE_REWARD: int
 TERMINATION_REASONS: list[str]
 OBS_BOUND: float
 OPTION_SPECS: list[dict[str, Any]]

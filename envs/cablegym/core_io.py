@@ -47,6 +47,7 @@ def decode_info(rows: np.ndarray) -> dict[str, np.ndarray]:
         "torque": rows[:, _core.INFO_TORQUE : _core.INFO_TORQUE + 4],
         "observer_delay": rows[:, _core.INFO_OBSERVER_DELAY],
         "measurement_delay": rows[:, _core.INFO_MEASUREMENT_DELAY],
+        "reward_base": rows[:, _core.INFO_BASE_REWARD],
     }
 
 
@@ -78,4 +79,5 @@ def single_info(row: np.ndarray) -> dict[str, Any]:
         "torque": np.array(v[q : q + 4]),
         "observer_delay": v[_core.INFO_OBSERVER_DELAY],
         "measurement_delay": v[_core.INFO_MEASUREMENT_DELAY],
+        "reward_base": v[_core.INFO_BASE_REWARD],
     }

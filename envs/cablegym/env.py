@@ -131,6 +131,16 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `reward_action`, `reward_slack`: P, the smoothness term's |·|², C, |c|² and S, unweighted). A
     diverged step scores P = 4, C = 0, S = 1 and no tracking reward.
 
+    With `reward_relative_to_base` the reward is r less r_base, the same reward of a shadow robot
+    that the base controller alone steps with a zero action on the same episode: a copy of the
+    robot made at its reset, so the true parameters, the reference, the sensor noise, the
+    disturbances and the payload change are the same and r − r_base is what the actions gained.
+    The optimal policy is the same (r_base does not depend on the actions); the part of the
+    return's variance that comes from the episode's draws goes. r_base is
+    `info["reward_base"]` (0 without the option). Once the shadow's own episode has ended early
+    (it left the workspace, diverged, or went slack with `terminate_on_slack`), the reward is r
+    until the robot's episode ends. The shadow about doubles a step's cost.
+
     ## Starting State
     At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
     mass (`mass`), inertia (`inertia`) and viscous and Coulomb motor friction
@@ -171,7 +181,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     (control ticks with a saturated tension distribution), `"measurement_delay"` (the
     episode's true measurement delay, s), `"observer_delay"` (the delay the base controller's
     observer assumes after the step, s: set by `observer_delay_action`, or identified with
-    `observer_delay_dither`; 0 without an observer), and, at the end of an episode,
+    `observer_delay_dither`; 0 without an observer), `"reward_base"` (the shadow's reward with
+    `reward_relative_to_base`, see Rewards), and, at the end of an episode,
     `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode).
 
     ## Arguments
@@ -210,6 +221,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, the mean over the step's control ticks of the motor torques' variation (MODEL.md §10's `chattering` over one step) (1/(N·m); in [0, 1e6]). |
     | `action_weight` | float | `0.0` | weight of the action-magnitude penalty, the squared command in force (see Rewards) (in [0, 1e6]). |
     | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step) (in [0, 1e6]). |
+    | `reward_relative_to_base` | bool | `False` | reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller. |
     | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction` (N; in [0.001, 60)). |
     | `pretension` | float | `0.0` | pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 60]). |
     | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller (1/s; in [0, 1e4]). |

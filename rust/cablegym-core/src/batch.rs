@@ -82,8 +82,12 @@ pub const INFO_TORQUE: usize = 19;
 pub const INFO_OBSERVER_DELAY: usize = 23;
 /// Column of the episode's true measurement delay, s.
 pub const INFO_MEASUREMENT_DELAY: usize = 24;
+/// Column of the step's reward of the robot's shadow, the base controller alone on the same
+/// episode, which the reward is less of with `reward_relative_to_base` (0 without it, and once the
+/// shadow's episode has ended).
+pub const INFO_BASE_REWARD: usize = 25;
 /// Length of an info row.
-pub const INFO_DIM: usize = 25;
+pub const INFO_DIM: usize = 26;
 
 /// Observation scales: the raw quantity divided by these is of order one in normal operation.
 const ERROR_SCALE: f64 = 0.01;
@@ -123,6 +127,11 @@ struct Robot {
     recorder: MetricsRecorder,
     finished: Option<Metrics>,
     needs_reset: bool,
+    /// With `reward_relative_to_base`: a copy of the robot made when its episode started, which
+    /// the base controller steps with a zero action; its stream, sensor noise and disturbances
+    /// are the robot's, so the difference of their rewards is what the actions did. Its
+    /// `needs_reset` marks that its episode has ended.
+    shadow: Option<Box<Robot>>,
 }
 
 /// Owned outputs of one [`Batch::step`] of N robots, for Rust callers (the bindings write into
@@ -155,6 +164,19 @@ struct Rows<'a> {
 }
 
 impl Rows<'_> {
+    /// The same rows, borrowed again.
+    fn reborrow(&mut self) -> Rows<'_> {
+        Rows {
+            obs_dim: self.obs_dim,
+            obs: self.obs,
+            final_obs: self.final_obs,
+            reward: self.reward,
+            terminated: self.terminated,
+            truncated: self.truncated,
+            info: self.info,
+        }
+    }
+
     /// The rows of the group's robot `k`.
     fn row(&mut self, k: usize) -> Row<'_> {
         let d = self.obs_dim;
@@ -276,9 +298,7 @@ impl Batch {
                 if let Some(s) = seeds {
                     robot.rng = ChaCha8Rng::seed_from_u64(s[i]);
                 }
-                reset_robot(robot, &self.cfg, &self.nominal, overrides.of(i))?;
-                let now = Readout::of(robot, &self.cfg);
-                write_obs(robot, &self.cfg, &now, o);
+                let now = start_episode(robot, &self.cfg, &self.nominal, overrides.of(i), o)?;
                 write_reset_info(robot, &now, inf);
             }
         }
@@ -319,7 +339,7 @@ impl Batch {
                 truncated: tr,
                 info,
             };
-            step_group(robots, cfg, nominal, act, autoreset, rows)
+            step_with_shadows(robots, cfg, nominal, act, autoreset, rows)
         };
         match &self.pool {
             Some(pool) if n >= MIN_PARALLEL => pool.install(|| {
@@ -457,12 +477,22 @@ impl Batch {
             ));
         }
         check_len("state", snapshot.robots.len(), self.robots.len())?;
-        if !snapshot.robots.iter().all(|r| r.lp.is_consistent()) {
+        let shadows = snapshot.robots.iter().filter_map(|r| r.shadow.as_deref());
+        let all = || snapshot.robots.iter().chain(shadows.clone());
+        if !all().all(|r| r.lp.is_consistent()) {
             return Err(not_snapshot("inconsistent delay history"));
         }
         let history = self.cfg.history_length * self.cfg.history_entry_dim();
-        if !snapshot.robots.iter().all(|r| r.history.len() == history) {
+        if !all().all(|r| r.history.len() == history) {
             return Err(not_snapshot("an observation history of another length"));
+        }
+        let paired = self.cfg.reward_relative_to_base;
+        if !snapshot.robots.iter().all(|r| {
+            r.shadow.is_some() == paired && r.shadow.as_ref().is_none_or(|s| s.shadow.is_none())
+        }) {
+            return Err(not_snapshot(
+                "shadows that do not match reward_relative_to_base",
+            ));
         }
         self.robots = snapshot.robots;
         Ok(())
@@ -471,7 +501,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/6\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/7\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -598,9 +628,35 @@ fn new_robot(cfg: &EnvConfig, nominal: &RobotParams, seed: u64) -> Result<Robot>
         recorder: MetricsRecorder::new(0.0, cfg.task.settle_band(), nominal.tau_min),
         finished: None,
         needs_reset: false,
+        shadow: None,
     };
     reset_robot(&mut robot, cfg, nominal, (None, None))?;
+    attach_shadow(&mut robot, cfg);
     Ok(robot)
+}
+
+/// Starts the robot's next episode ([`reset_robot`]) and writes its first observation into
+/// `obs`; with `reward_relative_to_base` its shadow starts here as a copy of it.
+fn start_episode(
+    robot: &mut Robot,
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    overrides: RobotOverrides,
+    obs: &mut [f32],
+) -> Result<Readout> {
+    reset_robot(robot, cfg, nominal, overrides)?;
+    let now = Readout::of(robot, cfg);
+    write_obs(robot, cfg, &now, obs);
+    attach_shadow(robot, cfg);
+    Ok(now)
+}
+
+/// With `reward_relative_to_base`, gives the robot a fresh shadow: a copy of it as it is now.
+fn attach_shadow(robot: &mut Robot, cfg: &EnvConfig) {
+    robot.shadow = None;
+    if cfg.reward_relative_to_base {
+        robot.shadow = Some(Box::new(robot.clone()));
+    }
 }
 
 /// Starts a new episode: draws the true parameters, initial pose and reference from the robot's
@@ -780,6 +836,85 @@ struct Pending {
     ticking: bool,
 }
 
+/// Zero actions for a group's shadows: the base controller alone (no residual, the observer's
+/// own delay, no pretension; in `residual_rate` mode the residual stays at its reset value 0).
+const ZERO_ACTIONS: [f32; LANES * MAX_ACTION_DIM] = [0.0; LANES * MAX_ACTION_DIM];
+
+/// [`step_group`]; with `reward_relative_to_base` the robots' shadows step first, and each
+/// robot's reward is then less its shadow's.
+fn step_with_shadows(
+    robots: &mut [Robot],
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    actions: &[f32],
+    autoreset: Autoreset,
+    mut rows: Rows<'_>,
+) -> Result<()> {
+    if !cfg.reward_relative_to_base {
+        return step_group(robots, cfg, nominal, actions, autoreset, rows);
+    }
+    let base = step_shadows(robots, cfg, nominal, autoreset, rows.obs_dim)?;
+    step_group(robots, cfg, nominal, actions, autoreset, rows.reborrow())?;
+    let limit = f64::from(f32::MAX);
+    for (k, b) in base.iter().enumerate() {
+        if let Some(b) = *b {
+            let relative = f64::from(rows.reward[k]) - f64::from(b);
+            rows.reward[k] = relative.clamp(-limit, limit) as f32;
+            rows.info[k * INFO_DIM + INFO_BASE_REWARD] = f64::from(b);
+        }
+    }
+    Ok(())
+}
+
+/// Steps the shadows of a group's robots by one agent step with zero actions and returns their
+/// rewards, by robot. A shadow does not step when its robot starts a new episode in this step
+/// (which gives it a new shadow) or when its own episode has ended (the robot's reward is then
+/// its own).
+fn step_shadows(
+    robots: &mut [Robot],
+    cfg: &EnvConfig,
+    nominal: &RobotParams,
+    autoreset: Autoreset,
+    obs_dim: usize,
+) -> Result<[Option<f32>; LANES]> {
+    let mut owners = [0; LANES];
+    let mut shadows = Vec::with_capacity(LANES);
+    for (k, robot) in robots.iter_mut().enumerate() {
+        let restarting = autoreset == Autoreset::NextStep && robot.needs_reset;
+        let live = robot.shadow.as_ref().is_some_and(|s| !s.needs_reset);
+        if live && !restarting {
+            owners[shadows.len()] = k;
+            shadows.push(*robot.shadow.take().expect("a live shadow"));
+        }
+    }
+    let mut base = [None; LANES];
+    let m = shadows.len();
+    if m == 0 {
+        return Ok(base);
+    }
+    let (mut obs, mut final_obs) = (vec![0.0; m * obs_dim], vec![0.0; m * obs_dim]);
+    let mut info = vec![0.0; m * INFO_DIM];
+    let (mut reward, mut terminated, mut truncated) =
+        ([0.0; LANES], [false; LANES], [false; LANES]);
+    let rows = Rows {
+        obs_dim,
+        obs: &mut obs,
+        final_obs: &mut final_obs,
+        reward: &mut reward[..m],
+        terminated: &mut terminated[..m],
+        truncated: &mut truncated[..m],
+        info: &mut info,
+    };
+    let zeros = &ZERO_ACTIONS[..m * cfg.action_dim()];
+    let stepped = step_group(&mut shadows, cfg, nominal, zeros, Autoreset::Disabled, rows);
+    for (j, mut shadow) in shadows.into_iter().enumerate() {
+        shadow.needs_reset = terminated[j] || truncated[j];
+        base[owners[j]] = Some(reward[j]);
+        robots[owners[j]].shadow = Some(Box::new(shadow));
+    }
+    stepped.map(|()| base)
+}
+
 /// Steps a group of at most [`LANES`] robots by one agent step. Their ticks interleave, which
 /// changes nothing (a robot's step depends on its own data alone), so that the exact rigid
 /// plants of the robots still ticking can advance together.
@@ -903,9 +1038,7 @@ fn begin_step(
     row: Row<'_>,
 ) -> Result<Option<Pending>> {
     if autoreset == Autoreset::NextStep && robot.needs_reset {
-        reset_robot(robot, cfg, nominal, (None, None))?;
-        let now = Readout::of(robot, cfg);
-        write_obs(robot, cfg, &now, row.obs);
+        let now = start_episode(robot, cfg, nominal, (None, None), row.obs)?;
         write_reset_info(robot, &now, row.info);
         *row.reward = 0.0;
         *row.terminated = false;
@@ -1093,14 +1226,13 @@ fn end_step(
     info[INFO_SLACK_EVENTS] = f64::from(slack_events);
     info[INFO_SLACK_TIME] = f64::from(slack_steps) * cfg.physics_dt;
     info[INFO_INFEASIBLE_TICKS] = f64::from(infeasible);
+    info[INFO_BASE_REWARD] = 0.0;
     if *row.terminated || *row.truncated {
         robot.finished = Some(robot.recorder.finish());
         match autoreset {
             Autoreset::SameStep => {
                 row.final_obs.copy_from_slice(row.obs);
-                reset_robot(robot, cfg, nominal, (None, None))?;
-                let now = Readout::of(robot, cfg);
-                write_obs(robot, cfg, &now, row.obs);
+                start_episode(robot, cfg, nominal, (None, None), row.obs)?;
             }
             Autoreset::NextStep => robot.needs_reset = true,
             Autoreset::Disabled => {}
@@ -1249,5 +1381,52 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
         let newest = robot.history.len() - entry;
         robot.history[newest..newest + 3].copy_from_slice(&obs[..3]);
         robot.history[newest + 3..].copy_from_slice(&obs[OBS_BASE_DIM..OBS_BASE_DIM + entry - 3]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Task;
+
+    /// Once the base controller's own episode has ended early (it left the workspace, went slack
+    /// with `terminate_on_slack` or diverged), the shadow stops and the robot's reward is its own.
+    #[test]
+    fn a_shadow_whose_episode_ended_leaves_the_reward_the_robots_own() {
+        let cfg = EnvConfig {
+            reward_relative_to_base: true,
+            task: Task::Random,
+            ..EnvConfig::default()
+        };
+        let plain_cfg = EnvConfig {
+            reward_relative_to_base: false,
+            ..cfg.clone()
+        };
+        let mut batch = Batch::new(cfg, 2, 3, 1).unwrap();
+        let mut plain = Batch::new(plain_cfg, 2, 3, 1).unwrap();
+        let (mut out, mut own) = (batch.buffers(), plain.buffers());
+        let act = [0.1, -0.2, 0.3, 0.1, -0.2, 0.3];
+        let mut step = |out: &mut StepBuffers, own: &mut StepBuffers| {
+            batch.step_into(&act, Autoreset::SameStep, out).unwrap();
+            plain.step_into(&act, Autoreset::SameStep, own).unwrap();
+        };
+        // Past the first second, when both robots have caught up with the reference.
+        for _ in 0..150 {
+            step(&mut out, &mut own);
+        }
+        assert_ne!(out.reward[1], own.reward[1]);
+        let ended = batch.robots[1].shadow.as_mut().unwrap();
+        ended.needs_reset = true;
+        let frozen = ended.lp.time;
+        batch
+            .step_into(&act, Autoreset::SameStep, &mut out)
+            .unwrap();
+        plain
+            .step_into(&act, Autoreset::SameStep, &mut own)
+            .unwrap();
+        assert_ne!(out.reward[0], own.reward[0]);
+        assert_eq!(out.reward[1], own.reward[1]);
+        assert_eq!(out.info[INFO_DIM + INFO_BASE_REWARD], 0.0);
+        assert_eq!(batch.robots[1].shadow.as_ref().unwrap().lp.time, frozen);
     }
 }

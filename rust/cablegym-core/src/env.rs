@@ -400,6 +400,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step)",
     }
+    "reward_relative_to_base" => reward_relative_to_base: bool = false; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller",
+    }
     "tension_min" => tension_min: f64 = 5.0; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::right_open(MIN_TENSION_MIN, TAU_MAX)),
         per_episode: false, none_default: false,
@@ -805,6 +810,13 @@ impl EnvConfig {
                     &format!("a step <= {limit:.2e} s, the stable limit of the elastic plant's stiffest mode"),
                 ));
             }
+        }
+        if self.reward_relative_to_base && self.base == BaseKind::None {
+            return Err(Error::invalid(
+                "reward_relative_to_base",
+                true,
+                "false with base=\"none\" (there is no base controller to compare with)",
+            ));
         }
         if self.observe_base_command && self.base == BaseKind::None {
             return Err(Error::invalid(

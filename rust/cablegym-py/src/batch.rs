@@ -321,6 +321,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INFO_TORQUE", batch::INFO_TORQUE)?;
     m.add("INFO_OBSERVER_DELAY", batch::INFO_OBSERVER_DELAY)?;
     m.add("INFO_MEASUREMENT_DELAY", batch::INFO_MEASUREMENT_DELAY)?;
+    m.add("INFO_BASE_REWARD", batch::INFO_BASE_REWARD)?;
     m.add("TERMINATION_REASONS", Reason::NAMES.to_vec())?;
     m.add("OBS_BOUND", cablegym_core::env::OBS_BOUND)?;
     Ok(())
