@@ -325,3 +325,19 @@ def test_history_holds_each_episodes_earlier_errors_and_commands_across_autorese
                             entry, np.concatenate([seen[:3], seen[25:28]])
                         )
     assert resets >= n  # every sub-env crossed an episode's end
+
+
+@pytest.mark.parametrize("given", ["SameStep", "same_step", "SAME_STEP", AutoresetMode.SAME_STEP])
+def test_autoreset_mode_takes_the_mode_its_value_or_its_name(given):
+    assert cablegym.CableRobotVectorEnv(1, autoreset_mode=given).autoreset_mode == (
+        AutoresetMode.SAME_STEP
+    )
+
+
+def test_an_unknown_autoreset_mode_names_the_valid_ones():
+    with pytest.raises(
+        cablegym.UnknownChoiceError, match="autoreset_mode must be one of NEXT_STEP"
+    ):
+        cablegym.CableRobotVectorEnv(1, autoreset_mode="same")
+    with pytest.raises(TypeError, match="autoreset_mode must be an AutoresetMode or a str"):
+        cablegym.CableRobotVectorEnv(1, autoreset_mode=1)

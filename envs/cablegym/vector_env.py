@@ -39,6 +39,22 @@ RENDER_TILE_SIZE = 240
 _MASK_KEYS = tuple(f"_{k}" for k in decode_info(new_info_rows(1)))
 
 
+def parse_autoreset_mode(value: Any) -> AutoresetMode:
+    """``value`` as an `AutoresetMode`: a member, its value (``"SameStep"``) or its name in any
+    case (``"same_step"``)."""
+    if isinstance(value, AutoresetMode):
+        return value
+    if not isinstance(value, str):
+        raise TypeError(
+            f"autoreset_mode must be an AutoresetMode or a str, got {type(value).__name__}"
+        )
+    for mode in AutoresetMode:
+        if value == mode.value or value.upper() == mode.name:
+            return mode
+    names = ", ".join(f"{m.name} ({m.value!r})" for m in AutoresetMode)
+    raise _core.UnknownChoiceError(f"autoreset_mode must be one of {names}, got {value!r}")
+
+
 class CableRobotVectorEnv(VectorEnv):
     """``num_envs`` cable robots stepped together in Rust (GIL released, split across threads).
 
@@ -48,7 +64,7 @@ class CableRobotVectorEnv(VectorEnv):
     | Parameter        | Type          | Default     | Description |
     |------------------|---------------|-------------|-------------|
     | `num_envs`       | int           | 1           | Robots in the batch. |
-    | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`). |
+    | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`; a str names one by its value, `"SameStep"`, or its name in any case, `"same_step"`). |
     | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
     | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |
     | `max_episode_steps` | int or None | None       | truncate after this many steps too (a `max_episode_steps` keyword of `gym.make_vec` lands here). |
@@ -85,7 +101,7 @@ class CableRobotVectorEnv(VectorEnv):
             steps_time = int(max_episode_steps) * agent_dt
             episode_time = kwargs.get("episode_time", OPTION_DEFAULTS["episode_time"])
             kwargs["episode_time"] = min(episode_time, steps_time)
-        mode = AutoresetMode(autoreset_mode)
+        mode = parse_autoreset_mode(autoreset_mode)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._options = env_options(**kwargs)
