@@ -855,11 +855,9 @@ fn step_with_shadows(
     }
     let base = step_shadows(robots, cfg, nominal, autoreset, rows.obs_dim)?;
     step_group(robots, cfg, nominal, actions, autoreset, rows.reborrow())?;
-    let limit = f64::from(f32::MAX);
     for (k, b) in base.iter().enumerate() {
         if let Some(b) = *b {
-            let relative = f64::from(rows.reward[k]) - f64::from(b);
-            rows.reward[k] = relative.clamp(-limit, limit) as f32;
+            rows.reward[k] = reward_f32(f64::from(rows.reward[k]) - f64::from(b));
             rows.info[k * INFO_DIM + INFO_BASE_REWARD] = f64::from(b);
         }
     }
@@ -1199,7 +1197,7 @@ fn end_step(
         - cfg.chatter_weight * chatter
         - cfg.action_weight * magnitude
         - cfg.slack_weight * slack_share;
-    *row.reward = reward.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
+    *row.reward = reward_f32(reward);
     let pose = robot.lp.state.pose;
     let w = cfg.workspace;
     let reason = if diverged {
@@ -1239,6 +1237,13 @@ fn end_step(
         }
     }
     Ok(())
+}
+
+/// A reward as the f32 the buffers hold, clamped to f32's finite range (a huge penalty would
+/// otherwise round to an infinity).
+fn reward_f32(reward: f64) -> f32 {
+    let limit = f64::from(f32::MAX);
+    reward.clamp(-limit, limit) as f32
 }
 
 fn tracking_reward(cfg: &EnvConfig, e: &Vec3) -> f64 {
