@@ -66,16 +66,28 @@ def test_vector_envs_give_each_robot_its_own_shadow(kind):
     for k in range(40):
         act = np.stack([varied(k + i) for i in range(n)])
         if kind == "sb3":
-            rewards = vec.step(act)[1]
+            _, rewards, _, step_infos = vec.step(act)
+            bases = [info["reward_base"] for info in step_infos]
         else:
             _, rewards, _, _, infos = vec.step(act)
+            bases = infos["reward_base"]
         for i, env in enumerate(singles):
             _, r, term, trunc, info = env.step(act[i])
             assert rewards[i] == r
-            if kind == "gymnasium" and not (term or trunc):  # else info is the reset's
-                assert infos["reward_base"][i] == info["reward_base"]
+            if not (term or trunc):  # else info is the reset's
+                assert bases[i] == info["reward_base"]
             if term or trunc:
                 env.reset()
+
+
+def test_sb3_step_infos_carry_the_base_reward_only_with_the_option():
+    for relative in (False, True):
+        vec = CableRobotVecEnv(2, **HARD, reward_relative_to_base=relative)
+        vec.seed(1)
+        vec.reset()
+        infos = vec.step(np.stack([varied(0), varied(1)]))[3]
+        assert all(("reward_base" in info) == relative for info in infos)
+        assert all(info.get("reward_base", 1.0) != 0.0 for info in infos)
 
 
 def test_relative_reward_needs_a_base_controller():

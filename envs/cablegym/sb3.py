@@ -25,9 +25,10 @@ class CableRobotVecEnv(VecEnv):
 
     Takes every keyword argument of `cablegym.CableRobotEnv`, plus ``num_threads`` (0: one per
     core) and ``step_info`` (default True: every step's info dicts hold ``"tension"`` and
-    ``"tracking_error"``; False leaves them empty except at episode ends, which saves SB3's
-    per-env dicts about 0.6 µs per robot per step, a quarter of the step at batch 256, for
-    learners that read only episode ends). Episodes reset in the step that ends them:
+    ``"tracking_error"``, and ``"reward_base"`` where ``reward_relative_to_base`` is set; False
+    leaves them empty except at episode ends, which saves SB3's per-env dicts about 0.6 µs per
+    robot per step, a quarter of the step at batch 256, for learners that read only episode
+    ends). Episodes reset in the step that ends them:
     ``info["terminal_observation"]`` holds the last observation, ``info["TimeLimit.truncated"]``
     tells truncation from termination, ``info["termination_reason"]`` and
     ``info["episode_metrics"]`` describe the episode. Every step returns fresh arrays.
@@ -49,6 +50,7 @@ class CableRobotVecEnv(VecEnv):
         super().__init__(int(num_envs), obs_space, act_space)
         self._actions: np.ndarray | None = None
         self._step_info = step_info
+        self._info_base_reward = bool(self._env_options.get("reward_relative_to_base", False))
         self.env_kwargs = dict(env_kwargs)
 
     @property
@@ -99,11 +101,16 @@ class CableRobotVecEnv(VecEnv):
         return obs, reward, dones, infos
 
     def _step_infos(self, decoded: dict[str, np.ndarray]) -> list[dict[str, Any]]:
-        """One info dict per robot: its tension and tracking error where ``step_info``."""
+        """One info dict per robot where ``step_info``: its tension and tracking error, and the
+        base-alone shadow's reward under ``reward_relative_to_base``."""
         if not self._step_info:
             return [{} for _ in range(self.num_envs)]
         tension, error = decoded["tension"], decoded["tracking_error"]
-        return [{"tension": t, "tracking_error": e} for t, e in zip(tension, error, strict=True)]
+        infos = [{"tension": t, "tracking_error": e} for t, e in zip(tension, error, strict=True)]
+        if self._info_base_reward:
+            for info, base in zip(infos, decoded["reward_base"], strict=True):
+                info["reward_base"] = float(base)
+        return infos
 
     def close(self) -> None:
         """Nothing to release: the batch lives in Rust and is freed with this object."""
