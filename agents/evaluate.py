@@ -252,13 +252,17 @@ def evaluate(
 def cell_records(
     policy: Policy, task: str, mass: float, scenario: Scenario, metrics: list[dict[str, float]]
 ) -> list[dict[str, Any]]:
-    """The records of one cell's episodes, numbered in order."""
+    """The records of one cell's episodes, numbered in order; ``exploration_noise`` tells
+    whether the policy's actions carried its training noise (``--stochastic``, learned policies
+    only)."""
+    noisy = scenario.stochastic and exploration_std(policy) is not None
     return [
         {
             "policy": policy.name,
             "task": task,
             "mass": float(mass),
             "condition": scenario.condition,
+            "exploration_noise": noisy,
             "episode": i,
             **m,
         }
@@ -323,7 +327,7 @@ def evaluate_ray(
 
 
 # What identifies an episode's record; every other entry is a §10 metric.
-RECORD_KEYS = ("policy", "task", "mass", "condition", "episode")
+RECORD_KEYS = ("policy", "task", "mass", "condition", "exploration_noise", "episode")
 
 
 def summarise(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -402,6 +406,12 @@ def write_outputs(
     json_path.write_text(json.dumps(records, indent=1) + "\n")
     summary = summarise(records)
     table = markdown_table(summary)
+    noisy = sorted({r["policy"] for r in records if r.get("exploration_noise")})
+    if noisy:
+        table += (
+            f"\nActions of {', '.join(noisy)}: the mean plus the training's exploration noise "
+            "(--stochastic), not the mean action.\n"
+        )
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(table)
     return summary, table

@@ -213,7 +213,16 @@ def test_evaluate_writes_json_table_and_figures(tmp_path):
     )
     records = json.loads(json_path.read_text())
     assert len(records) == 2 * len(tasks) * 2
-    keys = {"policy", "task", "mass", "condition", "episode", "terminated", *_core.METRIC_NAMES}
+    keys = {
+        "policy",
+        "task",
+        "mass",
+        "condition",
+        "exploration_noise",
+        "episode",
+        "terminated",
+        *_core.METRIC_NAMES,
+    }
     assert all(set(r) == keys for r in records)
     assert not any(r["terminated"] for r in records)
     assert {(r["policy"], r["task"], r["mass"]) for r in records} == {

@@ -8,7 +8,14 @@ import pytest
 import torch
 from agents import train
 from agents.baselines import BASELINES
-from agents.evaluate import Scenario, evaluate, exploration_std, main, run_episodes
+from agents.evaluate import (
+    Scenario,
+    evaluate,
+    exploration_std,
+    main,
+    run_episodes,
+    write_outputs,
+)
 from agents.policies import load_policy_dir
 
 from helpers import tiny_config
@@ -72,3 +79,14 @@ def test_the_cli_refuses_stochastic_for_such_a_policy(monkeypatch, tmp_path):
     monkeypatch.setattr("agents.evaluate.resolve_policies", lambda *a, **k: [fake])
     with pytest.raises(SystemExit, match="error: stochastic: odd"):
         main(["--policies", "odd", "--stochastic", "--out", str(tmp_path), "--no-figures"])
+
+
+def test_the_outputs_say_which_policies_acted_with_noise(policy, tmp_path):
+    smc = BASELINES["smc_integral"]
+    for scenario, label in ((NOISY, "noisy"), (MEAN, "mean")):
+        records = evaluate([smc, policy], ["random"], [2.5], 2, 7, scenario, False)
+        noise = {r["policy"]: r["exploration_noise"] for r in records}
+        assert noise == {"smc_integral": False, "tiny": scenario is NOISY}
+        _, table = write_outputs(records, tmp_path / label / "metrics.json", tmp_path / label)
+        assert ("Actions of tiny: the mean plus" in table) == (scenario is NOISY)
+        assert "smc_integral:" not in table
