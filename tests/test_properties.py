@@ -81,6 +81,7 @@ PLAUSIBLE: dict[str, list[Any]] = {
     "action_weight": [0.0, 0.1, 10.0],
     "terminate_on_slack": [False, True],
     "reward_relative_to_base": [False, True],
+    "random_max_frequency": [0.3, 0.06, 1.0, 2.0],
     "observe_base_command": [False, True],
     "history_length": [0, 1, 4, 32, 8.0],
     "workspace": [(0.6, 0.7, 0.6), 0.05, (0.3, 0.3, 0.2)],

@@ -686,7 +686,7 @@ fn reset_robot(
     let start = init_pose.unwrap_or(offset);
     let imperfections = cfg.imperfections(rng);
     let noise_seed: u64 = rng.random();
-    robot.reference = cfg.task.reference(rng);
+    robot.reference = cfg.task.reference(rng, cfg.random_max_frequency);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     robot.lp.controller = match cfg.base.law_name() {
         Some(name) => {

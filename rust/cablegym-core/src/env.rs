@@ -92,12 +92,13 @@ impl Task {
         }
     }
 
-    /// The reference for a new episode, drawing from `rng` for the random task.
-    pub fn reference(&self, rng: &mut impl Rng) -> Reference {
+    /// The reference for a new episode, drawing from `rng` for the random task, whose
+    /// sinusoids' frequencies lie below `random_max_frequency`, Hz.
+    pub fn reference(&self, rng: &mut impl Rng, random_max_frequency: f64) -> Reference {
         match self {
             Task::Seed(e) => e.reference(),
             Task::Custom(w) => Reference::Waypoints(w.clone()),
-            Task::Random => random_reference(rng),
+            Task::Random => random_reference(rng, random_max_frequency),
         }
     }
 
@@ -118,11 +119,16 @@ pub const RANDOM_POS_AMPLITUDE: f64 = 0.25;
 /// Largest orientation excursion of the random task's reference, rad.
 pub const RANDOM_PHI_AMPLITUDE: f64 = 0.15;
 
-/// Three sinusoids per axis with frequencies in [0.05, 0.3] Hz and amplitudes summing to at
-/// most [`RANDOM_POS_AMPLITUDE`] (x, y) and [`RANDOM_PHI_AMPLITUDE`] (φ), about an offset within
-/// ±2 cm: a reference whose speed (≤ 0.5 m/s) and acceleration (≤ 0.9 m/s²) are like the
-/// seed's circle's or gentler, and which stays well inside the wrench-closure workspace.
-fn random_reference(rng: &mut impl Rng) -> Reference {
+/// The lowest frequency of the random task's sinusoids, Hz.
+pub const RANDOM_MIN_FREQUENCY: f64 = 0.05;
+
+/// Three sinusoids per axis with frequencies in [[`RANDOM_MIN_FREQUENCY`], `max_frequency`) Hz
+/// and amplitudes summing to at most [`RANDOM_POS_AMPLITUDE`] (x, y) and
+/// [`RANDOM_PHI_AMPLITUDE`] (φ), about an offset within ±2 cm: at the default 0.3 Hz a
+/// reference whose speed (≤ 0.5 m/s) and acceleration (≤ 0.9 m/s²) are like the seed's
+/// circle's or gentler, and which stays well inside the wrench-closure workspace; speed grows
+/// with the frequency and acceleration with its square.
+fn random_reference(rng: &mut impl Rng, max_frequency: f64) -> Reference {
     let mut terms: [Vec<(f64, f64, f64)>; 3] = Default::default();
     for (axis, axis_terms) in terms.iter_mut().enumerate() {
         let budget = if axis == 2 {
@@ -133,7 +139,7 @@ fn random_reference(rng: &mut impl Rng) -> Reference {
         let weights: [f64; 3] = [rng.random(), rng.random(), rng.random()];
         let scale = rng.random_range(0.3..1.0) * budget / weights.iter().sum::<f64>().max(1e-9);
         for w in weights {
-            let freq = rng.random_range(0.05..0.3);
+            let freq = rng.random_range(RANDOM_MIN_FREQUENCY..max_frequency);
             axis_terms.push((w * scale, 2.0 * PI * freq, rng.random_range(-PI..PI)));
         }
     }
@@ -241,6 +247,11 @@ env_options! {
         kind: Kind::Rows, unit: "s, m, m, rad", bounds: None,
         per_episode: false, none_default: true,
         doc: "rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments; only for `task=\"custom\"`",
+    }
+    "random_max_frequency" => random_max_frequency: f64 = 0.3; {
+        kind: Kind::Number, unit: "Hz", bounds: Some(Bounds::left_open(RANDOM_MIN_FREQUENCY, 2.0)),
+        per_episode: false, none_default: false,
+        doc: "`task=\"random\"`: the highest frequency of the reference's sinusoids (three per axis, each drawn from 0.05 Hz up to it; their amplitudes do not depend on it): at the default the reference moves at up to 0.5 m/s and 0.9 m/s²; its speed grows in proportion to this, its acceleration with the square",
     }
     "plant" => plant: PlantKind = PlantKind::Rigid; {
         kind: Kind::Choice(&PlantKind::NAMES), unit: "", bounds: None,
@@ -1015,8 +1026,36 @@ pub const OBS_BOUND: f32 = 50.0;
 mod tests {
     use super::*;
 
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use std::f64::consts::PI;
+
     #[test]
     fn tau_max_is_the_robots() {
         assert_eq!(TAU_MAX, RobotParams::default().tau_max);
+    }
+
+    /// The frequencies, Hz, of `draws` random references' sinusoids.
+    fn random_frequencies(max_frequency: f64, draws: usize) -> Vec<f64> {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        (0..draws)
+            .flat_map(|_| match random_reference(&mut rng, max_frequency) {
+                Reference::Sinusoids(s) => s.terms.concat(),
+                other => panic!("the random task drew {other:?}"),
+            })
+            .map(|(_, w, _)| w / (2.0 * PI))
+            .collect()
+    }
+
+    #[test]
+    fn random_max_frequency_bounds_the_random_references_frequencies() {
+        for max in [0.06, 0.3, 1.2] {
+            let f = random_frequencies(max, 50);
+            assert!(f.iter().all(|&f| (RANDOM_MIN_FREQUENCY..max).contains(&f)));
+            // The draws fill the range: some in its top fifth.
+            assert!(f
+                .iter()
+                .any(|&f| f > max - 0.2 * (max - RANDOM_MIN_FREQUENCY)));
+        }
     }
 }

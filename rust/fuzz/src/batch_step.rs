@@ -155,6 +155,7 @@ pub struct BatchInput {
     boundary_layer: [Real; 3],
     switching_gain: [Real; 3],
     sliding_slope: [Real; 3],
+    random_max_frequency: Real,
     robots: u8,
     seed: u64,
     ops: Vec<OpInput>,
@@ -346,6 +347,7 @@ impl BatchInput {
             disturbance_frequency: self.disturbance_frequency.value(d.disturbance_frequency),
             payload_change: range(&self.payload_change, &Range::point(0.5)),
             payload_time: range(&self.payload_time, &Range::point(0.05)),
+            random_max_frequency: self.random_max_frequency.value(1.0),
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
         let dim = cfg.action_dim();
