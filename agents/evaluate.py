@@ -406,7 +406,7 @@ def write_outputs(
     json_path.write_text(json.dumps(records, indent=1) + "\n")
     summary = summarise(records)
     table = markdown_table(summary)
-    noisy = sorted({r["policy"] for r in records if r.get("exploration_noise")})
+    noisy = sorted({r["policy"] for r in records if r["exploration_noise"]})
     if noisy:
         table += (
             f"\nActions of {', '.join(noisy)}: the mean plus the training's exploration noise "

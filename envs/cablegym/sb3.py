@@ -50,7 +50,7 @@ class CableRobotVecEnv(VecEnv):
         super().__init__(int(num_envs), obs_space, act_space)
         self._actions: np.ndarray | None = None
         self._step_info = step_info
-        self._info_base_reward = bool(self._env_options.get("reward_relative_to_base", False))
+        self._info_base_reward = bool(self._env_options["reward_relative_to_base"])
         self.env_kwargs = dict(env_kwargs)
 
     @property
