@@ -23,6 +23,14 @@ REFERENCE_TASKS: dict[str, Path] = {
     "figure8_4s": AGENTS_DIR / "references" / "figure_eight_4s.csv",
 }
 
+# Named variants of an env task, each its env options: the random task on sinusoids up to
+# 0.5 Hz (the default draws up to 0.3 Hz), the frequency of the fast figure-eight's y term, so
+# that validation cells (agents.targets' TARGET_HARD_VALIDATION_FAST) reach the hard
+# benchmark's speeds without its trajectories.
+TASK_VARIANTS: dict[str, dict[str, Any]] = {
+    "random_fast": {"task": "random", "random_max_frequency": 0.5},
+}
+
 # Each task's natural episode length, s: the seed's 5 s steps, 10 s for the tracking tasks.
 TASK_SECONDS: dict[str, float] = {
     "step_x": 5.0,
@@ -31,11 +39,12 @@ TASK_SECONDS: dict[str, float] = {
     "random": 10.0,
     "custom": 10.0,
     **dict.fromkeys(REFERENCE_TASKS, 10.0),
+    **dict.fromkeys(TASK_VARIANTS, 10.0),
 }
 SEED_EXPERIMENTS = ("step_x", "step_phi", "circle")
 TRACKING_TASKS = ("circle", "random", "custom")
 # The tasks whose path is drawn in the evaluation's figures.
-PATH_TASKS = (*TRACKING_TASKS, *REFERENCE_TASKS)
+PATH_TASKS = (*TRACKING_TASKS, *REFERENCE_TASKS, *TASK_VARIANTS)
 
 # The env options that define what a policy's observation and action mean (or, for the base
 # controller, the policy itself): a policy carries these into evaluation. Everything else (task,
@@ -103,7 +112,8 @@ CONDITIONS: dict[str, dict[str, Any]] = {
 
 def task_options(task: str, reference: Path | None = None) -> dict[str, Any]:
     """The env options that select ``task``: a task of `REFERENCE_TASKS` is the custom task on its
-    own CSV, and the custom task reads ``reference`` (default: the shipped rounded square)."""
+    own CSV, one of `TASK_VARIANTS` its options, and the custom task reads ``reference``
+    (default: the shipped rounded square)."""
     if task not in TASK_SECONDS:
         raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASK_SECONDS)}")
     if task == "custom":
@@ -113,6 +123,8 @@ def task_options(task: str, reference: Path | None = None) -> dict[str, Any]:
         }
     if task in REFERENCE_TASKS:
         return {"task": "custom", "reference": str(REFERENCE_TASKS[task])}
+    if task in TASK_VARIANTS:
+        return dict(TASK_VARIANTS[task])
     return {"task": task}
 
 

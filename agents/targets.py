@@ -106,6 +106,12 @@ TARGET_HARD = Target(
 # Its validation twin, on which checkpoints are chosen (agents.select): the same bounds on the
 # training task's random references and the circle, at masses inside the training range.
 TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses=MASSES)
+# The same with random references up to 0.5 Hz beside them (agents.common's TASK_VARIANTS): the
+# default random references and the circle stay below the fast figure-eight's speeds, so a
+# residual that loses at those speeds can still win ``hard_validation``.
+TARGET_HARD_VALIDATION_FAST = replace(
+    TARGET_HARD_VALIDATION, tasks=("circle", "random", "random_fast")
+)
 # The same target and twin on the observer SMCs that assume a fixed delay: scheduled
 # (smc_eso_sched_hard), of a fixed bandwidth assuming 3 ms (smc_eso_hard), 3.5 ms with and
 # without the friction feed-forward, and unsteepened (smc_eso), which the residuals over those
@@ -127,6 +133,7 @@ TARGETS = {
     "taut": TARGET_TAUT,
     "hard": TARGET_HARD,
     "hard_validation": TARGET_HARD_VALIDATION,
+    "hard_validation_fast": TARGET_HARD_VALIDATION_FAST,
     "hard_sched": TARGET_HARD_SCHED,
     "hard_sched_validation": TARGET_HARD_SCHED_VALIDATION,
     "hard_fixed": TARGET_HARD_FIXED,

@@ -13,7 +13,7 @@ from agents.baselines import BASELINES, ObserverSmc
 from agents.common import REFERENCE_TASKS, task_kwargs, task_options
 from agents.evaluate import Scenario, run_episodes
 from agents.references import figure_eight
-from agents.targets import TARGET_HARD
+from agents.targets import TARGET_HARD, TARGETS
 from agents.tune_observer import choose
 
 import cablegym
@@ -488,6 +488,51 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
         assert rmse["smc_eso_sched_hard"] < bound * rmse["smc_eso_hard"], (mass, rmse)
         for name in names[1:]:
             assert all(m["slack_events"] == 0 for m in runs[name]), name
+
+
+def _peak_reference_speed(task: str, seed: int) -> float:
+    """The largest |ẋ_d| or |ẏ_d| (m/s) of ``task``'s reference in the episode from ``seed``."""
+    env = cablegym.CableRobotEnv(**task_options(task))
+    env.reset(seed=seed)
+    times = np.linspace(0.0, 10.0, 2001)
+    poses = env.unwrapped.core.reference_poses(0, times)
+    return float(np.abs(np.diff(poses[:, :2], axis=0)).max() / (times[1] - times[0]))
+
+
+def test_the_fast_random_task_moves_faster_than_the_random_task_from_the_same_seed():
+    # random_fast draws the same amplitudes with frequencies up to 0.5 Hz instead of 0.3 Hz.
+    for seed in (5000, 5001, 5002):
+        assert _peak_reference_speed("random_fast", seed) > 1.2 * _peak_reference_speed(
+            "random", seed
+        ), seed
+
+
+def test_the_fast_validation_target_judges_hard_validation_and_the_fast_random_cells(tmp_path):
+    fast, plain = TARGETS["hard_validation_fast"], TARGETS["hard_validation"]
+    assert (fast.baseline, fast.pos_ratio, fast.masses) == (
+        plain.baseline,
+        plain.pos_ratio,
+        plain.masses,
+    )
+    out = tmp_path / "fast"
+    evaluate.main(
+        ["--policies", "smc_eso_id_hard,smc_eso_sched_hard", "--tasks", "random,random_fast"]
+        + ["--masses", "2.0", "--episodes", "2", "--episode-time", "2", "--condition", "hard"]
+        + ["--seed", "5000", "--target", "hard_validation_fast", "--no-figures", "--out", str(out)]
+    )
+    records = json.loads((out / "metrics.json").read_text())
+    assert {r["task"] for r in records} == {"random", "random_fast"}
+    by_task = {
+        task: [
+            r["rmse_pos_mm"]
+            for r in records
+            if r["task"] == task and r["policy"] == "smc_eso_id_hard"
+        ]
+        for task in ("random", "random_fast")
+    }
+    # The same seeds, a different reference: the episodes differ.
+    assert by_task["random"] != by_task["random_fast"]
+    assert "random_fast" in (out / "table.md").read_text()
 
 
 def test_a_hard_evaluation_on_a_figure_eight_runs_from_the_cli(tmp_path):
