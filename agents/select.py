@@ -15,10 +15,16 @@ one whose worst cell is nearest its bounds (the smallest largest ratio of rmse_p
 and, where the target bounds it, energy to the target's bounds; see `worst_ratio`), then to the
 later one.
 
-Prints the candidates' table and writes it to ``RUN/selection.md``; ``--copy-to DIR`` writes the
-winner into DIR in the safe format (policy.safetensors, vecnormalize.json, config.yml;
-`agents.policy_format`) with its command.txt, and the table and the command in
-``DIR/selection.md``.
+Several runs (``agents.select RUN_A RUN_B ... --target hard_validation``) are judged together:
+every candidate of each on the same episodes, each named ``RUN/CANDIDATE``, one winner by the
+same rule, to choose among runs (seeds, configs) as among checkpoints. A policy directory with
+no ``checkpoints/`` (a chosen checkpoint, a shipped policy) is a run of one candidate.
+
+Prints the candidates' table and writes it to ``RUN/selection.md`` (with several runs, to
+``DIR/selection.md`` of ``--copy-to`` only, so that no run's own selection is overwritten);
+``--copy-to DIR`` writes the winner into DIR in the safe format (policy.safetensors,
+vecnormalize.json, config.yml; `agents.policy_format`) with its command.txt, and the table and
+the command in ``DIR/selection.md``.
 
 Candidates load from the safe files that `agents.train` writes into every checkpoint; a run
 written without them holds only SB3's model.zip and vecnormalize.pkl, which unpickle (a crafted
@@ -122,7 +128,7 @@ def best(candidates: list[Candidate]) -> Candidate:
 
 
 def select(
-    run: Path,
+    run: Path | list[Path],
     target: Target,
     episodes: int,
     seed: int,
@@ -132,13 +138,28 @@ def select(
     trust_pickle: bool = False,
 ) -> list[Candidate]:
     """Every ``every``-th checkpoint of ``run`` (and its final model), judged by ``target``
-    (``trust_pickle``: see `candidate_dirs` and `agents.policies.load_policy_dir`)."""
-    dirs = candidate_dirs(run, trust_pickle)
-    kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
-    named = [
-        (name, path, load_policy_dir(path, f"{run.name}/{name}", trust_pickle=trust_pickle))
-        for name, path in kept
-    ]
+    (``trust_pickle``: see `candidate_dirs` and `agents.policies.load_policy_dir`). A list of
+    runs is judged on the same episodes, each candidate named ``RUN/CANDIDATE`` (a policy
+    directory without checkpoints just ``RUN``).
+
+    Raises ValueError when a run holds no candidate or is given twice.
+    """
+    runs = [run] if isinstance(run, Path) else list(run)
+    resolved = [r.resolve() for r in runs]
+    if len(set(resolved)) < len(resolved):
+        raise ValueError(f"a run is given twice: {', '.join(map(str, runs))}")
+    named = []
+    for r in runs:
+        dirs = candidate_dirs(r, trust_pickle)
+        kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
+        for name, path in kept:
+            if len(runs) == 1:
+                label, policy_name = name, f"{r.name}/{name}"
+            else:
+                label = policy_name = str(r) if path == r and len(dirs) == 1 else f"{r}/{name}"
+            named.append(
+                (label, path, load_policy_dir(path, policy_name, trust_pickle=trust_pickle))
+            )
     scenario = Scenario(episode_time=episode_time, condition=target.condition)
     records = evaluate(
         [*(BASELINES[b] for b in target.baselines), *(p for *_, p in named)],
@@ -184,7 +205,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         description="Evaluate a training run's checkpoints and final model on validation "
         "episodes and choose the one that best meets a research target.",
     )
-    parser.add_argument("run", type=Path, help="the run's directory (agents.train's --out)")
+    parser.add_argument(
+        "run",
+        type=Path,
+        nargs="+",
+        help="the run's directory (agents.train's --out); several: their candidates are judged "
+        "together on the same episodes (a policy directory without checkpoints/ is one candidate)",
+    )
     parser.add_argument(
         "--target",
         choices=list(TARGETS),
@@ -258,11 +285,12 @@ def main(argv: list[str] | None = None) -> None:
         f"{target.condition}), {args.episodes} episodes per cell from seed {args.seed}.\n\n" + table
     )
     print(table + f"chosen: {chosen.name} ({chosen.path})")
-    (args.run / "selection.md").write_text(text)
+    if len(args.run) == 1:
+        (args.run[0] / "selection.md").write_text(text)
     if args.copy_to is not None:
         copy_policy(chosen.path, args.copy_to, args.trust_pickle)
         (args.copy_to / "selection.md").write_text(
-            f"Chosen: `{chosen.name}` of `{args.run}`.\n\n" + text
+            f"Chosen: `{chosen.name}` of `{' '.join(map(str, args.run))}`.\n\n" + text
         )
         print(f"copied {chosen.path} to {args.copy_to}")
 

@@ -842,6 +842,42 @@ def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_p
     load_policy_dir(dest)
 
 
+def _selection_rows(text: str) -> dict[str, str]:
+    """A selection table's worst ratio per candidate."""
+    rows = [line.split("|") for line in text.splitlines() if line.startswith("| ")]
+    return {r[1].strip(): r[4].strip() for r in rows[1:]}
+
+
+def test_select_judges_several_runs_together_as_each_alone(trained, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
+    steps = sorted(p.name for p in (run / "checkpoints").glob("step_*"))
+    bare = tmp_path / "one_checkpoint"
+    shutil.copytree(run / "checkpoints" / steps[0], bare)
+    argv = ["--episodes", "2", "--episode-time", "0.3", "--seed", "5000"]
+    select.main([str(run), *argv])
+    alone = _selection_rows((run / "selection.md").read_text())
+    (run / "selection.md").unlink()
+    dest = tmp_path / "chosen"
+    select.main([str(run), str(bare), *argv, "--copy-to", str(dest)])
+    assert not (run / "selection.md").exists()  # a joint selection leaves each run's own alone
+    text = (dest / "selection.md").read_text()
+    joint = _selection_rows(text)
+    assert sorted(joint) == sorted([*(f"{run}/{n}" for n in alone), str(bare)])
+    # The same episodes: every candidate scores as it does alone, the copy as its original.
+    assert all(joint[f"{run}/{n}"] == ratio for n, ratio in alone.items())
+    assert joint[str(bare)] == alone[steps[0]]
+    (chosen,) = (line.split("|")[1].strip() for line in text.splitlines() if "| yes |" in line)
+    assert text.startswith(f"Chosen: `{chosen}` of `{run} {bare}`")
+    assert f"chosen: {chosen}" in capsys.readouterr().out
+    load_policy_dir(dest)
+
+
+def test_select_refuses_a_run_given_twice(trained):
+    with pytest.raises(SystemExit, match="given twice"):
+        select.main([str(trained), str(trained), "--episodes", "1"])
+
+
 def test_select_refuses_a_directory_without_checkpoints(tmp_path):
     with pytest.raises(SystemExit, match="holds no checkpoint"):
         select.main([str(tmp_path), "--episodes", "1"])
