@@ -52,4 +52,4 @@ hyperparameters:
     lstm_hidden_size: 64
     n_lstm_layers: 1
     enable_critic_lstm: true
-seed: 0
+seed: 2
