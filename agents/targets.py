@@ -110,7 +110,7 @@ TARGET_HARD_VALIDATION = replace(TARGET_HARD, tasks=("circle", "random"), masses
 # default random references and the circle stay below the fast figure-eight's speeds, so a
 # residual that loses at those speeds can still win ``hard_validation``.
 TARGET_HARD_VALIDATION_FAST = replace(
-    TARGET_HARD_VALIDATION, tasks=("circle", "random", "random_fast")
+    TARGET_HARD_VALIDATION, tasks=(*TARGET_HARD_VALIDATION.tasks, "random_fast")
 )
 # The same target and twin on the observer SMCs that assume a fixed delay: scheduled
 # (smc_eso_sched_hard), of a fixed bandwidth assuming 3 ms (smc_eso_hard), 3.5 ms with and

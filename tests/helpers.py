@@ -1,10 +1,12 @@
-"""Action sequences and tiny training configs shared by the tests."""
+"""Action sequences, tiny training configs and reference measures shared by the tests."""
 
 from pathlib import Path
 
 import numpy as np
 from agents import train
 from agents.common import CONFIG_DIR, load_yaml, save_yaml
+
+import cablegym
 
 
 def biased_actions(rng: np.random.Generator, n: int, steps: int) -> np.ndarray:
@@ -93,3 +95,13 @@ def assert_episode_the_same_for_any_batch_and_threads(kwargs: dict, seed: int) -
     for key, single in runs[1, 1].items():
         assert single[0] == runs[64, 1][key][0], key
         np.testing.assert_array_equal(runs[64, 1][key], runs[64, 2][key], err_msg=key)
+
+
+def peak_reference_speed(seed: int, **env_kwargs) -> float:
+    """The largest |ẋ_d| or |ẏ_d| (m/s) of the reference of the episode from ``seed`` of the env
+    built from ``env_kwargs``, over its first 10 s (finite differences at 5 ms)."""
+    env = cablegym.CableRobotEnv(**env_kwargs)
+    env.reset(seed=seed)
+    times = np.linspace(0.0, 10.0, 2001)
+    poses = env.unwrapped.core.reference_poses(0, times)
+    return float(np.abs(np.diff(poses[:, :2], axis=0)).max() / (times[1] - times[0]))

@@ -19,7 +19,7 @@ from agents.tune_observer import choose
 import cablegym
 from cablegym import _core
 from cablegym.config import RANDOMIZE_PRESETS, env_options
-from helpers import assert_episode_the_same_for_any_batch_and_threads
+from helpers import assert_episode_the_same_for_any_batch_and_threads, peak_reference_speed
 
 
 def test_the_hard_preset_is_a_valid_config_harder_than_full_in_every_shared_range():
@@ -490,21 +490,13 @@ def test_the_hard_target_is_defined_on_the_strongest_observer_smc():
             assert all(m["slack_events"] == 0 for m in runs[name]), name
 
 
-def _peak_reference_speed(task: str, seed: int) -> float:
-    """The largest |ẋ_d| or |ẏ_d| (m/s) of ``task``'s reference in the episode from ``seed``."""
-    env = cablegym.CableRobotEnv(**task_options(task))
-    env.reset(seed=seed)
-    times = np.linspace(0.0, 10.0, 2001)
-    poses = env.unwrapped.core.reference_poses(0, times)
-    return float(np.abs(np.diff(poses[:, :2], axis=0)).max() / (times[1] - times[0]))
-
-
 def test_the_fast_random_task_moves_faster_than_the_random_task_from_the_same_seed():
     # random_fast draws the same amplitudes with frequencies up to 0.5 Hz instead of 0.3 Hz.
     for seed in (5000, 5001, 5002):
-        assert _peak_reference_speed("random_fast", seed) > 1.2 * _peak_reference_speed(
-            "random", seed
-        ), seed
+        fast, default = (
+            peak_reference_speed(seed, **task_options(task)) for task in ("random_fast", "random")
+        )
+        assert fast > 1.2 * default, seed
 
 
 def test_the_fast_validation_target_judges_hard_validation_and_the_fast_random_cells(tmp_path):

@@ -17,6 +17,7 @@ from cablegym import InvalidParameterError, InvalidShapeError, _core
 from cablegym.config import OPTION_ALIASES, OPTION_SPECS, env_options
 from cablegym.core_io import new_info_rows
 from cablegym.option_docs import arguments_table
+from helpers import peak_reference_speed
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"choice", "number", "integer", "bool", "triple", "pair", "range", "rows"}
@@ -277,21 +278,13 @@ def test_no_warning_for_the_current_names():
         cablegym.run_experiment("step_x", "smc", 2.5, episode_time=0.5)
 
 
-def _peak_reference_speed(max_frequency: float, seed: int) -> float:
-    """The largest |ẋ_d| or |ẏ_d| (m/s) of a random-task episode's first 4 s."""
-    env = cablegym.CableRobotEnv(task="random", random_max_frequency=max_frequency)
-    obs, _ = env.reset(seed=seed)
-    peak = 0.0
-    for _ in range(400):
-        peak = max(peak, float(np.abs(obs[15:17]).max()) * 0.5)  # the block's scale
-        obs = env.step(np.zeros(3, dtype=np.float32))[0]
-    return peak
-
-
 def test_random_max_frequency_speeds_up_the_random_references():
     # The same seed draws the same amplitudes and phases, each frequency 0.05 Hz + u·(max − 0.05).
     for seed in range(3):
-        slow, default, fast = (_peak_reference_speed(f, seed) for f in (0.1, 0.3, 1.0))
+        slow, default, fast = (
+            peak_reference_speed(seed, task="random", random_max_frequency=f)
+            for f in (0.1, 0.3, 1.0)
+        )
         assert slow < default < fast
         assert default < 0.5  # the documented bound at the default
 
