@@ -7,11 +7,12 @@ runs arbitrary code as it loads, so convert only a directory one trusts, such as
 training run; hence the required ``--trust-pickle``) and writes OUT's policy.safetensors,
 vecnormalize.json and config.yml (`agents.policy_format`), copying command.txt, selection.md and
 README.md beside them where SRC has them. OUT may be SRC. It then loads OUT the safe way and
-compares its actions with those of SB3's model (``model.predict`` on ``VecNormalize.normalize_obs``)
-on the observations of ``--envs`` sub-envs of the policy's own training env (seeded from
-``--seed``) over ``--steps`` agent steps under the policy's actions, each carrying its own state
-and given the same episode starts (a recurrent policy's LSTM state): they must be equal bit for
-bit, or it exits with an error.
+compares its actions with those of SB3's model (``model.predict`` on
+``VecNormalize.normalize_obs``, run on the same blocks of rows,
+`agents.policies.predict_in_blocks`) on the observations of ``--envs`` sub-envs of the policy's
+own training env (seeded from ``--seed``) over ``--steps`` agent steps under the policy's
+actions, each carrying its own state and given the same episode starts (a recurrent policy's
+LSTM state): they must be equal bit for bit, or it exits with an error.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
 from agents.common import make_sb3_env, set_torch_threads
-from agents.policies import LearnedPolicy
+from agents.policies import LearnedPolicy, predict_in_blocks
 from agents.policy_format import PICKLE_RISK, ObsNormalizer, load_safe, load_sb3, save_safe
 
 PROVENANCE_FILES = ("command.txt", "selection.md", "README.md")
@@ -42,7 +43,8 @@ def compare_rollout(
 ) -> tuple[int, int]:
     """How many of the observations of ``policy``'s own training env (``envs`` sub-envs,
     sub-env i seeded ``seed`` + i, run by ``policy``'s deterministic actions over ``steps``
-    steps) get different actions from SB3's ``model``, and how many there were. Each carries
+    steps) get different actions from SB3's ``model`` (on the same blocks of rows), and how many
+    there were. Each carries
     its own state from step to step, and both get the same episode starts."""
     env = make_sb3_env(envs, **policy.env_kwargs)
     env.seed(seed)
@@ -52,8 +54,8 @@ def compare_rollout(
     ours: Any = None
     different = 0
     for step in range(steps + 1):
-        expected, theirs = model.predict(
-            vecnormalize.normalize_obs(obs), theirs, starts, deterministic=True
+        expected, theirs = predict_in_blocks(
+            model.predict, vecnormalize.normalize_obs(obs), theirs, starts, deterministic=True
         )
         actions, ours = policy.predict(obs, ours, starts, deterministic=True)
         different += differing_rows(np.asarray(expected), actions)

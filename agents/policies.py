@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -45,15 +46,78 @@ from agents.policy_format import (
     missing,
 )
 
-__all__ = ["ALGOS", "POLICY_FILES", "LearnedPolicy", "UnsafePolicyError", "load_policy_dir"]
+__all__ = [
+    "ALGOS",
+    "INFERENCE_BLOCK",
+    "POLICY_FILES",
+    "LearnedPolicy",
+    "UnsafePolicyError",
+    "load_policy_dir",
+    "predict_in_blocks",
+]
 POLICY_FILES = SAFE_FILES
+
+# Rows per call of a policy network. Torch picks its matrix kernel by the batch's size, and the
+# kernels round differently (a batch of one or two rows differs from a larger one by up to 1e-7),
+# so an action would depend on how many observations came with it; an episode at the edge of
+# slack amplifies that. On blocks of a fixed size, padded, a row's action is the same in any
+# batch, at any position in it: an episode run alone repeats its row of a larger evaluation.
+INFERENCE_BLOCK = 64
+
+Predict = Callable[[np.ndarray, Any, "np.ndarray | None", bool], tuple[np.ndarray, Any]]
+
+
+def predict_in_blocks(
+    predict: Predict,
+    obs: np.ndarray,
+    state: tuple[np.ndarray, ...] | None = None,
+    episode_start: np.ndarray | None = None,
+    deterministic: bool = True,
+    block: int = INFERENCE_BLOCK,
+) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+    """SB3's ``predict`` (a policy's or a model's) on rows ``obs`` run ``block`` rows at a time,
+    the last block padded with copies of the last row (a fresh state, an episode start): the
+    actions, and a recurrent policy's LSTM state (``(hidden, cell)``, each ``(layers, rows,
+    size)``; None for a policy without one). A single observation gives a single action."""
+    obs = np.asarray(obs)
+    if obs.ndim == 1:
+        actions, state = predict_in_blocks(
+            predict, obs[None], state, episode_start, deterministic, block
+        )
+        return actions[0], state
+    rows = len(obs)
+    if rows == 0:
+        return predict(obs, state, episode_start, deterministic)
+    padded = -rows % block
+    obs = np.concatenate([obs, np.repeat(obs[-1:], padded, axis=0)])
+    if state is not None:
+        state = tuple(np.pad(s, ((0, 0), (0, padded), (0, 0))) for s in state)
+    if episode_start is not None:
+        episode_start = np.concatenate([episode_start, np.ones(padded, dtype=bool)])
+    actions, states = [], []
+    for a in range(0, rows + padded, block):
+        rows_of = slice(a, a + block)
+        action, next_state = predict(
+            obs[rows_of],
+            None if state is None else tuple(s[:, rows_of] for s in state),
+            None if episode_start is None else episode_start[rows_of],
+            deterministic,
+        )
+        actions.append(action)
+        states.append(next_state)
+    if states[0] is None:
+        return np.concatenate(actions)[:rows], None
+    joined = tuple(np.concatenate(parts, axis=1)[:, :rows] for parts in zip(*states, strict=True))
+    return np.concatenate(actions)[:rows], joined
 
 
 class LearnedPolicy:
     """An SB3 policy network with its frozen VecNormalize statistics, acting on raw observations.
 
     ``predict`` normalises the observation with the saved statistics (as VecNormalize does with
-    ``training=False``) and calls the network's ``predict``, as SB3's model ``predict`` does;
+    ``training=False``) and calls the network's ``predict``, as SB3's model ``predict`` does, on
+    blocks of `INFERENCE_BLOCK` rows (`predict_in_blocks`: a row's action does not depend on the
+    batch it came in);
     ``env_kwargs`` are the training env's options, ``config`` the training configuration. A
     recurrent policy (``recurrent``) returns its LSTM state with the actions: pass it back with
     the next observation, and ``episode_start`` (true where an episode has just begun, which
@@ -83,7 +147,9 @@ class LearnedPolicy:
     ) -> tuple[np.ndarray, Any]:
         """The policy's action for raw (unnormalised) observations ``obs``, and its state."""
         normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
-        actions, state = self.policy.predict(normalised, state, episode_start, deterministic)
+        actions, state = predict_in_blocks(
+            self.policy.predict, normalised, state, episode_start, deterministic
+        )
         return actions, state if self.recurrent else None
 
 

@@ -177,8 +177,8 @@ def test_training_saves_a_policy_dir_that_reproduces_its_actions(trained, tmp_pa
     # The same config trained in memory gives the same model: the saved one acts identically.
     result = train.train(tiny_config("ppo"), tmp_path / "again", "test", progress_bar=False)
     obs = sample_obs()
-    expected, _ = result.model.predict(
-        result.model.get_env().normalize_obs(obs), deterministic=True
+    expected, _ = policies.predict_in_blocks(
+        result.model.predict, result.model.get_env().normalize_obs(obs)
     )
     loaded = load_policy_dir(trained)
     actions, _ = loaded.predict(obs)

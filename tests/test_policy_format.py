@@ -50,12 +50,13 @@ def observations(n: int = 64, scale: float = 1.0) -> np.ndarray:
 
 
 def sb3_actions(run: Path, obs: np.ndarray) -> np.ndarray:
-    """What SB3 itself does with the run's model.zip and vecnormalize.pkl (our own files)."""
+    """What SB3 itself does with the run's model.zip and vecnormalize.pkl (our own files), on the
+    blocks of rows that a loaded policy runs."""
     algo = load_yaml(run / "config.yml")["algo"]
     model = policies.ALGOS[algo].load(run / "model.zip", device="cpu")
     stats = VecNormalize.load(str(run / "vecnormalize.pkl"), make_sb3_env(1))
     stats.training = False
-    actions, _ = model.predict(stats.normalize_obs(obs), deterministic=True)
+    actions, _ = policies.predict_in_blocks(model.predict, stats.normalize_obs(obs))
     return actions
 
 

@@ -115,7 +115,7 @@ def test_a_two_trial_sweep_and_a_distributed_evaluation_on_two_nodes(tmp_path):
 
 def test_chunks_leave_the_controllers_episodes_as_they_are():
     """Episode i keeps seed + i in any chunking; a controller's metrics do not depend on the
-    batch (a learned policy's do, in the last digits: torch rounds by batch size)."""
+    batch (a learned policy's neither: tests/test_inference_blocks.py)."""
     policies = [evaluate.BASELINES["smc_integral"]]
     scenario = evaluate.Scenario(episode_time=0.3, condition="full", window_start=0.1)
     args = (policies, ["random"], [2.5], 5, 11, scenario, False)

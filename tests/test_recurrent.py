@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from agents import evaluate, export, train
 from agents.common import make_sb3_env
-from agents.policies import load_policy_dir
+from agents.policies import load_policy_dir, predict_in_blocks
 from agents.policy_format import SAFE_FILES, load_sb3
 from sb3_contrib import RecurrentPPO
 
@@ -37,7 +37,9 @@ def rollout(policy, model, stats, envs: int = 4, steps: int = 60):
     out = []
     for _ in range(steps):
         actions, ours = policy.predict(obs, ours, starts, deterministic=True)
-        expected, theirs = model.predict(stats.normalize_obs(obs), theirs, starts, True)
+        expected, theirs = predict_in_blocks(
+            model.predict, stats.normalize_obs(obs), theirs, starts, True
+        )
         out.append((obs, starts, actions, expected))
         obs, _, starts, _ = env.step(actions)
     env.close()

@@ -49,10 +49,9 @@ def test_a_learned_policy_acts_with_its_own_exploration_std(policy):
 def test_an_episodes_noise_is_its_own_in_any_batch(policy):
     whole = evaluate([policy], ["random"], [2.5], 3, 7, NOISY, False)
     one_by_one = evaluate([policy], ["random"], [2.5], 3, 7, NOISY, False, chunk=1)
-    for a, b in zip(whole, one_by_one, strict=True):
-        # The network's batched inference rounds differently at another batch size.
-        assert a["rmse_pos_mm"] == pytest.approx(b["rmse_pos_mm"], rel=1e-6)
-        assert a["chattering"] == pytest.approx(b["chattering"], rel=1e-6)
+    # The noise is drawn per episode and the network runs on fixed blocks of rows
+    # (agents.policies.INFERENCE_BLOCK): every figure is the same, to the last bit.
+    assert one_by_one == whole
 
 
 def test_a_classical_baseline_acts_the_same_with_or_without_noise():
