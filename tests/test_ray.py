@@ -103,13 +103,14 @@ def test_a_two_trial_sweep_and_a_distributed_evaluation_on_two_nodes(tmp_path):
         assert (out / "best" / name).is_file(), name
     assert (out / "sweep").is_dir()
 
-    # The distributed evaluations: the JSON of a local run (with the same --chunk), number for
-    # number, cells split over the workers and, with --chunk 2, each cell's episodes too.
-    for name, chunk in (("ray_eval", []), ("ray_eval_chunked", ["--chunk", "2"])):
-        evaluate.main([*eval_args, *chunk, "--out", str(tmp_path / f"local_{name}")])
-        local = (tmp_path / f"local_{name}" / "metrics.json").read_text()
-        assert len(json.loads(local)) == 3 * 2 * 2 * 5
-        assert json.loads(local)[0]["rmse_pos_mm"] > 0
+    # The distributed evaluations: the JSON of the local run, number for number, cells split
+    # over the workers and, with --chunk 2, each cell's episodes too (the learned policy's
+    # actions do not depend on the batch either: tests/test_inference_blocks.py).
+    evaluate.main([*eval_args, "--out", str(tmp_path / "local")])
+    local = (tmp_path / "local" / "metrics.json").read_text()
+    assert len(json.loads(local)) == 3 * 2 * 2 * 5
+    assert json.loads(local)[0]["rmse_pos_mm"] > 0
+    for name in ("ray_eval", "ray_eval_chunked"):
         assert (tmp_path / name / "metrics.json").read_text() == local, name
 
 
