@@ -522,8 +522,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         type=int,
         default=None,
         help="run each cell's episodes in batches of this many (default: one batch per cell); "
-        "with --ray, one Ray task per batch. A learned policy's metrics depend on it in the "
-        "last digits (torch's float32 products round by batch size), the controllers' do not",
+        "with --ray, one Ray task per batch. No figure depends on it: episode i keeps seed + i "
+        "and a learned policy acts on fixed blocks of rows (agents.policies.INFERENCE_BLOCK)",
     )
     parser.add_argument("--no-figures", action="store_true", help="skip the figures")
     parser.add_argument(

@@ -62,7 +62,7 @@ POLICY_FILES = SAFE_FILES
 # so an action would depend on how many observations came with it; an episode at the edge of
 # slack amplifies that. On blocks of a fixed size, padded, a row's action is the same in any
 # batch, at any position in it: an episode run alone repeats its row of a larger evaluation.
-INFERENCE_BLOCK = 64
+INFERENCE_BLOCK = 256
 
 Predict = Callable[[np.ndarray, Any, "np.ndarray | None", bool], tuple[np.ndarray, Any]]
 

@@ -100,9 +100,9 @@ def test_a_candidate_the_screen_keeps_is_judged_on_every_episode_as_without_it(r
     whole = judge(tmp / "seed_0", EASY_RANDOM, episodes=4)
     assert screened.reached is not None and screened.screened_out == 0
     assert screened.reached.name == whole.reached.name == "step_128"
-    # The network's batched inference rounds differently at another batch size (2 episodes, then
-    # 2, against 4): the same ratio to about 1e-9.
-    assert screened.reached.worst_ratio == pytest.approx(whole.reached.worst_ratio, rel=1e-6)
+    # 2 episodes, then 2, against 4: the same ratio to the last bit (a policy's actions do not
+    # depend on its batch, agents.policies.INFERENCE_BLOCK).
+    assert screened.reached.worst_ratio == whole.reached.worst_ratio
 
 
 def test_records_of_a_range_of_episodes_are_those_episodes_of_the_whole_evaluation():

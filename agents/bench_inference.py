@@ -1,0 +1,123 @@
+"""What acting on fixed blocks of rows costs: µs per `LearnedPolicy.predict` call, in blocks
+(`agents.policies.predict_in_blocks`) against one call of SB3's ``predict`` on the whole batch.
+
+    python -m agents.bench_inference [--policies ppo_hard_id,rppo_hard_id] [--rows 1,100,1000] \\
+        [--blocks 64,256,1024] [--seconds 0.5] [--out FILE]
+
+Each policy is a name under agents/zoo/ or a policy directory; its network runs on one torch
+thread (as `agents.evaluate` runs it) on random normalised observations with fresh states, each
+figure the mean over repeated calls for ``--seconds``. Prints a markdown table, with each block
+size's time over one call's in the same run; ``--out FILE`` also writes it, with the command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.common import ZOO_DIR, set_torch_threads
+from agents.policies import INFERENCE_BLOCK, LearnedPolicy, load_policy_dir, predict_in_blocks
+
+
+def seconds_per_call(call: Callable[[], Any], seconds: float) -> float:
+    """Mean wall seconds of ``call()`` over repeated calls for at least ``seconds`` (after one
+    call to warm up)."""
+    call()
+    calls, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds or calls == 0:
+        call()
+        calls += 1
+    return elapsed / calls
+
+
+def timings(
+    policy: LearnedPolicy, rows: int, blocks: list[int], seconds: float
+) -> tuple[float, list[float]]:
+    """Seconds per call of SB3's ``predict`` on ``rows`` observations at once, and in each of
+    ``blocks``."""
+    size = policy.policy.observation_space.shape[0]
+    obs = np.random.default_rng(0).normal(size=(rows, size)).astype(np.float32)
+    starts = np.ones(rows, dtype=bool)
+    predict = policy.policy.predict
+    whole = seconds_per_call(lambda: predict(obs, None, starts, True), seconds)
+    in_blocks = [
+        seconds_per_call(
+            lambda b=b: predict_in_blocks(predict, obs, None, starts, True, b), seconds
+        )
+        for b in blocks
+    ]
+    return whole, in_blocks
+
+
+def table(policies: list[str], rows: list[int], blocks: list[int], seconds: float) -> str:
+    header = ["policy", "rows", "one call (µs)"] + [
+        f"blocks of {b} (µs){' (default)' if b == INFERENCE_BLOCK else ''}" for b in blocks
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for spec in policies:
+        path = Path(spec) if Path(spec).is_dir() else ZOO_DIR / spec
+        policy = load_policy_dir(path)
+        for n in rows:
+            whole, in_blocks = timings(policy, n, blocks, seconds)
+            cells = [f"{t * 1e6:,.0f} ({t / whole:.2f}×)" for t in in_blocks]
+            row = [policy.name, str(n), f"{whole * 1e6:,.0f}", *cells]
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def positive_ints(text: str) -> list[int]:
+    values = [int(v) for v in text.split(",") if v]
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"expected positive integers, got {text!r}")
+    return values
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--policies",
+        default="ppo_hard_id,rppo_hard_id",
+        help="zoo names or policy directories, comma-separated (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--rows",
+        type=positive_ints,
+        default=[1, 100, 1000],
+        help="batch sizes (default: 1,100,1000)",
+    )
+    parser.add_argument(
+        "--blocks",
+        type=positive_ints,
+        default=[64, INFERENCE_BLOCK, 1024],
+        help=f"block sizes (default: 64,{INFERENCE_BLOCK},1024)",
+    )
+    parser.add_argument(
+        "--seconds", type=float, default=0.5, help="time per figure, s (default: %(default)s)"
+    )
+    parser.add_argument("--out", type=Path, help="also write the table, with the command, here")
+    args = parser.parse_args(argv)
+    if not args.seconds > 0:
+        parser.error(f"--seconds must be > 0, got {args.seconds}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    set_torch_threads(1)
+    text = table([p for p in args.policies.split(",") if p], args.rows, args.blocks, args.seconds)
+    print(text, end="")
+    if args.out is not None:
+        command = shlex.join(["python", "-m", "agents.bench_inference", *(argv or sys.argv[1:])])
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(f"Command: `{command}`\n\n{text}")
+
+
+if __name__ == "__main__":
+    main()
