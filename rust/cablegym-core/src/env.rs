@@ -1058,4 +1058,14 @@ mod tests {
                 .any(|&f| f > max - 0.2 * (max - RANDOM_MIN_FREQUENCY)));
         }
     }
+
+    #[test]
+    fn random_max_frequency_doc_states_the_lowest_frequency_drawn() {
+        // The option table's doc is a literal: this keeps its figure the constant's.
+        let doc = crate::options::spec("random_max_frequency").unwrap().doc;
+        assert!(
+            doc.contains(&format!("from {RANDOM_MIN_FREQUENCY} Hz")),
+            "{doc}"
+        );
+    }
 }
