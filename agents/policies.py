@@ -147,6 +147,8 @@ class LearnedPolicy:
     ) -> tuple[np.ndarray, Any]:
         """The policy's action for raw (unnormalised) observations ``obs``, and its state."""
         normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
+        # Only an LSTM has a state to carry (SB3's other policies hand back whatever they get).
+        state = state if self.recurrent else None
         actions, state = predict_in_blocks(
             self.policy.predict, normalised, state, episode_start, deterministic
         )
