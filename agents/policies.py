@@ -57,11 +57,13 @@ __all__ = [
 ]
 POLICY_FILES = SAFE_FILES
 
-# Rows per call of a policy network. Torch picks its matrix kernel by the batch's size, and the
-# kernels round differently (a batch of one or two rows differs from a larger one by up to 1e-7),
-# so an action would depend on how many observations came with it; an episode at the edge of
-# slack amplifies that. On blocks of a fixed size, padded, a row's action is the same in any
-# batch, at any position in it: an episode run alone repeats its row of a larger evaluation.
+# Rows per call of a policy network. Torch picks its kernels by the batch's shape (an LSTM's by
+# the thread count too), and they round differently (a batch of one or two rows differs from a
+# larger one by up to 1e-7), so an action would depend on how many observations came with it; an
+# episode at the edge of slack amplifies that. On blocks of a fixed size, padded, a row's action
+# is the same in any batch, at any position in it: an episode run alone repeats its row of a
+# larger evaluation. 256 rows keep the cost within 2.5x one call's from 1 to 1000 rows (SB3's
+# predict costs about 0.2 ms a call whatever the rows; `python -m agents.bench_inference`).
 INFERENCE_BLOCK = 256
 
 Predict = Callable[[np.ndarray, Any, "np.ndarray | None", bool], tuple[np.ndarray, Any]]
