@@ -58,6 +58,8 @@ def test_a_rows_action_is_the_same_alone_and_anywhere_in_a_batch(policy, batch):
         assert_same(part, (whole[0][rows], rows_of(whole[1], rows)))
     if state is None:  # a single observation gives a single action
         np.testing.assert_array_equal(policy.predict(obs[7])[0], whole[0][7])
+        # A network without recurrent state ignores whatever state it is handed.
+        assert_same(policy.predict(obs, ("not a state",), starts), whole)
 
 
 def test_a_rows_action_is_the_same_on_one_thread_of_torch_or_two(policy, batch):
