@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env
+from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, positive_int_list
 from agents.train import resolve_config, train
 from cablegym.bench import rate
 
@@ -242,23 +242,6 @@ def _paths(text: str) -> list[Path]:
     return paths
 
 
-def _ints(name: str) -> Callable[[str], list[int]]:
-    def parse(text: str) -> list[int]:
-        try:
-            values = [int(v) for v in text.split(",") if v.strip()]
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected comma-separated positive integers, got {text!r}"
-            ) from None
-        if not values or min(values) < 1:
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected comma-separated positive integers, got {text!r}"
-            )
-        return values
-
-    return parse
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.bench",
@@ -279,13 +262,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         )
         parser.add_argument(
             f"--{algo}-envs",
-            type=_ints(f"--{algo}-envs"),
+            type=positive_int_list(f"--{algo}-envs"),
             default=DEFAULT_ENVS[algo],
             help=f"comma-separated n_envs (default: {','.join(map(str, DEFAULT_ENVS[algo]))})",
         )
         parser.add_argument(
             f"--{algo}-batch",
-            type=_ints(f"--{algo}-batch"),
+            type=positive_int_list(f"--{algo}-batch"),
             default=DEFAULT_BATCHES[algo],
             help="comma-separated batch sizes (default: "
             f"{','.join(map(str, DEFAULT_BATCHES[algo]))})",

@@ -1,12 +1,13 @@
 """What acting on fixed blocks of rows costs: µs per `LearnedPolicy.predict` call, in blocks
 (`agents.policies.predict_in_blocks`) against one call of SB3's ``predict`` on the whole batch.
 
-    python -m agents.bench_inference [--policies ppo_hard_id,rppo_hard_id] [--rows 1,100,1000] \\
-        [--blocks 64,256,1024] [--seconds 0.5] [--out FILE]
+    python -m agents.bench_inference [--policies zoo:ppo_hard_id,zoo:rppo_hard_id] \\
+        [--rows 1,100,1000] [--blocks 64,256,1024] [--seconds 0.5] [--out FILE]
 
-Each policy is a name under agents/zoo/ or a policy directory; its network runs on one torch
-thread (as `agents.evaluate` runs it) on random normalised observations with fresh states, each
-figure the mean over repeated calls for ``--seconds``. Prints a markdown table, with each block
+Each policy is a learned policy as `agents.evaluate`'s ``--policies`` names one (``zoo:NAME``,
+a policy directory, ``LABEL=ITEM``); its network runs on one torch thread (as `agents.evaluate`
+runs it) on random normalised observations with fresh states, each figure the mean over
+repeated calls for ``--seconds``. Prints a markdown table, with each block
 size's time over one call's in the same run; ``--out FILE`` also writes it, with the command.
 """
 
@@ -22,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import ZOO_DIR, set_torch_threads
-from agents.policies import INFERENCE_BLOCK, LearnedPolicy, load_policy_dir, predict_in_blocks
+from agents.common import positive_int_list, set_torch_threads
+from agents.policies import INFERENCE_BLOCK, LearnedPolicy, predict_in_blocks, resolve_policies
 
 
 def seconds_per_call(call: Callable[[], Any], seconds: float) -> float:
@@ -56,14 +57,12 @@ def timings(
     return whole, in_blocks
 
 
-def table(policies: list[str], rows: list[int], blocks: list[int], seconds: float) -> str:
+def table(policies: list[LearnedPolicy], rows: list[int], blocks: list[int], seconds: float) -> str:
     header = ["policy", "rows", "one call (µs)"] + [
         f"blocks of {b} (µs){' (default)' if b == INFERENCE_BLOCK else ''}" for b in blocks
     ]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for spec in policies:
-        path = Path(spec) if Path(spec).is_dir() else ZOO_DIR / spec
-        policy = load_policy_dir(path)
+    for policy in policies:
         for n in rows:
             whole, in_blocks = timings(policy, n, blocks, seconds)
             cells = [f"{t * 1e6:,.0f} ({t / whole:.2f}×)" for t in in_blocks]
@@ -72,29 +71,23 @@ def table(policies: list[str], rows: list[int], blocks: list[int], seconds: floa
     return "\n".join(lines) + "\n"
 
 
-def positive_ints(text: str) -> list[int]:
-    values = [int(v) for v in text.split(",") if v]
-    if not values or min(values) < 1:
-        raise argparse.ArgumentTypeError(f"expected positive integers, got {text!r}")
-    return values
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--policies",
-        default="ppo_hard_id,rppo_hard_id",
-        help="zoo names or policy directories, comma-separated (default: %(default)s)",
+        default="zoo:ppo_hard_id,zoo:rppo_hard_id",
+        help="learned policies, comma-separated, as agents.evaluate names them "
+        "(default: %(default)s)",
     )
     parser.add_argument(
         "--rows",
-        type=positive_ints,
+        type=positive_int_list("--rows"),
         default=[1, 100, 1000],
         help="batch sizes (default: 1,100,1000)",
     )
     parser.add_argument(
         "--blocks",
-        type=positive_ints,
+        type=positive_int_list("--blocks"),
         default=[64, INFERENCE_BLOCK, 1024],
         help=f"block sizes (default: 64,{INFERENCE_BLOCK},1024)",
     )
@@ -105,16 +98,24 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error(f"--seconds must be > 0, got {args.seconds}")
+    try:
+        args.policies = resolve_policies([p for p in args.policies.split(",") if p])
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(f"--policies: {err}")
+    classical = [p.name for p in args.policies if not isinstance(p, LearnedPolicy)]
+    if classical:
+        parser.error(f"--policies: {', '.join(classical)} has no network to time")
     return args
 
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)
-    text = table([p for p in args.policies.split(",") if p], args.rows, args.blocks, args.seconds)
+    text = table(args.policies, args.rows, args.blocks, args.seconds)
     print(text, end="")
     if args.out is not None:
-        command = shlex.join(["python", "-m", "agents.bench_inference", *(argv or sys.argv[1:])])
+        given = sys.argv[1:] if argv is None else argv
+        command = shlex.join(["python", "-m", "agents.bench_inference", *given])
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(f"Command: `{command}`\n\n{text}")
 

@@ -44,8 +44,8 @@ def compare_rollout(
     """How many of the observations of ``policy``'s own training env (``envs`` sub-envs,
     sub-env i seeded ``seed`` + i, run by ``policy``'s deterministic actions over ``steps``
     steps) get different actions from SB3's ``model`` (on the same blocks of rows), and how many
-    there were. Each carries
-    its own state from step to step, and both get the same episode starts."""
+    there were. Each carries its own state from step to step, and both get the same episode
+    starts."""
     env = make_sb3_env(envs, **policy.env_kwargs)
     env.seed(seed)
     obs = env.reset()

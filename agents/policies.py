@@ -151,10 +151,9 @@ class LearnedPolicy:
         normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
         # Only an LSTM has a state to carry (SB3's other policies hand back whatever they get).
         state = state if self.recurrent else None
-        actions, state = predict_in_blocks(
+        return predict_in_blocks(
             self.policy.predict, normalised, state, episode_start, deterministic
         )
-        return actions, state if self.recurrent else None
 
 
 def is_policy_dir(path: Path, trust_pickle: bool = False) -> bool:

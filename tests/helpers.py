@@ -105,3 +105,13 @@ def peak_reference_speed(seed: int, **env_kwargs) -> float:
     times = np.linspace(0.0, 10.0, 2001)
     poses = env.unwrapped.core.reference_poses(0, times)
     return float(np.abs(np.diff(poses[:, :2], axis=0)).max() / (times[1] - times[0]))
+
+
+def markdown_rows(table: str) -> list[dict[str, str]]:
+    """The rows of the markdown table that the lines of ``table`` starting with "|" make, each a
+    dict by the header's names."""
+    lines = [line for line in table.splitlines() if line.startswith("|")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert set(lines[1].replace("|", "")) == {"-"}
+    return [dict(zip(head, (c.strip() for c in line.strip("|").split("|")), strict=True))
+            for line in lines[2:]]  # fmt: skip

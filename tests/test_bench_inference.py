@@ -4,7 +4,7 @@
 import pytest
 from agents import bench_inference
 
-from test_bench_train import rows_of
+from helpers import markdown_rows
 
 
 def test_one_row_per_policy_and_batch_with_each_block_against_one_call(tmp_path, capsys):
@@ -14,7 +14,7 @@ def test_one_row_per_policy_and_batch_with_each_block_against_one_call(tmp_path,
     text = out.read_text()
     assert text.startswith("Command: `python -m agents.bench_inference --rows 1,70")
     assert text.split("\n\n", 1)[1] in capsys.readouterr().out
-    rows = rows_of(text)
+    rows = markdown_rows(text)
     assert [(r["policy"], r["rows"]) for r in rows] == [
         ("ppo_hard_id", "1"),
         ("ppo_hard_id", "70"),
@@ -28,8 +28,16 @@ def test_one_row_per_policy_and_batch_with_each_block_against_one_call(tmp_path,
             assert float(ratio) == pytest.approx(float(micros.replace(",", "")) / whole, rel=0.02)
 
 
-@pytest.mark.parametrize("argv", [["--rows", "0"], ["--blocks", "8,-1"], ["--seconds", "0"]])
-def test_a_count_below_one_or_no_time_is_refused(argv, capsys):
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--rows", "0"],
+        ["--blocks", "8,-1"],
+        ["--seconds", "0"],
+        ["--policies", "zoo:ppo_hard_id,smc"],
+    ],
+)
+def test_a_count_below_one_no_time_or_a_policy_without_a_network_is_refused(argv, capsys):
     with pytest.raises(SystemExit):
         bench_inference.parse_args(argv)
     assert argv[0] in capsys.readouterr().err

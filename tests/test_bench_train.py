@@ -5,19 +5,13 @@ from agents import bench
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import VecNormalize
 
+from helpers import markdown_rows
+
 TINY = [
     "--ppo-envs", "2", "--ppo-batch", "64,128", "--ppo-steps", "512",
     "--sac-envs", "2", "--sac-batch", "32", "--sac-steps", "64",
     "--env-seconds", "0.05", "--torch-threads", "1",
 ]  # fmt: skip
-
-
-def rows_of(table: str) -> list[dict[str, str]]:
-    lines = [line for line in table.splitlines() if line.startswith("|")]
-    head = [c.strip() for c in lines[0].strip("|").split("|")]
-    assert set(lines[1].replace("|", "")) == {"-"}
-    return [dict(zip(head, (c.strip() for c in line.strip("|").split("|")), strict=True))
-            for line in lines[2:]]  # fmt: skip
 
 
 def test_bench_writes_one_row_per_setting_with_shares_that_sum_to_one(tmp_path, capsys):
@@ -26,7 +20,7 @@ def test_bench_writes_one_row_per_setting_with_shares_that_sum_to_one(tmp_path, 
     text = out.read_text()
     assert text.startswith("Command: `python -m agents.bench --ppo-envs 2")
     assert text.split("\n\n", 1)[1] in capsys.readouterr().out
-    rows = rows_of(text)
+    rows = markdown_rows(text)
     assert [(r["algo"], r["n_envs"], r["batch"]) for r in rows] == [
         ("ppo", "2", "64"),
         ("ppo", "2", "128"),
@@ -90,11 +84,11 @@ def test_compare_trains_each_config_as_written_and_divides_by_the_first(tmp_path
     )  # fmt: skip
     grid_table, compare_table = out.read_text().split("\n\n", 1)[1].split("\n\n")
     # Whole rollouts of each config's own n_envs x n_steps: 4 of 2 x 32 and 2 of 4 x 32 steps.
-    assert [(r["n_envs"], r["batch"], r["steps"]) for r in rows_of(grid_table)] == [
+    assert [(r["n_envs"], r["batch"], r["steps"]) for r in markdown_rows(grid_table)] == [
         ("2", "32", "256"),
         ("4", "64", "256"),
     ]
-    rows = rows_of(compare_table)
+    rows = markdown_rows(compare_table)
     assert [r["config"] for r in rows] == ["slow.yml", "wide.yml"]
     assert [(r["n_envs"], r["n_steps"], r["batch"], r["epochs"]) for r in rows] == [
         ("2", "32", "32", "1"),

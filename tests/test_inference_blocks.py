@@ -33,7 +33,7 @@ def batch(policy):
     return obs, state, starts
 
 
-def rows_of(state, rows):
+def state_rows(state, rows):
     return None if state is None else tuple(s[:, rows] for s in state)
 
 
@@ -51,11 +51,11 @@ def test_a_rows_action_is_the_same_alone_and_anywhere_in_a_batch(policy, batch):
     whole = policy.predict(obs, state, starts)
     assert np.abs(whole[0]).max() > 0  # the residual acts
     for i in (0, 1, INFERENCE_BLOCK - 1, INFERENCE_BLOCK, ROWS - 1):
-        alone = policy.predict(obs[i : i + 1], rows_of(state, [i]), starts[i : i + 1])
-        assert_same(alone, (whole[0][i : i + 1], rows_of(whole[1], [i])))
+        alone = policy.predict(obs[i : i + 1], state_rows(state, [i]), starts[i : i + 1])
+        assert_same(alone, (whole[0][i : i + 1], state_rows(whole[1], [i])))
     for rows in (slice(0, 2), slice(0, 3), slice(5, None), slice(None, None, -1)):
-        part = policy.predict(obs[rows], rows_of(state, rows), starts[rows])
-        assert_same(part, (whole[0][rows], rows_of(whole[1], rows)))
+        part = policy.predict(obs[rows], state_rows(state, rows), starts[rows])
+        assert_same(part, (whole[0][rows], state_rows(whole[1], rows)))
     if state is None:  # a single observation gives a single action
         np.testing.assert_array_equal(policy.predict(obs[7])[0], whole[0][7])
         # A network without recurrent state ignores whatever state it is handed.
