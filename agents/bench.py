@@ -262,13 +262,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         )
         parser.add_argument(
             f"--{algo}-envs",
-            type=positive_int_list(f"--{algo}-envs"),
+            type=positive_int_list,
             default=DEFAULT_ENVS[algo],
             help=f"comma-separated n_envs (default: {','.join(map(str, DEFAULT_ENVS[algo]))})",
         )
         parser.add_argument(
             f"--{algo}-batch",
-            type=positive_int_list(f"--{algo}-batch"),
+            type=positive_int_list,
             default=DEFAULT_BATCHES[algo],
             help="comma-separated batch sizes (default: "
             f"{','.join(map(str, DEFAULT_BATCHES[algo]))})",

@@ -81,13 +81,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--rows",
-        type=positive_int_list("--rows"),
+        type=positive_int_list,
         default=[1, 100, 1000],
         help="batch sizes (default: 1,100,1000)",
     )
     parser.add_argument(
         "--blocks",
-        type=positive_int_list("--blocks"),
+        type=positive_int_list,
         default=[64, INFERENCE_BLOCK, 1024],
         help=f"block sizes (default: 64,{INFERENCE_BLOCK},1024)",
     )

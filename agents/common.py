@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -177,21 +176,18 @@ def parse_seeds(text: str) -> list[int]:
     return list(dict.fromkeys(seeds))
 
 
-def positive_int_list(name: str) -> Callable[[str], list[int]]:
-    """An argparse ``type`` for option ``name``: comma-separated positive integers (``"16,64"``)."""
-
-    def parse(text: str) -> list[int]:
-        try:
-            values = [int(v) for v in text.split(",") if v.strip()]
-        except ValueError:
-            values = []
-        if not values or min(values) < 1:
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected comma-separated positive integers, got {text!r}"
-            )
-        return values
-
-    return parse
+def positive_int_list(text: str) -> list[int]:
+    """An argparse ``type``: comma-separated positive integers (``"16,64"``); argparse's error
+    names the option."""
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated positive integers, got {text!r}"
+        )
+    return values
 
 
 def number_list(text: str) -> list[float]:

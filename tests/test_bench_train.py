@@ -55,8 +55,8 @@ def test_instrumented_puts_every_method_back():
     ("args", "message"),
     [
         (["--algos", "td3"], "--algos: choose from ppo, sac"),
-        (["--ppo-envs", "0"], "--ppo-envs: expected comma-separated positive integers"),
-        (["--sac-batch", "x"], "--sac-batch: expected comma-separated positive integers"),
+        (["--ppo-envs", "0"], "argument --ppo-envs: expected comma-separated positive integers"),
+        (["--sac-batch", "x"], "argument --sac-batch: expected comma-separated positive integers"),
         (["--ppo-steps", "0"], "--ppo-steps must be at least 1"),
         (["--env-seconds", "0"], "--env-seconds must be positive"),
     ],
