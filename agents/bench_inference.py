@@ -72,7 +72,9 @@ def table(policies: list[LearnedPolicy], rows: list[int], blocks: list[int], sec
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.bench_inference", description=__doc__.splitlines()[0]
+    )
     parser.add_argument(
         "--policies",
         default="zoo:ppo_hard_id,zoo:rppo_hard_id",

@@ -4,16 +4,16 @@
         --seed 5000 [--every 2] [--copy-to agents/zoo/NAME] [--trust-pickle]
 
 Every checkpoint under ``RUN/checkpoints/`` and the run's final model are evaluated with the
-target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg (`agents.targets`'
-`TARGET_SMC`, ``--target smc``, and `TARGET_REALISTIC`, ``--target realistic``), ``--episodes``
-per cell from ``--seed``. Choose episodes the benchmark does not use (`make main` evaluates
-seeds 0–9, 0–999 on the realistic plant; the default is 5000), and enough of them to resolve
-the differences the target turns on (the default 300 puts two standard errors of a chattering
-ratio on the realistic plant near 0.1 %). The candidate that meets the target in the most
-cells wins; a tie goes to the one with the fewest cells that have a slack episode, then to the
-one whose worst cell is nearest its bounds (the smallest largest ratio of rmse_pos, chattering
-and, where the target bounds it, energy to the target's bounds; see `worst_ratio`), then to the
-later one.
+target's baseline, on the target's tasks and condition at 1.5, 2.5 and 3.5 kg
+(`agents.targets`' `TARGET_SMC`, ``--target smc``, and `TARGET_REALISTIC`, ``--target
+realistic``), ``--episodes`` per cell from ``--seed``. Choose episodes the benchmark does not
+use (`make main` evaluates seeds 0–9, and 0–99 on the realistic plant, 0–999 with `--full`; the
+default is 5000), and enough of them to resolve the differences the target turns on (the
+default 300 puts two standard errors of a chattering ratio on the realistic plant near 0.1 %).
+The candidate that meets the target in the most cells wins; a tie goes to the one with the
+fewest cells that have a slack episode, then to the one whose worst cell is nearest its bounds
+(the smallest largest ratio of rmse_pos, chattering and, where the target bounds it, energy to
+the target's bounds; see `worst_ratio`), then to the later one.
 
 Several runs (``agents.select RUN_A RUN_B ... --target hard_validation``) are judged together:
 every candidate of each on the same episodes, each named ``RUN/CANDIDATE``, one winner by the

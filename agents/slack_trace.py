@@ -129,13 +129,38 @@ def main(argv: list[str] | None = None) -> None:
         description="Plot the tensions of the first slack episode of the first policy, "
         "replayed under every policy.",
     )
-    parser.add_argument("--policies", default="smc_integral,smc_integral_floor")
-    parser.add_argument("--task", default="random")
-    parser.add_argument("--mass", type=float, default=2.5)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--episodes", type=int, default=64)
-    parser.add_argument("--out", type=Path, default=Path("results/slack_episode.png"))
+    parser.add_argument(
+        "--policies",
+        default="smc_integral,smc_integral_floor",
+        help="comma-separated policies as agents.evaluate names them; the first one's slack "
+        "episode is replayed under each (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--task", default="random", help="the reference task (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--mass", type=float, default=2.5, help="true platform mass, kg (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of episode 0 of the search (default: 0)"
+    )
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=64,
+        help="episodes searched for a slack one (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results/slack_episode.png"),
+        help="the figure (default: %(default)s)",
+    )
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    if not args.mass > 0:
+        parser.error("--mass must be positive (kg)")
     policies = resolve_policies([p for p in args.policies.split(",") if p])
     path, found = slack_figure(policies, args.task, args.mass, args.seed, args.episodes, args.out)
     if path is None:

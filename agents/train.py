@@ -578,7 +578,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--task", default=None, help="training task, overriding the config's env.task (e.g. random)"
     )
     parser.add_argument(
-        "--config", type=Path, default=None, help="YAML config (default: agents/configs/<algo>.yml)"
+        "--config",
+        type=Path,
+        default=None,
+        help="YAML config (default: agents/configs/<algo>.yml; rppo has none, so it needs one)",
     )
     parser.add_argument("--seed", type=int, default=None, help="seed of the model and the envs")
     parser.add_argument(

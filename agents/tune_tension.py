@@ -66,9 +66,23 @@ def main(argv: list[str] | None = None) -> None:
         description="Choose the planning floor and the tension-feedback gain of the "
         "tension-aware integral SMC on validation episodes of the realistic plant.",
     )
-    parser.add_argument("--floors", type=number_list, default=[5.0, 7.5, 10.0, 12.5, 15.0, 20.0])
-    parser.add_argument("--gains", type=number_list, default=[20.0, 50.0, 100.0, 200.0, 500.0])
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per cell")
+    parser.add_argument(
+        "--floors",
+        type=number_list,
+        default=[5.0, 7.5, 10.0, 12.5, 15.0, 20.0],
+        help="comma-separated planning floors T of smc_integral_floor:T, N "
+        "(default: 5,7.5,10,12.5,15,20)",
+    )
+    parser.add_argument(
+        "--gains",
+        type=number_list,
+        default=[20.0, 50.0, 100.0, 200.0, 500.0],
+        help="comma-separated tension-feedback gains G of smc_integral_tfb:G, 1/s "
+        "(default: 20,50,100,200,500)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=100, help="episodes per cell (default: %(default)s)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:

@@ -24,7 +24,7 @@ policy: MlpPolicy
 total_timesteps: 6000000
 n_envs: 16
 torch_threads: 1   # trained beside another run
-init_log_std: -2.5          # initial exploration std 0.08 (0.4 m/s² of residual)
+init_log_std: -2.5          # initial exploration std 0.08 (0.08 m/s², m/s², rad/s² of residual at residual_scale 1)
 checkpoint_every: 1000000
 env:
   task: random

@@ -124,7 +124,9 @@ def numpy_rate(model: ModuleType, n: int, seconds: float) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m cablegym.bench", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--out", type=Path, default=Path("results"), help="folder for the plot")
     parser.add_argument("--seconds", type=float, default=1.0, help="time per measurement, s")
     args = parser.parse_args(argv)

@@ -26,13 +26,13 @@ class CableRobotVecEnv(VecEnv):
     Takes every keyword argument of `cablegym.CableRobotEnv`, plus ``num_threads`` (0: one per
     core) and ``step_info`` (default True: every step's info dicts hold ``"tension"`` and
     ``"tracking_error"``, and ``"reward_base"`` where ``reward_relative_to_base`` is set; False
-    leaves them empty except at episode ends, which saves SB3's per-env dicts about 0.6 µs per
-    robot per step, a quarter of the step at batch 256, for learners that read only episode
-    ends). Episodes reset in the step that ends them:
-    ``info["terminal_observation"]`` holds the last observation, ``info["TimeLimit.truncated"]``
-    tells truncation from termination, ``info["termination_reason"]`` and
-    ``info["episode_metrics"]`` describe the episode. Every step returns fresh arrays.
-    ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s + i.
+    leaves them empty except at episode ends, which saves building SB3's per-env dicts every
+    step, for learners that read only episode ends; docs/performance.md measures it). Episodes
+    reset in the step that ends them: ``info["terminal_observation"]`` holds the last
+    observation, ``info["TimeLimit.truncated"]`` tells truncation from termination,
+    ``info["termination_reason"]`` and ``info["episode_metrics"]`` describe the episode. Every
+    step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s +
+    i.
     """
 
     def __init__(
