@@ -36,8 +36,9 @@ def simulate(
 
     Returns:
         ``{"pose": (T+1, 3), "velocity": (T+1, 3), "tension": (T, 4), "diverged": bool}``;
-        ``tension[k]`` is at the start of interval k. A diverging run stops at its last finite
-        state (fewer rows) with ``diverged`` True.
+        ``tension[k]`` is at the start of interval k. A diverging run (a state component
+        non-finite or beyond 10⁶) stops at its last state within that bound (fewer rows) with
+        ``diverged`` True.
     """
     u = np.asarray(torques, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 4:

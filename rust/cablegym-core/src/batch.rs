@@ -46,7 +46,7 @@ pub enum Reason {
     Slack = 1,
     /// The platform left the workspace box.
     Workspace = 2,
-    /// The state became non-finite (the simulation diverged).
+    /// The state became non-finite or left `plant::STATE_BOUND` (the simulation diverged).
     NonFinite = 3,
 }
 
@@ -1106,7 +1106,7 @@ fn record_tick(
     p.law_cmd_sum += tick.law_cmd;
     p.penalty += tick.tension.map(|tau| (tau_min - tau).max(0.0)).sum() / tau_min;
     p.infeasible += u32::from(!tick.feasible);
-    p.ticking = robot.lp.state.is_finite();
+    p.ticking = robot.lp.state.is_bounded();
 }
 
 /// The end of a robot's agent step: reward, flags, observation and info row, and the
@@ -1136,9 +1136,9 @@ fn end_step(
     } = p;
     let ticks = cfg.ticks_per_step();
     robot.steps += 1;
-    let diverged = !robot.lp.state.is_finite();
+    let diverged = !robot.lp.state.is_bounded();
     if diverged {
-        // Never hand NaN to the caller: the last finite state (with its torques and time) stands
+        // Never hand NaN to the caller: the last bounded state (with its torques and time) stands
         // in for the observation.
         robot.lp.state = before;
         robot.last_u = before_u;

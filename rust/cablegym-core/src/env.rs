@@ -337,7 +337,7 @@ env_options! {
         doc: "motor torque per unit action in `\"torque\"` mode (r τ_max)",
     }
     "mass" => mass: Range = Range::point(2.5); {
-        kind: Kind::Range, unit: "kg", bounds: Some(Bounds::left_open(0.0, MAX_MASS)),
+        kind: Kind::Range, unit: "kg", bounds: Some(Bounds::closed(MIN_MASS, MAX_MASS)),
         per_episode: true, none_default: false,
         doc: "true platform mass; training uses (1.5, 3.5)",
     }

@@ -3,7 +3,7 @@
 
 use crate::closed_loop::{ClosedLoop, Command};
 use crate::controller::{check_integral_gain, BaseController, IntegralGains, Law};
-use crate::error::{positive, Error, Result};
+use crate::error::{positive_at_most, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
 use crate::params::RobotParams;
 use crate::plant::{check_step, Plant, PlantKind};
@@ -147,10 +147,16 @@ pub struct ExperimentResult {
     pub trace: Option<Trace>,
 }
 
-/// Runs an experiment: plant with the true mass, controller on the nominal model.
+/// The longest experiment, s of simulated time: an hour at 1 kHz is 3.6·10⁶ ticks, about 20 s of
+/// computing, and its trace about 0.4 GB. Experiments run without the GIL, so Ctrl-C waits for
+/// the run to end; the bound keeps that wait short.
+pub const MAX_EXPERIMENT_TIME: f64 = 3600.0;
+
+/// Runs an experiment: plant with the true mass, controller on the nominal model. Errors name
+/// the Python arguments of `cablegym.run_experiment` (`episode_time`, `base`).
 pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     check_step("control_dt", cfg.control_dt, 0.1)?;
-    positive("duration", cfg.duration)?;
+    positive_at_most("episode_time", cfg.duration, MAX_EXPERIMENT_TIME)?;
     check_integral_gain(&cfg.integral_gain)?;
     if cfg.substeps == 0 {
         return Err(Error::invalid("substeps", 0, "an integer >= 1"));
@@ -159,7 +165,9 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     let plant = Plant::new(nominal.with_mass(cfg.mass)?, cfg.plant)?;
     let tau_min = plant.params().tau_min;
     let controller = BaseController::new(
-        Law::by_name(&cfg.controller)?.with_integral_gain(cfg.integral_gain),
+        Law::by_name(&cfg.controller)
+            .map_err(|_| Error::unknown("base", &cfg.controller, &Law::NAMES))?
+            .with_integral_gain(cfg.integral_gain),
         Plant::new(nominal, cfg.plant.controller_model())?,
     );
     let mut robot = ClosedLoop::new(plant, Some(controller), cfg.control_dt, cfg.substeps);
@@ -192,7 +200,7 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
             tr.tension.push(tick.tension);
             tr.torque.push(tick.u);
         }
-        if !robot.state.is_finite() {
+        if !robot.state.is_bounded() {
             diverged = true;
             break;
         }

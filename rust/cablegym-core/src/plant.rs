@@ -62,11 +62,29 @@ pub struct State {
     pub drum_vel: Vec4,
 }
 
+/// The magnitude of a state component (m, rad, m/s or rad/s) beyond which the simulation counts as
+/// diverged: about 10⁶ times the workspace's size and the platform's and drums' speeds in any
+/// controlled motion, yet small enough that the tensions, errors and rewards computed from such a
+/// state stay finite (a finite state of 10¹⁴⁷ rad gives NaN tensions).
+pub const STATE_BOUND: f64 = 1e6;
+
 impl State {
     /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
         // A NaN or an infinity anywhere makes the sum non-finite (inf − inf is NaN).
         (self.pose.sum() + self.vel.sum() + self.drum.sum() + self.drum_vel.sum()).is_finite()
+    }
+
+    /// Whether every component is finite and at most `STATE_BOUND` in magnitude: the test of a
+    /// simulation that has not diverged.
+    pub fn is_bounded(&self) -> bool {
+        let largest = self
+            .pose
+            .amax()
+            .max(self.vel.amax())
+            .max(self.drum.amax())
+            .max(self.drum_vel.amax());
+        self.is_finite() && largest <= STATE_BOUND
     }
 
     /// A platform pose and velocity with the drums at rest at zero.
@@ -538,7 +556,7 @@ pub fn simulate(
     for u in torques {
         out.tension.push(plant.evaluate(&state, u).tension);
         let next = plant.advance(&state, u, dt, substeps);
-        if !next.is_finite() {
+        if !next.is_bounded() {
             out.diverged = true;
             out.tension.pop();
             break;
@@ -1217,6 +1235,21 @@ pub fn check_step(field: &str, dt: f64, max: f64) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_huge_finite_state_is_not_bounded() {
+        let home = State::platform(Vec3::new(0.1, -0.2, 0.3), Vec3::new(1.0, 2.0, -3.0));
+        assert!(home.is_bounded());
+        let mut huge = home;
+        huge.pose.z = 6.6e147;
+        assert!(huge.is_finite() && !huge.is_bounded());
+        let mut spinning = home;
+        spinning.drum_vel[2] = -2.0 * STATE_BOUND;
+        assert!(!spinning.is_bounded());
+        let mut nan = home;
+        nan.vel.x = f64::NAN;
+        assert!(!nan.is_bounded());
+    }
 
     #[test]
     fn unknown_plant_lists_valid_names() {

@@ -5,11 +5,12 @@ use crate::config::{config_dict, config_from_dict};
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use crate::sim::metrics_dict;
 use cablegym_core::batch::{self, Autoreset, Batch, Overrides, Reason};
+use numpy::ndarray::Dimension;
 use numpy::{
-    PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
-    PyReadwriteArray2, PyUntypedArrayMethods,
+    Element, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1,
+    PyReadonlyArray2, PyReadwriteArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyIndexError;
+use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -42,6 +43,39 @@ fn shape_check(name: &str, got: &[usize], want: &[usize]) -> PyResult<()> {
             "{name} must have shape {want:?}, got {got:?}"
         )))
     }
+}
+
+/// `a` borrowed for writing. numpy's own extraction panics where the array is read-only or is
+/// another argument of the same call; this names the argument in a ValueError instead.
+fn writable<'py, T: Element, D: Dimension>(
+    name: &str,
+    a: &Bound<'py, PyArray<T, D>>,
+) -> PyResult<PyReadwriteArray<'py, T, D>> {
+    a.try_readwrite().map_err(|e| {
+        PyValueError::new_err(format!(
+            "{name} must be a writeable array that no other argument shares ({e})"
+        ))
+    })
+}
+
+/// `a` borrowed for reading, or a ValueError naming it where another argument writes to it.
+fn readable<'py, T: Element, D: Dimension>(
+    name: &str,
+    a: &Bound<'py, PyArray<T, D>>,
+) -> PyResult<PyReadonlyArray<'py, T, D>> {
+    a.try_readonly().map_err(|e| {
+        PyValueError::new_err(format!(
+            "{name} must not share memory with an output argument ({e})"
+        ))
+    })
+}
+
+/// An optional input borrowed for reading (see `readable`).
+fn readable_opt<'py, T: Element, D: Dimension>(
+    name: &str,
+    a: Option<&Bound<'py, PyArray<T, D>>>,
+) -> PyResult<Option<PyReadonlyArray<'py, T, D>>> {
+    a.map(|a| readable(name, a)).transpose()
 }
 
 /// The contiguous data of an optional (N,) input, shape-checked.
@@ -117,16 +151,22 @@ impl BatchCore {
     /// are read and checked, all before any robot is reset.
     #[pyo3(signature = (obs, info, seeds=None, mask=None, mass=None, init_pose=None))]
     #[allow(clippy::too_many_arguments)]
-    fn reset(
+    fn reset<'py>(
         &mut self,
-        py: Python<'_>,
-        mut obs: PyReadwriteArray2<'_, f32>,
-        mut info: PyReadwriteArray2<'_, f64>,
-        seeds: Option<PyReadonlyArray1<'_, u64>>,
-        mask: Option<PyReadonlyArray1<'_, bool>>,
-        mass: Option<PyReadonlyArray1<'_, f64>>,
-        init_pose: Option<PyReadonlyArray2<'_, f64>>,
+        py: Python<'py>,
+        obs: &Bound<'py, PyArray2<f32>>,
+        info: &Bound<'py, PyArray2<f64>>,
+        seeds: Option<&Bound<'py, PyArray1<u64>>>,
+        mask: Option<&Bound<'py, PyArray1<bool>>>,
+        mass: Option<&Bound<'py, PyArray1<f64>>>,
+        init_pose: Option<&Bound<'py, PyArray2<f64>>>,
     ) -> PyResult<()> {
+        let seeds = readable_opt("seeds", seeds)?;
+        let mask = readable_opt("mask", mask)?;
+        let mass = readable_opt("mass", mass)?;
+        let init_pose = readable_opt("init_pose", init_pose)?;
+        let mut obs = writable("obs", obs)?;
+        let mut info = writable("info", info)?;
         let n = self.inner.len();
         shape_check("obs", obs.shape(), &[n, self.obs_dim()])?;
         shape_check("info", info.shape(), &[n, batch::INFO_DIM])?;
@@ -160,18 +200,25 @@ impl BatchCore {
     /// Steps every robot with `actions` (N, action_dim) float32, writing every output array in
     /// place. `autoreset` is "disabled", "next_step" or "same_step".
     #[allow(clippy::too_many_arguments)]
-    fn step(
+    fn step<'py>(
         &mut self,
-        py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f32>,
+        py: Python<'py>,
+        actions: &Bound<'py, PyArray2<f32>>,
         autoreset_mode: &str,
-        mut obs: PyReadwriteArray2<'_, f32>,
-        mut final_obs: PyReadwriteArray2<'_, f32>,
-        mut reward: PyReadwriteArray1<'_, f32>,
-        mut terminated: PyReadwriteArray1<'_, bool>,
-        mut truncated: PyReadwriteArray1<'_, bool>,
-        mut info: PyReadwriteArray2<'_, f64>,
+        obs: &Bound<'py, PyArray2<f32>>,
+        final_obs: &Bound<'py, PyArray2<f32>>,
+        reward: &Bound<'py, PyArray1<f32>>,
+        terminated: &Bound<'py, PyArray1<bool>>,
+        truncated: &Bound<'py, PyArray1<bool>>,
+        info: &Bound<'py, PyArray2<f64>>,
     ) -> PyResult<()> {
+        let actions = readable("actions", actions)?;
+        let mut obs = writable("obs", obs)?;
+        let mut final_obs = writable("final_obs", final_obs)?;
+        let mut reward = writable("reward", reward)?;
+        let mut terminated = writable("terminated", terminated)?;
+        let mut truncated = writable("truncated", truncated)?;
+        let mut info = writable("info", info)?;
         let n = self.inner.len();
         let d = self.obs_dim();
         shape_check("actions", actions.shape(), &[n, self.action_dim()])?;

@@ -110,7 +110,7 @@ fn warn_alias(py: Python<'_>, old: &str, new: &str) -> PyResult<()> {
 
 /// An `EnvConfig` from the defaults with the entries of `d` applied. A `base` of None (or none)
 /// follows the action; an old name of `DEPRECATED_ALIASES` sets its new one (a value of None:
-/// nothing) and warns.
+/// nothing) and warns; an old name beside its new one is a TypeError, as in Python's envs.
 pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
     let mut c = EnvConfig::default();
     let mut task_name = "circle".to_string();
@@ -122,7 +122,7 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
         if let Some((old, new)) = DEPRECATED_ALIASES.iter().find(|(old, _)| *old == key) {
             warn_alias(d.py(), old, new)?;
             if !v.is_none() {
-                aliased.push((*new, v));
+                aliased.push((*old, *new, v));
             }
             continue;
         }
@@ -139,8 +139,13 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
             }
         }
     }
-    // An old name wins over its new one, as it did when both were options.
-    for (name, v) in aliased {
+    for (old, name, v) in aliased {
+        // Which of the two values was meant cannot be known.
+        if d.contains(name)? {
+            return Err(PyTypeError::new_err(format!(
+                "got both option {name} and its deprecated name {old}: pass only {name}"
+            )));
+        }
         let spec = options::spec(name).expect("an alias names an option");
         c.set(name, value(spec, &v)?).map_err(to_py)?;
     }

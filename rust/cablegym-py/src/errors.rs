@@ -6,19 +6,19 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 create_exception!(
-    _core,
+    cablegym,
     InvalidParameterError,
     PyValueError,
     "A parameter is out of its valid range."
 );
 create_exception!(
-    _core,
+    cablegym,
     InvalidShapeError,
     PyValueError,
     "An array or list has the wrong shape."
 );
 create_exception!(
-    _core,
+    cablegym,
     UnknownChoiceError,
     PyValueError,
     "A name is not one of the valid choices."
