@@ -147,8 +147,25 @@ class LearnedPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """The policy's action for raw (unnormalised) observations ``obs``, and its state."""
-        normalised = self.normalizer.normalize(np.asarray(obs, dtype=np.float32))
+        """The policy's action for raw (unnormalised) observations ``obs``, and its state.
+
+        ``obs`` is one observation (obs_dim,) or rows (n, obs_dim) of finite numbers; ValueError
+        otherwise.
+        """
+        obs = np.asarray(obs, dtype=np.float32)
+        # Checked here, before the normalisation and the network, whose own errors (numpy's
+        # broadcasting, torch's distribution constraints) name neither the observation nor the
+        # shape it should have.
+        (obs_dim,) = self.normalizer.obs_mean.shape
+        if obs.shape[-1:] != (obs_dim,) or obs.ndim > 2:
+            raise ValueError(
+                f"observation must have shape (n, {obs_dim}) or ({obs_dim},), got {obs.shape}"
+            )
+        if not np.isfinite(obs).all():
+            raise ValueError(
+                f"observation must be finite, of shape (n, {obs_dim}); it has NaN or inf"
+            )
+        normalised = self.normalizer.normalize(obs)
         # Only an LSTM has a state to carry (SB3's other policies hand back whatever they get).
         state = state if self.recurrent else None
         return predict_in_blocks(

@@ -45,15 +45,10 @@ def assert_steps_alike(env, twin, steps: int = 5) -> None:
         ("residual", np.zeros(2)),
         ("residual", np.zeros((1, 3))),
         ("residual", 0.0),
-        ("residual", ["a", "b", "c"]),
-        ("residual", "abc"),
-        ("residual", None),
-        ("residual", [0.0, None, 0.0]),
         ("residual_torque", np.zeros(3)),
-        ("residual_torque", np.array(["0", "0", "0", "0"])),
     ],
 )
-def test_wrong_action_shape_or_dtype_names_the_expected_shape(action, bad):
+def test_wrong_action_shape_names_the_expected_shape(action, bad):
     env, twin = twins(action=action)
     size = env.action_space.shape[0]
     with pytest.raises(ValueError, match=rf"\({size},\)"):
@@ -61,11 +56,43 @@ def test_wrong_action_shape_or_dtype_names_the_expected_shape(action, bad):
     assert_steps_alike(env, twin)  # the refused step changed nothing
 
 
+@pytest.mark.parametrize(
+    ("action", "bad"),
+    [
+        ("residual", ["a", "b", "c"]),
+        ("residual", "abc"),
+        ("residual", None),
+        ("residual", [0.0, None, 0.0]),
+        ("residual", np.array([True, False, True])),
+        ("residual", np.array([0.0, 0.0, 0.0], dtype=object)),
+        ("residual_torque", np.array(["0", "0", "0", "0"])),
+    ],
+)
+def test_an_action_that_is_not_numbers_is_a_type_error_naming_action_and_its_shape(action, bad):
+    env, twin = twins(action=action)
+    size = env.action_space.shape[0]
+    with pytest.raises(TypeError, match=rf"^action must be a float array of shape \({size},\)"):
+        env.step(bad)
+    assert_steps_alike(env, twin)
+
+
 @pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
 def test_non_finite_action_is_refused(value):
     env, twin = twins()
     with pytest.raises(ValueError, match="NaN or inf"):
         env.step(np.array([0.0, value, 0.0], dtype=np.float32))
+    assert_steps_alike(env, twin)
+
+
+@pytest.mark.parametrize("value", [1e40, -1e39])
+def test_a_float64_action_beyond_float32s_range_is_refused_as_non_finite(value):
+    # Finite as float64, inf once cast for the core (numpy's overflow warning is an error here).
+    env, twin = twins()
+    with pytest.raises(ValueError, match="NaN or inf"):
+        env.step(np.array([0.0, value, 0.0]))
+    envs = cablegym.CableRobotVectorEnv(2)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        envs.step(np.array([[0.0, value, 0.0], [0.0, 0.0, 0.0]]))
     assert_steps_alike(env, twin)
 
 
@@ -345,3 +372,34 @@ def test_diverging_step_terminates_with_the_last_finite_state(torque_scale):
 def test_counts_and_seeds_of_the_wrong_type_or_range(make, error, message):
     with pytest.raises(error, match=message):
         make()
+
+
+@pytest.mark.parametrize(
+    ("seed", "error"),
+    [
+        (-1, InvalidParameterError),
+        (2**64, InvalidParameterError),
+        (True, TypeError),
+        (np.True_, TypeError),
+        ("1", TypeError),
+        (1.0, TypeError),
+    ],
+)
+def test_the_single_env_checks_a_seed_as_the_vector_env_before_reseeding(seed, error):
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
+    env.reset(seed=5, options={"task": "step_x"})  # an episode core, seeded from np_random
+    state = env.np_random.bit_generator.state
+    with pytest.raises(error, match=r"seed must be an integer in \[0, 2\*\*64\) or None"):
+        env.reset(seed=seed)
+    with pytest.raises(error, match="seed must be an integer"):
+        cablegym.CableRobotVectorEnv(1).reset(seed=seed)
+    assert env.np_random.bit_generator.state == state  # refused before Gymnasium reseeded
+
+
+@pytest.mark.parametrize("seed", [np.int64(3), np.uint64(3)])
+def test_the_single_env_takes_a_numpy_integer_seed_as_the_vector_env_does(seed):
+    env = cablegym.CableRobotEnv(task="random")
+    envs = cablegym.CableRobotVectorEnv(1, task="random")
+    obs, _ = env.reset(seed=seed)
+    np.testing.assert_array_equal(obs, envs.reset(seed=seed)[0][0])
+    np.testing.assert_array_equal(obs, env.reset(seed=3)[0])

@@ -1,6 +1,8 @@
 """A learned policy's action for an observation does not depend on the batch it comes in
 (`agents.policies.predict_in_blocks`), so an episode's figures do not depend on how many episodes
-were evaluated beside it."""
+were evaluated beside it; an observation of the wrong shape or not finite is refused first."""
+
+import re
 
 import numpy as np
 import pytest
@@ -83,3 +85,19 @@ def test_an_episode_run_alone_repeats_its_row_of_a_larger_evaluation(policy):
     whole = evaluate.evaluate(*args)
     assert evaluate.evaluate(*args, chunk=1) == whole
     assert len({r["rmse_pos_mm"] for r in whole}) == 5  # five different episodes
+
+
+def test_an_observation_of_the_wrong_width_or_not_finite_is_refused_naming_its_shape(policy, batch):
+    # Before the check, numpy's broadcasting or torch's distribution constraints raised.
+    obs, state, starts = batch
+    width = obs.shape[1]
+    expected = f"observation must have shape (n, {width}) or ({width},), got"
+    for wrong in (obs[:, :-1], obs[0, 1:], np.zeros((2, 3, width)), np.float32(1.0)):
+        with pytest.raises(ValueError, match=re.escape(f"{expected} {wrong.shape}")):
+            policy.predict(wrong)
+    finite = re.escape(f"observation must be finite, of shape (n, {width}); it has NaN or inf")
+    for value in (np.nan, np.inf):
+        bad = obs.copy()
+        bad[3, 5] = value
+        with pytest.raises(ValueError, match=finite):
+            policy.predict(bad, state, starts)

@@ -120,6 +120,22 @@ def test_sb3_is_an_attribute_imported_on_first_use():
     assert out.stdout.strip() == "(2, 28)"
 
 
+def test_matplotlib_is_imported_only_when_an_env_first_renders():
+    code = (
+        "import sys, cablegym\n"
+        "assert 'matplotlib' not in sys.modules\n"
+        "env = cablegym.CableRobotEnv(render_mode='rgb_array')\n"
+        "envs = cablegym.CableRobotVectorEnv(2, render_mode='rgb_array')\n"
+        "env.reset(seed=0)\n"
+        "assert 'matplotlib' not in sys.modules\n"
+        "print(env.render().shape, envs.render().shape)\n"
+        "assert 'matplotlib' in sys.modules\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(480, 480, 3) (240, 480, 3)"
+
+
 def test_a_missing_attribute_of_cablegym_is_an_attribute_error():
     with pytest.raises(AttributeError, match="no attribute 'sb4'"):
         cablegym.sb4  # noqa: B018
@@ -203,6 +219,25 @@ def test_a_bad_reset_option_value_is_refused_and_leaves_the_env_as_it_was():
     np.testing.assert_array_equal(plain, again)
 
 
+def test_a_nan_mass_or_init_pose_is_refused_as_the_constructor_refuses_a_nan_mass():
+    # NaN is the vector env's "keep this sub-env's draw"; a single env has no use for it.
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5), init_pose_noise=0.05)
+    _, plain = rollout(env, seed=5)
+    with pytest.raises(InvalidParameterError) as constructor:
+        cablegym.CableRobotEnv(mass=float("nan"))
+    with pytest.raises(InvalidParameterError) as reset:
+        env.reset(seed=5, options={"mass": float("nan")})
+    assert str(reset.value) == str(constructor.value)
+    with pytest.raises(InvalidParameterError, match="invalid mass = NaN"):
+        env.reset(options={"mass": np.float32("nan")})
+    with pytest.raises(InvalidParameterError, match="invalid init_pose"):
+        env.reset(seed=5, options={"init_pose": [np.nan] * 3})
+    with pytest.raises(InvalidParameterError, match="invalid init_pose"):
+        env.reset(seed=5, options={"init_pose": [np.nan] * 3, "mass": 3.0})
+    _, again = rollout(env, seed=5)
+    np.testing.assert_array_equal(plain, again)
+
+
 def test_every_reset_option_is_an_env_option_that_keeps_the_spaces():
     env = cablegym.CableRobotEnv()
     values = {
@@ -240,6 +275,30 @@ def test_vector_env_reset_refuses_options_other_than_its_own():
     with pytest.raises(ValueError, match="unknown key 'inertia'.*reset_mask.*mass.*init_pose"):
         envs.reset(seed=0, options={"inertia": 0.06})
     envs.reset(seed=0, options={"reset_mask": np.array([True, False])})
+
+
+def test_vector_env_reset_options_must_be_a_dict_as_for_the_single_env():
+    envs = cablegym.CableRobotVectorEnv(2)
+    for options in ([1], [], ("mass", 3.0)):
+        with pytest.raises(TypeError, match="reset options must be a dict or None, got"):
+            envs.reset(seed=0, options=options)
+
+
+def test_vector_env_reset_gives_a_number_mass_to_every_sub_env():
+    envs = cablegym.CableRobotVectorEnv(3, task="random", mass=(1.5, 3.5))
+    twin = cablegym.CableRobotVectorEnv(3, task="random", mass=(1.5, 3.5))
+    obs, info = envs.reset(seed=0, options={"mass": 3.0})
+    expected, _ = twin.reset(seed=0, options={"mass": [3.0, 3.0, 3.0]})
+    assert list(info["mass"]) == [3.0] * 3
+    np.testing.assert_array_equal(obs, expected)
+    mask = np.array([False, True, False])
+    _, info = envs.reset(options={"mass": 2.0, "reset_mask": mask})
+    assert info["mass"][1] == 2.0 and list(info["_mass"]) == [False, True, False]
+    shape = r"option mass must be a number or an array of shape \(num_envs,\) = \(3,\)"
+    with pytest.raises(cablegym.InvalidShapeError, match=rf"{shape}, got shape \(2,\)"):
+        envs.reset(options={"mass": [3.0, 3.0]})
+    with pytest.raises(TypeError, match=rf"{shape} of numbers, got dtype bool"):
+        envs.reset(options={"mass": True})
 
 
 def test_sb3_vec_env_refuses_reset_options():

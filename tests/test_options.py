@@ -108,6 +108,25 @@ def test_an_old_name_warns_and_sets_its_option(old, value, new):
         _core.validate_config({old: value})
 
 
+@pytest.mark.parametrize(("old", "value", "new"), ALIASES)
+def test_an_old_name_beside_its_new_one_is_a_type_error(old, value, new):
+    # Which of the two values was meant cannot be known (the old one used to win silently).
+    both = {old: value, new: value[0]}
+    message = f"got both option {new} and its deprecated name {old}: pass only {new}"
+    for make in (
+        cablegym.CableRobotEnv,
+        lambda **kw: cablegym.CableRobotVectorEnv(2, **kw),
+        lambda **kw: cablegym.sb3.CableRobotVecEnv(2, **kw),
+        env_options,
+    ):
+        with pytest.raises(TypeError, match=message):
+            make(**both)
+    with pytest.raises(TypeError, match=message):
+        cablegym.CableRobotEnv().reset(seed=0, options=both)
+    with pytest.deprecated_call(), pytest.raises(TypeError, match=message):
+        _core.validate_config(both)
+
+
 def test_an_old_mass_range_of_none_leaves_mass_as_given():
     with pytest.deprecated_call():
         env = cablegym.CableRobotEnv(mass=3.0, mass_range=None)

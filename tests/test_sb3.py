@@ -112,6 +112,92 @@ def test_step_returns_fresh_arrays():
         assert not np.shares_memory(a, b)
 
 
+def seeded_reset(seed: int, n: int = 3) -> np.ndarray:
+    env = CableRobotVecEnv(n, **KWARGS)
+    env.seed(seed)
+    return env.reset()
+
+
+@pytest.mark.parametrize(
+    ("seed", "error", "message"),
+    [
+        (-1, cablegym.InvalidParameterError, r"seed must be an integer in \[0, 2\*\*64\)"),
+        (2**64 - 1, cablegym.InvalidParameterError, r"seed \+ num_envs - 1 must be < 2\*\*64"),
+        (2**64 - 2, cablegym.InvalidParameterError, r"seed \+ num_envs - 1"),
+        (True, TypeError, "seed must be an integer"),
+        (1.5, TypeError, "seed must be an integer"),
+        ("7", TypeError, "seed must be an integer"),
+    ],
+)
+def test_seed_refuses_a_bad_seed_at_once_and_keeps_the_pending_one(seed, error, message):
+    env = CableRobotVecEnv(3, **KWARGS)
+    env.seed(5)
+    with pytest.raises(error, match=message):
+        env.seed(seed)
+    np.testing.assert_array_equal(env.reset(), seeded_reset(5))  # seed 5 still pending
+    env.step(np.zeros((3, 3), dtype=np.float32))
+    with pytest.raises(error):
+        env.seed(seed)
+    env.reset()  # nothing pending: the streams continue
+
+
+def test_seed_takes_the_largest_seeds_and_numpy_integers():
+    env = CableRobotVecEnv(3, **KWARGS)
+    assert env.seed(2**64 - 3) == [2**64 - 3, 2**64 - 2, 2**64 - 1]
+    env.reset()
+    # Python ints: np.int64's seed + i would overflow past 2**63 - 1.
+    assert env.seed(np.int64(2**63 - 1)) == [2**63 - 1, 2**63, 2**63 + 1]
+    env.reset()
+    assert env.seed(np.uint64(5)) == [5, 6, 7]
+    np.testing.assert_array_equal(env.reset(), seeded_reset(5))
+
+
+def episodes_ended(n: int = 3) -> CableRobotVecEnv:
+    """A VecEnv whose sub-envs have each finished a 10-step episode on its own random task."""
+    env = CableRobotVecEnv(n, **{**KWARGS, "episode_time": 0.1})
+    env.seed(0)
+    env.reset()
+    for _ in range(10):
+        env.step(np.zeros((n, 3), dtype=np.float32))
+    return env
+
+
+def test_env_method_gives_each_indexed_sub_envs_episode_metrics():
+    env = episodes_ended()
+    own = [env.episode_metrics(i) for i in range(3)]
+    assert own[1] != own[2]
+    assert env.env_method("episode_metrics", indices=[1, 2]) == own[1:]
+    assert env.env_method("episode_metrics", indices=2) == own[2:]
+    assert env.env_method("episode_metrics") == own
+    with pytest.raises(TypeError, match=r"env_method\('episode_metrics'\) takes no arguments"):
+        env.env_method("episode_metrics", 0, indices=[1, 2])
+    with pytest.raises(IndexError, match=r"indices: sub-env 3 out of range; valid .* 0\.\.2"):
+        env.env_method("episode_metrics", indices=[0, 3])
+
+
+@pytest.mark.parametrize("method", ["reset", "seed", "snapshot", "close", "no_such_method"])
+def test_env_method_refuses_what_acts_on_the_whole_batch_and_runs_nothing(method):
+    env = episodes_ended()
+    states = [env.core.state(i)[0] for i in range(3)]
+    env.seed(9)
+    with pytest.raises(AttributeError, match=f"no method '{method}' of their own.*episode_metrics"):
+        env.env_method(method)
+    np.testing.assert_array_equal([env.core.state(i)[0] for i in range(3)], states)
+    np.testing.assert_array_equal(env.reset(), seeded_reset(9))  # the pending seed is untouched
+
+
+def test_get_attr_reads_the_shared_attribute_once_per_checked_index():
+    env = CableRobotVecEnv(3)
+    assert env.get_attr("render_mode", indices=[0, 2]) == [None, None]
+    assert env.get_attr("env_kwargs") == [{}, {}, {}]
+    with pytest.raises(IndexError, match="sub-env 3 out of range"):
+        env.get_attr("render_mode", indices=[3])
+    with pytest.raises(TypeError, match="indices must be None, an integer or integers"):
+        env.get_attr("render_mode", indices=[0.0])
+    with pytest.raises(AttributeError, match="no settable attribute 'mass'"):
+        env.set_attr("mass", 3.0)
+
+
 def test_works_under_vec_normalize_and_vec_monitor():
     n = 4
     raw = CableRobotVecEnv(n, **KWARGS)

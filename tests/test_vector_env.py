@@ -121,6 +121,19 @@ def test_make_vec_honours_a_shorter_max_episode_steps():
     assert truncated == [False] * 6 + [True]
 
 
+@pytest.mark.parametrize("steps", ["5", True, 7.9, 7.0, "abc", [7]])
+def test_max_episode_steps_of_another_type_is_a_type_error_naming_it(steps):
+    with pytest.raises(TypeError, match="max_episode_steps must be an integer >= 1 or None, got"):
+        cablegym.CableRobotVectorEnv(2, max_episode_steps=steps)
+
+
+@pytest.mark.parametrize("steps", [0, -3])
+def test_max_episode_steps_below_one_is_refused_naming_it_not_episode_time(steps):
+    message = rf"^max_episode_steps must be an integer >= 1 or None, got {steps}$"
+    with pytest.raises(cablegym.InvalidParameterError, match=message):
+        cablegym.CableRobotVectorEnv(2, max_episode_steps=steps)
+
+
 def test_same_seed_gives_identical_trajectories_across_runs():
     first, second = run_batch(64, 60), run_batch(64, 60)
     for key in first:

@@ -187,12 +187,18 @@ def _check_type(name: str, annotation: Any, value: Any, none_ok: bool = False) -
 
 def resolve_aliases(kwargs: dict[str, Any], stacklevel: int = 2) -> dict[str, Any]:
     """``kwargs`` with each deprecated name replaced by its option, with a DeprecationWarning
-    each (the old name wins over the new one, as when both were options; None sets nothing)."""
+    each. TypeError where both a deprecated name and its option are passed (which of the two
+    values was meant cannot be known); a deprecated name of None sets nothing, so it may come
+    with its option."""
     out = {k: v for k, v in kwargs.items() if k not in OPTION_ALIASES}
     for old, new in OPTION_ALIASES.items():
         if old in kwargs:
             value = kwargs[old]
             _check_type(old, _SIGNATURE.parameters[new].annotation, value, none_ok=True)
+            if value is not None and new in kwargs:
+                raise TypeError(
+                    f"got both option {new} and its deprecated name {old}: pass only {new}"
+                )
             warnings.warn(
                 f"option {old} is deprecated: pass {new} (a number, or (lo, hi) drawn per episode)",
                 DeprecationWarning,
@@ -281,7 +287,9 @@ def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray
 
 
 def validate_action(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """Actions as a C-contiguous float32 array of ``shape``, finite; ValueError otherwise."""
+    """Actions as a C-contiguous float32 array of ``shape``, finite as float32: TypeError for
+    anything but numbers (a str, None, bools, objects), ValueError for the wrong shape or a
+    non-finite entry."""
     if (
         type(actions) is np.ndarray
         and actions.dtype == np.float32
@@ -294,12 +302,16 @@ def validate_action(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
         return actions
     arr = np.asarray(actions)
     if arr.dtype.kind not in "fiu":
-        raise ValueError(f"action must be a float array of shape {shape}, got dtype {arr.dtype}")
+        raise TypeError(f"action must be a float array of shape {shape}, got dtype {arr.dtype}")
     if arr.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # Checked after the cast: a float64 beyond float32's range (1e40) is finite until then,
+    # and would reach the core as inf. The overflow is this check's to report, not numpy's.
+    with np.errstate(over="ignore"):
+        cast = np.ascontiguousarray(arr, dtype=np.float32)
+    if not np.all(np.isfinite(cast)):
         raise ValueError("action contains NaN or inf; every entry must be finite in [-1, 1]")
-    return np.ascontiguousarray(arr, dtype=np.float32)
+    return cast
 
 
 def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[str, Any]) -> Any:
@@ -322,7 +334,9 @@ def draw_seed(seed: int | None) -> int:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
     _check_integer("seed", seed, "an integer in [0, 2**64) or None")
     if not 0 <= seed < 2**64:
-        raise ValueError(f"seed must be an integer in [0, 2**64) or None, got {seed!r}")
+        raise _core.InvalidParameterError(
+            f"seed must be an integer in [0, 2**64) or None, got {seed!r}"
+        )
     return int(seed)
 
 
@@ -336,9 +350,10 @@ def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | 
     if seed is None:
         return None
     if isinstance(seed, int | np.integer):
-        base = draw_seed(int(seed))
+        # `seed` itself, not int(seed): True is an int but no seed.
+        base = draw_seed(seed)
         if base + n - 1 >= 2**64:
-            raise ValueError(
+            raise _core.InvalidParameterError(
                 f"seed + num_envs - 1 must be < 2**64 (sub-env i gets seed + i), got {seed}"
             )
         return np.arange(n, dtype=np.uint64) + np.uint64(base)

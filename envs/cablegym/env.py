@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any
+import math
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -10,9 +11,11 @@ from gymnasium.utils import EzPickle
 
 from cablegym import _core
 from cablegym.config import (
+    OPTION_SPECS,
     _is_number,
     check_option_names,
     check_reset_options,
+    draw_seed,
     env_options,
     episode_options,
     new_core,
@@ -22,7 +25,15 @@ from cablegym.config import (
     validate_action,
 )
 from cablegym.core_io import decode_info, new_info_rows, single_info, single_spaces
-from cablegym.rendering import CableRobotRenderer
+
+if TYPE_CHECKING:
+    # Imported where first drawn (`render`): matplotlib more than doubles the time of
+    # `import cablegym` and is needed only for rendering.
+    from cablegym.rendering import CableRobotRenderer
+
+
+# The constructor's words for a valid mass, for reset's refusal of a NaN one.
+_MASS_VALID = next(s["valid"] for s in OPTION_SPECS if s["name"] == "mass")
 
 
 class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
@@ -44,6 +55,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     a first-order low-pass of it: each step it moves `1 − exp(−agent_dt/T)` of the way to the
     action (`ṙ = (a − r)/T`, exact for an action held over the step; 0 at each reset), so the
     jitter a policy passes on from noisy observations reaches the motors attenuated.
+
+    Pickling and `copy.deepcopy` rebuild the env from its constructor's arguments (Gymnasium's
+    `EzPickle`, as its MuJoCo envs do): a copy starts unreset, not where the original is. To copy
+    a running episode, use `cablegym.CableRobotVectorEnv`'s `snapshot()` and `restore()`.
 
     ## Action Space
     `Box(-1, 1, (3,), (4,) or (5,), float32)`, by `action`:
@@ -162,13 +177,16 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     replace that episode's draws (without a seed the env's stream continues); the other keys
     build a fresh one-robot core (about 0.4 ms; without a seed, seeded from the env's
     `np_random`). The next reset without options returns to the env's own options. Other keys
-    raise ValueError.
+    raise ValueError. The values are checked as the constructor checks them: a NaN `mass` or
+    `init_pose` is refused (`cablegym.CableRobotVectorEnv.reset` reads NaN as "keep this
+    sub-env's draw", which a single env gets by leaving the key out).
 
     ## Episode End
     Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
-    (`workspace`), when a cable goes slack and `terminate_on_slack`, or when the state
-    stops being finite (the observation then holds the last finite state); `info["termination_reason"]`
-    says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
+    (`workspace`), when a cable goes slack and `terminate_on_slack`, or when the simulation
+    diverges: a state component stops being finite or exceeds 10⁶ (m, rad, m/s, rad/s; the
+    observation then holds the last state within that bound); `info["termination_reason"]` says
+    which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
     (10 s, 1000 steps), by the env itself: the registered ids add no TimeLimit, so
     `gym.make(..., episode_time=20)` runs 2000 steps (a TimeLimit added with
     `gym.make(..., max_episode_steps=N)` ends episodes the env does not know have ended, without
@@ -207,7 +225,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command; 0 passes the action through; not with `"residual_rate"` (s; in [0, 1000]). |
     | `residual_torque_scale` | float | `0.2` | residual motor torque per unit action (N·m; ≥ 0). |
     | `torque_scale` | float | `2.1` | motor torque per unit action in `"torque"` mode (r τ_max) (N·m; ≥ 0). |
-    | `mass` | float or (float, float) | `2.5` | true platform mass; training uses (1.5, 3.5) (kg; in (0, 1000]; (lo, hi): drawn per episode). |
+    | `mass` | float or (float, float) | `2.5` | true platform mass; training uses (1.5, 3.5) (kg; in [0.1, 1000]; (lo, hi): drawn per episode). |
     | `inertia` | float or (float, float) | `0.05` | true platform inertia (kg·m²; in (0, 100]; (lo, hi): drawn per episode). |
     | `viscous_friction` | float or (float, float) | `0.0` | true viscous motor friction (N·m·s/rad; in [0, 10]; (lo, hi): drawn per episode). |
     | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the uniform initial pose offset from home (m, m, rad; in [0, 0.3]; per episode). |
@@ -310,17 +328,34 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         ``init_pose`` replace the episode's draws on the env's own core, so without a seed the
         episode continues the env's stream; any other key builds a one-robot core for the
         episode, seeded with ``seed`` or, without one, from the env's ``np_random``. The next
-        reset without options returns to the env's own options, continuing its stream.
+        reset without options returns to the env's own options, continuing its stream. A NaN
+        ``mass`` or ``init_pose`` raises `cablegym.InvalidParameterError`, as in the
+        constructor. ``seed`` is an integer (a numpy one too, not a bool) in [0, 2**64) or None,
+        as for `cablegym.CableRobotVectorEnv`.
         """
-        super().reset(seed=seed)
+        # Checked before Gymnasium's reset reseeds np_random, so that a refused seed or option
+        # changes nothing (and an np.int64 seed, which Gymnasium refuses, is taken as the vector
+        # env takes it).
+        if seed is not None:
+            seed = draw_seed(seed)
         options = check_reset_options(options)
         init_pose = options.pop("init_pose", None)
         pose = None if init_pose is None else pose_rows("init_pose", init_pose, 1)
-        mass = options.get("mass")
+        mass: Any = options.get("mass")
         mass_only = set(options) == {"mass"} and _is_number(mass)
+        # The core reads NaN in a mass or a pose row as "keep the draw" (the vector env's
+        # per-sub-env escape); a single env keeps its draw without the key, so NaN is a mistake.
+        if mass_only and math.isnan(mass):
+            raise _core.InvalidParameterError(f"invalid mass = NaN: expected {_MASS_VALID}")
+        if pose is not None and np.isnan(pose).any():
+            raise _core.InvalidParameterError(
+                f"invalid init_pose = {init_pose!r}: expected a finite pose (x, y, phi) inside "
+                "the workspace"
+            )
+        episode = None if mass_only else episode_options(self._kwargs, options)
+        super().reset(seed=seed)
         obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
         rows = new_info_rows(1)
-        episode = None if mass_only else episode_options(self._kwargs, options)
         if episode is None:
             core = self._env_core
             masses = np.array([mass], dtype=np.float64) if mass_only else None
@@ -359,6 +394,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
         if self._renderer is None:
+            from cablegym.rendering import CableRobotRenderer
+
             self._renderer = CableRobotRenderer(
                 np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS)
             )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -10,6 +10,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from cablegym.config import (
+    _check_integer,
     check_option_names,
     env_options,
     new_core,
@@ -18,6 +19,10 @@ from cablegym.config import (
     validate_action,
 )
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
+
+# The sub-envs' own methods that `CableRobotVecEnv.env_method` calls once per index: the
+# VecEnv's methods of these names take the sub-env's index.
+_SUB_ENV_METHODS = ("episode_metrics",)
 
 
 class CableRobotVecEnv(VecEnv):
@@ -32,7 +37,18 @@ class CableRobotVecEnv(VecEnv):
     observation, ``info["TimeLimit.truncated"]`` tells truncation from termination,
     ``info["termination_reason"]`` and ``info["episode_metrics"]`` describe the episode. Every
     step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s +
-    i.
+    i (s an integer, with 0 <= s and s + num_envs - 1 < 2**64, checked by ``seed`` itself).
+
+    The sub-envs are rows of one Rust batch, not Python envs, so SB3's per-sub-env calls mean:
+    ``env_method(name, indices=...)`` calls a sub-env's own method once per index, with no
+    arguments; the only one is ``"episode_metrics"`` (sub-env i's, as ``episode_metrics(i)``).
+    ``reset``, ``step``, ``seed`` and the other methods act on the whole batch, so env_method
+    refuses them (AttributeError) rather than run them once per index. ``get_attr(name,
+    indices)`` gives this VecEnv's attribute once per index (the sub-envs share every option
+    and space); ``set_attr`` raises AttributeError (the options are fixed at construction).
+    This VecEnv does not render: ``render_mode`` is None, ``get_images`` gives None per sub-env
+    and ``render()`` warns (SB3's "no render_mode") and returns None
+    (`cablegym.CableRobotVectorEnv` renders a batch).
     """
 
     def __init__(
@@ -115,8 +131,36 @@ class CableRobotVecEnv(VecEnv):
     def close(self) -> None:
         """Nothing to release: the batch lives in Rust and is freed with this object."""
 
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Seeds ``seed + i`` for sub-env i at the next reset (None: a random ``seed``).
+
+        TypeError unless ``seed`` is an integer (not a bool) or None, ValueError
+        (`cablegym.InvalidParameterError`) unless 0 <= seed and seed + num_envs - 1 < 2**64:
+        refused here, leaving the pending seeds as they were, rather than at the next reset.
+        """
+        if seed is not None:
+            seed_array(seed, self.num_envs)  # raises for a bad seed
+            # A Python int: np.int64 + i could overflow in SB3's seed + i.
+            seed = int(seed)
+        return super().seed(seed)
+
+    def _get_indices(self, indices: VecEnvIndices) -> Iterable[int]:
+        """SB3's indices (None: all, an int, or a list of ints), each checked to be a sub-env:
+        TypeError for a non-integer, IndexError outside [0, num_envs)."""
+        checked = list(super()._get_indices(indices))
+        for i in checked:
+            _check_integer("indices", i, f"None, an integer or integers in [0, {self.num_envs})")
+            if not 0 <= i < self.num_envs:
+                raise IndexError(
+                    f"indices: sub-env {i} out of range; valid indices are 0..{self.num_envs - 1}"
+                )
+        return [int(i) for i in checked]
+
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+        indices = self._get_indices(indices)
+        # Read once: the sub-envs share this VecEnv's attributes.
+        value = getattr(self, attr_name)
+        return [value for _ in indices]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         raise AttributeError(f"CableRobotVecEnv sub-envs have no settable attribute {attr_name!r}")
@@ -128,8 +172,23 @@ class CableRobotVecEnv(VecEnv):
         indices: VecEnvIndices = None,
         **method_kwargs: Any,
     ) -> list[Any]:
-        method = getattr(self, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+        """Sub-env i's ``method_name()`` for each index i: only ``"episode_metrics"`` (see the
+        class docstring)."""
+        if method_name not in _SUB_ENV_METHODS:
+            raise AttributeError(
+                f"CableRobotVecEnv.env_method: the sub-envs have no method {method_name!r} of "
+                "their own; they are rows of one Rust batch, so reset, step, seed and the other "
+                "methods act on all of them at once (call them on the VecEnv). env_method takes "
+                f"{', '.join(map(repr, _SUB_ENV_METHODS))}"
+            )
+        if method_args or method_kwargs:
+            raise TypeError(
+                f"env_method({method_name!r}) takes no arguments (each sub-env's own "
+                f"{method_name}() is called, for each of indices), got {len(method_args)} "
+                f"positional and {len(method_kwargs)} keyword"
+            )
+        method = getattr(self, method_name)  # the VecEnv's own, which takes the sub-env's index
+        return [method(i) for i in self._get_indices(indices)]
 
     def env_is_wrapped(
         self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -12,6 +12,7 @@ from gymnasium.vector.utils import batch_space
 from cablegym import _core
 from cablegym.config import (
     OPTION_DEFAULTS,
+    _check_integer,
     check_option_names,
     env_options,
     new_core,
@@ -21,7 +22,11 @@ from cablegym.config import (
     validate_action,
 )
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
-from cablegym.rendering import CableRobotRenderer
+
+if TYPE_CHECKING:
+    # Imported where first drawn (`render`), as in cablegym.env: `import cablegym` then does
+    # not import matplotlib.
+    from cablegym.rendering import CableRobotRenderer
 
 _MODES = {
     AutoresetMode.NEXT_STEP: "next_step",
@@ -67,7 +72,7 @@ class CableRobotVectorEnv(VectorEnv):
     | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`; a str names one by its value, `"SameStep"`, or its name in any case, `"same_step"`). |
     | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
     | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |
-    | `max_episode_steps` | int or None | None       | truncate after this many steps too (a `max_episode_steps` keyword of `gym.make_vec` lands here). |
+    | `max_episode_steps` | int or None | None       | truncate after this many steps too (an integer >= 1; a `max_episode_steps` keyword of `gym.make_vec` lands here). |
 
     Sub-env i of a batch reset with seed s behaves exactly as a `CableRobotEnv` reset with seed
     s + i. ``info`` holds arrays with a leading batch axis (with Gymnasium's ``_key`` masks) and,
@@ -96,6 +101,12 @@ class CableRobotVectorEnv(VectorEnv):
         check_option_names(kwargs, "CableRobotVectorEnv.__init__")
         kwargs = resolve_aliases(kwargs, stacklevel=2)
         if max_episode_steps is not None:
+            _check_integer("max_episode_steps", max_episode_steps, "an integer >= 1 or None")
+            # Refused here: it becomes episode_time, whose error would name the wrong option.
+            if max_episode_steps < 1:
+                raise _core.InvalidParameterError(
+                    f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
+                )
             # As with gym.make's TimeLimit: whichever of the two limits comes first truncates.
             agent_dt = kwargs.get("agent_dt", OPTION_DEFAULTS["agent_dt"])
             steps_time = int(max_episode_steps) * agent_dt
@@ -133,13 +144,16 @@ class CableRobotVectorEnv(VectorEnv):
         """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i.
 
         Besides ``reset_mask`` (a bool array of shape (num_envs,)), ``options`` may hold per-sub-env
-        overrides for the episodes that start: ``"mass"``, the true masses (num_envs,), kg, and
+        overrides for the episodes that start: ``"mass"``, the true masses (num_envs,), kg (a
+        number sets every sub-env's), and
         ``"init_pose"``, absolute starting poses (num_envs, 3), m, m, rad, inside ``workspace``,
         each replacing that episode's draw (still drawn, so the streams stay aligned; NaN, or a
         row of NaN, keeps the draw). Only the entries of the sub-envs being reset are read.
         Other per-episode option overrides are `CableRobotEnv.reset`'s.
         """
         seeds = seed_array(seed, self.num_envs)
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}")
         super().reset(seed=seed if isinstance(seed, int) else None)
         options = options or {}
         for key in options:
@@ -158,10 +172,7 @@ class CableRobotVectorEnv(VectorEnv):
                 )
         mass = None
         if "mass" in options:
-            try:
-                mass = np.ascontiguousarray(options["mass"], dtype=np.float64)
-            except (TypeError, ValueError):
-                raise TypeError("option mass must be an array of num_envs numbers") from None
+            mass = self._masses(options["mass"])
         pose = None
         if "init_pose" in options:
             pose = pose_rows("init_pose", options["init_pose"], self.num_envs)
@@ -261,6 +272,8 @@ class CableRobotVectorEnv(VectorEnv):
         count = min(self.num_envs, MAX_RENDER_TILES)
         size = 2 * RENDER_TILE_SIZE if count == 1 else RENDER_TILE_SIZE
         if self._renderer is None:
+            from cablegym.rendering import CableRobotRenderer
+
             self._renderer = CableRobotRenderer(
                 np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS), width=size, height=size
             )
@@ -280,6 +293,22 @@ class CableRobotVectorEnv(VectorEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def _masses(self, value: Any) -> np.ndarray:
+        """reset's ``options["mass"]`` as a (num_envs,) float64 array; a number is every
+        sub-env's (as ``options={"mass": 3.0}`` is a single env's)."""
+        expected = f"a number or an array of shape (num_envs,) = ({self.num_envs},)"
+        try:
+            mass = np.asarray(value)
+        except (TypeError, ValueError):  # a ragged list
+            raise TypeError(f"option mass must be {expected} of numbers") from None
+        if mass.dtype.kind not in "fiu":
+            raise TypeError(f"option mass must be {expected} of numbers, got dtype {mass.dtype}")
+        if mass.ndim == 0:
+            mass = np.full(self.num_envs, mass)
+        if mass.shape != (self.num_envs,):
+            raise _core.InvalidShapeError(f"option mass must be {expected}, got shape {mass.shape}")
+        return np.ascontiguousarray(mass, dtype=np.float64)
 
     def _masks(self, mask: np.ndarray) -> dict[str, np.ndarray]:
         return {key: mask for key in _MASK_KEYS}
