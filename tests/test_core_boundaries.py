@@ -11,6 +11,7 @@ import pytest
 
 import cablegym
 from cablegym import InvalidParameterError, InvalidShapeError, UnknownChoiceError, _core
+from cablegym.sb3 import CableRobotVecEnv
 
 
 @pytest.mark.parametrize("error", [InvalidParameterError, InvalidShapeError, UnknownChoiceError])
@@ -121,3 +122,14 @@ def test_a_state_blown_up_to_huge_finite_values_ends_as_diverged_without_nan():
 def test_an_error_names_the_argument_the_user_passed(call, error, message):
     with pytest.raises(error, match=message):
         call()
+
+
+@pytest.mark.parametrize("index", [-1, 2])
+def test_a_sub_env_index_out_of_range_is_an_index_error_naming_the_valid_ones(index):
+    envs = CableRobotVecEnv(2)
+    envs.reset()
+    # A negative index too: pyo3's conversion to an unsigned index would raise OverflowError.
+    with pytest.raises(IndexError, match=r"valid indices are 0\.\.1"):
+        envs.episode_metrics(index)
+    with pytest.raises(IndexError, match=r"valid indices are 0\.\.1"):
+        envs._core.state(index)

@@ -271,9 +271,9 @@ impl BatchCore {
     fn episode_metrics<'py>(
         &self,
         py: Python<'py>,
-        i: usize,
+        i: i64,
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.check_index(i)?;
+        let i = self.check_index(i)?;
         self.inner
             .episode_metrics(i)
             .map(|m| metrics_dict(py, &m))
@@ -281,8 +281,8 @@ impl BatchCore {
     }
 
     /// The MODEL.md §10 metrics of robot i's current episode so far.
-    fn current_metrics<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        self.check_index(i)?;
+    fn current_metrics<'py>(&self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyDict>> {
+        let i = self.check_index(i)?;
         let m = self
             .inner
             .current_metrics(i)
@@ -291,8 +291,8 @@ impl BatchCore {
     }
 
     /// Robot i's (pose, velocity, time).
-    fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<StateTuple<'py>> {
-        self.check_index(i)?;
+    fn state<'py>(&self, py: Python<'py>, i: i64) -> PyResult<StateTuple<'py>> {
+        let i = self.check_index(i)?;
         let (s, t) = self
             .inner
             .state(i)
@@ -308,10 +308,10 @@ impl BatchCore {
     fn reference_poses<'py>(
         &self,
         py: Python<'py>,
-        i: usize,
+        i: i64,
         times: PyReadonlyArray1<'_, f64>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        self.check_index(i)?;
+        let i = self.check_index(i)?;
         let times = times.as_array();
         let out = numpy::PyArray2::<f64>::zeros(py, [times.len(), 3], false);
         {
@@ -341,14 +341,16 @@ impl BatchCore {
 }
 
 impl BatchCore {
-    fn check_index(&self, i: usize) -> PyResult<()> {
-        if i < self.inner.len() {
-            Ok(())
-        } else {
-            Err(PyIndexError::new_err(format!(
-                "env index {i} out of range for {} envs",
+    /// `i` as a robot's index, or an IndexError naming the valid ones (a negative `i` too:
+    /// pyo3's conversion to usize would raise OverflowError).
+    fn check_index(&self, i: i64) -> PyResult<usize> {
+        match usize::try_from(i) {
+            Ok(i) if i < self.inner.len() => Ok(i),
+            _ => Err(PyIndexError::new_err(format!(
+                "env index {i} out of range: valid indices are 0..{} ({} envs)",
+                self.inner.len() - 1,
                 self.inner.len()
-            )))
+            ))),
         }
     }
 }
