@@ -107,6 +107,13 @@ def test_an_explicit_base_with_the_torque_action_is_refused_naming_both():
 # cablegym.sb3 without stable-baselines3 at import.
 
 
+def fresh_python(code: str) -> str:
+    """What ``code`` prints in a new interpreter (whose modules are its own), stripped."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
 def test_sb3_is_an_attribute_imported_on_first_use():
     code = (
         "import sys, cablegym\n"
@@ -115,9 +122,7 @@ def test_sb3_is_an_attribute_imported_on_first_use():
         "assert 'stable_baselines3' in sys.modules\n"
         "print(env.reset().shape)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "(2, 28)"
+    assert fresh_python(code) == "(2, 28)"
 
 
 def test_matplotlib_is_imported_only_when_an_env_first_renders():
@@ -131,9 +136,7 @@ def test_matplotlib_is_imported_only_when_an_env_first_renders():
         "print(env.render().shape, envs.render().shape)\n"
         "assert 'matplotlib' in sys.modules\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "(480, 480, 3) (240, 480, 3)"
+    assert fresh_python(code) == "(480, 480, 3) (240, 480, 3)"
 
 
 def test_a_missing_attribute_of_cablegym_is_an_attribute_error():
