@@ -506,7 +506,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         choices=list(TARGETS),
         default=None,
         help="also check every policy against this research target (agents/targets.py: smc is "
-        "(a), realistic is (b)) and write target.md",
+        "(a), realistic is (b), taut the tension target, hard* the hard benchmark's; "
+        "docs/hard.md) and write target.md",
     )
     parser.add_argument(
         "--ray",

@@ -136,13 +136,17 @@ def select(
     episode_time: float | None = None,
     show_progress: bool = True,
     trust_pickle: bool = False,
+    final_only: bool = False,
 ) -> list[Candidate]:
     """Every ``every``-th checkpoint of ``run`` (and its final model), judged by ``target``
     (``trust_pickle``: see `candidate_dirs` and `agents.policies.load_policy_dir`). A list of
     runs is judged on the same episodes, each candidate named ``RUN/CANDIDATE`` (a policy
     directory without checkpoints just ``RUN``).
 
-    Raises ValueError when a run holds no candidate or is given twice.
+    With ``final_only``, each run's final model alone (to compare runs' final models).
+
+    Raises ValueError when a run holds no candidate (with ``final_only``: no final model) or is
+    given twice.
     """
     runs = [run] if isinstance(run, Path) else list(run)
     resolved = [r.resolve() for r in runs]
@@ -151,7 +155,15 @@ def select(
     named = []
     for r in runs:
         dirs = candidate_dirs(r, trust_pickle)
-        kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
+        if final_only and dirs[-1][0] != "final":
+            raise ValueError(
+                f"{r} has checkpoints but no final model (an unfinished run?); judge its "
+                "checkpoints without --final"
+            )
+        if final_only:
+            kept = dirs[-1:]
+        else:
+            kept = [*dirs[:-1][::every], dirs[-1]] if every > 1 else dirs
         for name, path in kept:
             if len(runs) == 1:
                 label, policy_name = name, f"{r.name}/{name}"
@@ -216,8 +228,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--target",
         choices=list(TARGETS),
         default="realistic",
-        help="smc: target (a) against the seed's SMC on the rigid plant; realistic: target (b) "
-        "against smc_integral on the realistic plant (default: %(default)s)",
+        help="the research target (agents/targets.py): smc is (a), against the seed's SMC on the "
+        "rigid plant; realistic is (b), against smc_integral on the realistic plant; taut is the "
+        "tension target; hard* are the hard benchmark's, *_validation their validation cells "
+        "(docs/hard.md) (default: %(default)s)",
     )
     parser.add_argument(
         "--episodes", type=int, default=300, help="episodes per task and mass (default: 300)"
@@ -231,6 +245,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--every", type=int, default=1, help="judge every N-th checkpoint (default: every one)"
+    )
+    parser.add_argument(
+        "--final",
+        action="store_true",
+        help="judge each run's final model only, not its checkpoints (to compare the final "
+        "models of several runs)",
     )
     parser.add_argument(
         "--episode-time",
@@ -271,6 +291,7 @@ def main(argv: list[str] | None = None) -> None:
             args.every,
             args.episode_time,
             trust_pickle=args.trust_pickle,
+            final_only=args.final,
         )
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"error: {err}") from None

@@ -873,6 +873,25 @@ def test_select_judges_several_runs_together_as_each_alone(trained, tmp_path, ca
     load_policy_dir(dest)
 
 
+def test_select_final_judges_each_runs_final_model_alone(trained, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
+    assert list((run / "checkpoints").glob("step_*"))  # checkpoints that --final leaves out
+    other = tmp_path / "other"
+    shutil.copytree(run, other)
+    dest = tmp_path / "chosen"
+    argv = ["--final", "--episodes", "1", "--episode-time", "0.3", "--copy-to", str(dest)]
+    select.main([str(run), str(other), *argv])
+    assert sorted(_selection_rows((dest / "selection.md").read_text())) == [
+        f"{other}/final",
+        f"{run}/final",
+    ]
+    shutil.rmtree(other)
+    shutil.copytree(run / "checkpoints", other / "checkpoints")  # an unfinished run
+    with pytest.raises(SystemExit, match="no final model"):
+        select.main([str(run), str(other), *argv])
+
+
 def test_select_refuses_a_run_given_twice(trained):
     with pytest.raises(SystemExit, match="given twice"):
         select.main([str(trained), str(trained), "--episodes", "1"])
