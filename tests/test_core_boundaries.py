@@ -133,3 +133,18 @@ def test_a_sub_env_index_out_of_range_is_an_index_error_naming_the_valid_ones(in
         envs.episode_metrics(index)
     with pytest.raises(IndexError, match=r"valid indices are 0\.\.1"):
         envs._core.state(index)
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("mass", 10**400, r"invalid mass = inf: expected a number in \[0.1, 1000\]"),
+        ("mass", (1.5, -(10**400)), r"invalid mass = -inf"),
+        ("episode_time", 10**400, r"invalid episode_time = inf: expected a number in \(0, 1e6\]"),
+        ("history_length", 10**400, r"invalid history_length = inf: expected an integer in"),
+    ],
+)
+def test_an_int_beyond_a_floats_range_is_judged_against_the_options_range(option, value, message):
+    # float() of such an int raises OverflowError, which names neither the option nor its range.
+    with pytest.raises(InvalidParameterError, match=message):
+        cablegym.CableRobotEnv(**{option: value})

@@ -9,7 +9,7 @@ use cablegym_core::Vec3;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
 use std::ffi::CString;
 
 /// `v` converted to `T`, or a TypeError that names the option `key`.
@@ -25,14 +25,43 @@ pub fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
     <Vec3 as OptionField>::from_value(key, numbers(key, 3, v)?).map_err(to_py)
 }
 
+/// Whether `v` is a Python number that `float` takes (an int of any size, a float).
+fn is_number(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<PyInt>() || v.extract::<f64>().is_ok()
+}
+
+/// `v` as a float. An int beyond a float's range is ±inf, which the core then judges against
+/// the option's range (`float()` would raise OverflowError, which names no range).
+fn float(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    match v.extract::<f64>() {
+        Ok(x) => Ok(x),
+        Err(_) if v.is_instance_of::<PyInt>() => Ok(if v.gt(0)? {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        }),
+        Err(e) => Err(PyTypeError::new_err(format!("option {key}: {e}"))),
+    }
+}
+
 /// One number, or a sequence of numbers (their count is checked by the core).
 fn numbers(key: &str, count: usize, v: &Bound<'_, PyAny>) -> PyResult<Value> {
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(Value::Number(x));
+    if is_number(v) {
+        return Ok(Value::Number(float(key, v)?));
     }
-    v.extract::<Vec<f64>>().map(Value::Numbers).map_err(|_| {
-        InvalidShapeError::new_err(format!("{key} must be a number or {count} numbers"))
-    })
+    let shape = || InvalidShapeError::new_err(format!("{key} must be a number or {count} numbers"));
+    let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| shape())?;
+    items
+        .iter()
+        .map(|x| {
+            if is_number(x) {
+                float(key, x)
+            } else {
+                Err(shape())
+            }
+        })
+        .collect::<PyResult<Vec<f64>>>()
+        .map(Value::Numbers)
 }
 
 /// The option `spec`'s value from the Python object `v`.
@@ -40,7 +69,7 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     let key = spec.name;
     Ok(match spec.kind {
         Kind::Choice(_) => Value::Str(get(key, v)?),
-        Kind::Number => Value::Number(get(key, v)?),
+        Kind::Number => Value::Number(float(key, v)?),
         // A float is passed on as one, for the core to refuse unless it is whole.
         Kind::Integer if v.is_instance_of::<PyBool>() => {
             return Err(PyTypeError::new_err(format!(
@@ -49,7 +78,7 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
         }
         Kind::Integer => match v.extract::<u64>() {
             Ok(n) => Value::Integer(n),
-            Err(_) => Value::Number(get(key, v)?),
+            Err(_) => Value::Number(float(key, v)?),
         },
         Kind::Bool => Value::Bool(get(key, v)?),
         Kind::Triple => numbers(key, 3, v)?,
