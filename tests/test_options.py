@@ -144,6 +144,18 @@ def test_run_experiment_takes_the_envs_names_and_warns_for_its_old_ones():
         cablegym.run_experiment("step_x", durations=1.0)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "new", "old"),
+    [
+        ({"base": "pid", "controller": "smc_sign"}, "base", "controller"),
+        ({"episode_time": 1.0, "duration": 2.0}, "episode_time", "duration"),
+    ],
+)
+def test_run_experiment_refuses_a_new_name_beside_its_old_one(kwargs, new, old):
+    with pytest.raises(TypeError, match=f"got both {new} and its deprecated name {old}"):
+        cablegym.run_experiment("step_x", **kwargs)
+
+
 def configs():
     yield from (ROOT / "agents" / "configs").rglob("*.yml")
     yield from (ROOT / "agents" / "zoo").glob("*/config.yml")

@@ -66,16 +66,24 @@ def run_experiment(
     ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's), ``"pid"`` or ``"smc_integral"``
     (boundary layer with integral action; ``integral_gain`` sets its Λ_I, 1/s², one number or
     one per axis x, y, φ, each in [0, 1e4], default the env's 40); it assumes 2.5 kg whatever
-    the true ``mass`` (kg). ``episode_time`` (s) defaults to the experiment's length. Returns
+    the true ``mass`` (kg). ``episode_time`` (s, at most 3600) defaults to the experiment's
+    length. Returns
     ``{"metrics": {...}, "infeasible_ticks", "diverged"}`` and, with ``trace``, the time series
     ``time``, ``pose``, ``reference``, ``tension`` and ``torque`` (one row per 1 ms control
     tick). The old keywords ``controller`` (``base``) and ``duration`` (``episode_time``) still
-    work, with a DeprecationWarning.
+    work, with a DeprecationWarning; beside the new name (a base other than ``"smc"``, any
+    ``episode_time``) they are a TypeError.
     """
     for old, value in deprecated.items():
         if old not in _RUN_EXPERIMENT_ALIASES:
             raise TypeError(f"run_experiment() got an unexpected keyword argument {old!r}")
         new = _RUN_EXPERIMENT_ALIASES[old]
+        # Both names given: which value was meant cannot be known (a base left at its default
+        # "smc" counts as not given).
+        if (base if new == "base" else episode_time) != _RUN_EXPERIMENT_DEFAULTS[new]:
+            raise TypeError(
+                f"run_experiment() got both {new} and its deprecated name {old}: pass only {new}"
+            )
         warnings.warn(
             f"run_experiment's {old} is deprecated: pass {new}", DeprecationWarning, stacklevel=2
         )
@@ -87,3 +95,4 @@ def run_experiment(
 
 
 _RUN_EXPERIMENT_ALIASES = {"controller": "base", "duration": "episode_time"}
+_RUN_EXPERIMENT_DEFAULTS = {"base": "smc", "episode_time": None}
