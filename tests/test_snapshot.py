@@ -1,6 +1,7 @@
 """snapshot()/restore() of the SB3 VecEnv and the Gymnasium vector env: a restored env continues
 bit for bit, and anything that is not a snapshot of an env like it is refused."""
 
+import copy
 import pickle
 
 import numpy as np
@@ -66,6 +67,22 @@ def test_vector_env_restored_from_a_snapshot_continues_bit_identically(mode):
         for x, y in zip(a[:4], b[:4], strict=True):
             np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(a[4]["tension"], b[4]["tension"])
+
+
+@pytest.mark.parametrize("copy_env", [copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))])
+def test_a_copied_or_unpickled_vector_env_steps_on_as_the_original(copy_env):
+    env = cablegym.CableRobotVectorEnv(3, autoreset_mode=AutoresetMode.SAME_STEP, **KWARGS)
+    env.reset(seed=4)
+    for k in range(29):
+        env.step(ACTIONS[3][k])
+    other = copy_env(env)
+    assert other is not env and other.core is not env.core
+    for k in range(29, 70):
+        a, b = env.step(ACTIONS[3][k]), other.step(ACTIONS[3][k])
+        for x, y in zip(a[:4], b[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(a[4]["tension"], b[4]["tension"])
+    assert other.autoreset_mode == AutoresetMode.SAME_STEP
 
 
 def test_restore_refuses_other_envs_and_garbage_and_changes_nothing():

@@ -2,7 +2,6 @@
 steps."""
 
 import pytest
-
 from agents import step_windows
 from agents.baselines import BASELINES
 

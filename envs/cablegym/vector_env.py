@@ -79,7 +79,8 @@ class CableRobotVectorEnv(VectorEnv):
     for the episodes that ended, ``info["episode_metrics"]`` (a dict of such arrays); with
     ``SAME_STEP``, ``info["final_obs"]`` and ``info["final_info"]`` carry the last step of the
     episodes that ended (``episode_metrics`` then sits in ``final_info``) and ``info`` the reset
-    state.
+    state. Pickling and `copy.deepcopy` copy the whole batch (its `snapshot`): the copy steps on
+    exactly as the original would.
     """
 
     metadata = {
@@ -116,6 +117,14 @@ class CableRobotVectorEnv(VectorEnv):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._options = env_options(**kwargs)
+        # What rebuilds this env when it is unpickled or copied (`__setstate__`).
+        self._init_args = {
+            "num_envs": num_envs,
+            "autoreset_mode": mode,
+            "num_threads": num_threads,
+            "render_mode": render_mode,
+            **kwargs,
+        }
         self._core = new_core(num_envs, None, num_threads, self._options)
         self.num_envs = int(num_envs)
         self.metadata = {**self.metadata, "render_fps": 1.0 / self._options["agent_dt"]}
@@ -227,6 +236,21 @@ class CableRobotVectorEnv(VectorEnv):
         self._obs = obs
         self._last_info = rows
         return obs, reward, terminated, truncated, info
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The Rust batch does not pickle; its snapshot does, and the constructor's arguments
+        # rebuild the rest.
+        return {
+            "init": self._init_args,
+            "snapshot": self.snapshot(),
+            "spec": self.__dict__.get("spec"),
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init"])  # type: ignore[misc]
+        self.restore(state["snapshot"])
+        if state["spec"] is not None:
+            self.spec = state["spec"]
 
     def snapshot(self) -> dict[str, Any]:
         """The full state (picklable): every robot's state, draws, clock, random streams and
