@@ -58,7 +58,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     Pickling and `copy.deepcopy` rebuild the env from its constructor's arguments (Gymnasium's
     `EzPickle`, as its MuJoCo envs do): a copy starts unreset, not where the original is. To copy
-    a running episode, use `cablegym.CableRobotVectorEnv`'s `snapshot()` and `restore()`.
+    a running episode, use a `cablegym.CableRobotVectorEnv` of one robot, whose copies and
+    `snapshot()` carry its whole state.
 
     ## Action Space
     `Box(-1, 1, (3,), (4,) or (5,), float32)`, by `action`:
