@@ -4,6 +4,7 @@ bit for bit, and anything that is not a snapshot of an env like it is refused.""
 import copy
 import pickle
 
+import gymnasium
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
@@ -83,6 +84,30 @@ def test_a_copied_or_unpickled_vector_env_steps_on_as_the_original(copy_env):
             np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(a[4]["tension"], b[4]["tension"])
     assert other.autoreset_mode == AutoresetMode.SAME_STEP
+
+
+@pytest.mark.parametrize("reset_options", [None, {"mass": 3.1}, {"task": "circle"}])
+def test_a_deep_copied_single_env_steps_and_resets_on_as_the_original(reset_options):
+    # {"task": ...} runs the episode on a core built for it, which the copy must rebuild too.
+    env = gymnasium.make("cablegym/CableRobot-v0", **KWARGS)
+    env.reset(seed=4, options=reset_options)
+    env.action_space.seed(1)
+    for k in range(12):
+        env.step(ACTIONS[3][k][0])
+    other = copy.deepcopy(env)
+    assert other.unwrapped.core is not env.unwrapped.core
+    ended = 0
+    for k in range(12, 70):
+        a, b = env.step(ACTIONS[3][k][0]), other.step(ACTIONS[3][k][0])
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4]
+        np.testing.assert_array_equal(a[4]["tension"], b[4]["tension"])
+        if a[2] or a[3]:
+            ended += 1
+            # No seed: each continues its own copy of the env's random stream.
+            np.testing.assert_array_equal(env.reset()[0], other.reset()[0])
+    assert ended >= 1, "the test should cross an episode end"
+    np.testing.assert_array_equal(env.action_space.sample(), other.action_space.sample())
 
 
 def test_restore_refuses_other_envs_and_garbage_and_changes_nothing():

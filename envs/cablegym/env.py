@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -56,10 +57,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     action (`ṙ = (a − r)/T`, exact for an action held over the step; 0 at each reset), so the
     jitter a policy passes on from noisy observations reaches the motors attenuated.
 
-    Pickling and `copy.deepcopy` rebuild the env from its constructor's arguments (Gymnasium's
-    `EzPickle`, as its MuJoCo envs do): a copy starts unreset, not where the original is. To copy
-    a running episode, use a `cablegym.CableRobotVectorEnv` of one robot, whose copies and
-    `snapshot()` carry its whole state.
+    `copy.deepcopy` copies the env exactly (its episode, state, draws and random streams: the copy
+    steps and resets on as the original would); pickling rebuilds it from its constructor's
+    arguments (Gymnasium's `EzPickle`, as its MuJoCo envs do), unreset.
 
     ## Action Space
     `Box(-1, 1, (3,), (4,) or (5,), float32)`, by `action`:
@@ -296,8 +296,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._kwargs = resolve_aliases(kwargs, stacklevel=2)
         self._options = env_options(**self._kwargs)
         self._env_core = new_core(1, None, 1, self._options)
-        # The core of the current episode: the env's own, or one built for reset's options.
+        # The core of the current episode: the env's own, or one built for reset's options
+        # (`_episode_options`, None for the env's own).
         self._core = self._env_core
+        self._episode_options: dict[str, Any] | None = None
         self.metadata = {**self.metadata, "render_fps": 1.0 / self._options["agent_dt"]}
         self.observation_space, self.action_space = single_spaces(self._core)
         self.render_mode = render_mode
@@ -312,6 +314,26 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         )
         self._path: np.ndarray | None = None
         self._done = False
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> CableRobotEnv:
+        """An exact copy: the same episode, state, draws and random streams, so that the copy
+        steps (and resets) on exactly as the original would. (Pickling rebuilds the env from its
+        arguments instead: `EzPickle`.)"""
+        other = type(self)(render_mode=self.render_mode, **self._kwargs)
+        other._env_core.restore(self._env_core.snapshot())
+        if self._episode_options is not None:
+            other._core = new_core(1, None, 1, self._episode_options)
+            other._core.restore(self._core.snapshot())
+            other._episode_options = copy.deepcopy(self._episode_options, memo)
+        other._rows = self._rows.copy()
+        other._done = self._done
+        # Gymnasium's generators: the env's own and the spaces' (`action_space.sample`).
+        other._np_random = copy.deepcopy(self._np_random, memo)
+        other._np_random_seed = self._np_random_seed
+        other.action_space = copy.deepcopy(self.action_space, memo)
+        other.observation_space = copy.deepcopy(self.observation_space, memo)
+        other.spec = copy.deepcopy(self.spec, memo)
+        return other
 
     @property
     def core(self) -> Any:
@@ -366,7 +388,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 seed = int(self.np_random.integers(2**63))
             core = new_core(1, seed, 1, episode)
             core.reset(obs, rows, seeds=seed_array(seed, 1), init_pose=pose)
-        self._core, self._rows = core, rows
+        self._core, self._rows, self._episode_options = core, rows, episode
         self._path = None
         self._done = False
         if self.render_mode == "human":
