@@ -48,7 +48,8 @@ class CableRobotVecEnv(VecEnv):
     and space); ``set_attr`` raises AttributeError (the options are fixed at construction).
     This VecEnv does not render: ``render_mode`` is None, ``get_images`` gives None per sub-env
     and ``render()`` warns (SB3's "no render_mode") and returns None
-    (`cablegym.CableRobotVectorEnv` renders a batch).
+    (`cablegym.CableRobotVectorEnv` renders a batch). Pickling and `copy.deepcopy` copy the
+    whole batch (its `snapshot`, the pending seeds): the copy steps on as the original would.
     """
 
     def __init__(
@@ -68,6 +69,7 @@ class CableRobotVecEnv(VecEnv):
         self._step_info = step_info
         self._info_base_reward = bool(self._env_options["reward_relative_to_base"])
         self.env_kwargs = dict(env_kwargs)
+        self._num_threads = num_threads
 
     @property
     def core(self) -> Any:
@@ -197,6 +199,28 @@ class CableRobotVecEnv(VecEnv):
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None for _ in range(self.num_envs)]
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The Rust batch does not pickle; its snapshot does, and the constructor's arguments
+        # rebuild the rest. Pickling and copy.deepcopy therefore copy the whole batch, with
+        # SB3's pending seeds and reset infos.
+        return {
+            "init": {
+                "num_envs": self.num_envs,
+                "num_threads": self._num_threads,
+                "step_info": self._step_info,
+                **self.env_kwargs,
+            },
+            "snapshot": self.snapshot(),
+            "seeds": list(self._seeds),
+            "reset_infos": self.reset_infos,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init"])  # type: ignore[misc]
+        self.restore(state["snapshot"])
+        self._seeds = state["seeds"]
+        self.reset_infos = state["reset_infos"]
 
     def snapshot(self) -> bytes:
         """Every robot's state, episode draws, clock, random streams and metrics, as bytes.
