@@ -34,7 +34,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
-from agents.common import TASK_SECONDS, number_list, task_options
+from agents.common import TASK_SECONDS, number_list, reports_bad_input, task_options
 from cablegym.config import OPTION_SPECS, RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -418,6 +418,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     table = ablation_table(

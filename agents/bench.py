@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, positive_int_list
+from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, positive_int_list, reports_bad_input
 from agents.train import resolve_config, train
 from cablegym.bench import rate
 
@@ -239,6 +239,12 @@ def _paths(text: str) -> list[Path]:
             f"--compare: expected comma-separated PPO config files, got {text!r}"
             + (f" (no such file: {', '.join(missing)})" if missing else "")
         )
+    # Checked before the first config trains: a SAC config has no rollouts to compare.
+    others = [str(p) for p in paths if load_yaml(p).get("algo") != "ppo"]
+    if others:
+        raise argparse.ArgumentTypeError(
+            f"--compare: not PPO configs (algo: ppo): {', '.join(others)}"
+        )
     return paths
 
 
@@ -350,6 +356,7 @@ def grid(args: argparse.Namespace) -> list[Row]:
     return rows
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     command = shlex.join(

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import positive_int_list, set_torch_threads
+from agents.common import positive_int_list, reports_bad_input, set_torch_threads
 from agents.policies import INFERENCE_BLOCK, LearnedPolicy, predict_in_blocks, resolve_policies
 
 
@@ -110,6 +110,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import functools
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -174,6 +176,23 @@ def parse_seeds(text: str) -> list[int]:
                 f"--seeds: expected seeds such as 0-15 or 0,2,5-7, got {text!r}"
             ) from None
     return list(dict.fromkeys(seeds))
+
+
+def reports_bad_input(
+    main: Callable[[Sequence[str] | None], None],
+) -> Callable[[Sequence[str] | None], None]:
+    """A program's ``main`` that reports bad input in one line, ``error: ...`` (exit status 1),
+    instead of a traceback: a ValueError (cablegym's errors name the option and its range), a
+    path that is missing or of the wrong kind (OSError), YAML that does not parse."""
+
+    @functools.wraps(main)
+    def checked(argv: Sequence[str] | None = None) -> None:
+        try:
+            main(argv)
+        except (ValueError, OSError, yaml.YAMLError) as err:
+            raise SystemExit(f"error: {err}") from None
+
+    return checked
 
 
 def positive_int_list(text: str) -> list[int]:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import CONDITIONS, TASK_SECONDS
+from agents.common import CONDITIONS, TASK_SECONDS, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -129,9 +129,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if not all(args.policies.split(",")):
+        parser.error("--policies: comma-separated policy names, none empty")
     return args
 
 
+@reports_bad_input
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     scenario = Scenario(condition=args.condition, window_start=WINDOW_START)

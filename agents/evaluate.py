@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +37,7 @@ from agents.common import (
     TASK_SECONDS,
     make_sb3_env,
     make_trace_env,
+    reports_bad_input,
     set_torch_threads,
     task_kwargs,
 )
@@ -492,7 +494,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--window-start",
         type=float,
         default=None,
-        help=f"start of the tracking metrics' window, s (default: {WINDOW_START:g}, MODEL.md §10)",
+        help=f"start of the tracking metrics' window, s (default: {WINDOW_START:g}, MODEL.md §10; "
+        "0 where --episode-time is shorter)",
     )
     parser.add_argument(
         "--stochastic",
@@ -535,7 +538,22 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "for a directory you trust (your own training run)",
     )
     args = parser.parse_args(argv)
+    for flag, values in (
+        ("--policies", args.policies),
+        ("--tasks", args.tasks),
+        ("--masses", args.masses),
+    ):
+        if not values:
+            parser.error(f"{flag}: give at least one")
+    if args.reference is not None and "custom" not in args.tasks:
+        parser.error("--reference is the custom task's trajectory: add custom to --tasks")
+    if args.seed < 0:
+        parser.error(f"--seed must be at least 0, not {args.seed}")
+    if args.episode_time is not None and not args.episode_time > 0:
+        parser.error(f"--episode-time must be positive, not {args.episode_time}")
     if args.target is not None:
+        # Its bounds also apply at other masses (generalisation between and beyond the
+        # target's own), so the masses are not checked against it.
         target = TARGETS[args.target]
         if args.condition != target.condition:
             parser.error(
@@ -555,17 +573,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--episodes must be at least 1")
     if args.chunk is not None and args.chunk < 1:
         parser.error("--chunk must be at least 1")
+    lengths = [
+        TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
+    ]
     if args.window_start is None:
         args.window_start = WINDOW_START
-    else:
-        lengths = [
-            TASK_SECONDS[t] if args.episode_time is None else args.episode_time for t in args.tasks
-        ]
-        if not 0.0 <= args.window_start < min(lengths):
-            parser.error("--window-start must be at least 0 s and shorter than every episode")
+        # A smoke run's short episodes would end before the default window starts and report
+        # zero error: their metrics cover the whole episode instead, and say so.
+        if args.window_start >= min(lengths):
+            args.window_start = 0.0
+            print(
+                f"note: episodes of {min(lengths):g} s end before the default metrics window "
+                f"starts ({WINDOW_START:g} s); the metrics cover them from 0 s",
+                file=sys.stderr,
+            )
+    elif not 0.0 <= args.window_start < min(lengths):
+        parser.error("--window-start must be at least 0 s and shorter than every episode")
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)

@@ -26,9 +26,16 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
-from agents.common import make_sb3_env, set_torch_threads
+from agents.common import make_sb3_env, reports_bad_input, set_torch_threads
 from agents.policies import LearnedPolicy, predict_in_blocks
-from agents.policy_format import PICKLE_RISK, ObsNormalizer, load_safe, load_sb3, save_safe
+from agents.policy_format import (
+    PICKLE_RISK,
+    ObsNormalizer,
+    destination_problem,
+    load_safe,
+    load_sb3,
+    save_safe,
+)
 
 PROVENANCE_FILES = ("command.txt", "selection.md", "README.md")
 
@@ -122,9 +129,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--trust-pickle is required: {PICKLE_RISK}")
     if args.envs < 1 or args.steps < 0:
         parser.error("--envs must be at least 1 and --steps at least 0")
+    # Converting in place (DEST = SOURCE) adds the safe files beside SB3's; any other
+    # directory that holds a policy would be left half replaced.
+    if args.dest.resolve() != args.source.resolve():
+        problem = destination_problem(args.dest)
+        if problem:
+            parser.error(f"DEST: {problem}")
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)

@@ -32,7 +32,13 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES, Policy
-from agents.common import CONFIG_DIR, DEFAULT_REFERENCE, SEED_EXPERIMENTS, load_yaml
+from agents.common import (
+    CONFIG_DIR,
+    DEFAULT_REFERENCE,
+    SEED_EXPERIMENTS,
+    load_yaml,
+    reports_bad_input,
+)
 from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
 from agents.policies import load_policy_dir, zoo_dirs
 from agents.slack_trace import slack_figure
@@ -166,9 +172,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ):
         if value < 1:
             parser.error(f"{flag} must be at least 1, not {value}")
+    if not args.train_minutes > 0:
+        parser.error(f"--train-minutes must be positive, not {args.train_minutes}")
+    if args.seed < 0:
+        parser.error(f"--seed must be at least 0, not {args.seed}")
+    if args.episode_time is not None and not args.episode_time > 0:
+        parser.error(f"--episode-time must be positive, not {args.episode_time}")
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     out: Path = args.out

@@ -71,6 +71,19 @@ CONFIG_FILE = "config.yml"
 SAFE_FILES = (WEIGHTS_FILE, STATS_FILE, CONFIG_FILE)
 PICKLE_FILES = ("model.zip", "vecnormalize.pkl")
 SB3_FILES = (*PICKLE_FILES, CONFIG_FILE)
+
+
+def destination_problem(path: Path) -> str | None:
+    """Why ``path`` cannot receive a policy copied there (it is a file, or it already holds a
+    policy, whose files a copy would replace but for SB3's), or None."""
+    if path.exists() and not path.is_dir():
+        return f"{path} is a file, not a directory"
+    held = [f for f in (WEIGHTS_FILE, STATS_FILE, *PICKLE_FILES) if (path / f).is_file()]
+    if held:
+        return f"{path} already holds a policy ({', '.join(held)}); remove it or choose another"
+    return None
+
+
 STATS_FORMAT = "cablegym-vecnormalize/1"
 WEIGHTS_FORMAT = "cablegym-policy/1"
 PICKLE_RISK = (

@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from agents.common import reports_bad_input
 from agents.evaluate import markdown_table, summarise
 from agents.targets import (
     SPREAD_NOTE,
@@ -284,6 +285,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     if args.results is not None:

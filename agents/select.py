@@ -42,10 +42,10 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES, Policy
-from agents.common import set_torch_threads
+from agents.common import reports_bad_input, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
-from agents.policy_format import PICKLE_RISK, save_safe
+from agents.policy_format import PICKLE_RISK, destination_problem, save_safe
 from agents.targets import TARGETS, Target, cells_met, target_rows
 
 DEFAULT_SEED = 5000
@@ -275,9 +275,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--episodes must be at least 1")
     if args.every < 1:
         parser.error("--every must be at least 1")
+    if args.copy_to is not None:
+        # Checked before the evaluation, and so that no policy is left half replaced.
+        problem = destination_problem(args.copy_to)
+        if problem:
+            parser.error(f"--copy-to: {problem}")
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)

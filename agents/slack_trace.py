@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import make_trace_env
+from agents.common import make_trace_env, reports_bad_input
 from agents.evaluate import Scenario, eval_env_kwargs, run_episodes
 from agents.plots import _figure, _save
 from agents.policies import resolve_policies
@@ -123,6 +123,7 @@ def slack_figure(
     return plot_slack_traces(traces, title, path, window), found
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m agents.slack_trace",
@@ -161,6 +162,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--episodes must be at least 1")
     if not args.mass > 0:
         parser.error("--mass must be positive (kg)")
+    if not [p for p in args.policies.split(",") if p]:
+        parser.error("--policies: give at least one")
     policies = resolve_policies([p for p in args.policies.split(",") if p])
     path, found = slack_figure(policies, args.task, args.mass, args.seed, args.episodes, args.out)
     if path is None:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import TASK_SECONDS
+from agents.common import TASK_SECONDS, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -154,6 +154,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if not all(args.policies.split(",")):
+        parser.error("--policies: comma-separated policy names, none empty")
     if not args.window > 0:
         parser.error("--window must be positive (s)")
     steps = sorted([args.payload_time, args.wrench_time])
@@ -167,6 +169,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     rows = {

@@ -35,7 +35,7 @@ from typing import Any
 import yaml
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, parse_seeds, set_torch_threads
+from agents.common import load_yaml, parse_seeds, reports_bad_input, set_torch_threads
 from agents.evaluate import Scenario, evaluate, ray_runtime_env, summarise
 from agents.policies import load_policy_dir
 from agents.select import DEFAULT_SEED, Candidate, best, copy_policy, judge
@@ -289,6 +289,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     try:

@@ -42,7 +42,13 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, parse_seeds, print_and_write, set_torch_threads
+from agents.common import (
+    load_yaml,
+    parse_seeds,
+    print_and_write,
+    reports_bad_input,
+    set_torch_threads,
+)
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import Policy, load_policy_dir
 from agents.select import DEFAULT_SEED, Candidate, candidate_dirs, judge
@@ -288,6 +294,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     config = load_yaml(args.config)

@@ -62,7 +62,14 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, save_yaml, set_torch_threads
+from agents.common import (
+    CONFIG_DIR,
+    load_yaml,
+    make_sb3_env,
+    reports_bad_input,
+    save_yaml,
+    set_torch_threads,
+)
 from agents.policy_format import (
     ACTIVATIONS,
     ALGOS,
@@ -664,6 +671,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         )
     if args.stop_after is not None and args.stop_after < 1:
         parser.error(f"--stop-after must be at least 1, not {args.stop_after}")
+    if args.total_timesteps is not None and args.total_timesteps < 1:
+        parser.error(f"--total-timesteps must be at least 1, not {args.total_timesteps}")
+    if args.max_minutes is not None and not args.max_minutes > 0:
+        parser.error(f"--max-minutes must be positive, not {args.max_minutes}")
     if args.init_from is not None:
         missing = [name for name in POLICY_FILES if not (args.init_from / name).is_file()]
         if missing:
@@ -676,6 +687,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     argv_used = sys.argv[1:] if argv is None else argv
@@ -686,6 +698,21 @@ def main(argv: list[str] | None = None) -> None:
         out = args.resume
         config = load_yaml(out / "config.yml")
         resume_from = latest_checkpoint(out)
+        # A finished run, or one resumed past where it should stop, has nothing left to train:
+        # resuming it would overwrite its final model.
+        total = int(config["total_timesteps"])
+        end = min(total, args.stop_after or total)
+        final = read_timing(out)
+        done = max(
+            int(resume_from.name.removeprefix("step_")),
+            int(final["num_timesteps"]) if final else 0,
+        )
+        if done >= end:
+            limit = f"--stop-after {args.stop_after}" if args.stop_after else "total_timesteps"
+            raise ValueError(
+                f"--resume {out}: it has trained {done} steps, at or past its {limit} ({end}); "
+                "nothing is left to train"
+            )
         # command.txt starts with the command that began the run (later lines: resumptions).
         first_command = (resume_from / "command.txt").read_text().splitlines()[0]
         command = f"{first_command}\n{command}  # from {resume_from.name}"

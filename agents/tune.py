@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import IntegralSmc
+from agents.common import reports_bad_input
 from agents.evaluate import Scenario, evaluate, summarise
 
 RIGID_TASKS = ("step_x", "step_phi", "circle", "random")
@@ -140,12 +141,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     try:
         policies = [IntegralSmc(g) for g in args.gains]
     except ValueError as error:
-        sys.exit(f"--gains: {error}")
+        sys.exit(f"error: --gains: {error}")
     show = not args.no_progress_bar
     rigid = evaluate(
         policies, RIGID_TASKS, RIGID_MASSES, args.rigid_episodes, RIGID_SEED, show_progress=show

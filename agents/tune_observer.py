@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import ObserverSmc
-from agents.common import number_list, print_and_write, scores_table
+from agents.common import number_list, print_and_write, reports_bad_input, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.targets import TARGET_TAUT
 from agents.tune import geometric_mean
@@ -136,6 +136,7 @@ def table(scores: dict[str, dict[str, float]], chosen: str, cells: int) -> str:
     return scores_table(scores, columns, {chosen})
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m agents.tune_observer",

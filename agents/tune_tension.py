@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from agents.baselines import TensionAwareSmc
-from agents.common import number_list, print_and_write, scores_table
+from agents.common import number_list, print_and_write, reports_bad_input, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 
 TASKS = ("circle", "random")
@@ -60,6 +60,7 @@ def table(scores: dict[str, dict[str, float]], chosen: set[str], cells: int) -> 
     return scores_table(scores, columns, chosen)
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m agents.tune_tension",

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import safetensors
-from agents import evaluate, main, policies, select, targets, train
+from agents import evaluate, export, main, policies, select, targets, train
 from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
 from agents.common import CONFIG_DIR, POLICY_OPTION_KEYS, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
@@ -373,13 +373,14 @@ def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(
     other_spaces = fine_tune_config(tmp_path, action="residual_torque")
     args = ["--algo", "ppo", "--config", str(other_spaces), "--no-progress-bar", "--trust-pickle"]
     with pytest.raises(
-        ValueError, match=r"init_from: .* observation shape \(28,\), this config's env has \(29,\)"
+        SystemExit,
+        match=r"error: init_from: .* observation shape \(28,\), this config's env has \(29,\)",
     ):
         train.main([*args, "--init-from", str(trained), "--out", str(tmp_path / "a")])
     sac_dir = tmp_path / "sac_policy"
     shutil.copytree(trained, sac_dir)
     save_yaml(load_yaml(trained / "config.yml") | {"algo": "sac"}, sac_dir / "config.yml")
-    with pytest.raises(ValueError, match="holds a 'sac' policy, the config trains 'ppo'"):
+    with pytest.raises(SystemExit, match="error: .*holds a 'sac' policy, the config trains 'ppo'"):
         train.main([*args, "--init-from", str(sac_dir), "--out", str(tmp_path / "b")])
     with pytest.raises(SystemExit):
         train.parse_args(["--algo", "ppo", "--init-from", str(tmp_path)])
@@ -419,10 +420,12 @@ def test_policy_dir_runs_through_policies_path(trained, tmp_path):
         ("ppo_tiny", 0),
         ("ppo_tiny", 1),
     ]
+    # The CLI's 0.5 s episodes end before the default metrics window starts, so it counts them
+    # from 0 s.
     learned = evaluate.run_episodes(
-        load_policy_dir(trained), "circle", 2.5, 1, 0, Scenario(episode_time=0.5)
+        load_policy_dir(trained), "circle", 2.5, 1, 0, Scenario(episode_time=0.5, window_start=0.0)
     )
-    assert records[2]["rmse_pos_mm"] == learned[0]["rmse_pos_mm"]
+    assert records[2]["rmse_pos_mm"] == learned[0]["rmse_pos_mm"] > 0
     assert records[2]["chattering"] != records[0]["chattering"]
 
 
@@ -889,7 +892,7 @@ def test_select_final_judges_each_runs_final_model_alone(trained, tmp_path):
     shutil.rmtree(other)
     shutil.copytree(run / "checkpoints", other / "checkpoints")  # an unfinished run
     with pytest.raises(SystemExit, match="no final model"):
-        select.main([str(run), str(other), *argv])
+        select.main([str(run), str(other), *argv[:-1], str(tmp_path / "chosen_again")])
 
 
 def test_select_refuses_a_run_given_twice(trained):
@@ -997,3 +1000,31 @@ def test_every_number_that_lengthens_the_action_travels_with_a_policy():
             changing.append(spec["name"])
     assert {"pretension", "observer_delay_action"} <= set(changing)
     assert set(changing) <= set(POLICY_OPTION_KEYS)
+
+
+def test_resume_past_the_runs_end_is_refused_and_leaves_the_run_as_it_was(trained, tmp_path):
+    # It would train nothing and overwrite the final model with its latest checkpoint's.
+    run = tmp_path / "run"
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    for extra in (["--stop-after", "1"], []):
+        with pytest.raises(SystemExit, match="nothing is left to train"):
+            train.main(["--resume", str(run), *extra, "--no-progress-bar"])
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+
+
+def test_select_and_export_refuse_a_destination_that_holds_a_policy(trained, tmp_path, capsys):
+    dest = tmp_path / "shipped"
+    shutil.copytree(trained, dest, ignore=shutil.ignore_patterns("tb", "checkpoints"))
+    with pytest.raises(SystemExit):
+        select.parse_args([str(trained), "--copy-to", str(dest)])
+    assert "--copy-to: " in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        export.parse_args([str(trained), str(dest), "--trust-pickle"])
+    assert "already holds a policy" in capsys.readouterr().err
+    export.parse_args([str(dest), str(dest), "--trust-pickle"])  # in place: adds the safe files
+    file = tmp_path / "a_file"
+    file.write_text("")
+    with pytest.raises(SystemExit):
+        select.parse_args([str(trained), "--copy-to", str(file)])
+    assert "is a file, not a directory" in capsys.readouterr().err

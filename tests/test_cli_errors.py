@@ -1,0 +1,72 @@
+"""The agents' programs turn bad input into one line, ``error: ...``, before doing any work
+where they can, and never into a traceback."""
+
+import pytest
+from agents import bench, delay_probe, evaluate, slack_trace, step_windows, train
+from agents.common import CONFIG_DIR, reports_bad_input
+
+
+def test_a_programs_value_and_path_errors_end_it_in_one_line():
+    @reports_bad_input
+    def main(argv=None):
+        raise ValueError(argv[0])
+
+    with pytest.raises(SystemExit, match="^error: invalid mass = -1$"):
+        main(["invalid mass = -1"])
+
+    @reports_bad_input
+    def opens(argv=None):
+        open(argv[0])  # noqa: SIM115
+
+    with pytest.raises(SystemExit, match="^error: .*No such file"):
+        opens(["/nonexistent/file"])
+
+
+def test_evaluate_names_the_mass_the_core_refuses():
+    argv = ["--policies", "smc", "--tasks", "circle", "--masses", "-1", "--episodes", "1"]
+    with pytest.raises(SystemExit, match=r"error: invalid mass = -1: expected a number in \[0.1"):
+        evaluate.main([*argv, "--episode-time", "0.1", "--no-figures"])
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--policies", ","], "--policies: give at least one"),
+        (["--tasks", ","], "--tasks: give at least one"),
+        (["--tasks", "circle", "--reference", "x.csv"], "--reference is the custom task's"),
+        (["--seed", "-1"], "--seed must be at least 0"),
+        (["--episode-time", "0"], "--episode-time must be positive"),
+    ],
+)
+def test_evaluate_refuses_before_running(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        evaluate.parse_args(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_short_episodes_take_their_metrics_from_the_start(capsys):
+    args = evaluate.parse_args(["--tasks", "circle", "--episode-time", "0.3"])
+    assert args.window_start == 0.0
+    assert "the metrics cover them from 0 s" in capsys.readouterr().err
+    assert evaluate.parse_args(["--tasks", "circle"]).window_start == evaluate.WINDOW_START
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "message"),
+    [
+        (train, ["--algo", "ppo", "--total-timesteps", "0"], "--total-timesteps must be at least"),
+        (train, ["--algo", "ppo", "--max-minutes", "-1"], "--max-minutes must be positive"),
+        (
+            bench,
+            ["--compare", f"{CONFIG_DIR / 'ppo.yml'},{CONFIG_DIR / 'sac.yml'}"],
+            "not PPO configs",
+        ),
+        (slack_trace, ["--policies", ","], "--policies: give at least one"),
+        (delay_probe, ["--policies", "smc,"], "none empty"),
+        (step_windows, ["--policies", ""], "none empty"),
+    ],
+)
+def test_budgets_configs_and_empty_policy_lists_are_refused(module, argv, message, capsys):
+    with pytest.raises(SystemExit):
+        (module.main if module is slack_trace else module.parse_args)(argv)
+    assert message in capsys.readouterr().err
