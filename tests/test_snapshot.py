@@ -34,6 +34,18 @@ def sb3_steps(env, steps, start):
     return out
 
 
+def assert_steps_on_alike(env, other):
+    """40 more steps of ``env`` and ``other`` (from step 17) give the same observations,
+    rewards, ends and episode metrics, across episode ends."""
+    a, b = sb3_steps(env, 40, 17), sb3_steps(other, 40, 17)
+    assert sum(step[2].sum() for step in a) >= 4, "the test should cross episode ends"
+    for (obs_a, rew_a, done_a, met_a), (obs_b, rew_b, done_b, met_b) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(obs_a, obs_b)
+        np.testing.assert_array_equal(rew_a, rew_b)
+        np.testing.assert_array_equal(done_a, done_b)
+        assert met_a == met_b
+
+
 def test_sb3_env_restored_from_a_pickled_snapshot_continues_bit_identically():
     env = CableRobotVecEnv(4, num_threads=1, **KWARGS)
     env.seed(11)
@@ -44,13 +56,7 @@ def test_sb3_env_restored_from_a_pickled_snapshot_continues_bit_identically():
     other.seed(99)
     other.reset()
     other.restore(state)
-    a, b = sb3_steps(env, 40, 17), sb3_steps(other, 40, 17)
-    assert sum(step[2].sum() for step in a) >= 4, "the test should cross episode ends"
-    for (obs_a, rew_a, done_a, met_a), (obs_b, rew_b, done_b, met_b) in zip(a, b, strict=True):
-        np.testing.assert_array_equal(obs_a, obs_b)
-        np.testing.assert_array_equal(rew_a, rew_b)
-        np.testing.assert_array_equal(done_a, done_b)
-        assert met_a == met_b
+    assert_steps_on_alike(env, other)
 
 
 @pytest.mark.parametrize("copy_env", [copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))])
@@ -63,13 +69,7 @@ def test_a_copied_or_unpickled_sb3_env_steps_on_as_the_original(copy_env):
     other = copy_env(env)
     assert other.core is not env.core and other._step_info is False
     np.testing.assert_array_equal(env.reset(), other.reset())
-    a, b = sb3_steps(env, 40, 17), sb3_steps(other, 40, 17)
-    assert sum(step[2].sum() for step in a) >= 4, "the test should cross episode ends"
-    for (obs_a, rew_a, done_a, met_a), (obs_b, rew_b, done_b, met_b) in zip(a, b, strict=True):
-        np.testing.assert_array_equal(obs_a, obs_b)
-        np.testing.assert_array_equal(rew_a, rew_b)
-        np.testing.assert_array_equal(done_a, done_b)
-        assert met_a == met_b
+    assert_steps_on_alike(env, other)
 
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
