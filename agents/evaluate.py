@@ -596,13 +596,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)
-    try:
-        policies = resolve_policies(args.policies, trust_pickle=args.trust_pickle)
-        if args.stochastic:
-            for policy in policies:
-                exploration_std(policy)
-    except (ValueError, FileNotFoundError) as err:
-        raise SystemExit(f"error: {err}") from None
+    policies = resolve_policies(args.policies, trust_pickle=args.trust_pickle)
+    if args.stochastic:
+        for policy in policies:
+            exploration_std(policy)
     target = None if args.target is None else TARGETS[args.target]
     missing = [] if target is None else [b for b in target.baselines if b not in args.policies]
     if target is not None and missing:

@@ -142,10 +142,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)
-    try:
-        n = export(args.source, args.dest, args.envs, args.steps, args.seed)
-    except (ValueError, FileNotFoundError) as err:
-        raise SystemExit(f"error: {err}") from None
+    n = export(args.source, args.dest, args.envs, args.steps, args.seed)
     print(f"wrote {args.dest}: actions equal to {args.source}'s bit for bit on {n} observations")
 
 

@@ -213,10 +213,8 @@ def main(argv: list[str] | None = None) -> None:
         "figures show one whole episode at 2.5 kg. The controllers assume 2.5 kg.\n",
     ]
 
-    try:
-        learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
-    except (ValueError, FileNotFoundError) as err:  # e.g. a zoo folder with only pickled files
-        raise SystemExit(f"error: {err}") from None
+    # A zoo folder with only pickled files raises here, reported by `reports_bad_input`.
+    learned: list[Policy] = [load_policy_dir(d) for d in zoo_dirs()]
     if not learned:
         note = "agents/zoo/ holds no shipped policy (see agents/zoo/README.md)."
         print(note)

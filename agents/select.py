@@ -288,19 +288,16 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     set_torch_threads(1)
     target = TARGETS[args.target]
-    try:
-        candidates = select(
-            args.run,
-            target,
-            args.episodes,
-            args.seed,
-            args.every,
-            args.episode_time,
-            trust_pickle=args.trust_pickle,
-            final_only=args.final,
-        )
-    except (ValueError, FileNotFoundError) as err:
-        raise SystemExit(f"error: {err}") from None
+    candidates = select(
+        args.run,
+        target,
+        args.episodes,
+        args.seed,
+        args.every,
+        args.episode_time,
+        trust_pickle=args.trust_pickle,
+        final_only=args.final,
+    )
     chosen = best(candidates)
     command = shlex.join(
         ["python", "-m", "agents.select", *(sys.argv[1:] if argv is None else argv)]
