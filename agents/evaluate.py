@@ -18,6 +18,7 @@ among ``--policies``, its condition, its tasks) and writes the check to ``target
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 from collections.abc import Sequence
@@ -52,6 +53,7 @@ from agents.plots import (
 )
 from agents.policies import resolve_policies
 from agents.policy_format import PICKLE_RISK
+from agents.ray_setup import init_ray
 from agents.targets import SPREAD_NOTE, TARGETS, cells_met, target_rows, target_table
 
 TABLE_METRICS = (
@@ -283,13 +285,6 @@ def run_chunk(
     """`run_episodes` on one thread of torch (a Ray task of `evaluate_ray`)."""
     set_torch_threads(1)
     return run_episodes(policy, task, mass, count, first_seed, scenario)
-
-
-def ray_runtime_env() -> dict[str, Any]:
-    """What Ray's workers need beyond the installed cablegym: this ``agents`` package."""
-    import agents
-
-    return {"py_modules": [agents]}
 
 
 def evaluate_ray(
@@ -621,17 +616,9 @@ def main(argv: list[str] | None = None) -> None:
             chunk=args.chunk,
         )
     else:
-        try:
-            import ray
-        except ImportError:
-            raise SystemExit(
-                'error: --ray needs Ray: pip install -e ".[scale]" (ray[tune])'
-            ) from None
-        ray.init(
-            address=None if args.ray == "local" else args.ray,
-            include_dashboard=False,
-            runtime_env=ray_runtime_env(),
-        )
+        if importlib.util.find_spec("ray") is None:
+            raise SystemExit('error: --ray needs Ray: pip install -e ".[scale]" (ray[tune])')
+        init_ray(None if args.ray == "local" else args.ray, "--ray")
         records = evaluate_ray(
             policies,
             args.tasks,

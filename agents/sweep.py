@@ -36,11 +36,13 @@ import yaml
 
 from agents.baselines import BASELINES
 from agents.common import load_yaml, parse_seeds, reports_bad_input, set_torch_threads
-from agents.evaluate import Scenario, evaluate, ray_runtime_env, summarise
+from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import load_policy_dir
+from agents.ray_setup import init_ray
 from agents.select import DEFAULT_SEED, Candidate, best, copy_policy, judge
 from agents.targets import MASSES, TARGETS
 from agents.train import latest_checkpoint, resolve_config
+from agents.train_config import check_train_config
 
 EXPERIMENT = "sweep"
 FINAL = "final"
@@ -293,7 +295,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     try:
-        import ray
         from ray import tune
         from ray.tune.schedulers import ASHAScheduler
     except ImportError:
@@ -309,10 +310,11 @@ def main(argv: list[str] | None = None) -> None:
         base["checkpoint_every"] = args.checkpoint_every
     if not base.get("checkpoint_every"):
         raise SystemExit("error: the sweep reports at checkpoints: set --checkpoint-every")
-    try:
-        apply_overrides(base, {key: values[0] for key, values in args.grid})
-    except ValueError as err:
-        raise SystemExit(f"error: {err}") from None
+    # Each grid value must make a config train accepts (a misspelt KEY, a value out of range),
+    # checked here rather than in the first trial that draws it.
+    for key, values in args.grid:
+        for value in values:
+            check_train_config(apply_overrides(base, {key: value}), algo)
     sweep = {
         "target": args.target,
         "episodes": args.episodes,
@@ -323,7 +325,7 @@ def main(argv: list[str] | None = None) -> None:
     # The trainable as the package's function (importable on the workers), also under -m.
     from agents.sweep import trial
 
-    ray.init(address=args.address, include_dashboard=False, runtime_env=ray_runtime_env())
+    init_ray(args.address)
     out = args.out.resolve()
     experiment = out / EXPERIMENT
     resources = tune.with_resources(

@@ -78,6 +78,7 @@ from agents.policy_format import (
     policy_name,
     save_safe,
 )
+from agents.train_config import check_train_config
 from cablegym.sb3 import CableRobotVecEnv
 
 # Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
@@ -196,9 +197,12 @@ class Checkpoints(BaseCallback):
 def resolve_config(
     config: dict[str, Any], algo: str, seed: int, task: str | None, total_timesteps: int | None
 ) -> dict[str, Any]:
-    """The configuration with the command line's choices filled in (what config.yml records)."""
+    """The configuration with the command line's choices filled in (what config.yml records),
+    after `check_train_config` (a TrainConfigError, a ValueError, for an unknown key or a value
+    it cannot train with)."""
     if str(config.get("algo", algo)).lower() != algo:
         raise ValueError(f"the config is for algo {config['algo']!r}, not {algo!r}")
+    check_train_config(config, algo)
     resolved = copy.deepcopy(config)
     resolved["algo"] = algo
     resolved["seed"] = int(seed)
@@ -208,9 +212,9 @@ def resolve_config(
     resolved["env"].setdefault("task", "random")
     if total_timesteps is not None:
         resolved["total_timesteps"] = int(total_timesteps)
-    resolved.setdefault("vecnormalize", {})["gamma"] = resolved["hyperparameters"].get(
-        "gamma", 0.99
-    )
+    resolved.setdefault("vecnormalize", {})["gamma"] = resolved.setdefault(
+        "hyperparameters", {}
+    ).get("gamma", 0.99)
     return resolved
 
 

@@ -1,8 +1,10 @@
 """The agents' programs turn bad input into one line, ``error: ...``, before doing any work
 where they can, and never into a traceback."""
 
+import socket
+
 import pytest
-from agents import bench, delay_probe, evaluate, slack_trace, step_windows, train
+from agents import bench, delay_probe, evaluate, ray_setup, slack_trace, step_windows, sweep, train
 from agents.common import CONFIG_DIR, reports_bad_input
 
 
@@ -70,3 +72,36 @@ def test_budgets_configs_and_empty_policy_lists_are_refused(module, argv, messag
     with pytest.raises(SystemExit):
         (module.main if module is slack_trace else module.parse_args)(argv)
     assert message in capsys.readouterr().err
+
+
+def closed_port() -> int:
+    """A loopback port where nothing listens (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_ray_address_where_nothing_listens_is_refused_at_once():
+    port = closed_port()
+    with pytest.raises(ValueError, match=f"--ray 127.0.0.1:{port}: no Ray cluster answers there"):
+        ray_setup.check_address(f"127.0.0.1:{port}", "--ray")
+    with pytest.raises(ValueError, match="--address 'head': expected HOST:PORT"):
+        ray_setup.check_address("head", "--address")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--address", "ADDR"], "error: --address 127.0.0.1:PORT: no Ray cluster answers there"),
+        (["--grid", "env.mas=1,2"], "error: config: unknown key 'env.mas'; did you mean 'mass'?"),
+        (["--grid", "env.mass=2,-1"], r"error: config: env: invalid mass = -1"),
+    ],
+)
+def test_sweep_refuses_a_dead_cluster_and_a_bad_grid_before_starting_ray(argv, message, tmp_path):
+    pytest.importorskip("ray.tune", reason='Ray is not installed (pip install -e ".[scale]")')
+    port = str(closed_port())
+    argv = [a.replace("ADDR", f"127.0.0.1:{port}") for a in argv]
+    config = ["--config", str(CONFIG_DIR / "ppo.yml"), "--out", str(tmp_path / "sweep")]
+    with pytest.raises(SystemExit, match=message.replace("PORT", port)):
+        sweep.main([*config, *argv])
+    assert not (tmp_path / "sweep").exists()

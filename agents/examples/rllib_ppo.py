@@ -57,9 +57,9 @@ def main(argv: list[str] | None = None) -> None:
         from ray.tune.registry import register_env
     except ImportError:
         raise SystemExit('error: this example needs RLlib: pip install -e ".[rllib]"') from None
-    from agents.evaluate import ray_runtime_env
+    from agents.ray_setup import init_ray
 
-    ray.init(address=args.address, include_dashboard=False, runtime_env=ray_runtime_env())
+    init_ray(args.address)
     register_env("cablegym", make_env)
     config = (
         PPOConfig()

@@ -1,0 +1,81 @@
+"""`agents.train` refuses a config it would silently misread, before building anything."""
+
+import re
+from pathlib import Path
+
+import pytest
+from agents import train
+from agents.common import CONFIG_DIR, load_yaml
+from agents.train import resolve_config
+from agents.train_config import TrainConfigError, keys_table
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = sorted(CONFIG_DIR.glob("*.yml")) + sorted((ROOT / "agents" / "zoo").glob("*/config.yml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_shipped_config_passes_the_check(path):
+    config = load_yaml(path)
+    resolve_config(config, config["algo"], 0, None, None)
+
+
+def ppo_config(**changes):
+    config = load_yaml(CONFIG_DIR / "ppo.yml")
+    for key, value in changes.items():
+        if isinstance(value, dict):
+            config.setdefault(key, {}).update(value)
+        else:
+            config[key] = value
+    return config
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"bogus_key": 1}, "unknown key 'bogus_key'; valid: algo, policy"),
+        ({"total_timestep": 5}, "unknown key 'total_timestep'; did you mean 'total_timesteps'?"),
+        (
+            {"hyperparameters": {"learning_rat": 1e-3}},
+            "unknown key 'hyperparameters.learning_rat'; did you mean 'learning_rate'?",
+        ),
+        ({"vecnormalize": {"clip_ob": 5.0}}, "'vecnormalize.clip_ob'; did you mean 'clip_obs'?"),
+        ({"env": {"mas": 2.0}}, "unknown key 'env.mas'; did you mean 'mass'?"),
+        ({"env": {"mass": -1.0}}, r"env: invalid mass = -1: expected a number in \[0.1"),
+        ({"env": {"mass": "heavy"}}, "env: option mass must be a number or 2 numbers"),
+        ({"n_envs": 0}, "n_envs = 0: expected a positive integer"),
+        ({"total_timesteps": 1.5}, "total_timesteps = 1.5: expected a positive integer"),
+        ({"checkpoint_every": -1}, "checkpoint_every = -1: expected an integer >= 0"),
+        ({"init_log_std": "small"}, "init_log_std = 'small': expected a number"),
+        ({"action_noise_std": -0.1}, "action_noise_std = -0.1: expected a number >= 0"),
+        ({"hyperparameters": []}, "hyperparameters must be a mapping, got list"),
+    ],
+)
+def test_a_config_with_an_unknown_key_or_a_bad_value_is_refused(changes, message):
+    with pytest.raises(TrainConfigError, match=message):
+        resolve_config(ppo_config(**changes), "ppo", 0, None, None)
+
+
+def test_hyperparameters_are_checked_against_the_algorithm_they_are_for():
+    """``buffer_size`` is SAC's, not PPO's; ``n_epochs`` is PPO's, not SAC's."""
+    with pytest.raises(TrainConfigError, match="'hyperparameters.buffer_size'"):
+        resolve_config(ppo_config(hyperparameters={"buffer_size": 1000}), "ppo", 0, None, None)
+    sac = load_yaml(CONFIG_DIR / "sac.yml")
+    sac["hyperparameters"]["n_epochs"] = 8
+    with pytest.raises(TrainConfigError, match="'hyperparameters.n_epochs'"):
+        resolve_config(sac, "sac", 0, None, None)
+
+
+def test_train_refuses_the_config_in_one_line_before_writing_anything(tmp_path, capsys):
+    path = tmp_path / "typo.yml"
+    path.write_text((CONFIG_DIR / "ppo.yml").read_text() + "total_timestep: 100\n")
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit, match="^error: config: unknown key 'total_timestep'"):
+        train.main(["--algo", "ppo", "--config", str(path), "--out", str(out)])
+    assert not out.exists()
+
+
+def test_the_readme_table_is_the_declared_keys():
+    readme = (ROOT / "agents" / "README.md").read_text()
+    section = readme.split("## Training configs", 1)[1]
+    table = re.search(r"\| key \| what it is \|\n(\|.*\|\n)+", section)
+    assert table is not None and table.group(0) == keys_table()
