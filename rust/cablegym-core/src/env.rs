@@ -258,6 +258,11 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "`\"rigid\"` (exact J(X)), `\"paper\"` (the seed's constant J) or `\"elastic\"` (spring–damper cables that really go slack; the base controller still models rigid cables)",
     }
+    "gravity" => gravity: bool = true; {
+        kind: Kind::Bool, unit: "", bounds: None,
+        per_episode: false, none_default: false,
+        doc: "whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike",
+    }
     "base" => base: BaseKind = BaseKind::Smc; {
         kind: Kind::Choice(&BaseKind::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: true,
@@ -857,6 +862,7 @@ impl EnvConfig {
             cable_stiffness: 0.5 * (self.cable_stiffness.lo + self.cable_stiffness.hi),
             cable_damping: self.cable_damping,
             tau_min: self.tension_min,
+            gravity: self.gravity,
             ..RobotParams::default()
         }
     }

@@ -19,15 +19,19 @@
 //! pose likewise (a Smith predictor on the double integrator).
 //!
 //! The bandwidth may be scheduled on the platform's mass, estimated from the vertical
-//! disturbance (a [`BandwidthSchedule`]): the planner realises a command `u` on the nominal mass
-//! `m₀`, so that on a platform of mass `m` under gravity `g`, `d_y = (m₀/m − 1)(u_y + g)` and
-//! `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`. The elastic cables bound the bandwidth of a light
-//! platform, not of a heavy one (docs/hard_classical.md).
+//! disturbance (a [`BandwidthSchedule`]): `m̂ = m₀ (u_y + g) / (u_y + g + d̂_y)`, with `m₀` the
+//! mass the planner realises the command `u` on. The planner also models the drums' inertia
+//! reflected to the platform, `m_r` (MODEL.md §3: 0.484 kg in y at home), so a platform of
+//! mass `m` shows `d_y = (m₀ − m)(u_y + g)/(m + m_r)` and the estimate reads
+//! `m̂ = m₀ (m + m_r)/(m₀ + m_r)`, pulled toward `m₀` (0.82 kg for 0.5, 3.76 kg for 4.0, with
+//! `m₀` = 2.5): a schedule's masses are in the estimate's terms. The elastic cables bound the
+//! bandwidth of a light platform, not of a heavy one (docs/hard_classical.md).
 //!
-//! The planner's mass may follow the same estimate (a [`MassAdaptation`]): planning on `m̂`
-//! instead of `m₀` keeps the loop's gain `m_p/m` near that of the nominal design, where a
+//! The planner's mass may follow the same estimate (a [`MassAdaptation`]): planning on `m_p`,
+//! the loop's gain is `(m_p + m_r)/(m + m_r)`, and `m̂ = m_p` only where `m_p = m`, so the
+//! adaptation settles on the true mass. It keeps the gain near the nominal design's, where a
 //! payload dropped from a light platform would multiply it (a 0.34 kg platform planned on 2.5 kg
-//! sees 7.4 times the command the law meant).
+//! sees 3.6 times the command the law meant in y, 4.3 times in x).
 
 use crate::identify::DelayIdentifier;
 use crate::Vec3;
@@ -700,7 +704,7 @@ mod tests {
 
     #[test]
     fn the_schedule_reads_the_mass_from_the_vertical_disturbance() {
-        // d_y = (m₀/m − 1)(u_y + g) on a platform of mass m.
+        // d_y = (m₀/m − 1)(u_y + g) on a platform of mass m without reflected drum inertia.
         for (mass, u_y) in [(4.0, 0.5), (1.5, -2.0), (2.5, 0.0)] {
             let d_y = (2.5 / mass - 1.0) * (u_y + 9.8);
             let estimate =

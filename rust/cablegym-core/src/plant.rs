@@ -276,9 +276,10 @@ impl Plant {
     /// `τ_i = max(0, (EA/ℓ_i) δ_i + c δ̇_i)` while `δ_i > 0` and 0 otherwise;
     /// `M Ẍ + G = W − Jᵀ τ` and `I_m q̈ + D q̇ + C s(q̇) = r (τ + ½ τ_e ε) − u` with `τ_e = (EA/ℓ) δ` and the
     /// strain `ε = δ/ℓ`. The `½ τ_e ε` term (about 10⁻⁴ of τ) is the exact derivative of the
-    /// cable's strain energy `½ (EA/ℓ) δ²` with respect to the paid-out length; MODEL.md's motor
-    /// equation `r τ` drops it, which would make an undamped cable gain or lose energy as the
-    /// drum turns.
+    /// cable's strain energy `½ (EA/ℓ) δ²` with respect to the paid-out length (MODEL.md §5
+    /// keeps it): without it an undamped cable would gain or lose energy as the drum turns.
+    /// Unlike MODEL.md §5's `max(0, kδ + cδ̇)`, a cable with `δ ≤ 0` pulls with nothing, its
+    /// damper included: a slack cable transmits no force.
     pub fn evaluate(&self, state: &State, u: &Vec4) -> Evaluation {
         if self.kind == PlantKind::Elastic {
             return self.elastic(state, u);

@@ -5,7 +5,8 @@
 
 use cablegym_core::closed_loop::{ClosedLoop, Command};
 use cablegym_core::controller::{BaseController, Law, SmcGains};
-use cablegym_core::observer::DisturbanceObserver;
+use cablegym_core::kinematics::Kinematics;
+use cablegym_core::observer::{mass_estimate, DisturbanceObserver};
 use cablegym_core::params::RobotParams;
 use cablegym_core::plant::{Plant, PlantKind, State};
 use cablegym_core::reference::{Circle, Reference};
@@ -104,4 +105,52 @@ fn on_the_circle_the_observer_smc_stays_within_its_lag_bound_far_below_the_plain
     let bound = 4.0 * BOUNDARY * lag / (gains.k.x.min(gains.k.y) * gains.lambda.x);
     assert!(eso < bound, "observer SMC: {eso} m, bound {bound} m");
     assert!(eso < 0.05 * smc, "observer SMC {eso} m, plain SMC {smc} m");
+}
+
+/// Guards the doc of `cablegym_core::observer` (and docs/hard_classical.md): the planner models
+/// the drums' reflected inertia `m_r`, so the observer's mass estimate is not the true mass but
+/// `m₀ (m + m_r)/(m₀ + m_r)`, pulled toward the nominal `m₀`; a bandwidth schedule's masses are
+/// in those terms.
+#[test]
+fn the_mass_estimate_holding_still_is_pulled_toward_the_nominal_mass_by_the_drums_inertia() {
+    let nominal = RobotParams::default();
+    let k = Kinematics::at(&nominal, &Vec3::zeros());
+    let reflected_y = nominal.reflected_inertia() * k.jacobian.column(1).norm_squared();
+    assert!((reflected_y - 0.484).abs() < 1e-3, "{reflected_y} kg");
+    for mass in [0.5, 1.5, 4.0] {
+        let plant = Plant::new(nominal.with_mass(mass).unwrap(), PlantKind::Rigid).unwrap();
+        let law = Law::by_name("smc")
+            .unwrap()
+            .with_boundary_layer(Vec3::repeat(BOUNDARY));
+        let mut c =
+            BaseController::new(law, Plant::new(nominal.clone(), PlantKind::Rigid).unwrap());
+        c.observer = Some(DisturbanceObserver::new(80.0, 0));
+        let mut lp = ClosedLoop::new(plant, Some(c), 1e-3, 2);
+        lp.hold_in_equilibrium();
+        let hold = Reference::Step(Vec3::zeros());
+        let mut law_y = 0.0;
+        for _ in 0..3000 {
+            law_y = lp.tick(&hold, &Command::default()).law_cmd.y;
+        }
+        let d_y = lp
+            .controller
+            .as_ref()
+            .unwrap()
+            .observer
+            .as_ref()
+            .unwrap()
+            .disturbance()
+            .y;
+        let estimate = mass_estimate(nominal.mass, nominal.g(), d_y, law_y).unwrap();
+        let expected = nominal.mass * (mass + reflected_y) / (nominal.mass + reflected_y);
+        assert!(
+            (estimate - expected).abs() < 1e-3 * expected,
+            "{mass} kg: estimate {estimate}, expected {expected}"
+        );
+        // Not the true mass: 0.82 kg for 0.5, 3.76 kg for 4.0.
+        assert!(
+            (estimate - mass).abs() > 0.05,
+            "{mass} kg read as {estimate}"
+        );
+    }
 }
