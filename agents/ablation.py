@@ -27,14 +27,13 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
-from agents.common import TASK_SECONDS, number_list, reports_bad_input, task_options
+from agents.common import TASK_SECONDS, number_list, output_file, reports_bad_input, task_options
 from cablegym.config import OPTION_SPECS, RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -371,7 +370,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "the preset without them, and with each --delays-ms delay told to the observer "
         "(default: none)",
     )
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument("--out", type=output_file, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     args.without = [
         [g.strip() for g in item.split("+") if g.strip()]

@@ -52,7 +52,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import CONFIG_DIR, load_yaml, make_sb3_env, positive_int_list, reports_bad_input
+from agents.common import (
+    CONFIG_DIR,
+    load_yaml,
+    make_sb3_env,
+    output_file,
+    positive_int_list,
+    reports_bad_input,
+)
 from agents.train import resolve_config, train
 from cablegym.bench import rate
 
@@ -306,7 +313,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="train each PPO config as written (its own n_envs, batch, epochs) for --ppo-steps "
         "and compare their rates with the first's, instead of the n_envs × batch grid",
     )
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument("--out", type=output_file, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     args.algos = [a.strip() for a in args.algos.split(",") if a.strip()]
     unknown = [a for a in args.algos if a not in DEFAULT_CONFIGS]

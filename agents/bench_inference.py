@@ -18,12 +18,11 @@ import shlex
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from agents.common import positive_int_list, reports_bad_input, set_torch_threads
+from agents.common import output_file, positive_int_list, reports_bad_input, set_torch_threads
 from agents.policies import INFERENCE_BLOCK, LearnedPolicy, predict_in_blocks, resolve_policies
 
 
@@ -96,7 +95,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--seconds", type=float, default=0.5, help="time per figure, s (default: %(default)s)"
     )
-    parser.add_argument("--out", type=Path, help="also write the table, with the command, here")
+    parser.add_argument(
+        "--out", type=output_file, help="also write the table, with the command, here"
+    )
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error(f"--seconds must be > 0, got {args.seconds}")

@@ -4,15 +4,21 @@ from __future__ import annotations
 
 import argparse
 import functools
-from collections.abc import Callable, Sequence
+import os
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import yaml
 from gymnasium.vector import AutoresetMode
 
 from cablegym.sb3 import CableRobotVecEnv
 from cablegym.vector_env import CableRobotVectorEnv
+
+if TYPE_CHECKING:
+    from agents.baselines import Policy
 
 AGENTS_DIR = Path(__file__).resolve().parent
 ZOO_DIR = AGENTS_DIR / "zoo"
@@ -100,6 +106,35 @@ def make_trace_env(**env_kwargs: Any) -> CableRobotVectorEnv:
     return CableRobotVectorEnv(
         1, autoreset_mode=AutoresetMode.DISABLED, num_threads=1, **env_kwargs
     )
+
+
+@dataclass(frozen=True)
+class PolicyStep:
+    """One step of `policy_steps`: what the env returned, and which sub-envs it counts."""
+
+    obs: np.ndarray
+    info: dict[str, Any]
+    # The sub-envs still in their first episode before this step, and those it ends.
+    running: np.ndarray
+    ending: np.ndarray
+
+
+def policy_steps(env: CableRobotVectorEnv, policy: Policy, obs: np.ndarray) -> Iterator[PolicyStep]:
+    """Step ``env``, just reset to ``obs``, under ``policy``'s mean actions (a recurrent policy's
+    state carried, reset at the first step) until every sub-env's first episode has ended. An
+    episode that ends early is reset on the next step by the env's autoreset (or the env stops:
+    `make_trace_env`), which the steps' ``running`` leaves out."""
+    n = env.num_envs
+    state: Any = None
+    starts = np.ones(n, dtype=bool)
+    running = np.ones(n, dtype=bool)
+    while running.any():
+        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(actions)
+        starts = np.zeros(n, dtype=bool)
+        done = terminated | truncated
+        yield PolicyStep(obs, info, running.copy(), running & done)
+        running &= ~done
 
 
 # Benchmark conditions: the seed's rigid plant, elastic cables, and elastic cables with every
@@ -193,6 +228,38 @@ def reports_bad_input(
             raise SystemExit(f"error: {err}") from None
 
     return checked
+
+
+def _writable_place(path: Path) -> None:
+    """Raise ArgumentTypeError unless ``path`` (made with its missing parents) can be written:
+    its nearest existing ancestor must be a directory this process may write in."""
+    place = path
+    while not place.exists() and place != place.parent:
+        place = place.parent
+    if place != path and not place.is_dir():
+        raise argparse.ArgumentTypeError(f"cannot make {path}: {place} is a file")
+    if place.is_dir() and not os.access(place, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot write in {place}")
+
+
+def output_file(text: str) -> Path:
+    """An argparse ``type`` for a file a program writes when it ends: refused at once, not after
+    the work, where it cannot be written (a directory there, a file in the way of its folder)."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a directory; expected a file")
+    _writable_place(path)
+    return path
+
+
+def output_dir(text: str) -> Path:
+    """An argparse ``type`` for a directory a program writes into: refused at once where a file
+    is there or in the way, or where it cannot be written."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file; expected a directory")
+    _writable_place(path)
+    return path
 
 
 def positive_int_list(text: str) -> list[int]:

@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import CONDITIONS, TASK_SECONDS, reports_bad_input
+from agents.common import CONDITIONS, TASK_SECONDS, policy_steps, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -67,21 +66,13 @@ def assumed_delays(
     obs, info = env.reset(seed=seed)
     true_ms = np.round(info["measurement_delay"] * 1e3, 6)
     total, count = np.zeros(episodes), np.zeros(episodes)
-    running = np.ones(episodes, dtype=bool)
-    state: Any = None
-    starts = np.ones(episodes, dtype=bool)
-    while running.any():
-        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(actions)
-        starts = np.zeros(episodes, dtype=bool)
-        counted = running & (info["time"] > scenario.window_start)
-        total += np.where(counted, info["observer_delay"] * 1e3, 0.0)
+    for step in policy_steps(env, policy, obs):
+        counted = step.running & (step.info["time"] > scenario.window_start)
+        total += np.where(counted, step.info["observer_delay"] * 1e3, 0.0)
         count += counted
-        ending = running & (terminated | truncated)
         if evidence:
             # The final observation of an ending episode is the one it returns with the flags.
-            implied[ending] = own_ms + EVIDENCE_SCALE_MS * obs[ending][:, entries]
-        running &= ~(terminated | truncated)
+            implied[step.ending] = own_ms + EVIDENCE_SCALE_MS * step.obs[step.ending][:, entries]
     env.close()
     mean = total / np.maximum(count, 1)
     out: dict[float, tuple[float, ...]] = {}

@@ -38,6 +38,9 @@ from agents.common import (
     TASK_SECONDS,
     make_sb3_env,
     make_trace_env,
+    output_dir,
+    output_file,
+    policy_steps,
     reports_bad_input,
     set_torch_threads,
     task_kwargs,
@@ -190,17 +193,11 @@ def record_trace(
     obs, info = env.reset(seed=seed)
     pose, _, t = env.core.state(0)
     times, poses, tensions = [t], [np.array(pose)], [np.array(info["tension"][0])]
-    done = False
-    state, start = None, np.ones(1, dtype=bool)
-    while not done:
-        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(1, dtype=bool)
-        obs, _, terminated, truncated, info = env.step(actions)
+    for step in policy_steps(env, policy, obs):
         pose, _, t = env.core.state(0)
         times.append(t)
         poses.append(np.array(pose))
-        tensions.append(np.array(info["tension"][0]))
-        done = bool(terminated[0] or truncated[0])
+        tensions.append(np.array(step.info["tension"][0]))
     time = np.array(times)
     return Trace(
         time, np.array(poses), np.asarray(env.core.reference_poses(0, time)), np.array(tensions)
@@ -468,13 +465,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 (episode i: +i)")
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_dir,
         default=Path("results/eval"),
         help="directory for table.md and the figures (default: %(default)s)",
     )
     parser.add_argument(
         "--json",
-        type=Path,
+        type=output_file,
         default=None,
         help="per-episode metrics JSON (default: <out>/metrics.json)",
     )

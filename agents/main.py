@@ -37,6 +37,7 @@ from agents.common import (
     DEFAULT_REFERENCE,
     SEED_EXPERIMENTS,
     load_yaml,
+    output_dir,
     reports_bad_input,
 )
 from agents.evaluate import Scenario, evaluate, make_figures, write_outputs
@@ -126,7 +127,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="wall-time budget of --train, minutes (default: %(default)s)",
     )
     parser.add_argument(
-        "--out", type=Path, default=Path("results"), help="output directory (default: %(default)s)"
+        "--out",
+        type=output_dir,
+        default=Path("results"),
+        help="output directory (default: %(default)s)",
     )
     parser.add_argument(
         "--episodes",

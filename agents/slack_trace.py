@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import make_trace_env, reports_bad_input
+from agents.common import make_trace_env, output_file, policy_steps, reports_bad_input
 from agents.evaluate import Scenario, eval_env_kwargs, run_episodes
 from agents.plots import _figure, _save
 from agents.policies import resolve_policies
@@ -62,17 +62,11 @@ def slack_trace(
     obs, info = env.reset(seed=seed)
     times, tensions, slack = [0.0], [np.array(info["tension"][0])], [0.0]
     events = 0
-    done = False
-    state, start = None, np.ones(1, dtype=bool)
-    while not done:
-        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(1, dtype=bool)
-        obs, _, terminated, truncated, info = env.step(actions)
-        times.append(float(info["time"][0]))
-        tensions.append(np.array(info["tension"][0]))
-        slack.append(float(info["reward_slack"][0]))
-        events += int(info["slack_events"][0])
-        done = bool(terminated[0] or truncated[0])
+    for step in policy_steps(env, policy, obs):
+        times.append(float(step.info["time"][0]))
+        tensions.append(np.array(step.info["tension"][0]))
+        slack.append(float(step.info["reward_slack"][0]))
+        events += int(step.info["slack_events"][0])
     env.close()
     return SlackTrace(np.array(times), np.array(tensions), np.array(slack), events)
 
@@ -153,7 +147,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_file,
         default=Path("results/slack_episode.png"),
         help="the figure (default: %(default)s)",
     )

@@ -18,12 +18,11 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import TASK_SECONDS, reports_bad_input
+from agents.common import TASK_SECONDS, policy_steps, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -53,17 +52,11 @@ def position_errors(
     # Episodes that end are reset on the next step (autoreset), which `running` leaves out.
     env = CableRobotVectorEnv(episodes, **kwargs)
     obs, _ = env.reset(seed=seed)
-    state: Any = None
-    starts = np.ones(episodes, dtype=bool)
-    running = np.ones(episodes, dtype=bool)
     time, error = [], []
-    while running.any():
-        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(actions)
-        starts = np.zeros(episodes, dtype=bool)
-        time.append(float(info["time"][running][0]))
-        error.append(np.where(running, np.linalg.norm(info["tracking_error"][:, :2], axis=1), 0.0))
-        running &= ~(terminated | truncated)
+    for step in policy_steps(env, policy, obs):
+        time.append(float(step.info["time"][step.running][0]))
+        position = np.linalg.norm(step.info["tracking_error"][:, :2], axis=1)
+        error.append(np.where(step.running, position, 0.0))
     env.close()
     return np.array(time), np.array(error)
 

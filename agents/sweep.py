@@ -35,7 +35,7 @@ from typing import Any
 import yaml
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, parse_seeds, reports_bad_input, set_torch_threads
+from agents.common import load_yaml, output_dir, parse_seeds, reports_bad_input, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import load_policy_dir
 from agents.ray_setup import init_ray
@@ -239,7 +239,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_dir,
         default=Path("runs/sweep"),
         help="directory of the sweep (Tune's storage; results.md, best/) (default: %(default)s)",
     )

@@ -44,6 +44,8 @@ from typing import Any
 from agents.baselines import BASELINES
 from agents.common import (
     load_yaml,
+    output_dir,
+    output_file,
     parse_seeds,
     print_and_write,
     reports_bad_input,
@@ -259,7 +261,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--seeds", type=parse_seeds, default=list(range(8)), help="seeds (default: 0-7)"
     )
-    parser.add_argument("--out", type=Path, required=True, help="runs go to OUT/seed_<S>/")
+    parser.add_argument("--out", type=output_dir, required=True, help="runs go to OUT/seed_<S>/")
     parser.add_argument(
         "--target",
         choices=list(TARGETS),
@@ -283,7 +285,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "where it clearly misses the target there (module docstring); 0, or N >= --episodes, "
         "judges every candidate on every episode (default: %(default)s)",
     )
-    parser.add_argument("--table", type=Path, default=None, help="also write the table here")
+    parser.add_argument("--table", type=output_file, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")

@@ -66,6 +66,7 @@ from agents.common import (
     CONFIG_DIR,
     load_yaml,
     make_sb3_env,
+    output_dir,
     reports_bad_input,
     save_yaml,
     set_torch_threads,
@@ -619,7 +620,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_dir,
         default=None,
         help="output directory (default: runs/<algo>_<task>_<seed>)",
     )

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import IntegralSmc
-from agents.common import reports_bad_input
+from agents.common import output_dir, reports_bad_input
 from agents.evaluate import Scenario, evaluate, summarise
 
 RIGID_TASKS = ("step_x", "step_phi", "circle", "random")
@@ -126,7 +126,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--full-episodes", type=int, default=300, help="episodes per realistic-plant cell"
     )
     parser.add_argument("--bound", type=float, default=5.0, help="largest cell rmse_pos_mm, mm")
-    parser.add_argument("--out", type=Path, default=Path("results/tune"), help="output directory")
+    parser.add_argument(
+        "--out", type=output_dir, default=Path("results/tune"), help="output directory"
+    )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide the progress bars")
     args = parser.parse_args(argv)
     if not args.gains:

@@ -35,13 +35,12 @@ chooses among them there: 100 episodes per cell cannot tell a slack rate of 0.2 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.baselines import ObserverSmc
-from agents.common import number_list, print_and_write, reports_bad_input, scores_table
+from agents.common import number_list, output_file, print_and_write, reports_bad_input, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.targets import TARGET_TAUT
 from agents.tune import geometric_mean
@@ -211,7 +210,7 @@ def main(argv: list[str] | None = None) -> None:
         default=1000,
         help="episodes per cell of the --confirm run (default %(default)s)",
     )
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument("--out", type=output_file, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")

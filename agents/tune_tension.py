@@ -16,13 +16,12 @@ energy).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.baselines import TensionAwareSmc
-from agents.common import number_list, print_and_write, reports_bad_input, scores_table
+from agents.common import number_list, output_file, print_and_write, reports_bad_input, scores_table
 from agents.evaluate import Scenario, evaluate, summarise
 
 TASKS = ("circle", "random")
@@ -84,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--episodes", type=int, default=100, help="episodes per cell (default: %(default)s)"
     )
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument("--out", type=output_file, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")

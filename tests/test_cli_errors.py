@@ -4,7 +4,23 @@ where they can, and never into a traceback."""
 import socket
 
 import pytest
-from agents import bench, delay_probe, evaluate, ray_setup, slack_trace, step_windows, sweep, train
+from agents import (
+    ablation,
+    bench,
+    bench_inference,
+    delay_probe,
+    evaluate,
+    main,
+    ray_setup,
+    slack_trace,
+    step_windows,
+    sweep,
+    time_to_quality,
+    train,
+    tune,
+    tune_observer,
+    tune_tension,
+)
 from agents.common import CONFIG_DIR, reports_bad_input
 
 
@@ -105,3 +121,40 @@ def test_sweep_refuses_a_dead_cluster_and_a_bad_grid_before_starting_ray(argv, m
     with pytest.raises(SystemExit, match=message.replace("PORT", port)):
         sweep.main([*config, *argv])
     assert not (tmp_path / "sweep").exists()
+
+
+OUTPUT_FLAGS = [
+    (ablation, "--out", "file"),
+    (bench, "--out", "file"),
+    (bench_inference, "--out", "file"),
+    (evaluate, "--out", "dir"),
+    (evaluate, "--json", "file"),
+    (main, "--out", "dir"),
+    (slack_trace, "--out", "file"),
+    (sweep, "--out", "dir"),
+    (time_to_quality, "--out", "dir"),
+    (time_to_quality, "--table", "file"),
+    (train, "--out", "dir"),
+    (tune, "--out", "dir"),
+    (tune_observer, "--out", "file"),
+    (tune_tension, "--out", "file"),
+]
+
+
+@pytest.mark.parametrize(
+    ("module", "flag", "kind"), OUTPUT_FLAGS, ids=[f"{m.__name__}{f}" for m, f, _ in OUTPUT_FLAGS]
+)
+def test_an_output_path_that_cannot_be_written_is_refused_before_the_work(
+    module, flag, kind, tmp_path, capsys
+):
+    """Each program's output path is checked as the command line is read: a directory where it
+    writes a file, a file where it makes a directory, or a file in the way of either's folder."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    wrong_kind = blocker if kind == "dir" else tmp_path
+    expected = "is a file; expected a directory" if kind == "dir" else "is a directory; expected"
+    for path, message in [(wrong_kind, expected), (blocker / "x", "cannot make")]:
+        with pytest.raises(SystemExit):
+            module.main([flag, str(path)])
+        err = capsys.readouterr().err
+        assert f"argument {flag}: " in err and message in err, err
