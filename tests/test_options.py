@@ -148,6 +148,7 @@ def test_run_experiment_takes_the_envs_names_and_warns_for_its_old_ones():
     ("kwargs", "new", "old"),
     [
         ({"base": "pid", "controller": "smc_sign"}, "base", "controller"),
+        ({"base": "smc", "controller": "pid"}, "base", "controller"),
         ({"episode_time": 1.0, "duration": 2.0}, "episode_time", "duration"),
     ],
 )

@@ -49,9 +49,17 @@ def simulate(
     )
 
 
+class _Default(str):
+    """A default that is its value and yet tells itself from the same value passed."""
+
+
+# run_experiment's base when none is passed: "smc", but not the caller's "smc".
+_DEFAULT_BASE = _Default("smc")
+
+
 def run_experiment(
     task: str,
-    base: str = "smc",
+    base: str = _DEFAULT_BASE,
     mass: float = 2.5,
     *,
     plant: str = "rigid",
@@ -71,16 +79,15 @@ def run_experiment(
     ``{"metrics": {...}, "infeasible_ticks", "diverged"}`` and, with ``trace``, the time series
     ``time``, ``pose``, ``reference``, ``tension`` and ``torque`` (one row per 1 ms control
     tick). The old keywords ``controller`` (``base``) and ``duration`` (``episode_time``) still
-    work, with a DeprecationWarning; beside the new name (a base other than ``"smc"``, any
-    ``episode_time``) they are a TypeError.
+    work, with a DeprecationWarning; beside the new name they are a TypeError.
     """
     for old, value in deprecated.items():
         if old not in _RUN_EXPERIMENT_ALIASES:
             raise TypeError(f"run_experiment() got an unexpected keyword argument {old!r}")
         new = _RUN_EXPERIMENT_ALIASES[old]
-        # Both names given: which value was meant cannot be known (a base left at its default
-        # "smc" counts as not given).
-        if (base if new == "base" else episode_time) != _RUN_EXPERIMENT_DEFAULTS[new]:
+        # Both names given: which value was meant cannot be known.
+        given = base is not _DEFAULT_BASE if new == "base" else episode_time is not None
+        if given:
             raise TypeError(
                 f"run_experiment() got both {new} and its deprecated name {old}: pass only {new}"
             )
@@ -95,4 +102,3 @@ def run_experiment(
 
 
 _RUN_EXPERIMENT_ALIASES = {"controller": "base", "duration": "episode_time"}
-_RUN_EXPERIMENT_DEFAULTS = {"base": "smc", "episode_time": None}
