@@ -289,3 +289,27 @@ def test_every_relative_link_of_the_docs_reaches_its_file_and_heading():
                 broken.append(f"{page.relative_to(root)}: {target} (no such heading)")
     assert checked > 50
     assert broken == []
+
+
+def readme_option_defaults() -> dict[str, str]:
+    """The README's main-options table: option name -> default cell, for the rows that name one
+    option."""
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    body = text.split("| option | default | what it sets |", 1)[1].split("\n\n", 1)[0]
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in body.splitlines()[2:]]
+    return {row[0][1:-1]: row[1] for row in rows if re.fullmatch(r"`\w+`", row[0])}
+
+
+def test_the_readmes_option_defaults_are_the_real_ones():
+    """Each default the README's table gives is the signature's, read as the README writes it:
+    a literal with an optional unit (``2.5 kg``), quoted choices in backticks, and for ``base``
+    the signature's None after the controller the core picks (``"smc"`` (None))."""
+    rows = readme_option_defaults()
+    real = dict(real_arguments())
+    assert {"task", "plant", "gravity", "mass", "randomize", "history_length"} <= set(rows)
+    for name, cell in rows.items():
+        cell = cell.replace("`", "")
+        if match := re.fullmatch(r"(.+) \((\w+)\)", cell):
+            cell = match[2]  # the signature's default, beside what it means
+        value = ast.literal_eval(cell.split(" ")[0])
+        assert value == real[name], (name, cell)
