@@ -32,6 +32,8 @@ from agents.baselines import (
     TensionAwareSmc,
 )
 from agents.common import ZOO_DIR
+from agents.own_policies import PREFIX as OWN_PREFIX
+from agents.own_policies import load_own_policy
 from agents.policy_format import (
     ALGOS,
     PICKLE_FILES,
@@ -226,13 +228,14 @@ def resolve_policies(
     ``smc_integral:KI`` (the integral SMC with integral gain KI,
     `agents.baselines.IntegralSmc`), ``smc_integral_floor:T`` or ``smc_integral_tfb:G``
     (`agents.baselines.TensionAwareSmc`), ``smc_eso:W/PHI/D`` (the observer SMC,
-    `agents.baselines.ObserverSmc`), or ``LABEL=ITEM``: the one policy ITEM names, called LABEL in
-    the tables (two checkpoints ``runs/a/checkpoints/step_N`` and ``runs/b/checkpoints/step_N``
-    are otherwise both ``step_N``). Every policy directory loads in the safe format; a path's
-    may load from SB3's pickled files where ``trust_pickle`` is set, the zoo's never. Raises
-    ValueError for an unknown item, an empty zoo, a repeated name or a LABEL that is not a
-    name or names ``zoo`` (`UnsafePolicyError` for a
-    directory with only pickled files), FileNotFoundError for an incomplete policy directory.
+    `agents.baselines.ObserverSmc`), ``py:MODULE:NAME`` (a policy of one's own in Python code,
+    `agents.own_policies`: importing MODULE runs it), or ``LABEL=ITEM``: the one policy ITEM
+    names, called LABEL in the tables (two checkpoints ``runs/a/checkpoints/step_N`` and
+    ``runs/b/checkpoints/step_N`` are otherwise both ``step_N``). Every policy directory loads
+    in the safe format; a path's may load from SB3's pickled files where ``trust_pickle`` is
+    set, the zoo's never. Raises ValueError for an unknown item, an empty zoo, a repeated name
+    or a LABEL that is not a name or names ``zoo`` (`UnsafePolicyError` for a directory with
+    only pickled files), FileNotFoundError for an incomplete policy directory.
     """
     zoo = ZOO_DIR if zoo is None else zoo
     policies: list[Policy] = []
@@ -264,13 +267,16 @@ def resolve_policies(
             policies.append(ObserverSmc.parse(spec))
         elif spec.startswith("zoo:"):
             policies.append(load_policy_dir(zoo / spec.removeprefix("zoo:")))
+        elif spec.startswith(OWN_PREFIX):
+            policies.append(load_own_policy(spec))
         elif Path(spec).is_dir():
             policies.append(load_policy_dir(spec, trust_pickle=trust_pickle))
         else:
             raise ValueError(
                 f"unknown policy {spec!r}: use {', '.join(BASELINES)}, zoo, zoo:NAME, "
-                "const:BASE:AX/AY/APHI, smc_integral:KI, smc_eso:W/PHI/D[/L/C[/F[/T]]] or the "
-                f"path of a policy directory ({', '.join(POLICY_FILES)})"
+                "const:BASE:AX/AY/APHI, smc_integral:KI, smc_eso:W/PHI/D[/L/C[/F[/T]]], "
+                "py:MODULE:NAME (one's own, from Python code) or the path of a policy directory "
+                f"({', '.join(POLICY_FILES)})"
             )
     names = [p.name for p in policies]
     repeated = sorted({n for n in names if names.count(n) > 1})

@@ -209,7 +209,7 @@ BAD_OPTIONS = [
     ({"init_pose_noise": 0.5}, InvalidParameterError),
     ({"residual_scale": (1.0, 2.0)}, InvalidShapeError),
     ({"sigma_pos": (0.1, 0.2, 0.3)}, InvalidShapeError),
-    ({"base": "none"}, InvalidParameterError),  # residual needs a base controller
+    ({"base": "none", "observe_base_command": True}, InvalidParameterError),  # no base command
     ({"action": "torque", "base": "smc"}, InvalidParameterError),  # torque needs base="none"
     ({"task": "custom"}, InvalidParameterError),  # without a reference
     ({"reference": np.zeros((2, 4))}, InvalidParameterError),  # not with task="circle"

@@ -13,6 +13,7 @@ from gymnasium.envs.registration import register
 
 from cablegym._core import InvalidParameterError, InvalidShapeError, UnknownChoiceError
 from cablegym.env import CableRobotEnv
+from cablegym.observation import decode_observation
 from cablegym.simulation import run_experiment, simulate
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -22,6 +23,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidShapeError",
     "UnknownChoiceError",
+    "decode_observation",
     "run_experiment",
     "simulate",
 ]

@@ -66,7 +66,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     | action              | size | meaning | unit per unit action |
     |---------------------|------|---------|----------------------|
-    | `"residual"`        | 3    | task-space acceleration added to the base command before tension distribution: (ẍ, ÿ, φ̈) | `residual_scale` m/s², m/s², rad/s² (5, 5, 5) |
+    | `"residual"`        | 3    | task-space acceleration added to the base command before tension distribution (with `base="none"`, the whole command): (ẍ, ÿ, φ̈) | `residual_scale` m/s², m/s², rad/s² (5, 5, 5) |
     | `"residual_torque"` | 4    | motor torques added after tension distribution, cables 1–4 | `residual_torque_scale` N·m (0.2) |
     | `"torque"`          | 4    | motor torques, no base controller (`base="none"`); positive winds in | `torque_scale` N·m (2.1) |
     | `"residual_rate"`   | 3    | rate of change of the `"residual"` above: the residual r (±1 full scale, 0 at each reset) moves by `residual_rate·agent_dt·a` per step, so a constant load error is cancelled by integration and the residual stays smooth | `residual_rate` full scales/s (5) |
@@ -212,7 +212,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `random_max_frequency` | float | `0.3` | `task="random"`: the highest frequency of the reference's sinusoids (three per axis, each drawn from 0.05 Hz up to it; their amplitudes do not depend on it): at the default the reference moves at up to 0.5 m/s and 0.9 m/s²; its speed grows in proportion to this, its acceleration with the square (Hz; in (0.05, 2]). |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `gravity` | bool | `True` | whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike. |
-    | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"`; None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
+    | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"` (with a residual action, the action is then the whole task-space command: a controller of one's own, docs/your_controller.md); None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
     | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, "Tuning the integral SMC"); the other bases ignore it (1/s²; in [0, 1e4]). |
     | `boundary_layer` | float or 3 floats | `(0.02, 0.02, 0.02)` | `base="smc"` or `"smc_integral"`: width Φ of the boundary layer of sat(S/Φ) for x, y, φ; inside it the surface is fed back with gain K/Φ (a wider layer is a softer loop); the other bases ignore it (m/s, m/s, rad/s; in [1e-4, 10]). |
     | `sliding_slope` | float or 3 floats | `(5.0, 5.0, 5.0)` | `base="smc"` or `"smc_sign"`: slope Λ of the sliding surface S = ė + Λe for x, y, φ; on the surface the error decays as exp(−Λt); the integral law keeps its own Λ = 8, tuned with its integral gain, and the other bases ignore it (1/s; in [0.1, 100]). |

@@ -688,11 +688,18 @@ fn reset_robot(
     let noise_seed: u64 = rng.random();
     robot.reference = cfg.task.reference(rng, cfg.random_max_frequency);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
-    robot.lp.controller = match cfg.base.law_name() {
-        Some(name) => {
+    let law = match cfg.base.law_name() {
+        Some(name) => Some(Law::by_name(name)?),
+        // No base under a residual action: the action is the whole command.
+        None if matches!(cfg.action, ActionMode::Residual | ActionMode::ResidualRate) => {
+            Some(Law::Zero)
+        }
+        None => None,
+    };
+    robot.lp.controller = match law {
+        Some(law) => {
             let mut c = BaseController::new(
-                Law::by_name(name)?
-                    .with_integral_gain(cfg.integral_gain)
+                law.with_integral_gain(cfg.integral_gain)
                     .with_boundary_layer(cfg.boundary_layer)
                     .with_switching_gain(cfg.switching_gain)
                     .with_sliding_slope(cfg.sliding_slope),

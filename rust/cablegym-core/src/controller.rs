@@ -168,6 +168,10 @@ pub enum Law {
         /// The integral of the tracking error so far.
         integral: Vec3,
     },
+    /// No law: a zero command, so that a residual action is the whole task-space command the
+    /// tension distribution realises (the env's `base="none"` with a residual action: a user's
+    /// own controller).
+    Zero,
 }
 
 impl Law {
@@ -249,7 +253,7 @@ impl Law {
             Law::Pid { integral, .. } | Law::SmcIntegral { integral, .. } => {
                 *integral = Vec3::zeros()
             }
-            Law::Smc(_) => {}
+            Law::Smc(_) | Law::Zero => {}
         }
     }
 
@@ -287,6 +291,7 @@ impl Law {
                     + gains.ki.component_mul(integral)
                     + gains.kd.component_mul(edot)
             }
+            Law::Zero => Vec3::zeros(),
         }
     }
 }

@@ -162,7 +162,9 @@ pub enum BaseKind {
     Pid,
     /// Boundary-layer SMC with an integral term in the sliding surface.
     SmcIntegral,
-    /// No base controller (only with `action="torque"` or `"residual_torque"`).
+    /// No base controller: with `action="torque"` or `"residual_torque"` the action is the
+    /// torques; with `"residual"` or `"residual_rate"` it is the whole task-space command, which
+    /// the tension distribution realises (a user's own controller).
     None,
 }
 
@@ -266,7 +268,7 @@ env_options! {
     "base" => base: BaseKind = BaseKind::Smc; {
         kind: Kind::Choice(&BaseKind::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: true,
-        doc: "base controller: `\"smc\"` (boundary layer), `\"smc_sign\"`, `\"pid\"`, `\"smc_integral\"` (boundary layer with integral action) or `\"none\"`; None picks the only valid one for `action=\"torque\"`, `\"none\"`, and `\"smc\"` for the other actions",
+        doc: "base controller: `\"smc\"` (boundary layer), `\"smc_sign\"`, `\"pid\"`, `\"smc_integral\"` (boundary layer with integral action) or `\"none\"` (with a residual action, the action is then the whole task-space command: a controller of one's own, docs/your_controller.md); None picks the only valid one for `action=\"torque\"`, `\"none\"`, and `\"smc\"` for the other actions",
     }
     "integral_gain" => integral_gain: Vec3 = IntegralGains::default().ki; {
         kind: Kind::Triple, unit: "1/s²", bounds: Some(Bounds::closed(0.0, 1e4)),
@@ -842,11 +844,6 @@ impl EnvConfig {
             ));
         }
         match (self.base, self.action) {
-            (BaseKind::None, ActionMode::Residual | ActionMode::ResidualRate) => Err(Error::invalid(
-                "base",
-                "\"none\"",
-                "a controller (\"smc\", \"smc_sign\", \"pid\", \"smc_integral\") for a residual action",
-            )),
             (b, ActionMode::Torque) if b != BaseKind::None => Err(Error::invalid(
                 "base",
                 format!("{:?}", b.law_name().unwrap_or("none")),

@@ -156,6 +156,7 @@ pub struct BatchInput {
     switching_gain: [Real; 3],
     sliding_slope: [Real; 3],
     random_max_frequency: Real,
+    gravity: bool,
     robots: u8,
     seed: u64,
     ops: Vec<OpInput>,
@@ -348,6 +349,7 @@ impl BatchInput {
             payload_change: range(&self.payload_change, &Range::point(0.5)),
             payload_time: range(&self.payload_time, &Range::point(0.05)),
             random_max_frequency: self.random_max_frequency.value(1.0),
+            gravity: self.gravity,
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
         let dim = cfg.action_dim();

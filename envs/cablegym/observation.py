@@ -1,0 +1,63 @@
+"""The observation's first 25 entries in physical units, for controllers written by hand.
+
+The environment scales each block of its observation (the "Observation Space" table of
+`cablegym.CableRobotEnv`) so that a network sees numbers near 1; a controller of one's own wants
+them back in metres, radians and newtons. `decode_observation` undoes the scaling of the blocks
+every observation starts with; the entries after them (the previous action, and the optional
+blocks) depend on the options and are left to the caller.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+
+class ObservationBlock(NamedTuple):
+    """One block: its name, first index, size, scale and offset (the observation holds
+    ``(value - offset) / scale``), and the unit of its value."""
+
+    name: str
+    start: int
+    size: int
+    scale: tuple[float, ...]
+    offset: float
+    unit: str
+
+
+OBSERVATION_BLOCKS: tuple[ObservationBlock, ...] = (
+    ObservationBlock("tracking_error", 0, 3, (0.01,) * 3, 0.0, "m, m, rad"),
+    ObservationBlock("error_rate", 3, 3, (0.1,) * 3, 0.0, "m/s, m/s, rad/s"),
+    ObservationBlock("error_integral", 6, 3, (0.01,) * 3, 0.0, "m·s, m·s, rad·s"),
+    ObservationBlock("pose", 9, 3, (0.5,) * 3, 0.0, "m, m, rad"),
+    ObservationBlock("velocity", 12, 3, (0.5, 0.5, 1.0), 0.0, "m/s, m/s, rad/s"),
+    ObservationBlock("reference_velocity", 15, 3, (0.5, 0.5, 1.0), 0.0, "m/s, m/s, rad/s"),
+    ObservationBlock("reference_acceleration", 18, 3, (1.0,) * 3, 0.0, "m/s², m/s², rad/s²"),
+    ObservationBlock("tension", 21, 4, (30.0,) * 4, 30.0, "N"),
+)
+
+# The observation's clip, in its own scaled units: a decoded value at ±this·scale is saturated.
+OBSERVATION_BOUND = 50.0
+
+
+def decode_observation(obs: npt.ArrayLike) -> dict[str, np.ndarray]:
+    """The physical values of an observation's first 25 entries (one observation, shape
+    ``(n,)``, or a batch, ``(..., n)``), by block name of `OBSERVATION_BLOCKS`: the tracking
+    error X_d − X̃ (m, m, rad, from the measured pose), its rate, the leaky integral of the
+    error, the measured pose, the velocity, the reference's velocity and acceleration (each
+    ``(..., 3)``) and the measured cable tensions (N, ``(..., 4)``), as float64. A block's value
+    is saturated where the observation's clip (±50 scaled units: 0.5 m of tracking error) cut it.
+    Raises ValueError for an observation shorter than 25 entries."""
+    array = np.asarray(obs, dtype=np.float64)
+    last = OBSERVATION_BLOCKS[-1]
+    needed = last.start + last.size
+    if array.ndim == 0 or array.shape[-1] < needed:
+        raise ValueError(
+            f"obs must have at least {needed} entries in its last axis, got shape {array.shape}"
+        )
+    return {
+        b.name: array[..., b.start : b.start + b.size] * np.asarray(b.scale) + b.offset
+        for b in OBSERVATION_BLOCKS
+    }

@@ -1,0 +1,120 @@
+"""A controller of one's own: the observation decoded to SI units, ``base="none"`` under a
+residual action (the action is the whole command), and ``--policies py:MODULE:NAME``."""
+
+import sys
+
+import numpy as np
+import pytest
+from agents.evaluate import Scenario, evaluate
+from agents.examples.task_space_pid import TaskSpacePid
+from agents.own_policies import load_own_policy
+from agents.policies import resolve_policies
+from gymnasium.vector import AutoresetMode
+
+import cablegym
+from cablegym.observation import OBSERVATION_BLOCKS
+
+
+def test_the_decoded_observation_is_the_true_state_without_sensor_noise():
+    env = cablegym.CableRobotEnv(task="circle", mass=3.0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(120):
+        obs, *_, info = env.step(np.zeros(3, np.float32))
+    decoded = cablegym.decode_observation(obs)
+    pose, velocity, _ = env.core.state(0)
+    # float32 observations of values near 0.1-30: a few parts in 10⁷.
+    np.testing.assert_allclose(decoded["pose"], pose, atol=1e-7)
+    np.testing.assert_allclose(decoded["velocity"], velocity, atol=1e-7)
+    np.testing.assert_allclose(decoded["tracking_error"], info["tracking_error"], atol=1e-9)
+    np.testing.assert_allclose(decoded["tension"], info["tension"], atol=1e-5)
+    batch = cablegym.decode_observation(np.stack([obs, obs]))
+    assert batch["tension"].shape == (2, 4)
+    with pytest.raises(ValueError, match="at least 25 entries"):
+        cablegym.decode_observation(obs[:20])
+
+
+def test_the_decoded_blocks_are_the_docstrings_observation_table():
+    """Each block's indices and scale as the env's Observation Space table states them."""
+    table = cablegym.CableRobotEnv.__doc__.split("## Observation Space", 1)[1]
+    for block in OBSERVATION_BLOCKS:
+        first, last = block.start, block.start + block.size - 1
+        row = next(line for line in table.splitlines() if line.strip().startswith(f"| {first}–"))
+        cells = [c.strip() for c in row.strip().strip("|").split("|")]
+        assert cells[0] == f"{first}–{last}", block.name
+        scales = [float(v) for v in cells[3].split(",")]
+        assert block.scale == tuple(scales * block.size if len(scales) == 1 else scales)
+
+
+@pytest.mark.parametrize("mass", [2.5, 3.5])
+def test_without_a_base_a_zero_residual_commands_no_acceleration(mass):
+    """base="none" with action="residual": the distribution realises a zero command on the
+    nominal 2.5 kg, so the exact model holds the start pose and a heavier platform sinks."""
+    env = cablegym.CableRobotEnv(task="circle", base="none", mass=mass, episode_time=1.0)
+    obs, _ = env.reset(seed=0, options={"init_pose": np.zeros(3)})
+    for _ in range(30):
+        obs, *_ = env.step(np.zeros(3, np.float32))
+    y = cablegym.decode_observation(obs)["pose"][1]
+    if mass == 2.5:
+        assert abs(y) < 1e-9
+    else:
+        # (3.5 − 2.5) g / (3.5 + 0.484) of sag acceleration for 0.3 s.
+        assert y == pytest.approx(-0.5 * 9.8 * 1.0 / 3.984 * 0.3**2, rel=0.05)
+
+
+def test_the_example_pid_tracks_like_the_classical_controllers():
+    policy = TaskSpacePid()
+    records = evaluate([policy], ["circle"], [1.5, 2.5], 1, 0, Scenario())
+    error = {r["mass"]: r["rmse_pos_mm"] for r in records}
+    assert error[2.5] < 0.1  # the exact model: what is left of the circle's start
+    # A 1 kg model error: its 3.3 m/s² over K_p + K_i·T = 300 + 1000·10 1/s², 0.32 mm.
+    assert 0.15 < error[1.5] < 0.6
+
+
+def test_py_items_load_ones_own_policy(tmp_path, monkeypatch):
+    (policy,) = resolve_policies(["py:agents.examples.task_space_pid:TaskSpacePid"])
+    assert policy.name == "task_space_pid" and policy.env_kwargs["base"] == "none"
+    (labelled,) = resolve_policies(["mine=py:agents.examples.task_space_pid:TaskSpacePid"])
+    assert labelled.name == "mine"
+    module = tmp_path / "my_controllers.py"
+    module.write_text(
+        "import numpy as np\n"
+        "class Hold:\n"
+        "    name = 'hold'\n"
+        "    env_kwargs = {'base': 'none', 'task': 'circle'}\n"
+        "    def predict(self, obs, state=None, episode_start=None, deterministic=True):\n"
+        "        return np.zeros((len(obs), 3), np.float32), None\n"
+        "not_a_policy = 3\n"
+        "bad_scale = type('B', (), {'name': 'b', 'env_kwargs': {'residual_scale': -1.0},\n"
+        "    'predict': lambda self, obs: None})\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for spec, message in [
+        ("py:my_controllers", "expected py:MODULE:NAME"),
+        ("py:no_such_module_here:X", "cannot import no_such_module_here"),
+        ("py:my_controllers:Missing", "my_controllers has no Missing"),
+        ("py:my_controllers:not_a_policy", "not a policy: it lacks a name"),
+        ("py:my_controllers:Hold", "env_kwargs task are not a policy's options"),
+        ("py:my_controllers:bad_scale", "residual_scale"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            load_own_policy(spec)
+    sys.modules.pop("my_controllers", None)
+
+
+def test_the_example_runs_at_the_control_rate_in_a_vector_env():
+    """agent_dt=0.001: one action per 1 ms control tick, 1000 per simulated second."""
+    policy = TaskSpacePid()
+    env = cablegym.CableRobotVectorEnv(
+        3,
+        task="circle",
+        episode_time=0.5,
+        autoreset_mode=AutoresetMode.DISABLED,
+        **policy.env_kwargs,
+    )
+    obs, _ = env.reset(seed=0)
+    steps, done = 0, np.zeros(3, bool)
+    while not done.all():
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        done |= terminated | truncated
+        steps += 1
+    assert steps == 500
