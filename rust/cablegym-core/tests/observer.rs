@@ -19,22 +19,30 @@ const BOUNDARY: f64 = 0.1;
 /// The plain boundary-layer SMC (`observer` None) or the observer SMC, on the rigid plant at
 /// `TRUE_MASS` (the model keeps 2.5 kg), at 1 kHz from rest at home.
 fn robot(observer: bool) -> ClosedLoop {
+    robot_of_mass(TRUE_MASS, observer.then_some(BANDWIDTH))
+}
+
+/// [`robot`] at a true mass of `mass` kg, with an observer of `bandwidth` rad/s if any.
+fn robot_of_mass(mass: f64, bandwidth: Option<f64>) -> ClosedLoop {
     let nominal = RobotParams::default();
-    let plant = Plant::new(nominal.with_mass(TRUE_MASS).unwrap(), PlantKind::Rigid).unwrap();
-    let law = if observer {
-        Law::by_name("smc")
+    let plant = Plant::new(nominal.with_mass(mass).unwrap(), PlantKind::Rigid).unwrap();
+    let law = match bandwidth {
+        Some(_) => Law::by_name("smc")
             .unwrap()
-            .with_boundary_layer(Vec3::repeat(BOUNDARY))
-    } else {
-        Law::by_name("smc").unwrap()
+            .with_boundary_layer(Vec3::repeat(BOUNDARY)),
+        None => Law::by_name("smc").unwrap(),
     };
     let mut c = BaseController::new(law, Plant::new(nominal, PlantKind::Rigid).unwrap());
-    if observer {
-        c.observer = Some(DisturbanceObserver::new(BANDWIDTH, 0));
-    }
+    c.observer = bandwidth.map(|w| DisturbanceObserver::new(w, 0));
     let mut lp = ClosedLoop::new(plant, Some(c), 1e-3, 2);
     lp.state = State::platform(Vec3::zeros(), Vec3::zeros());
     lp
+}
+
+/// The disturbance estimate of `lp`'s observer.
+fn estimate(lp: &ClosedLoop) -> Vec3 {
+    let c = lp.controller.as_ref().unwrap();
+    c.observer.as_ref().unwrap().disturbance()
 }
 
 #[test]
@@ -56,18 +64,8 @@ fn the_observer_estimates_the_disturbance_the_plain_smc_holds_against() {
     for _ in 0..3000 {
         eso.tick(&hold, &Command::default());
     }
-    let estimate = eso
-        .controller
-        .as_ref()
-        .unwrap()
-        .observer
-        .as_ref()
-        .unwrap()
-        .disturbance();
-    assert!(
-        (estimate - d).norm() < 1e-3 * d.norm(),
-        "d̂ = {estimate}, d = {d}"
-    );
+    let d_hat = estimate(&eso);
+    assert!((d_hat - d).norm() < 1e-3 * d.norm(), "d̂ = {d_hat}, d = {d}");
     // With the disturbance cancelled nothing is left for the surface: no steady error, where
     // the plain SMC keeps S = Φd/K, an error of Φ|d|/(KΛ) ≈ 3 mm in y.
     assert!(eso.state.pose.norm() < 1e-6, "{}", eso.state.pose);
@@ -118,39 +116,21 @@ fn the_mass_estimate_holding_still_is_pulled_toward_the_nominal_mass_by_the_drum
     let reflected_y = nominal.reflected_inertia() * k.jacobian.column(1).norm_squared();
     assert!((reflected_y - 0.484).abs() < 1e-3, "{reflected_y} kg");
     for mass in [0.5, 1.5, 4.0] {
-        let plant = Plant::new(nominal.with_mass(mass).unwrap(), PlantKind::Rigid).unwrap();
-        let law = Law::by_name("smc")
-            .unwrap()
-            .with_boundary_layer(Vec3::repeat(BOUNDARY));
-        let mut c =
-            BaseController::new(law, Plant::new(nominal.clone(), PlantKind::Rigid).unwrap());
-        c.observer = Some(DisturbanceObserver::new(80.0, 0));
-        let mut lp = ClosedLoop::new(plant, Some(c), 1e-3, 2);
+        let mut lp = robot_of_mass(mass, Some(80.0));
         lp.hold_in_equilibrium();
         let hold = Reference::Step(Vec3::zeros());
         let mut law_y = 0.0;
         for _ in 0..3000 {
             law_y = lp.tick(&hold, &Command::default()).law_cmd.y;
         }
-        let d_y = lp
-            .controller
-            .as_ref()
-            .unwrap()
-            .observer
-            .as_ref()
-            .unwrap()
-            .disturbance()
-            .y;
-        let estimate = mass_estimate(nominal.mass, nominal.g(), d_y, law_y).unwrap();
+        let d_y = estimate(&lp).y;
+        let read = mass_estimate(nominal.mass, nominal.g(), d_y, law_y).unwrap();
         let expected = nominal.mass * (mass + reflected_y) / (nominal.mass + reflected_y);
         assert!(
-            (estimate - expected).abs() < 1e-3 * expected,
-            "{mass} kg: estimate {estimate}, expected {expected}"
+            (read - expected).abs() < 1e-3 * expected,
+            "{mass} kg: estimate {read}, expected {expected}"
         );
         // Not the true mass: 0.82 kg for 0.5, 3.76 kg for 4.0.
-        assert!(
-            (estimate - mass).abs() > 0.05,
-            "{mass} kg read as {estimate}"
-        );
+        assert!((read - mass).abs() > 0.05, "{mass} kg read as {read}");
     }
 }
