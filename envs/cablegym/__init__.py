@@ -13,6 +13,7 @@ from gymnasium.envs.registration import register
 
 from cablegym._core import InvalidParameterError, InvalidShapeError, UnknownChoiceError
 from cablegym.env import CableRobotEnv
+from cablegym.model import distribute_tensions, kinematics
 from cablegym.observation import decode_observation
 from cablegym.simulation import run_experiment, simulate
 from cablegym.vector_env import CableRobotVectorEnv
@@ -24,6 +25,8 @@ __all__ = [
     "InvalidShapeError",
     "UnknownChoiceError",
     "decode_observation",
+    "distribute_tensions",
+    "kinematics",
     "run_experiment",
     "simulate",
 ]

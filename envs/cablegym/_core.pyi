@@ -36,6 +36,8 @@ __all__ = [
     "TERMINATION_REASONS",
     "UnknownChoiceError",
     "default_config",
+    "distribute",
+    "kinematics",
     "run_experiment",
     "simulate",
     "validate_config",
@@ -107,6 +109,16 @@ def simulate(
     plant: str = "rigid",
     params: dict[str, Any] | None = None,
     substeps: int | None = None,
+) -> dict[str, Any]: ...
+def kinematics(
+    pose: npt.NDArray[np.float64], params: dict[str, Any] | None = None
+) -> dict[str, Any]: ...
+def distribute(
+    pose: npt.NDArray[np.float64],
+    velocity: npt.NDArray[np.float64],
+    acceleration: npt.NDArray[np.float64],
+    params: dict[str, Any] | None = None,
+    tension_min: float | None = None,
 ) -> dict[str, Any]: ...
 def run_experiment(
     task: str,

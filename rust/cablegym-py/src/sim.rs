@@ -3,11 +3,13 @@
 use crate::config::vec3;
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
+use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::Metrics;
 use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
 use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State};
-use cablegym_core::{Vec3, Vec4};
-use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use cablegym_core::tension;
+use cablegym_core::{Error, Vec3, Vec4};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -173,8 +175,84 @@ fn run_experiment<'py>(
     Ok(d)
 }
 
+/// A finite pose or velocity `name` of shape (3,).
+fn finite_vec3(name: &str, v: PyReadonlyArray1<'_, f64>) -> PyResult<Vec3> {
+    let x = vec3_arg(name, Some(v))?;
+    if x.iter().all(|c| c.is_finite()) {
+        Ok(x)
+    } else {
+        Err(to_py(Error::invalid(
+            name,
+            format!("{:?}", x.as_slice()),
+            "finite numbers",
+        )))
+    }
+}
+
+/// The cable lengths (4,) and the Jacobian `J` (4, 3) with `L̇ = J Ẋ` at `pose`.
+#[pyfunction]
+#[pyo3(signature = (pose, params=None))]
+fn kinematics<'py>(
+    py: Python<'py>,
+    pose: PyReadonlyArray1<'_, f64>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from_dict(params)?;
+    let k = Kinematics::at(&p, &finite_vec3("pose", pose)?);
+    let d = PyDict::new(py);
+    d.set_item("lengths", PyArray1::from_slice(py, k.lengths.as_slice()))?;
+    let rows: Vec<Vec<f64>> = k
+        .jacobian
+        .row_iter()
+        .map(|r| r.iter().copied().collect())
+        .collect();
+    d.set_item(
+        "jacobian",
+        PyArray2::from_vec2(py, &rows).expect("4 rows of 3"),
+    )?;
+    Ok(d)
+}
+
+/// The motor torques (4,) that give the task-space acceleration `acceleration` at `pose` and
+/// `velocity` on the rigid model of `params`, the slackest cable at `tension_min`, with the
+/// tensions (4,) they imply and whether the bounds were met (the core's `tension::distribute`).
+#[pyfunction]
+#[pyo3(signature = (pose, velocity, acceleration, params=None, tension_min=None))]
+fn distribute<'py>(
+    py: Python<'py>,
+    pose: PyReadonlyArray1<'_, f64>,
+    velocity: PyReadonlyArray1<'_, f64>,
+    acceleration: PyReadonlyArray1<'_, f64>,
+    params: Option<&Bound<'_, PyDict>>,
+    tension_min: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut p = params_from_dict(params)?;
+    if let Some(t) = tension_min {
+        if !(t > 0.0 && t < p.tau_max) {
+            let range = format!("a number in (0, {}) (τ_max)", p.tau_max);
+            return Err(to_py(Error::invalid("tension_min", t, &range)));
+        }
+        p.tau_min = t;
+    }
+    let state = State::platform(
+        finite_vec3("pose", pose)?,
+        finite_vec3("velocity", velocity)?,
+    );
+    let acc = finite_vec3("acceleration", acceleration)?;
+    let model = Plant::new(p.clone(), PlantKind::Rigid).map_err(to_py)?;
+    let (j, jdx) = model.jacobian_terms(&state);
+    let out = tension::distribute(&p, &j, &jdx, &state.vel, &acc);
+    let d = PyDict::new(py);
+    d.set_item("torque", PyArray1::from_slice(py, out.u.as_slice()))?;
+    d.set_item("tension", PyArray1::from_slice(py, out.tension.as_slice()))?;
+    d.set_item("feasible", out.feasible)?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics, m)?)?;
+    m.add_function(wrap_pyfunction!(distribute, m)?)?;
     m.add_function(wrap_pyfunction!(run_experiment, m)?)?;
     m.add("ANCHORS", KNTU_ANCHORS.to_vec())?;
     m.add("ATTACHMENTS", KNTU_ATTACHMENTS.to_vec())?;

@@ -1,0 +1,45 @@
+"""The robot's model in Rust, for controllers and analysis written in Python: the cable
+kinematics and the tension distribution that every base controller uses (MODEL.md §2, §7).
+
+``params`` overrides the KNTU robot's parameters as in `cablegym.simulate`: ``mass`` (kg),
+``inertia`` (kg·m²), ``motor_inertia`` (kg·m²), ``drum_radius`` (m), ``viscous_friction``
+(N·m·s/rad), ``gravity`` (bool), ``cable_stiffness`` (N), ``cable_damping`` (N·s/m).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from cablegym import _core
+
+
+def _vec3(v: npt.ArrayLike) -> np.ndarray:
+    return np.ascontiguousarray(v, dtype=np.float64)
+
+
+def kinematics(pose: npt.ArrayLike, params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The four cable lengths (m, shape (4,)) and the Jacobian J (shape (4, 3), with
+    L̇ = J Ẋ) at ``pose`` = (x, y, φ) in m, m, rad. InvalidShapeError for a pose that is not 3
+    numbers, InvalidParameterError for one that is not finite or a parameter out of range."""
+    return _core.kinematics(_vec3(pose), params)
+
+
+def distribute_tensions(
+    pose: npt.ArrayLike,
+    velocity: npt.ArrayLike,
+    acceleration: npt.ArrayLike,
+    *,
+    params: dict[str, Any] | None = None,
+    tension_min: float | None = None,
+) -> dict[str, Any]:
+    """The motor torques (N·m, (4,), positive winds in) that give the task-space
+    ``acceleration`` (m/s², m/s², rad/s²) at ``pose`` and ``velocity`` on the rigid model of
+    ``params`` (gravity and the drums' inertia included), with the slackest cable at
+    ``tension_min`` (N, default 5): ``{"torque", "tension" (N, (4,)), "feasible"}``, feasible
+    False where the tensions had to be clipped to [tension_min, 60 N] (the wrench is then not
+    delivered exactly). The base controllers realise their commands this way at 1 kHz; with
+    ``action="torque"`` a controller of one's own may too."""
+    return _core.distribute(_vec3(pose), _vec3(velocity), _vec3(acceleration), params, tension_min)

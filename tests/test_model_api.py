@@ -1,0 +1,58 @@
+"""`cablegym.kinematics` and `cablegym.distribute_tensions`: the Rust model's kinematics and
+tension distribution, checked against finite differences and against the plant itself."""
+
+import numpy as np
+import pytest
+
+import cablegym
+
+POSES = [np.zeros(3), np.array([0.1, -0.05, 0.2]), np.array([-0.2, 0.15, -0.3])]
+
+
+@pytest.mark.parametrize("pose", POSES)
+def test_the_jacobian_is_the_derivative_of_the_cable_lengths(pose):
+    jacobian = cablegym.kinematics(pose)["jacobian"]
+    h = 1e-6
+    for k in range(3):
+        step = np.eye(3)[k] * h
+        up = cablegym.kinematics(pose + step)["lengths"]
+        down = cablegym.kinematics(pose - step)["lengths"]
+        np.testing.assert_allclose(jacobian[:, k], (up - down) / (2 * h), atol=1e-8)
+
+
+def test_at_home_the_four_cables_are_equal_and_hold_the_weight_above_the_floor():
+    home = cablegym.kinematics(np.zeros(3))
+    np.testing.assert_allclose(home["lengths"], 1.43367535, atol=1e-8)
+    held = cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3))
+    tension = held["tension"]
+    assert held["feasible"] and tension.min() == pytest.approx(5.0)
+    # −Jᵀτ = M Ẍ + G: at rest the cables carry the weight m g = 24.5 N and nothing else.
+    np.testing.assert_allclose(-home["jacobian"].T @ tension, [0.0, 2.5 * 9.8, 0.0], atol=1e-9)
+    flat = cablegym.distribute_tensions(
+        np.zeros(3), np.zeros(3), np.zeros(3), params={"gravity": False}, tension_min=7.0
+    )
+    np.testing.assert_allclose(flat["tension"], 7.0)
+
+
+@pytest.mark.parametrize("pose", POSES)
+def test_the_distributed_torques_give_the_commanded_acceleration_on_the_plant(pose):
+    """Applied to the rigid plant of the same parameters for 0.1 ms, the torques accelerate it
+    as commanded (the drums' inertia and the velocity terms included)."""
+    velocity = np.array([0.2, -0.1, 0.3])
+    command = np.array([1.5, -2.0, 4.0])
+    torque = cablegym.distribute_tensions(pose, velocity, command)["torque"]
+    dt = 1e-4
+    run = cablegym.simulate(torque[None, :], dt=dt, x0=pose, v0=velocity, substeps=1)
+    acceleration = (run["velocity"][1] - velocity) / dt
+    np.testing.assert_allclose(acceleration, command, rtol=2e-3, atol=2e-3)
+
+
+def test_bad_poses_and_parameters_name_themselves():
+    with pytest.raises(cablegym.InvalidShapeError, match="pose must have shape"):
+        cablegym.kinematics([0.0, 0.0])
+    with pytest.raises(cablegym.InvalidParameterError, match="pose"):
+        cablegym.kinematics([np.nan, 0.0, 0.0])
+    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 80: .*\(0, 60\)"):
+        cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_min=80.0)
+    with pytest.raises(cablegym.UnknownChoiceError, match="unknown params key"):
+        cablegym.kinematics(np.zeros(3), params={"mas": 2.0})
