@@ -466,7 +466,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--out",
         type=output_dir,
-        default=Path("results/eval"),
+        default="results/eval",
         help="directory for table.md and the figures (default: %(default)s)",
     )
     parser.add_argument(

@@ -129,7 +129,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--out",
         type=output_dir,
-        default=Path("results"),
+        default="results",
         help="output directory (default: %(default)s)",
     )
     parser.add_argument(

@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--out",
         type=output_file,
-        default=Path("results/slack_episode.png"),
+        default="results/slack_episode.png",
         help="the figure (default: %(default)s)",
     )
     args = parser.parse_args(argv)

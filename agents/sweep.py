@@ -240,7 +240,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--out",
         type=output_dir,
-        default=Path("runs/sweep"),
+        default="runs/sweep",
         help="directory of the sweep (Tune's storage; results.md, best/) (default: %(default)s)",
     )
     parser.add_argument(

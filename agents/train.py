@@ -207,7 +207,10 @@ def resolve_config(
     resolved = copy.deepcopy(config)
     resolved["algo"] = algo
     resolved["seed"] = int(seed)
-    resolved.setdefault("env", {})
+    # A section whose entries are all commented out reads as null: the same as left out.
+    for section in ("env", "hyperparameters", "vecnormalize"):
+        if resolved.get(section) is None:
+            resolved[section] = {}
     if task is not None:
         resolved["env"]["task"] = task
     resolved["env"].setdefault("task", "random")

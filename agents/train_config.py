@@ -15,7 +15,7 @@ from typing import Any
 from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym.config
-from agents.policy_format import ALGOS
+from agents.policy_format import ACTIVATIONS, ALGOS
 from cablegym import _core
 
 # key: what it is (agents/README.md's "Training configs" table is `keys_table()`, kept so by
@@ -28,13 +28,16 @@ TRAIN_CONFIG_KEYS: dict[str, str] = {
     "n_envs": "robots stepped in parallel in the batched env (a positive integer)",
     "torch_threads": "torch's intra-op threads (a positive integer)",
     "init_log_std": "the Gaussian policy's initial log standard deviation (a number)",
-    "action_noise_std": "off-policy algorithms' Gaussian action noise (a number >= 0)",
+    "action_noise_std": "sac and td3: the std of their Gaussian action noise (a number >= 0)",
     "checkpoint_every": "env steps between checkpoints (a positive integer; 0 or null: none)",
     "init_from": "a policy directory to start from (the command line's --init-from sets it)",
     "env": "cablegym options of the training env (CableRobotEnv's arguments)",
     "vecnormalize": "keyword arguments of SB3's VecNormalize",
     "hyperparameters": "keyword arguments of the algorithm's constructor",
 }
+
+# The algorithms that take Gaussian action noise (action_noise_std).
+OFF_POLICY = ("sac", "td3")
 
 # Constructor arguments train.build_model passes itself.
 _SET_BY_TRAIN = {
@@ -65,10 +68,16 @@ def _positive_int(config: dict[str, Any], key: str, zero_ok: bool = False) -> No
     value = config.get(key)
     if value is None and key != "n_envs":
         return
-    ok = isinstance(value, int) and not isinstance(value, bool) and value >= (0 if zero_ok else 1)
+    # 2.0e6 is as good a step count as 2000000 (YAML reads both).
+    whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+    ok = whole and not isinstance(value, bool) and value >= (0 if zero_ok else 1)
     if not ok:
         bound = "an integer >= 0" if zero_ok else "a positive integer"
         raise TrainConfigError(f"config: {key} = {value!r}: expected {bound}")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _mapping(config: dict[str, Any], key: str) -> dict[str, Any]:
@@ -95,20 +104,33 @@ def check_train_config(config: dict[str, Any], algo: str) -> None:
     constructor, under ``vecnormalize`` for VecNormalize's, under ``env`` for the env's
     options) or the first value it cannot train with (counts that are not positive integers; an
     env option out of its range, as the core words it)."""
+    if algo not in ALGOS:
+        raise TrainConfigError(f"config: algo {algo!r}: expected one of {', '.join(ALGOS)}")
     _unknown("", config, TRAIN_CONFIG_KEYS)
     for key in ("total_timesteps", "n_envs", "torch_threads"):
         _positive_int(config, key)
     _positive_int(config, "checkpoint_every", zero_ok=True)
-    for key in ("init_log_std", "action_noise_std"):
-        value = config.get(key)
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
-            raise TrainConfigError(f"config: {key} = {value!r}: expected a number")
-    noise = config.get("action_noise_std")
-    if noise is not None and not noise >= 0:
-        raise TrainConfigError(f"config: action_noise_std = {noise!r}: expected a number >= 0")
+    std = config.get("init_log_std")
+    if std is not None and not _is_number(std):
+        raise TrainConfigError(f"config: init_log_std = {std!r}: expected a number")
+    if "action_noise_std" in config:
+        noise = config["action_noise_std"]
+        if algo not in OFF_POLICY:
+            raise TrainConfigError(
+                f"config: action_noise_std is for {' and '.join(OFF_POLICY)}, not {algo}"
+            )
+        if not (_is_number(noise) and noise >= 0):
+            raise TrainConfigError(f"config: action_noise_std = {noise!r}: expected a number >= 0")
     hyper = _mapping(config, "hyperparameters")
     valid = [a for a in constructor_arguments(ALGOS[algo]) if a not in _SET_BY_TRAIN]
     _unknown("hyperparameters.", hyper, valid)
+    kwargs = _mapping(hyper, "policy_kwargs")
+    activation = kwargs.get("activation_fn")
+    if activation is not None and activation not in ACTIVATIONS:
+        raise TrainConfigError(
+            f"config: hyperparameters.policy_kwargs.activation_fn = {activation!r}: expected one "
+            f"of {', '.join(ACTIVATIONS)}"
+        )
     _unknown(
         "vecnormalize.", _mapping(config, "vecnormalize"), constructor_arguments(VecNormalize)[1:]
     )

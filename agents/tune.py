@@ -22,7 +22,6 @@ import json
 import math
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from agents.baselines import IntegralSmc
@@ -126,9 +125,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--full-episodes", type=int, default=300, help="episodes per realistic-plant cell"
     )
     parser.add_argument("--bound", type=float, default=5.0, help="largest cell rmse_pos_mm, mm")
-    parser.add_argument(
-        "--out", type=output_dir, default=Path("results/tune"), help="output directory"
-    )
+    parser.add_argument("--out", type=output_dir, default="results/tune", help="output directory")
     parser.add_argument("--no-progress-bar", action="store_true", help="hide the progress bars")
     args = parser.parse_args(argv)
     if not args.gains:

@@ -158,3 +158,12 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_the_work(
             module.main([flag, str(path)])
         err = capsys.readouterr().err
         assert f"argument {flag}: " in err and message in err, err
+
+
+def test_a_default_output_path_is_checked_as_a_given_one(tmp_path, monkeypatch, capsys):
+    """evaluate's default --out, results/eval, where results is a file."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results").write_text("")
+    with pytest.raises(SystemExit):
+        evaluate.parse_args(["--tasks", "circle"])
+    assert "cannot make results/eval: results is a file" in capsys.readouterr().err

@@ -27,6 +27,15 @@ def test_the_decoded_observation_is_the_true_state_without_sensor_noise():
     np.testing.assert_allclose(decoded["velocity"], velocity, atol=1e-7)
     np.testing.assert_allclose(decoded["tracking_error"], info["tracking_error"], atol=1e-9)
     np.testing.assert_allclose(decoded["tension"], info["tension"], atol=1e-5)
+    # The error rate is the reference's velocity less the velocity, and the reference's
+    # acceleration the change of its velocity over the 10 ms step.
+    np.testing.assert_allclose(
+        decoded["error_rate"], decoded["reference_velocity"] - decoded["velocity"], atol=1e-6
+    )
+    following = cablegym.decode_observation(env.step(np.zeros(3, np.float32))[0])
+    change = (following["reference_velocity"] - decoded["reference_velocity"]) / 0.01
+    mean = 0.5 * (following["reference_acceleration"] + decoded["reference_acceleration"])
+    np.testing.assert_allclose(change, mean, rtol=1e-3, atol=1e-4)
     batch = cablegym.decode_observation(np.stack([obs, obs]))
     assert batch["tension"].shape == (2, 4)
     with pytest.raises(ValueError, match="at least 25 entries"):
@@ -59,6 +68,15 @@ def test_without_a_base_a_zero_residual_commands_no_acceleration(mass):
     else:
         # (3.5 − 2.5) g / (3.5 + 0.484) of sag acceleration for 0.3 s.
         assert y == pytest.approx(-0.5 * 9.8 * 1.0 / 3.984 * 0.3**2, rel=0.05)
+
+
+def test_without_a_base_the_distribution_still_plans_friction_and_tension_feedback():
+    """Under a residual action base="none" plans tensions and torques, so the options that act
+    on that planning are accepted; under a torque action nothing plans them."""
+    for option in ({"friction_compensation": 0.02}, {"tension_feedback_gain": 50.0}):
+        cablegym.CableRobotEnv(base="none", **option).reset(seed=0)
+        with pytest.raises(cablegym.InvalidParameterError, match="under a torque action"):
+            cablegym.CableRobotEnv(base="none", action="torque", **option)
 
 
 def test_the_example_pid_tracks_like_the_classical_controllers():

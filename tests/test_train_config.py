@@ -46,8 +46,13 @@ def ppo_config(**changes):
         ({"total_timesteps": 1.5}, "total_timesteps = 1.5: expected a positive integer"),
         ({"checkpoint_every": -1}, "checkpoint_every = -1: expected an integer >= 0"),
         ({"init_log_std": "small"}, "init_log_std = 'small': expected a number"),
-        ({"action_noise_std": -0.1}, "action_noise_std = -0.1: expected a number >= 0"),
         ({"hyperparameters": []}, "hyperparameters must be a mapping, got list"),
+        # PPO takes no action noise: build_model would pass it to PPO and fail after writing.
+        ({"action_noise_std": 0.1}, "action_noise_std is for sac and td3, not ppo"),
+        (
+            {"hyperparameters": {"policy_kwargs": {"activation_fn": "gelu"}}},
+            "activation_fn = 'gelu': expected one of",
+        ),
     ],
 )
 def test_a_config_with_an_unknown_key_or_a_bad_value_is_refused(changes, message):
@@ -79,3 +84,28 @@ def test_the_readme_table_is_the_declared_keys():
     section = readme.split("## Training configs", 1)[1]
     table = re.search(r"\| key \| what it is \|\n(\|.*\|\n)+", section)
     assert table is not None and table.group(0) == keys_table()
+
+
+def test_off_policy_noise_and_whole_float_counts_pass_and_null_sections_are_empty():
+    sac = load_yaml(CONFIG_DIR / "sac.yml")
+    sac["action_noise_std"] = 0.2
+    resolve_config(sac, "sac", 0, None, None)
+    for bad in (None, -0.1):
+        sac["action_noise_std"] = bad
+        with pytest.raises(TrainConfigError, match=f"action_noise_std = {bad}: expected a num"):
+            resolve_config(sac, "sac", 0, None, None)
+    # YAML reads 2.0e6 as a float; it is a whole number of steps.
+    config = ppo_config(total_timesteps=2.0e6, checkpoint_every=1.0e6)
+    assert resolve_config(config, "ppo", 0, None, None)["total_timesteps"] == 2.0e6
+    # A section whose entries are all commented out is null in YAML.
+    nulls = ppo_config(vecnormalize=None, env=None)
+    nulls["hyperparameters"] = None
+    resolved = resolve_config(nulls, "ppo", 0, None, None)
+    assert resolved["env"] == {"task": "random"} and resolved["hyperparameters"] == {}
+
+
+def test_an_unknown_algorithm_is_refused_by_name():
+    from agents.train_config import check_train_config
+
+    with pytest.raises(TrainConfigError, match="algo 'a2c': expected one of ppo"):
+        check_train_config({"algo": "a2c"}, "a2c")

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from agents.common import reports_bad_input
 from cablegym.env import CableRobotEnv
 
 
@@ -49,6 +50,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+@reports_bad_input
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     try:

@@ -691,9 +691,7 @@ fn reset_robot(
     let law = match cfg.base.law_name() {
         Some(name) => Some(Law::by_name(name)?),
         // No base under a residual action: the action is the whole command.
-        None if matches!(cfg.action, ActionMode::Residual | ActionMode::ResidualRate) => {
-            Some(Law::Zero)
-        }
+        None if cfg.plans_tensions() => Some(Law::Zero),
         None => None,
     };
     robot.lp.controller = match law {

@@ -669,11 +669,11 @@ impl EnvConfig {
             TAU_MAX - self.tension_min,
         )?;
         self.residual_entry("pretension", self.pretension)?;
-        if self.tension_feedback_gain > 0.0 && self.base == BaseKind::None {
+        if self.tension_feedback_gain > 0.0 && !self.plans_tensions() {
             return Err(Error::invalid(
                 "tension_feedback_gain",
                 self.tension_feedback_gain,
-                "0 with base=\"none\" (no controller plans tensions)",
+                "0 with base=\"none\" under a torque action (no controller plans tensions)",
             ));
         }
         if self.observer_bandwidth > 0.0 && self.base == BaseKind::None {
@@ -683,11 +683,11 @@ impl EnvConfig {
                 "0 with base=\"none\" (no controller to cancel the disturbance)",
             ));
         }
-        if self.friction_compensation > 0.0 && self.base == BaseKind::None {
+        if self.friction_compensation > 0.0 && !self.plans_tensions() {
             return Err(Error::invalid(
                 "friction_compensation",
                 self.friction_compensation,
-                "0 with base=\"none\" (no controller plans torques)",
+                "0 with base=\"none\" under a torque action (no controller plans torques)",
             ));
         }
         within(
@@ -851,6 +851,14 @@ impl EnvConfig {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// Whether a controller plans the tensions (and the torques that deliver them): a base
+    /// law, or, with `base="none"` under a residual acceleration action, the distribution alone
+    /// (the action is then the whole command).
+    pub fn plans_tensions(&self) -> bool {
+        self.base != BaseKind::None
+            || matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
     }
 
     /// The nominal robot parameters with this configuration's cable properties.
