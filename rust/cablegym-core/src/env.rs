@@ -436,7 +436,7 @@ env_options! {
     "tension_feedback_gain" => tension_feedback_gain: f64 = 0.0; {
         kind: Kind::Number, unit: "1/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
-        doc: "gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; needs a base controller",
+        doc: "gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; not with `base=\"none\"` under a torque action (nothing plans tensions there)",
     }
     "tension_feedback_time" => tension_feedback_time: f64 = 0.5; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e3)),
@@ -491,7 +491,7 @@ env_options! {
     "friction_compensation" => friction_compensation: f64 = 0.0; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
         per_episode: false, none_default: false,
-        doc: "Coulomb friction Ĉ the base controller's model gives each drum, fed forward in its torques as Ĉ·tanh(q̇/0.01 rad/s), the drums' speeds q̇ taken from the velocity the law sees (the observer's prediction, or the measured one); 0 leaves it out; needs a base controller",
+        doc: "Coulomb friction Ĉ the base controller's model gives each drum, fed forward in its torques as Ĉ·tanh(q̇/0.01 rad/s), the drums' speeds q̇ taken from the velocity the law sees (the observer's prediction, or the measured one); 0 leaves it out; not with `base=\"none\"` under a torque action (nothing plans torques there)",
     }
     "observer_ignores_residual" => observer_ignores_residual: bool = false; {
         kind: Kind::Bool, unit: "", bounds: None,
