@@ -52,6 +52,8 @@ def test_bad_poses_and_parameters_name_themselves():
         cablegym.kinematics([0.0, 0.0])
     with pytest.raises(cablegym.InvalidParameterError, match="pose"):
         cablegym.kinematics([np.nan, 0.0, 0.0])
+    with pytest.raises(cablegym.InvalidParameterError, match=r"velocity = .*\[-1e6, 1e6\]"):
+        cablegym.distribute_tensions(np.zeros(3), [1e300, 0.0, 0.0], np.zeros(3))
     with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 80: .*\(0, 60\)"):
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_min=80.0)
     with pytest.raises(cablegym.UnknownChoiceError, match="unknown params key"):

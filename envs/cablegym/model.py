@@ -23,7 +23,8 @@ def _vec3(v: npt.ArrayLike) -> np.ndarray:
 def kinematics(pose: npt.ArrayLike, params: dict[str, Any] | None = None) -> dict[str, Any]:
     """The four cable lengths (m, shape (4,)) and the Jacobian J (shape (4, 3), with
     L̇ = J Ẋ) at ``pose`` = (x, y, φ) in m, m, rad. InvalidShapeError for a pose that is not 3
-    numbers, InvalidParameterError for one that is not finite or a parameter out of range."""
+    numbers, InvalidParameterError for one beyond ±10⁶ (or not finite) or a parameter out of
+    range."""
     return _core.kinematics(_vec3(pose), params)
 
 
@@ -40,6 +41,7 @@ def distribute_tensions(
     ``params`` (gravity and the drums' inertia included), with the slackest cable at
     ``tension_min`` (N, default 5): ``{"torque", "tension" (N, (4,)), "feasible"}``, feasible
     False where the tensions had to be clipped to [tension_min, 60 N] (the wrench is then not
-    delivered exactly). The base controllers realise their commands this way at 1 kHz; with
+    delivered exactly). Pose, velocity and acceleration are each 3 numbers within ±10⁶. The
+    base controllers realise their commands this way at 1 kHz; with
     ``action="torque"`` a controller of one's own may too."""
     return _core.distribute(_vec3(pose), _vec3(velocity), _vec3(acceleration), params, tension_min)

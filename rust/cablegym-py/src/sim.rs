@@ -6,7 +6,7 @@ use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::Metrics;
 use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
-use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State};
+use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State, STATE_BOUND};
 use cablegym_core::tension;
 use cablegym_core::{Error, Vec3, Vec4};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -175,16 +175,18 @@ fn run_experiment<'py>(
     Ok(d)
 }
 
-/// A finite pose or velocity `name` of shape (3,).
-fn finite_vec3(name: &str, v: PyReadonlyArray1<'_, f64>) -> PyResult<Vec3> {
+/// A pose, velocity or acceleration `name` of shape (3,), each number within the plant's
+/// state bound (beyond it the simulation counts as diverged).
+fn bounded_vec3(name: &str, v: PyReadonlyArray1<'_, f64>) -> PyResult<Vec3> {
     let x = vec3_arg(name, Some(v))?;
-    if x.iter().all(|c| c.is_finite()) {
+    if x.iter().all(|c| c.abs() <= STATE_BOUND) {
         Ok(x)
     } else {
+        let range = format!("3 numbers in [-{STATE_BOUND:e}, {STATE_BOUND:e}]");
         Err(to_py(Error::invalid(
             name,
             format!("{:?}", x.as_slice()),
-            "finite numbers",
+            &range,
         )))
     }
 }
@@ -198,7 +200,7 @@ fn kinematics<'py>(
     params: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from_dict(params)?;
-    let k = Kinematics::at(&p, &finite_vec3("pose", pose)?);
+    let k = Kinematics::at(&p, &bounded_vec3("pose", pose)?);
     let d = PyDict::new(py);
     d.set_item("lengths", PyArray1::from_slice(py, k.lengths.as_slice()))?;
     let rows: Vec<Vec<f64>> = k
@@ -235,10 +237,10 @@ fn distribute<'py>(
         p.tau_min = t;
     }
     let state = State::platform(
-        finite_vec3("pose", pose)?,
-        finite_vec3("velocity", velocity)?,
+        bounded_vec3("pose", pose)?,
+        bounded_vec3("velocity", velocity)?,
     );
-    let acc = finite_vec3("acceleration", acceleration)?;
+    let acc = bounded_vec3("acceleration", acceleration)?;
     let model = Plant::new(p.clone(), PlantKind::Rigid).map_err(to_py)?;
     let (j, jdx) = model.jacobian_terms(&state);
     let out = tension::distribute(&p, &j, &jdx, &state.vel, &acc);
