@@ -156,9 +156,10 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--episodes must be at least 1")
     if not args.mass > 0:
         parser.error("--mass must be positive (kg)")
-    if not [p for p in args.policies.split(",") if p]:
+    names = [p for p in args.policies.split(",") if p]
+    if not names:
         parser.error("--policies: give at least one")
-    policies = resolve_policies([p for p in args.policies.split(",") if p])
+    policies = resolve_policies(names)
     path, found = slack_figure(policies, args.task, args.mass, args.seed, args.episodes, args.out)
     if path is None:
         print(f"{policies[0].name} has no slack episode among {args.episodes} from {args.seed}")

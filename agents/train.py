@@ -216,9 +216,7 @@ def resolve_config(
     resolved["env"].setdefault("task", "random")
     if total_timesteps is not None:
         resolved["total_timesteps"] = int(total_timesteps)
-    resolved.setdefault("vecnormalize", {})["gamma"] = resolved.setdefault(
-        "hyperparameters", {}
-    ).get("gamma", 0.99)
+    resolved["vecnormalize"]["gamma"] = resolved["hyperparameters"].get("gamma", 0.99)
     return resolved
 
 

@@ -38,9 +38,6 @@ OBSERVATION_BLOCKS: tuple[ObservationBlock, ...] = (
     ObservationBlock("tension", 21, 4, (30.0,) * 4, 30.0, "N"),
 )
 
-# The observation's clip, in its own scaled units: a decoded value at ±this·scale is saturated.
-OBSERVATION_BOUND = 50.0
-
 
 def decode_observation(obs: npt.ArrayLike) -> dict[str, np.ndarray]:
     """The physical values of an observation's first 25 entries (one observation, shape

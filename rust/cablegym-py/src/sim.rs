@@ -203,15 +203,8 @@ fn kinematics<'py>(
     let k = Kinematics::at(&p, &bounded_vec3("pose", pose)?);
     let d = PyDict::new(py);
     d.set_item("lengths", PyArray1::from_slice(py, k.lengths.as_slice()))?;
-    let rows: Vec<Vec<f64>> = k
-        .jacobian
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect();
-    d.set_item(
-        "jacobian",
-        PyArray2::from_vec2(py, &rows).expect("4 rows of 3"),
-    )?;
+    // J's rows are the cables' own.
+    d.set_item("jacobian", rows(py, &k.cables.map(|c| c.row)))?;
     Ok(d)
 }
 
