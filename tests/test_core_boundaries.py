@@ -69,6 +69,40 @@ def test_a_read_only_or_shared_output_array_is_a_value_error_naming_it():
     assert np.all(np.isfinite(out["obs"]))
 
 
+@pytest.mark.parametrize(
+    "name, bad, message",
+    [
+        (
+            "obs",
+            np.zeros((1, 1)),
+            r"dtype float32 with 2 dimensions, got an array of dtype float64",
+        ),
+        ("reward", [0.0], r"dtype float32 with 1 dimension, got list"),
+        (
+            "terminated",
+            np.zeros(1, np.int8),
+            r"dtype bool with 1 dimension, got an array of dtype int8",
+        ),
+        (
+            "info",
+            np.zeros(3),
+            r"dtype float64 with 2 dimensions, got an array of dtype float64 and shape \(3,\)",
+        ),
+    ],
+)
+def test_a_core_array_of_the_wrong_dtype_or_rank_is_a_type_error_naming_both(name, bad, message):
+    # pyo3's own conversion error reads "'ndarray' object cannot be cast as 'ndarray'".
+    core = cablegym.CableRobotEnv().core
+    out = batch_core_arrays(core)
+    core.reset(out["obs"], out["info"])
+    out[name] = bad
+    with pytest.raises(TypeError, match=f"^{name} must be a numpy array of {message}"):
+        core.step(np.zeros((1, 3), np.float32), "next_step", *out.values())
+    fresh = batch_core_arrays(core)
+    with pytest.raises(TypeError, match="seeds must be a numpy array of dtype uint64"):
+        core.reset(fresh["obs"], fresh["info"], seeds=np.zeros(1, np.int64))
+
+
 def test_a_state_blown_up_to_huge_finite_values_ends_as_diverged_without_nan():
     # Torques a million times the motors' on a 0.2 kg platform drive the state to ~1e147 within
     # a step: finite, yet the tensions computed from it are NaN unless the step counts as

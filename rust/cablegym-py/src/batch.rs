@@ -5,12 +5,12 @@ use crate::config::{config_dict, config_from_dict};
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use crate::sim::metrics_dict;
 use cablegym_core::batch::{self, Autoreset, Batch, Overrides, Reason};
-use numpy::ndarray::Dimension;
+use numpy::ndarray::{Dimension, Ix1, Ix2};
 use numpy::{
-    Element, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1,
-    PyReadonlyArray2, PyReadwriteArray, PyUntypedArrayMethods,
+    Element, PyArray, PyArray1, PyArrayMethods, PyReadonlyArray, PyReadonlyArray1,
+    PyReadwriteArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -45,13 +45,45 @@ fn shape_check(name: &str, got: &[usize], want: &[usize]) -> PyResult<()> {
     }
 }
 
+/// `obj` as a NumPy array of element type `T` with `D`'s dimensions, or a TypeError naming the
+/// argument, the array it must be and what it is (pyo3's own conversion error reads "'ndarray'
+/// object cannot be cast as 'ndarray'" for a float64 array where float32 is wanted).
+fn array_arg<'a, 'py, T: Element, D: Dimension>(
+    name: &str,
+    obj: &'a Bound<'py, PyAny>,
+) -> PyResult<&'a Bound<'py, PyArray<T, D>>> {
+    obj.cast::<PyArray<T, D>>().map_err(|_| {
+        let want = numpy::dtype::<T>(obj.py());
+        let dims = match D::NDIM {
+            Some(1) => String::from("1 dimension"),
+            Some(n) => format!("{n} dimensions"),
+            None => String::from("any number of dimensions"),
+        };
+        PyTypeError::new_err(format!(
+            "{name} must be a numpy array of dtype {want} with {dims}, got {}",
+            describe(obj)
+        ))
+    })
+}
+
+/// What `obj` is, for `array_arg`'s message: an array's dtype and shape, else its type.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    match (obj.getattr("dtype"), obj.getattr("shape")) {
+        (Ok(dtype), Ok(shape)) => format!("an array of dtype {dtype} and shape {shape}"),
+        _ => match obj.get_type().name() {
+            Ok(t) => format!("{t}"),
+            Err(_) => String::from("an object of unknown type"),
+        },
+    }
+}
+
 /// `a` borrowed for writing. numpy's own extraction panics where the array is read-only or is
 /// another argument of the same call; this names the argument in a ValueError instead.
 fn writable<'py, T: Element, D: Dimension>(
     name: &str,
-    a: &Bound<'py, PyArray<T, D>>,
+    a: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadwriteArray<'py, T, D>> {
-    a.try_readwrite().map_err(|e| {
+    array_arg::<T, D>(name, a)?.try_readwrite().map_err(|e| {
         PyValueError::new_err(format!(
             "{name} must be a writeable array that no other argument shares ({e})"
         ))
@@ -61,9 +93,9 @@ fn writable<'py, T: Element, D: Dimension>(
 /// `a` borrowed for reading, or a ValueError naming it where another argument writes to it.
 fn readable<'py, T: Element, D: Dimension>(
     name: &str,
-    a: &Bound<'py, PyArray<T, D>>,
+    a: &Bound<'py, PyAny>,
 ) -> PyResult<PyReadonlyArray<'py, T, D>> {
-    a.try_readonly().map_err(|e| {
+    array_arg::<T, D>(name, a)?.try_readonly().map_err(|e| {
         PyValueError::new_err(format!(
             "{name} must not share memory with an output argument ({e})"
         ))
@@ -73,7 +105,7 @@ fn readable<'py, T: Element, D: Dimension>(
 /// An optional input borrowed for reading (see `readable`).
 fn readable_opt<'py, T: Element, D: Dimension>(
     name: &str,
-    a: Option<&Bound<'py, PyArray<T, D>>>,
+    a: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Option<PyReadonlyArray<'py, T, D>>> {
     a.map(|a| readable(name, a)).transpose()
 }
@@ -154,19 +186,19 @@ impl BatchCore {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        obs: &Bound<'py, PyArray2<f32>>,
-        info: &Bound<'py, PyArray2<f64>>,
-        seeds: Option<&Bound<'py, PyArray1<u64>>>,
-        mask: Option<&Bound<'py, PyArray1<bool>>>,
-        mass: Option<&Bound<'py, PyArray1<f64>>>,
-        init_pose: Option<&Bound<'py, PyArray2<f64>>>,
+        obs: &Bound<'py, PyAny>,
+        info: &Bound<'py, PyAny>,
+        seeds: Option<&Bound<'py, PyAny>>,
+        mask: Option<&Bound<'py, PyAny>>,
+        mass: Option<&Bound<'py, PyAny>>,
+        init_pose: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<()> {
-        let seeds = readable_opt("seeds", seeds)?;
-        let mask = readable_opt("mask", mask)?;
-        let mass = readable_opt("mass", mass)?;
-        let init_pose = readable_opt("init_pose", init_pose)?;
-        let mut obs = writable("obs", obs)?;
-        let mut info = writable("info", info)?;
+        let seeds = readable_opt::<u64, Ix1>("seeds", seeds)?;
+        let mask = readable_opt::<bool, Ix1>("mask", mask)?;
+        let mass = readable_opt::<f64, Ix1>("mass", mass)?;
+        let init_pose = readable_opt::<f64, Ix2>("init_pose", init_pose)?;
+        let mut obs = writable::<f32, Ix2>("obs", obs)?;
+        let mut info = writable::<f64, Ix2>("info", info)?;
         let n = self.inner.len();
         shape_check("obs", obs.shape(), &[n, self.obs_dim()])?;
         shape_check("info", info.shape(), &[n, batch::INFO_DIM])?;
@@ -203,22 +235,22 @@ impl BatchCore {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: &Bound<'py, PyArray2<f32>>,
+        actions: &Bound<'py, PyAny>,
         autoreset_mode: &str,
-        obs: &Bound<'py, PyArray2<f32>>,
-        final_obs: &Bound<'py, PyArray2<f32>>,
-        reward: &Bound<'py, PyArray1<f32>>,
-        terminated: &Bound<'py, PyArray1<bool>>,
-        truncated: &Bound<'py, PyArray1<bool>>,
-        info: &Bound<'py, PyArray2<f64>>,
+        obs: &Bound<'py, PyAny>,
+        final_obs: &Bound<'py, PyAny>,
+        reward: &Bound<'py, PyAny>,
+        terminated: &Bound<'py, PyAny>,
+        truncated: &Bound<'py, PyAny>,
+        info: &Bound<'py, PyAny>,
     ) -> PyResult<()> {
-        let actions = readable("actions", actions)?;
-        let mut obs = writable("obs", obs)?;
-        let mut final_obs = writable("final_obs", final_obs)?;
-        let mut reward = writable("reward", reward)?;
-        let mut terminated = writable("terminated", terminated)?;
-        let mut truncated = writable("truncated", truncated)?;
-        let mut info = writable("info", info)?;
+        let actions = readable::<f32, Ix2>("actions", actions)?;
+        let mut obs = writable::<f32, Ix2>("obs", obs)?;
+        let mut final_obs = writable::<f32, Ix2>("final_obs", final_obs)?;
+        let mut reward = writable::<f32, Ix1>("reward", reward)?;
+        let mut terminated = writable::<bool, Ix1>("terminated", terminated)?;
+        let mut truncated = writable::<bool, Ix1>("truncated", truncated)?;
+        let mut info = writable::<f64, Ix2>("info", info)?;
         let n = self.inner.len();
         let d = self.obs_dim();
         shape_check("actions", actions.shape(), &[n, self.action_dim()])?;
@@ -251,9 +283,10 @@ impl BatchCore {
     fn time_steps(
         &mut self,
         py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f32>,
+        actions: &Bound<'_, PyAny>,
         steps: usize,
     ) -> PyResult<f64> {
+        let actions = readable::<f32, Ix2>("actions", actions)?;
         shape_check(
             "actions",
             actions.shape(),
@@ -309,9 +342,10 @@ impl BatchCore {
         &self,
         py: Python<'py>,
         i: i64,
-        times: PyReadonlyArray1<'_, f64>,
+        times: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let i = self.check_index(i)?;
+        let times = readable::<f64, Ix1>("times", times)?;
         let times = times.as_array();
         let out = numpy::PyArray2::<f64>::zeros(py, [times.len(), 3], false);
         {
