@@ -33,7 +33,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from agents.baselines import BASELINES
-from agents.common import TASK_SECONDS, number_list, output_file, reports_bad_input, task_options
+from agents.common import (
+    TASK_SECONDS,
+    name_list,
+    number_list,
+    output_file,
+    reports_bad_input,
+    task_options,
+)
 from cablegym.config import OPTION_SPECS, RANDOMIZE_PRESETS
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -315,6 +322,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--policies",
+        type=name_list,
         default="smc,smc_integral,pid",
         help="comma-separated baselines (default: %(default)s)",
     )
@@ -333,6 +341,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--tasks",
+        type=name_list,
         default="random",
         help=f"comma-separated, from {', '.join(TASK_SECONDS)} (default: %(default)s)",
     )
@@ -381,7 +390,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         removal_conditions(args.preset, args.without)
     except ValueError as e:
         parser.error(f"--without: {e}")
-    args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
     unknown = [p for p in args.policies if p not in BASELINES]
     if unknown:
         parser.error(
@@ -399,9 +407,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             f"--delays-ms needs policies with an observer (smc_eso...): {', '.join(blind)} "
             "have none to tell the delay"
         )
-    args.tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     bad = [t for t in args.tasks if t not in TASK_SECONDS]
-    if bad or not args.tasks:
+    if bad:
         parser.error(
             f"--tasks: unknown task(s) {', '.join(bad)}; choose from {', '.join(TASK_SECONDS)}"
         )

@@ -22,7 +22,13 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import output_file, positive_int_list, reports_bad_input, set_torch_threads
+from agents.common import (
+    name_list,
+    output_file,
+    positive_int_list,
+    reports_bad_input,
+    set_torch_threads,
+)
 from agents.policies import INFERENCE_BLOCK, LearnedPolicy, predict_in_blocks, resolve_policies
 
 
@@ -76,6 +82,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--policies",
+        type=name_list,
         default="zoo:ppo_hard_id,zoo:rppo_hard_id",
         help="learned policies, comma-separated, as agents.evaluate names them "
         "(default: %(default)s)",
@@ -102,7 +109,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if not args.seconds > 0:
         parser.error(f"--seconds must be > 0, got {args.seconds}")
     try:
-        args.policies = resolve_policies([p for p in args.policies.split(",") if p])
+        args.policies = resolve_policies(args.policies)
     except (ValueError, FileNotFoundError) as err:
         parser.error(f"--policies: {err}")
     classical = [p.name for p in args.policies if not isinstance(p, LearnedPolicy)]

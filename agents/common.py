@@ -276,6 +276,18 @@ def positive_int_list(text: str) -> list[int]:
     return values
 
 
+def name_list(text: str) -> list[str]:
+    """An argparse ``type`` for comma-separated names (``--policies pid,smc``, ``--tasks``):
+    spaces around each are dropped; an empty one (``pid,,smc``, a trailing comma, nothing at
+    all) is refused, naming the option, rather than read as fewer names."""
+    names = [name.strip() for name in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated names, none empty, got {text!r}"
+        )
+    return names
+
+
 def number_list(text: str) -> list[float]:
     """The numbers of a comma-separated command-line value (``"5,7.5,10"``)."""
     return [float(v) for v in text.split(",") if v.strip()]

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import CONDITIONS, TASK_SECONDS, policy_steps, reports_bad_input
+from agents.common import CONDITIONS, TASK_SECONDS, name_list, policy_steps, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -106,7 +106,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         prog="python -m agents.delay_probe",
         description="The mean delay a policy's observer assumes, per true measurement delay.",
     )
-    parser.add_argument("--policies", required=True, help="comma-separated, as agents.evaluate")
+    parser.add_argument(
+        "--policies", type=name_list, required=True, help="comma-separated, as agents.evaluate"
+    )
     parser.add_argument("--task", default="figure8_8s", choices=sorted(TASK_SECONDS))
     parser.add_argument("--mass", type=float, default=4.0, help="true mass, kg")
     parser.add_argument("--episodes", type=int, default=100)
@@ -120,8 +122,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    if not all(args.policies.split(",")):
-        parser.error("--policies: comma-separated policy names, none empty")
     return args
 
 
@@ -133,7 +133,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         policy.name: assumed_delays(
             policy, args.task, args.mass, args.episodes, args.seed, scenario, args.evidence
         )
-        for policy in resolve_policies(args.policies.split(","))
+        for policy in resolve_policies(args.policies)
     }
     print(markdown_table(rows))
 

@@ -38,6 +38,7 @@ from agents.common import (
     TASK_SECONDS,
     make_sb3_env,
     make_trace_env,
+    name_list,
     output_dir,
     output_file,
     policy_steps,
@@ -411,8 +412,14 @@ def write_outputs(
     return summary, table
 
 
-def _csv(text: str) -> list[str]:
-    return [s.strip() for s in text.split(",") if s.strip()]
+def mass_list(text: str) -> list[float]:
+    """An argparse ``type``: comma-separated true masses in kg, none empty."""
+    try:
+        return [float(m) for m in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated masses in kg, got {text!r}"
+        ) from None
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -423,7 +430,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--policies",
-        type=_csv,
+        type=name_list,
         default=list(BASELINES),
         help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
         "policy in agents/zoo/), zoo:NAME, a policy directory's path, "
@@ -433,7 +440,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--tasks",
-        type=_csv,
+        type=name_list,
         default=["step_x", "step_phi", "circle"],
         help=f"comma-separated, from {', '.join(TASK_SECONDS)} "
         "(default: the seed's three experiments)",
@@ -446,7 +453,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--masses",
-        type=lambda s: [float(m) for m in _csv(s)],
+        type=mass_list,
         default=[1.5, 2.5, 3.5],
         help="comma-separated true masses, kg",
     )
@@ -530,13 +537,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "for a directory you trust (your own training run)",
     )
     args = parser.parse_args(argv)
-    for flag, values in (
-        ("--policies", args.policies),
-        ("--tasks", args.tasks),
-        ("--masses", args.masses),
-    ):
-        if not values:
-            parser.error(f"{flag}: give at least one")
     if args.reference is not None and "custom" not in args.tasks:
         parser.error("--reference is the custom task's trajectory: add custom to --tasks")
     if args.seed < 0:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import make_trace_env, output_file, policy_steps, reports_bad_input
+from agents.common import make_trace_env, name_list, output_file, policy_steps, reports_bad_input
 from agents.evaluate import Scenario, eval_env_kwargs, run_episodes
 from agents.plots import _figure, _save
 from agents.policies import resolve_policies
@@ -126,6 +126,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--policies",
+        type=name_list,
         default="smc_integral,smc_integral_floor",
         help="comma-separated policies as agents.evaluate names them; the first one's slack "
         "episode is replayed under each (default: %(default)s)",
@@ -156,10 +157,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--episodes must be at least 1")
     if not args.mass > 0:
         parser.error("--mass must be positive (kg)")
-    names = [p for p in args.policies.split(",") if p]
-    if not names:
-        parser.error("--policies: give at least one")
-    policies = resolve_policies(names)
+    policies = resolve_policies(args.policies)
     path, found = slack_figure(policies, args.task, args.mass, args.seed, args.episodes, args.out)
     if path is None:
         print(f"{policies[0].name} has no slack episode among {args.episodes} from {args.seed}")

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents.baselines import Policy
-from agents.common import TASK_SECONDS, policy_steps, reports_bad_input
+from agents.common import TASK_SECONDS, name_list, policy_steps, reports_bad_input
 from agents.evaluate import WINDOW_START, Scenario, eval_env_kwargs
 from agents.policies import resolve_policies
 from cablegym.vector_env import CableRobotVectorEnv
@@ -113,6 +113,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--policies",
+        type=name_list,
         default="smc_eso_id_hard",
         help="comma-separated, as agents.evaluate names them (default: %(default)s)",
     )
@@ -147,8 +148,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    if not all(args.policies.split(",")):
-        parser.error("--policies: comma-separated policy names, none empty")
     if not args.window > 0:
         parser.error("--window must be positive (s)")
     steps = sorted([args.payload_time, args.wrench_time])
@@ -176,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             args.wrench_time,
             args.window,
         )
-        for policy in resolve_policies(args.policies.split(","))
+        for policy in resolve_policies(args.policies)
     }
     print(markdown_table(rows, args.window))
 

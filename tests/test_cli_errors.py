@@ -49,8 +49,7 @@ def test_evaluate_names_the_mass_the_core_refuses():
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--policies", ","], "--policies: give at least one"),
-        (["--tasks", ","], "--tasks: give at least one"),
+        (["--masses", "1.5,,3.5"], "--masses: expected comma-separated masses in kg"),
         (["--tasks", "circle", "--reference", "x.csv"], "--reference is the custom task's"),
         (["--seed", "-1"], "--seed must be at least 0"),
         (["--episode-time", "0"], "--episode-time must be positive"),
@@ -79,15 +78,35 @@ def test_short_episodes_take_their_metrics_from_the_start(capsys):
             ["--compare", f"{CONFIG_DIR / 'ppo.yml'},{CONFIG_DIR / 'sac.yml'}"],
             "not PPO configs",
         ),
-        (slack_trace, ["--policies", ","], "--policies: give at least one"),
-        (delay_probe, ["--policies", "smc,"], "none empty"),
-        (step_windows, ["--policies", ""], "none empty"),
     ],
 )
-def test_budgets_configs_and_empty_policy_lists_are_refused(module, argv, message, capsys):
+def test_budgets_and_configs_are_refused(module, argv, message, capsys):
     with pytest.raises(SystemExit):
-        (module.main if module is slack_trace else module.parse_args)(argv)
+        module.parse_args(argv)
     assert message in capsys.readouterr().err
+
+
+LIST_PROGRAMS = [evaluate, delay_probe, step_windows, slack_trace, bench_inference, ablation]
+
+
+@pytest.mark.parametrize(
+    ("module", "flag", "value"),
+    [(m, "--policies", v) for m in LIST_PROGRAMS for v in ("smc,,pid", "smc,", "")]
+    + [(evaluate, "--tasks", "circle,"), (ablation, "--tasks", "circle, ,random")],
+)
+def test_every_program_refuses_an_empty_name_in_a_list(module, flag, value, capsys):
+    # Every program reads a comma-separated list the same way (agents.common.name_list): an empty
+    # item is a typo, refused before any policy loads, not silently a shorter list.
+    with pytest.raises(SystemExit):
+        (module.main if module is slack_trace else module.parse_args)([flag, value])
+    assert f"argument {flag}: expected comma-separated names, none empty" in capsys.readouterr().err
+
+
+def test_spaces_around_listed_names_are_dropped():
+    assert evaluate.parse_args(["--policies", "smc, pid"]).policies == ["smc", "pid"]
+    assert delay_probe.parse_args(["--policies", " smc_eso_id_hard "]).policies == [
+        "smc_eso_id_hard"
+    ]
 
 
 def closed_port() -> int:
