@@ -288,6 +288,22 @@ def test_env_mass_and_init_pose_overrides_use_the_envs_own_core_and_stream():
     np.testing.assert_array_equal(env.reset()[0], twin.reset()[0])  # the stream continues
 
 
+@pytest.mark.parametrize("history", [None, 1, 2])
+def test_resets_after_a_seeded_one_with_options_depend_on_its_seed_alone(history):
+    # Gymnasium's rule: after reset(seed=s) the unseeded resets are fixed by s. An options key
+    # other than a mass or pose runs the episode on a core of its own; the env's stream still
+    # restarts from s (it continued from wherever the env's past had left it).
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
+    if history is not None:
+        env.reset(seed=history)
+        env.reset()
+    env.reset(seed=7, options={"init_pose_noise": 0.01})
+    after = [env.reset()[1]["mass"] for _ in range(2)]
+    plain = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
+    plain.reset(seed=7)
+    assert after == [plain.reset()[1]["mass"] for _ in range(2)]
+
+
 def test_vector_env_takes_per_sub_env_masses_and_poses_with_reset_mask():
     envs = cablegym.CableRobotVectorEnv(3, task="random", mass=(1.5, 3.5), init_pose_noise=0.05)
     _, info = envs.reset(seed=0, options={"mass": [2.0, np.nan, 3.0]})

@@ -352,7 +352,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         ``init_pose`` replace the episode's draws on the env's own core, so without a seed the
         episode continues the env's stream; any other key builds a one-robot core for the
         episode, seeded with ``seed`` or, without one, from the env's ``np_random``. The next
-        reset without options returns to the env's own options, continuing its stream. A NaN
+        reset without options returns to the env's own options, continuing its stream (which a
+        ``seed`` restarts either way, so that the resets after a seeded one depend on its seed
+        alone). A NaN
         ``mass`` or ``init_pose`` raises `cablegym.InvalidParameterError`, as in the
         constructor. ``seed`` is an integer (a numpy one too, not a bool) in [0, 2**64) or None,
         as for `cablegym.CableRobotVectorEnv`.
@@ -387,6 +389,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         else:
             if seed is None:
                 seed = int(self.np_random.integers(2**63))
+            else:
+                # The env's own stream restarts from the seed too, so that the unseeded resets
+                # after this one are fixed by the seed alone (Gymnasium's rule), not by what the
+                # env did before.
+                self._env_core.reset(
+                    np.zeros_like(obs), new_info_rows(1), seeds=seed_array(seed, 1)
+                )
             core = new_core(1, seed, 1, episode)
             core.reset(obs, rows, seeds=seed_array(seed, 1), init_pose=pose)
         self._core, self._rows, self._episode_options = core, rows, episode
