@@ -225,6 +225,22 @@ def test_same_seed_reproduces_and_another_seed_differs():
     assert not np.array_equal(first[0][0], other[0][0])
 
 
+def test_an_episode_that_ends_before_the_metrics_window_is_not_scored_as_perfect():
+    # Full reverse torque leaves the workspace in about 0.4 s, before the window's 1 s: its
+    # tracking figures cover the steps it ran (they were 0, a perfect track over no tick).
+    env = cablegym.CableRobotEnv(action="torque")
+    env.reset(seed=0)
+    errors = []
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(-np.ones(4, dtype=np.float32))
+        errors.append(1e3 * np.hypot(*info["tracking_error"][:2]))
+    assert info["termination_reason"] == "workspace" and info["time"] < 1.0
+    metrics = info["episode_metrics"]
+    assert 0.5 * max(errors) < metrics["max_err_pos_mm"] <= max(errors)
+    assert np.sqrt(np.mean(np.square(errors))) / 2 < metrics["rmse_pos_mm"] < max(errors)
+
+
 def platform_centroid(frame: np.ndarray) -> np.ndarray:
     """(row, column) centroid of the platform's fill colour in ``frame``."""
     mask = np.all(np.abs(frame.astype(int) - np.array(PLATFORM_COLOR)) <= 12, axis=-1)

@@ -263,7 +263,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `observe_delay_evidence` | bool | `False` | append the sensors' delay that the observer's estimate implies, in a high and a low band, to the observation (see Observation Space); needs `observer_bandwidth` > 0. |
     | `history_length` | int | `0` | k: append the last k steps' tracking errors and applied commands (the error and previous-action blocks of the k observations before this one), oldest first, zeros before the episode's start (see Observation Space) (steps; in [0, 32]). |
     | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
-    | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (s; finite). |
+    | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (`rmse_pos_mm`, `rmse_phi_mrad`, `max_err_pos_mm`); an episode that ends before it has them over all its steps (s; finite). |
     | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA (N; in [100, 1e10]; (lo, hi): drawn per episode). |
     | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it) (N·s/m; in [0, 1e6]). |
     | `coulomb_friction` | float or (float, float) | `0.0` | true Coulomb motor friction (N·m; in [0, 10]; (lo, hi): drawn per episode). |

@@ -526,7 +526,7 @@ env_options! {
     "metrics_window_start" => metrics_window_start: f64 = 1.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::FINITE),
         per_episode: false, none_default: false,
-        doc: "start of the tracking window of `episode_metrics`",
+        doc: "start of the tracking window of `episode_metrics` (`rmse_pos_mm`, `rmse_phi_mrad`, `max_err_pos_mm`); an episode that ends before it has them over all its steps",
     }
     "cable_stiffness" => cable_stiffness: Range = Range::point(1e5); {
         kind: Kind::Range, unit: "N", bounds: Some(Bounds::closed(1e2, 1e10)),

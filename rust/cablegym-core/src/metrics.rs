@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 pub const FLOOR_TOLERANCE: f64 = 1e-6;
 
 /// The §10 metrics of one run. Tracking figures (`rmse_*`, `max_err_pos_mm`) cover the window
-/// `t ≥ window_start`; the others cover the whole run.
+/// `t ≥ window_start`, or the whole run where it ends before the window starts (an episode
+/// that leaves the workspace in its first second is scored on the ticks it ran, not as a
+/// perfect track over none); the others cover the whole run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// RMS of `|e_xy|` over the window, mm.
@@ -93,6 +95,10 @@ pub struct MetricsRecorder {
     sum_pos2: f64,
     sum_phi2: f64,
     max_pos: f64,
+    /// The tracking sums over every tick, for a run that ends before the window starts.
+    run_sum_pos2: f64,
+    run_sum_phi2: f64,
+    run_max_pos: f64,
     last_unsettled: f64,
     min_tension: f64,
     max_tension: f64,
@@ -119,6 +125,9 @@ impl MetricsRecorder {
             sum_pos2: 0.0,
             sum_phi2: 0.0,
             max_pos: 0.0,
+            run_sum_pos2: 0.0,
+            run_sum_phi2: 0.0,
+            run_max_pos: 0.0,
             last_unsettled: 0.0,
             min_tension: f64::INFINITY,
             max_tension: f64::NEG_INFINITY,
@@ -146,6 +155,9 @@ impl MetricsRecorder {
         } = tick;
         self.ticks += 1;
         let pos = e.xy().norm();
+        self.run_sum_pos2 += pos * pos;
+        self.run_sum_phi2 += e.z * e.z;
+        self.run_max_pos = self.run_max_pos.max(pos);
         if t >= self.window_start {
             self.window_ticks += 1;
             self.sum_pos2 += pos * pos;
@@ -176,11 +188,21 @@ impl MetricsRecorder {
 
     /// The metrics so far.
     pub fn finish(&self) -> Metrics {
-        let wt = self.window_ticks.max(1) as f64;
+        let (ticks, pos2, phi2, max_pos) = if self.window_ticks > 0 {
+            (
+                self.window_ticks,
+                self.sum_pos2,
+                self.sum_phi2,
+                self.max_pos,
+            )
+        } else {
+            let run = (self.run_sum_pos2, self.run_sum_phi2, self.run_max_pos);
+            (self.ticks.max(1), run.0, run.1, run.2)
+        };
         Metrics {
-            rmse_pos_mm: 1e3 * (self.sum_pos2 / wt).sqrt(),
-            rmse_phi_mrad: 1e3 * (self.sum_phi2 / wt).sqrt(),
-            max_err_pos_mm: 1e3 * self.max_pos,
+            rmse_pos_mm: 1e3 * (pos2 / ticks as f64).sqrt(),
+            rmse_phi_mrad: 1e3 * (phi2 / ticks as f64).sqrt(),
+            max_err_pos_mm: 1e3 * max_pos,
             settling_time_s: self.last_unsettled,
             min_tension_n: self.min_tension,
             max_tension_n: self.max_tension,
@@ -190,5 +212,60 @@ impl MetricsRecorder {
             chattering: self.torque_variation / self.ticks.saturating_sub(1).max(1) as f64,
             energy_j: self.energy,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::SlackSteps;
+    use crate::reference::RefSample;
+    use crate::{Vec3, Vec4};
+
+    fn tick(error: Vec3) -> Tick {
+        Tick {
+            reference: RefSample::default(),
+            error,
+            u: Vec4::zeros(),
+            tension: Vec4::repeat(10.0),
+            drum_speed: Vec4::zeros(),
+            slack: SlackSteps::default(),
+            feasible: true,
+            law_cmd: Vec3::zeros(),
+        }
+    }
+
+    const ANY_BAND: SettleBand = SettleBand {
+        pos_band: f64::INFINITY,
+        phi_band: f64::INFINITY,
+    };
+
+    /// Records errors of (3, 4) mm and 2 mrad, then (0, 0) and 0, at ticks of 0.1 s from 0.
+    fn run(window_start: f64, ticks: usize) -> Metrics {
+        let mut r = MetricsRecorder::new(window_start, ANY_BAND, 5.0);
+        for k in 0..ticks {
+            let e = if k % 2 == 0 {
+                Vec3::new(0.003, 0.004, 0.002)
+            } else {
+                Vec3::zeros()
+            };
+            r.record(0.1 * k as f64, 0.1, &tick(e));
+        }
+        r.finish()
+    }
+
+    #[test]
+    fn a_run_that_ends_before_the_window_is_scored_over_all_its_ticks_not_as_perfect() {
+        // Four ticks, 0-0.3 s, all before a window from 1 s: the RMS of (5, 0, 5, 0) mm.
+        let early = run(1.0, 4);
+        let rms = 5.0 / 2f64.sqrt();
+        assert!((early.rmse_pos_mm - rms).abs() < 1e-12, "{early:?}");
+        assert!((early.rmse_phi_mrad - 2.0 / 2f64.sqrt()).abs() < 1e-12);
+        assert!((early.max_err_pos_mm - 5.0).abs() < 1e-12);
+        // A run that reaches the window is scored on the window alone: ticks from 1 s are
+        // k = 10, 11 (5 mm, 0 mm), k = 12 (5 mm).
+        let late = run(1.0, 13);
+        let in_window = (2.0 * 25.0 / 3.0f64).sqrt();
+        assert!((late.rmse_pos_mm - in_window).abs() < 1e-12, "{late:?}");
     }
 }
