@@ -58,3 +58,11 @@ def test_bad_poses_and_parameters_name_themselves():
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_min=80.0)
     with pytest.raises(cablegym.UnknownChoiceError, match="unknown params key"):
         cablegym.kinematics(np.zeros(3), params={"mas": 2.0})
+    # A batch of poses or none at all: numpy's conversion said "'ndarray' object cannot be cast
+    # as 'ndarray'" or "got (1,)".
+    with pytest.raises(
+        cablegym.InvalidShapeError, match=r"pose must have shape \(3,\), got \(1, 3\)"
+    ):
+        cablegym.kinematics([[0.0, 0.0, 0.0]])
+    with pytest.raises(TypeError, match="acceleration must be 3 numbers .*got NoneType"):
+        cablegym.distribute_tensions(np.zeros(3), np.zeros(3), None)

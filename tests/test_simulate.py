@@ -101,3 +101,23 @@ def test_unknown_params_key_is_refused_with_the_valid_keys():
 def test_bad_simulate_arguments_raise_their_error_class(kwargs, error):
     with pytest.raises(error):
         cablegym.simulate(np.zeros((5, 4)), **{"dt": 0.001, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": "0.001"}, "dt must be a number, got str"),
+        ({"dt": True}, "dt must be a number, got bool"),
+        ({"x0": "home"}, r"x0 must be 3 numbers \(x, y, phi\), got str"),
+        ({"params": {"mass": "3"}}, r'params\["mass"\] must be a number, got str'),
+        ({"params": {"inertia": True}}, r'params\["inertia"\] must be a number, got bool'),
+        ({"params": {"gravity": 0}}, r'params\["gravity"\] must be a bool, got int'),
+    ],
+)
+def test_simulate_arguments_of_the_wrong_type_are_a_type_error_naming_them(kwargs, message):
+    # They were accepted (a numeric string or a bool as dt) or named nothing ("must be real
+    # number, not str").
+    with pytest.raises(TypeError, match=message):
+        cablegym.simulate(np.zeros((5, 4)), **{"dt": 0.001, **kwargs})
+    with pytest.raises(TypeError, match="mass must be a number, got bool"):
+        cablegym.run_experiment("circle", mass=True)

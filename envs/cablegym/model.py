@@ -16,8 +16,18 @@ import numpy.typing as npt
 from cablegym import _core
 
 
-def _vec3(v: npt.ArrayLike) -> np.ndarray:
-    return np.ascontiguousarray(v, dtype=np.float64)
+def vec3_arg(name: str, v: npt.ArrayLike) -> np.ndarray:
+    """``v`` as the 3 numbers (x, y, φ) of argument ``name``: a TypeError for what is not
+    numbers, `InvalidShapeError` for any other count (the core then checks their values)."""
+    if v is None or isinstance(v, (str, bytes)):
+        raise TypeError(f"{name} must be 3 numbers (x, y, phi), got {type(v).__name__}")
+    try:
+        a = np.ascontiguousarray(v, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be 3 numbers (x, y, phi), got {v!r}") from None
+    if a.shape != (3,):
+        raise _core.InvalidShapeError(f"{name} must have shape (3,), got {a.shape}")
+    return a
 
 
 def kinematics(pose: npt.ArrayLike, params: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -25,7 +35,7 @@ def kinematics(pose: npt.ArrayLike, params: dict[str, Any] | None = None) -> dic
     L̇ = J Ẋ) at ``pose`` = (x, y, φ) in m, m, rad. InvalidShapeError for a pose that is not 3
     numbers, InvalidParameterError for one beyond ±10⁶ (or not finite) or a parameter out of
     range."""
-    return _core.kinematics(_vec3(pose), params)
+    return _core.kinematics(vec3_arg("pose", pose), params)
 
 
 def distribute_tensions(
@@ -44,4 +54,10 @@ def distribute_tensions(
     delivered exactly). Pose, velocity and acceleration are each 3 numbers within ±10⁶. The
     base controllers realise their commands this way at 1 kHz; with
     ``action="torque"`` a controller of one's own may too."""
-    return _core.distribute(_vec3(pose), _vec3(velocity), _vec3(acceleration), params, tension_min)
+    return _core.distribute(
+        vec3_arg("pose", pose),
+        vec3_arg("velocity", velocity),
+        vec3_arg("acceleration", acceleration),
+        params,
+        tension_min,
+    )

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import numbers
 import warnings
 from typing import Any
 
 import numpy as np
 
 from cablegym import _core
+from cablegym.model import vec3_arg
 
 
 def simulate(
@@ -43,10 +45,17 @@ def simulate(
     u = np.asarray(torques, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 4:
         raise ValueError(f"torques must have shape (T, 4), got {u.shape}")
-    vec = [None if v is None else np.ascontiguousarray(v, dtype=np.float64) for v in (x0, v0)]
+    _check_real("dt", dt)
+    vec = [None if v is None else vec3_arg(name, v) for name, v in (("x0", x0), ("v0", v0))]
     return _core.simulate(
         np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps
     )
+
+
+def _check_real(name: str, value: Any) -> None:
+    """A TypeError unless ``value`` is a real number (a bool or a numeric string is not)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
 
 
 class _Default(str):
@@ -98,6 +107,9 @@ def run_experiment(
             base = value
         else:
             episode_time = value
+    _check_real("mass", mass)
+    if episode_time is not None:
+        _check_real("episode_time", episode_time)
     return _core.run_experiment(task, base, mass, plant, episode_time, trace, integral_gain)
 
 

@@ -10,8 +10,9 @@ use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State, S
 use cablegym_core::tension;
 use cablegym_core::{Error, Vec3, Vec4};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict};
 
 /// The §10 metrics as a dict keyed by their MODEL.md names.
 pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
@@ -37,20 +38,49 @@ const PARAM_KEYS: [&str; 8] = [
     "cable_damping",
 ];
 
+/// The type name of `v`, for error messages.
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| String::from("an object"), |n| n.to_string())
+}
+
+/// `params[key]` as a float: a real number, not a bool or a string (a TypeError naming the key).
+fn param_number(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let refused = || {
+        PyTypeError::new_err(format!(
+            "params[{key:?}] must be a number, got {}",
+            type_name(v)
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(refused());
+    }
+    v.extract::<f64>().map_err(|_| refused())
+}
+
 fn params_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotParams> {
     let mut p = RobotParams::default();
     if let Some(d) = d {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;
+            let number = || param_number(&key, &v);
             match key.as_str() {
-                "mass" => p.mass = v.extract()?,
-                "inertia" => p.inertia = v.extract()?,
-                "motor_inertia" => p.motor_inertia = v.extract()?,
-                "drum_radius" => p.drum_radius = v.extract()?,
-                "viscous_friction" => p.viscous_friction = v.extract()?,
-                "gravity" => p.gravity = v.extract()?,
-                "cable_stiffness" => p.cable_stiffness = v.extract()?,
-                "cable_damping" => p.cable_damping = v.extract()?,
+                "mass" => p.mass = number()?,
+                "inertia" => p.inertia = number()?,
+                "motor_inertia" => p.motor_inertia = number()?,
+                "drum_radius" => p.drum_radius = number()?,
+                "viscous_friction" => p.viscous_friction = number()?,
+                "gravity" => {
+                    p.gravity = v.extract::<bool>().map_err(|_| {
+                        PyTypeError::new_err(format!(
+                            "params[{key:?}] must be a bool, got {}",
+                            type_name(&v)
+                        ))
+                    })?
+                }
+                "cable_stiffness" => p.cable_stiffness = number()?,
+                "cable_damping" => p.cable_damping = number()?,
                 _ => {
                     return Err(UnknownChoiceError::new_err(format!(
                         "unknown params key {key:?}: valid keys are {}",
