@@ -341,3 +341,19 @@ def test_random_max_frequency_is_refused_outside_its_range():
     for bad in (0.05, 0.01, 2.5):
         with pytest.raises(cablegym.InvalidParameterError, match="random_max_frequency"):
             cablegym.CableRobotEnv(task="random", random_max_frequency=bad)
+
+
+def test_a_reset_mass_or_pose_is_refused_with_the_constructors_range_and_the_users_shape():
+    # The reset path said "(0, 1000]" for a negative mass, blamed a payload change of (0, 0)
+    # for a light one, and gave the batch's shape [1, 3] for a single env's pose.
+    env = cablegym.CableRobotEnv()
+    for bad in (-1.0, 0.05):
+        with pytest.raises(InvalidParameterError, match=r"expected a number in \[0.1, 1000\]$"):
+            env.reset(options={"mass": bad})
+    with pytest.raises(InvalidParameterError, match="payload change of -1 to 0.5 kg keeps"):
+        cablegym.CableRobotEnv(payload_change=(-1.0, 0.5)).reset(options={"mass": 0.5})
+    with pytest.raises(InvalidShapeError, match=r"must have shape \(3,\), one pose .*got \(2,\)$"):
+        env.reset(options={"init_pose": [0.0, 0.0]})
+    envs = cablegym.CableRobotVectorEnv(2)
+    with pytest.raises(InvalidShapeError, match=r"shape \(2, 3\), a pose per sub-env .*got \(3,\)"):
+        envs.reset(options={"init_pose": [0.0, 0.0, 0.0]})

@@ -7,10 +7,11 @@ use crate::env::{
     ActionMode, EnvConfig, DELAY_EVIDENCE_BANDS, DELAY_EVIDENCE_MEMORY, DELAY_EVIDENCE_SCALE,
     MAX_ACTION_DIM, OBS_BASE_DIM, OBS_BOUND,
 };
-use crate::error::{positive_at_most, Error, Result};
+use crate::error::{Error, Result};
 use crate::identify::DelayIdentifier;
 use crate::metrics::{Metrics, MetricsRecorder};
 use crate::observer::{BandwidthSchedule, DelayEvidence, DisturbanceObserver, MassAdaptation};
+use crate::options::Bounds;
 use crate::params::{RobotParams, MAX_MASS};
 use crate::plant::{
     evaluate_and_advance_lanes, rigid_geometry_lanes, Evaluation, Geometry, LaneInput, Plant,
@@ -556,13 +557,14 @@ impl Overrides<'_> {
         for i in (0..n).filter(|&i| mask.is_none_or(|m| m[i])) {
             let (mass, pose) = self.of(i);
             if let Some(m) = mass {
-                positive_at_most("mass", m, MAX_MASS)?;
+                // The constructor's range, then the payload change's reach from it.
+                Bounds::closed(MIN_MASS, MAX_MASS).check("mass", m)?;
                 if m + cfg.payload_change.hi > MAX_MASS || m + cfg.payload_change.lo < MIN_MASS {
                     return Err(Error::invalid(
                         "mass",
                         m,
                         &format!(
-                            "a mass that the payload change ({}, {}) kg leaves in [{MIN_MASS}, {MAX_MASS}] kg",
+                            "a mass that the payload change of {} to {} kg keeps in [{MIN_MASS}, {MAX_MASS}] kg",
                             cfg.payload_change.lo, cfg.payload_change.hi
                         ),
                     ));
