@@ -114,7 +114,7 @@ fuzz-test: ## Fuzz crate on stable: fmt, clippy, replay the seed corpora and the
 	cargo test $(FUZZ_MANIFEST) --release --no-fail-fast
 
 .PHONY: fuzz-short
-fuzz-short: ## Replay the seed corpora, then run each fuzz target for FUZZ_SHORT_S (20) s: for CI
+fuzz-short: ## Replay the seed corpora, then run each fuzz target for FUZZ_SHORT_S (20) s (CI runs fuzz-ci)
 	cargo test $(FUZZ_MANIFEST) --release --test replay
 	$(MAKE) --no-print-directory fuzz-run FUZZ_LIMIT=-max_total_time=$(FUZZ_SHORT_S)
 

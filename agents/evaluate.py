@@ -436,7 +436,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "policy in agents/zoo/), zoo:NAME, a policy directory's path, "
         "const:BASE:AX/AY/APHI (a constant residual in m/s², m/s², rad/s² over BASE's "
         "controller), smc_integral:KI (the integral SMC with integral gain KI, 1/s²) "
-        "or LABEL=ITEM (ITEM's one policy, named LABEL) (default: the four baselines)",
+        "or LABEL=ITEM (ITEM's one policy, named LABEL) (default: every baseline of "
+        "agents.baselines.BASELINES)",
     )
     parser.add_argument(
         "--tasks",

@@ -3,8 +3,8 @@
     python -m agents.main [--full] [--train] [--train-minutes 20] [--out results] \
         [--episodes 10] [--realistic-episodes N]
 
-1. The seed's three experiments (step_x, step_phi, circle) with smc, smc_sign, pid and
-   smc_integral at 1.5, 2.5 and 3.5 kg (the controllers assume 2.5 kg).
+1. The seed's three experiments (step_x, step_phi, circle) with every baseline of
+   `agents.baselines.BASELINES` at 1.5, 2.5 and 3.5 kg (the controllers assume 2.5 kg).
 2. The residual policies shipped in agents/zoo/ (and, with ``--train``, a PPO residual trained
    first within ``--train-minutes``) against smc and smc_integral on circle, random and the
    custom rounded square (agents/references/rounded_square.csv), with the project's target

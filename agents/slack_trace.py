@@ -2,7 +2,7 @@
 
 `find_slack_episode` runs a baseline's episodes of one cell (random references at one true mass
 under ``--condition full``) and returns the first one in which a cable goes slack (MODEL.md §10);
-`slack_traces` replays that episode under each policy, with the share of each agent step's
+`slack_trace` replays that episode under each policy, with the share of each agent step's
 physics steps that had a slack cable; `plot_slack_traces` draws the four tensions against time,
 one panel per policy, with the slack steps shaded.
 
