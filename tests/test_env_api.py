@@ -1,6 +1,7 @@
 """The single environment's API: env checkers, registration, pickling and rendering."""
 
 import pickle
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -53,6 +54,8 @@ def assert_same_rollouts(a: list[tuple], b: list[tuple]) -> None:
 
 @pytest.mark.parametrize("task", TASKS)
 @pytest.mark.parametrize(("action", "base"), ACTION_MODES)
+# The checker renders in every mode; on a machine without a display "human" says it shows nothing.
+@pytest.mark.filterwarnings("ignore:.*render_mode='human' shows nothing")
 def test_gymnasium_env_checker_passes(task, action, base):
     # Made through gym.make so that the env has a spec and the checker tries every render mode.
     env = gym.make("cablegym/CableRobot-v0", **task_kwargs(task, action, base))
@@ -277,12 +280,18 @@ def test_render_without_a_render_mode_warns_and_returns_none():
         assert env.render() is None
 
 
-def test_human_render_mode_steps_headless():
+def test_human_render_mode_steps_headless_and_says_once_that_it_shows_nothing():
+    # matplotlib falls back to Agg without a display (as here): a frame was drawn each step
+    # for nothing, silently.
     env = cablegym.CableRobotEnv(render_mode="human", episode_time=0.05)
-    env.reset(seed=0)
-    for _ in range(5):
-        env.step(np.zeros(3, dtype=np.float32))
-    assert env.render() is None
+    with pytest.warns(UserWarning, match="(?i)render_mode='human' shows nothing: .*'agg'"):
+        env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(5):
+            env.step(np.zeros(3, dtype=np.float32))
+        assert env.render() is None
+    assert env._renderer is None  # nothing drawn
     env.close()
 
 

@@ -279,7 +279,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), leaving the mass in [0.1, 1000] kg (kg; in [-1000, 1000]; (lo, hi): drawn per episode). |
     | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change (s; in [0, 1e6]; (lo, hi): drawn per episode). |
     | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above) or `"hard"` (elastic cables, larger ranges, motor limits); see `cablegym.config.RANDOMIZE_PRESETS`. |
-    | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |
+    | `render_mode` | str or None | `None` | `"rgb_array"` (`render()` returns the frame) or `"human"` (a matplotlib window; without a display it warns once and draws nothing). |
 
     ## Version History
     * v0: the current version (unreleased).
@@ -305,6 +305,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.observation_space, self.action_space = single_spaces(self._core)
         self.render_mode = render_mode
         self._renderer: CableRobotRenderer | None = None
+        # Whether "human" frames can be shown: unknown until the first one.
+        self._shows_human: bool | None = None
         self._rows = new_info_rows(1)
         # Scratch outputs of the core's step (final obs, reward, flags), read into fresh values.
         self._out = (
@@ -426,6 +428,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
+        if self.render_mode == "human" and not self._can_show():
+            return None
         if self._renderer is None:
             from cablegym.rendering import CableRobotRenderer
 
@@ -445,6 +449,23 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             self._renderer.show(frame, self.metadata["render_fps"])
             return None
         return frame
+
+    def _can_show(self) -> bool:
+        """Whether "human" frames can be shown; the first time they cannot, a warning says so
+        (a frame costs milliseconds to draw, for nothing, on a machine without a display)."""
+        if self._shows_human is None:
+            from cablegym.rendering import display_backend
+
+            self._shows_human = display_backend() is not None
+            if not self._shows_human:
+                import matplotlib
+
+                gym.logger.warn(
+                    f"render_mode='human' shows nothing: matplotlib's backend "
+                    f"{matplotlib.get_backend()!r} has no display (no frame is drawn); use "
+                    "render_mode='rgb_array' for the frames"
+                )
+        return self._shows_human
 
     def close(self) -> None:
         if self._renderer is not None:

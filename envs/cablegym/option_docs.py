@@ -76,7 +76,10 @@ def arguments_table() -> list[str]:
         description = spec["doc"] + (f" ({'; '.join(notes)})" if notes else "") + "."
         default = _literal(spec["default"])
         rows.append(f"| `{spec['name']}` | {kind} | `{default}` | {description} |")
-    rows.append('| `render_mode` | str or None | `None` | `"rgb_array"` or `"human"`. |')
+    rows.append(
+        '| `render_mode` | str or None | `None` | `"rgb_array"` (`render()` returns the frame) or '
+        '`"human"` (a matplotlib window; without a display it warns once and draws nothing). |'
+    )
     return rows
 
 

@@ -59,6 +59,20 @@ def _as_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.nda
     return array
 
 
+def display_backend() -> str | None:
+    """The name of matplotlib's backend where it shows windows, None where it cannot (Agg,
+    PDF and the other file backends, as on a machine without a display): "human" rendering
+    has nothing to draw for then."""
+    import matplotlib.pyplot as plt
+
+    figure = plt.figure()
+    try:
+        shows = figure.canvas.required_interactive_framework is not None
+    finally:
+        plt.close(figure)
+    return plt.get_backend() if shows else None
+
+
 def _rotation(phi: float) -> np.ndarray:
     c, s = np.cos(phi), np.sin(phi)
     return np.array([[c, -s], [s, c]])
