@@ -264,3 +264,19 @@ def test_sac_trains_a_few_thousand_steps():
     assert model.replay_buffer.size() > 0
     action, _ = model.predict(env.reset(), deterministic=True)
     assert action.shape == (4, 3) and np.all(np.abs(action) <= 1.0)
+
+
+def test_an_episode_end_carries_its_true_mass_and_length_for_vec_monitor():
+    # VecMonitor(info_keywords=("mass",)) raised KeyError: the end-of-episode info had no mass.
+    kwargs = {**KWARGS, "payload_change": (-1.0, -1.0), "payload_time": (0.1, 0.1)}
+    env = VecMonitor(CableRobotVecEnv(3, **kwargs), info_keywords=("mass", "time"))
+    env.seed(4)
+    env.reset()
+    for _ in range(30):
+        _, _, dones, infos = env.step(np.zeros((3, 3), dtype=np.float32))
+    assert dones.all()
+    for i, info in enumerate(infos):
+        # The payload change left the drawn mass 1 kg lighter: the mass at the episode's end.
+        drawn = cablegym.CableRobotEnv(**kwargs).reset(seed=4 + i)[1]["mass"]
+        assert info["episode"]["mass"] == pytest.approx(drawn - 1.0)
+        assert info["episode"]["time"] == pytest.approx(0.3)

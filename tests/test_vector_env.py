@@ -88,6 +88,16 @@ def test_seed_list_gives_each_sub_env_its_own_seed():
         assert info["mass"][i] == single_info["mass"]
 
 
+def test_a_numpy_integer_seed_seeds_np_random_as_a_python_one_does():
+    # np_random_seed kept its previous value for an np.int64 seed (the sub-envs were seeded).
+    envs = cablegym.CableRobotVectorEnv(2, **RANDOM_TASK)
+    envs.reset(seed=9)
+    python = envs.np_random.random()
+    envs.reset(seed=5)
+    envs.reset(seed=np.int64(9))
+    assert envs.np_random_seed == 9 and envs.np_random.random() == python
+
+
 def test_make_vec_truncates_after_as_many_steps_as_gym_make():
     # agent_dt = 0.02 s: the 10 s default episode is 500 steps, under the registered 1000.
     kwargs = {"agent_dt": 0.02}

@@ -35,7 +35,9 @@ class CableRobotVecEnv(VecEnv):
     step, for learners that read only episode ends; docs/performance.md measures it). Episodes
     reset in the step that ends them: ``info["terminal_observation"]`` holds the last
     observation, ``info["TimeLimit.truncated"]`` tells truncation from termination,
-    ``info["termination_reason"]`` and ``info["episode_metrics"]`` describe the episode. Every
+    ``info["termination_reason"]``, ``info["episode_metrics"]``, ``info["mass"]`` (the
+    episode's true mass, kg, at its end) and ``info["time"]`` (its length, s) describe the
+    episode (so that ``VecMonitor(env, info_keywords=("mass",))`` logs them). Every
     step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s +
     i (s an integer, with 0 <= s and s + num_envs - 1 < 2**64, checked by ``seed`` itself).
 
@@ -116,6 +118,9 @@ class CableRobotVecEnv(VecEnv):
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             infos[i]["termination_reason"] = str(decoded["termination_reason"][i])
             infos[i]["episode_metrics"] = self._core.episode_metrics(int(i))
+            # The episode's own true mass and length, for VecMonitor(info_keywords=...).
+            infos[i]["mass"] = float(decoded["mass"][i])
+            infos[i]["time"] = float(decoded["time"][i])
         return obs, reward, dones, infos
 
     def _step_infos(self, decoded: dict[str, np.ndarray]) -> list[dict[str, Any]]:

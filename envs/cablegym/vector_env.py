@@ -163,7 +163,9 @@ class CableRobotVectorEnv(VectorEnv):
         seeds = seed_array(seed, self.num_envs)
         if options is not None and not isinstance(options, dict):
             raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}")
-        super().reset(seed=seed if isinstance(seed, int) else None)
+        # Gymnasium's np_random follows an integer seed (a numpy one too; seed_array has
+        # checked it), not a list of per-sub-env seeds.
+        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
         options = options or {}
         for key in options:
             if key not in ("reset_mask", "mass", "init_pose"):
