@@ -20,7 +20,7 @@ from cablegym.option_docs import arguments_table
 from helpers import peak_reference_speed
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = {"choice", "number", "integer", "bool", "triple", "pair", "range", "rows"}
+KINDS = {"choice", "number", "integer", "bool", "triple", "pair", "range", "rows", "points"}
 
 
 # The declaration and what is derived from it.
@@ -48,7 +48,7 @@ def test_every_declaration_is_complete():
         assert spec["kind"] in KINDS, name
         assert spec["doc"] and "|" not in spec["doc"], name
         assert (spec["choices"] is not None) == (spec["kind"] == "choice"), name
-        numeric = spec["kind"] in ("number", "integer", "triple", "pair", "range")
+        numeric = spec["kind"] in ("number", "integer", "triple", "pair", "range", "points")
         assert (spec["bounds"] is not None) == numeric, name
         if spec["kind"] == "range":
             assert spec["per_episode"], name
@@ -76,6 +76,8 @@ def test_the_core_refuses_each_number_outside_its_declared_bounds():
         outside += [lo] if lo_open and math.isfinite(lo) else []
         outside += [hi] if hi_open and math.isfinite(hi) else []
         for value in outside:
+            if spec["kind"] == "points":  # one coordinate of the default points
+                value = ((value, spec["default"][0][1]), *spec["default"][1:])
             with pytest.raises(InvalidParameterError, match=f"invalid {spec['name']} "):
                 _core.validate_config(env_options(**{spec["name"]: value}))
 

@@ -24,6 +24,8 @@ from cablegym import _core
 
 Triple = float | Sequence[float]
 Pair = float | Sequence[float]
+#: Four points (x, y), one per cable: a (4, 2) array or four pairs of numbers.
+Points = Sequence[Sequence[float]] | np.ndarray
 
 
 def _is_number(value: Any) -> bool:
@@ -43,6 +45,17 @@ def _is_numbers(value: Any) -> bool:
     )
 
 
+def _is_points(value: Any) -> bool:
+    """Rows of numbers (their count and shape are checked by the core)."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "fiu"
+    return (
+        isinstance(value, Sequence)
+        and not isinstance(value, str | bytes)
+        and all(_is_numbers(row) and not _is_number(row) for row in value)
+    )
+
+
 # The Python types each annotation of `env_options` allows, as (check, what it expects). The
 # values are then converted and range-checked by the Rust core. `reference` is checked by
 # `load_reference`.
@@ -56,6 +69,7 @@ _TYPE_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "Triple": (_is_numbers, "a number or 3 numbers"),
     "Pair": (_is_numbers, "a number or 2 numbers"),
     "Pair | None": (lambda v: v is None or _is_numbers(v), "a number, 2 numbers or None"),
+    "Points": (_is_points, "4 points (x, y)"),
 }
 
 
@@ -148,6 +162,7 @@ _ANNOTATIONS = {
     "pair": "Pair",
     "range": "Pair",
     "rows": "np.ndarray | str | os.PathLike[str] | None",
+    "points": "Points",
 }
 
 

@@ -212,6 +212,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `random_max_frequency` | float | `0.3` | `task="random"`: the highest frequency of the reference's sinusoids (three per axis, each drawn from 0.05 Hz up to it; their amplitudes do not depend on it): at the default the reference moves at up to 0.5 m/s and 0.9 m/s²; its speed grows in proportion to this, its acceleration with the square (Hz; in (0.05, 2]). |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `gravity` | bool | `True` | whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike. |
+    | `anchors` | 4 points (x, y) | `((-1.05, 1.12), (1.05, 1.12), (-1.05, -1.12), (1.05, -1.12))` | the frame's cable anchors A_i, four points (x, y) in the world frame, one per cable (the default is the KNTU robot's, MODEL.md §2: upper left, upper right, lower left, lower right), for the plant and the controllers' model alike (`anchor_error` moves the plant's); the home pose (0, 0, 0) must hold the platform in wrench closure; every reference, `init_pose` and `workspace` are in this frame (m; in [-100, 100]). |
+    | `attachments` | 4 points (x, y) | `((-0.155, 0.0), (0.155, 0.0), (-0.155, 0.0), (0.155, 0.0))` | the cables' attachment points B_i on the platform, four points (x, y) in the platform's frame (its origin is the tracked point P), in the order of `anchors` (the default is the KNTU robot's) (m; in [-100, 100]). |
     | `base` | str or None | `None` | base controller: `"smc"` (boundary layer), `"smc_sign"`, `"pid"`, `"smc_integral"` (boundary layer with integral action) or `"none"` (with a residual action, the action is then the whole task-space command: a controller of one's own, docs/your_controller.md); None picks the only valid one for `action="torque"`, `"none"`, and `"smc"` for the other actions. |
     | `integral_gain` | float or 3 floats | `(40.0, 40.0, 40.0)` | `base="smc_integral"`: integral gain Λ_I of its sliding surface S = ė + Λe + Λ_I∫e for x, y, φ (docs/results.md, "Tuning the integral SMC"); the other bases ignore it (1/s²; in [0, 1e4]). |
     | `boundary_layer` | float or 3 floats | `(0.02, 0.02, 0.02)` | `base="smc"` or `"smc_integral"`: width Φ of the boundary layer of sat(S/Φ) for x, y, φ; inside it the surface is fed back with gain K/Φ (a wider layer is a softer loop); the other bases ignore it (m/s, m/s, rad/s; in [1e-4, 10]). |
@@ -433,8 +435,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         if self._renderer is None:
             from cablegym.rendering import CableRobotRenderer
 
+            config = self._env_core.config
             self._renderer = CableRobotRenderer(
-                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS)
+                np.array(config["anchors"]), np.array(config["attachments"])
             )
         pose, _, t = self._core.state(0)
         if self._path is None:

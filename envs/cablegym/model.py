@@ -3,7 +3,8 @@ kinematics and the tension distribution that every base controller uses (MODEL.m
 
 ``params`` overrides the KNTU robot's parameters as in `cablegym.simulate`: ``mass`` (kg),
 ``inertia`` (kg·m²), ``motor_inertia`` (kg·m²), ``drum_radius`` (m), ``viscous_friction``
-(N·m·s/rad), ``gravity`` (bool), ``cable_stiffness`` (N), ``cable_damping`` (N·s/m).
+(N·m·s/rad), ``gravity`` (bool), ``cable_stiffness`` (N), ``cable_damping`` (N·s/m),
+``anchors`` and ``attachments`` (4 points (x, y), m: the env's options of the same names).
 """
 
 from __future__ import annotations

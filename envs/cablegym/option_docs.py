@@ -47,6 +47,7 @@ _TYPES = {
     "pair": "(float, float)",
     "range": "float or (float, float)",
     "rows": "array, path or None",
+    "points": "4 points (x, y)",
 }
 
 

@@ -32,7 +32,8 @@ def simulate(
             ``"elastic"`` (spring–damper cables; each starts stretched to carry ``u_i(0)/r``).
         params: overrides of ``mass`` (kg), ``inertia`` (kg·m²), ``motor_inertia`` (kg·m²),
             ``drum_radius`` (m), ``viscous_friction`` (N·m·s/rad), ``gravity`` (bool),
-            ``cable_stiffness`` (EA, N) and ``cable_damping`` (N·s/m).
+            ``cable_stiffness`` (EA, N), ``cable_damping`` (N·s/m), ``anchors`` and
+            ``attachments`` (4 points (x, y), m; the env's options of the same names).
         substeps: RK4 steps per interval (default: steps of at most 0.5 ms, and for the elastic
             plant at most 0.12/ω of its stiffest mode; an unstable choice is an error).
 

@@ -300,8 +300,12 @@ class CableRobotVectorEnv(VectorEnv):
         if self._renderer is None:
             from cablegym.rendering import CableRobotRenderer
 
+            config = self._core.config
             self._renderer = CableRobotRenderer(
-                np.array(_core.ANCHORS), np.array(_core.ATTACHMENTS), width=size, height=size
+                np.array(config["anchors"]),
+                np.array(config["attachments"]),
+                width=size,
+                height=size,
             )
         columns = math.ceil(math.sqrt(count))
         rows = math.ceil(count / columns)

@@ -5,12 +5,14 @@ use crate::closed_loop::{Disturbance, DisturbanceKind, Imperfections, MIN_MASS};
 use crate::controller::{IntegralGains, SmcGains};
 use crate::error::{within, Error, Result};
 use crate::experiment::Experiment;
+use crate::kinematics::Kinematics;
 use crate::metrics::SettleBand;
 use crate::options::{env_options, Bounds, Kind};
-use crate::params::{RobotParams, MAX_MASS};
+use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
-use crate::Vec3;
+use crate::tension;
+use crate::{Vec2, Vec3, Vec4};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -264,6 +266,16 @@ env_options! {
         kind: Kind::Bool, unit: "", bounds: None,
         per_episode: false, none_default: false,
         doc: "whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike",
+    }
+    "anchors" => anchors: [Vec2; 4] = KNTU_ANCHORS.map(|a| Vec2::new(a[0], a[1])); {
+        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-100.0, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "the frame's cable anchors A_i, four points (x, y) in the world frame, one per cable (the default is the KNTU robot's, MODEL.md §2: upper left, upper right, lower left, lower right), for the plant and the controllers' model alike (`anchor_error` moves the plant's); the home pose (0, 0, 0) must hold the platform in wrench closure; every reference, `init_pose` and `workspace` are in this frame",
+    }
+    "attachments" => attachments: [Vec2; 4] = KNTU_ATTACHMENTS.map(|b| Vec2::new(b[0], b[1])); {
+        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-100.0, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "the cables' attachment points B_i on the platform, four points (x, y) in the platform's frame (its origin is the tracked point P), in the order of `anchors` (the default is the KNTU robot's)",
     }
     "base" => base: BaseKind = BaseKind::Smc; {
         kind: Kind::Choice(&BaseKind::NAMES), unit: "", bounds: None,
@@ -819,6 +831,7 @@ impl EnvConfig {
                 &format!("a change that leaves at least {MIN_MASS} kg of the lightest mass"),
             ));
         }
+        self.check_geometry()?;
         if self.plant == PlantKind::Elastic {
             let limit = self.nominal_plant()?.max_stable_step();
             if self.physics_dt > limit {
@@ -853,6 +866,58 @@ impl EnvConfig {
         }
     }
 
+    /// The robot's geometry (`anchors`, `attachments`) holds the platform at the home pose:
+    /// no attachment on its anchor, the four cables in wrench closure there (a null vector of
+    /// `Jᵀ` with every component positive, without which no distribution keeps every cable
+    /// taut) and the nominal platform held at rest within the tension bounds.
+    fn check_geometry(&self) -> Result<()> {
+        let params = self.nominal_params();
+        params.validate()?;
+        let home = Kinematics::at(&params, &Vec3::zeros());
+        let points = |p: &[Vec2; 4]| {
+            let xy: Vec<String> = p.iter().map(|v| format!("({}, {})", v.x, v.y)).collect();
+            format!("({})", xy.join(", "))
+        };
+        // The error names what the user changed: the anchors, or the attachments alone.
+        let (field, given) = if self.anchors == EnvConfig::default().anchors {
+            ("attachments", &self.attachments)
+        } else {
+            ("anchors", &self.anchors)
+        };
+        if tension::null_vector(&home.jacobian).is_none() {
+            return Err(Error::invalid(
+                field,
+                points(given),
+                &format!(
+                    "a robot whose cables from the anchors {} to the attachments {} hold the \
+                     platform at the home pose (0, 0, 0) in wrench closure (a null vector of \
+                     the cables' Jᵀ there with every component positive)",
+                    points(&self.anchors),
+                    points(&self.attachments)
+                ),
+            ));
+        }
+        let rest = tension::distribute(
+            &params,
+            &home.jacobian,
+            &Vec4::zeros(),
+            &Vec3::zeros(),
+            &Vec3::zeros(),
+        );
+        if !rest.feasible {
+            return Err(Error::invalid(
+                field,
+                points(given),
+                &format!(
+                    "a robot that holds the nominal {} kg platform at rest at the home pose \
+                     with every cable between tension_min = {} N and {TAU_MAX} N",
+                    params.mass, self.tension_min
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether a controller plans the tensions (and the torques that deliver them): a base
     /// law, or, with `base="none"` under a residual acceleration action, the distribution alone
     /// (the action is then the whole command).
@@ -868,6 +933,8 @@ impl EnvConfig {
             cable_damping: self.cable_damping,
             tau_min: self.tension_min,
             gravity: self.gravity,
+            anchors: self.anchors,
+            attachments: self.attachments,
             ..RobotParams::default()
         }
     }

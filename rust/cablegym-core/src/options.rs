@@ -12,7 +12,7 @@ use crate::closed_loop::DisturbanceKind;
 use crate::env::{ActionMode, BaseKind, Range, Task};
 use crate::error::{Error, Result};
 use crate::plant::PlantKind;
-use crate::Vec3;
+use crate::{Vec2, Vec3};
 
 /// What values an option takes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +33,8 @@ pub enum Kind {
     Range,
     /// Rows `[t, x, y, φ]` (an array or a CSV path).
     Rows,
+    /// Four points `(x, y)`, one per cable in the cables' order (8 numbers).
+    Points,
 }
 
 impl Kind {
@@ -47,6 +49,7 @@ impl Kind {
             Kind::Pair => "pair",
             Kind::Range => "range",
             Kind::Rows => "rows",
+            Kind::Points => "points",
         }
     }
 }
@@ -369,6 +372,30 @@ impl OptionField for Range {
             ));
         }
         Ok(())
+    }
+}
+
+impl OptionField for [Vec2; 4] {
+    fn to_value(&self) -> Value {
+        Value::Numbers(self.iter().flat_map(|p| [p.x, p.y]).collect())
+    }
+    fn from_value(name: &str, v: Value) -> Result<Self> {
+        match v {
+            Value::Numbers(xs) if xs.len() == 8 => {
+                Ok(std::array::from_fn(|i| Vec2::new(xs[2 * i], xs[2 * i + 1])))
+            }
+            Value::Numbers(xs) => Err(Error::shape(
+                name,
+                format!("{} numbers", xs.len()),
+                "4 points (x, y), 8 numbers",
+            )),
+            other => Err(wrong(name, &other, "4 points (x, y)")),
+        }
+    }
+    fn check(&self, name: &str, bounds: &Bounds) -> Result<()> {
+        self.iter()
+            .flat_map(|p| [p.x, p.y])
+            .try_for_each(|v| bounds.check(name, v).map(drop))
     }
 }
 

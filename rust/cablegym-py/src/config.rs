@@ -9,7 +9,7 @@ use cablegym_core::Vec3;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyDeprecationWarning, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyString, PyTuple};
 use std::ffi::CString;
 
 /// `v` converted to `T`, or a TypeError that names the option `key`.
@@ -84,7 +84,48 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
         Kind::Triple => numbers(key, 3, v)?,
         Kind::Pair | Kind::Range => numbers(key, 2, v)?,
         Kind::Rows => unreachable!("reference is read by config_from_dict"),
+        Kind::Points => points(key, v)?,
     })
+}
+
+/// Four points `(x, y)` (a sequence of four pairs of numbers, or a (4, 2) array) as their 8
+/// numbers, or a TypeError naming the option.
+pub fn points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    let shape = || {
+        InvalidShapeError::new_err(format!(
+            "{key} must be 4 points (x, y), one per cable: a (4, 2) array or 4 pairs of numbers"
+        ))
+    };
+    if is_number(v) || v.is_instance_of::<PyString>() {
+        return Err(shape());
+    }
+    let rows: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| shape())?;
+    if rows.len() != 4 {
+        return Err(shape());
+    }
+    let mut xs = Vec::with_capacity(8);
+    for row in &rows {
+        let pair: Vec<Bound<'_, PyAny>> = row.extract().map_err(|_| shape())?;
+        if pair.len() != 2 || !pair.iter().all(is_number) {
+            return Err(shape());
+        }
+        for x in &pair {
+            xs.push(float(key, x)?);
+        }
+    }
+    Ok(Value::Numbers(xs))
+}
+
+/// The Python object of option `spec`'s value: as `to_object`, with four points as a tuple of
+/// four `(x, y)` tuples.
+fn option_object<'py>(py: Python<'py>, spec: &OptionSpec, v: Value) -> PyResult<Bound<'py, PyAny>> {
+    match (spec.kind, v) {
+        (Kind::Points, Value::Numbers(xs)) => {
+            let pairs: Vec<(f64, f64)> = xs.chunks(2).map(|p| (p[0], p[1])).collect();
+            Ok(PyTuple::new(py, pairs)?.into_any())
+        }
+        (_, v) => to_object(py, v),
+    }
 }
 
 /// The Python object of a value: a str, float, int, bool or tuple of floats.
@@ -191,7 +232,7 @@ pub fn config_dict<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, P
     let d = PyDict::new(py);
     for spec in OPTIONS {
         if let Some(v) = c.get(spec.name) {
-            d.set_item(spec.name, to_object(py, v)?)?;
+            d.set_item(spec.name, option_object(py, spec, v)?)?;
         }
     }
     Ok(d)
@@ -227,7 +268,7 @@ fn spec_dict<'py>(py: Python<'py>, spec: &OptionSpec) -> PyResult<Bound<'py, PyD
         Some(Value::Numbers(xs)) if spec.kind == Kind::Range && xs[0] == xs[1] => {
             xs[0].into_pyobject(py)?.into_any()
         }
-        Some(v) => to_object(py, v)?,
+        Some(v) => option_object(py, spec, v)?,
         None => py.None().into_bound(py),
     };
     d.set_item("default", default)?;

@@ -1,14 +1,15 @@
 //! Open-loop simulation and the seed's experiments.
 
-use crate::config::vec3;
+use crate::config::{points, vec3};
 use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::Metrics;
+use cablegym_core::options::OptionField;
 use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
 use cablegym_core::plant::{simulate as simulate_core, Plant, PlantKind, State, STATE_BOUND};
 use cablegym_core::tension;
-use cablegym_core::{Error, Vec3, Vec4};
+use cablegym_core::{Error, Vec2, Vec3, Vec4};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -27,7 +28,7 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, Py
     Ok(d)
 }
 
-const PARAM_KEYS: [&str; 8] = [
+const PARAM_KEYS: [&str; 10] = [
     "mass",
     "inertia",
     "motor_inertia",
@@ -36,7 +37,15 @@ const PARAM_KEYS: [&str; 8] = [
     "gravity",
     "cable_stiffness",
     "cable_damping",
+    "anchors",
+    "attachments",
 ];
+
+/// `params[key]` as four points (x, y), as the env's option of the same name takes them.
+fn param_points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<[Vec2; 4]> {
+    let value = points(&format!("params[{key:?}]"), v)?;
+    <[Vec2; 4] as OptionField>::from_value(key, value).map_err(to_py)
+}
 
 /// The type name of `v`, for error messages.
 fn type_name(v: &Bound<'_, PyAny>) -> String {
@@ -81,6 +90,8 @@ fn params_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<RobotParams> {
                 }
                 "cable_stiffness" => p.cable_stiffness = number()?,
                 "cable_damping" => p.cable_damping = number()?,
+                "anchors" => p.anchors = param_points(&key, &v)?,
+                "attachments" => p.attachments = param_points(&key, &v)?,
                 _ => {
                     return Err(UnknownChoiceError::new_err(format!(
                         "unknown params key {key:?}: valid keys are {}",

@@ -9,9 +9,10 @@ use cablegym_core::batch::{Autoreset, Batch, INFO_DIM};
 use cablegym_core::closed_loop::DisturbanceKind;
 use cablegym_core::env::{ActionMode, BaseKind, EnvConfig, Range, Task, OBS_BOUND};
 use cablegym_core::experiment::Experiment;
+use cablegym_core::params::{KNTU_ANCHORS, KNTU_ATTACHMENTS};
 use cablegym_core::plant::PlantKind;
 use cablegym_core::reference::Waypoints;
-use cablegym_core::Vec3;
+use cablegym_core::{Vec2, Vec3};
 
 /// The most robots in a fuzzed batch.
 pub const MAX_ROBOTS: usize = 8;
@@ -157,6 +158,8 @@ pub struct BatchInput {
     sliding_slope: [Real; 3],
     random_max_frequency: Real,
     gravity: bool,
+    anchors: [[Real; 2]; 4],
+    attachments: [[Real; 2]; 4],
     robots: u8,
     seed: u64,
     ops: Vec<OpInput>,
@@ -192,6 +195,11 @@ fn vec3(v: &[Real; 3], nominal: Vec3) -> Vec3 {
         v[1].value(nominal.y),
         v[2].value(nominal.z),
     )
+}
+
+/// Four points, each coordinate relative to its nominal one.
+fn points(v: &[[Real; 2]; 4], nominal: &[[f64; 2]; 4]) -> [Vec2; 4] {
+    [0, 1, 2, 3].map(|i| Vec2::new(v[i][0].value(nominal[i][0]), v[i][1].value(nominal[i][1])))
 }
 
 fn range(v: &[Real; 2], nominal: &Range) -> Range {
@@ -350,6 +358,8 @@ impl BatchInput {
             payload_time: range(&self.payload_time, &Range::point(0.05)),
             random_max_frequency: self.random_max_frequency.value(1.0),
             gravity: self.gravity,
+            anchors: points(&self.anchors, &KNTU_ANCHORS),
+            attachments: points(&self.attachments, &KNTU_ATTACHMENTS),
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
         let dim = cfg.action_dim();

@@ -1,0 +1,146 @@
+"""A robot of one's own geometry: the `anchors` and `attachments` options and params."""
+
+import numpy as np
+import pytest
+
+import cablegym
+from cablegym import InvalidParameterError, InvalidShapeError
+
+KNTU_ANCHORS = np.array([[-1.05, 1.12], [1.05, 1.12], [-1.05, -1.12], [1.05, -1.12]])
+KNTU_ATTACHMENTS = np.array([[-0.155, 0.0], [0.155, 0.0], [-0.155, 0.0], [0.155, 0.0]])
+# A wider, trapezoidal frame with a platform whose attachments are not symmetric in y.
+TRAPEZOID = np.array([[-1.4, 1.3], [1.4, 1.3], [-1.0, -1.2], [1.0, -1.2]])
+PLATFORM = np.array([[-0.12, 0.05], [0.12, 0.05], [-0.15, -0.04], [0.15, -0.04]])
+
+
+def test_the_defaults_are_the_kntu_robots():
+    config = cablegym.CableRobotEnv().core.config
+    np.testing.assert_array_equal(config["anchors"], KNTU_ANCHORS)
+    np.testing.assert_array_equal(config["attachments"], KNTU_ATTACHMENTS)
+
+
+def test_the_models_cables_run_from_the_given_anchors_to_the_given_attachments():
+    params = {"anchors": TRAPEZOID, "attachments": PLATFORM}
+    pose = np.array([0.05, -0.03, 0.1])
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    points = pose[:2] + PLATFORM @ np.array([[c, s], [-s, c]])
+
+    def lengths(x):
+        cs, sn = np.cos(x[2]), np.sin(x[2])
+        return np.linalg.norm(
+            TRAPEZOID - x[:2] - PLATFORM @ np.array([[cs, sn], [-sn, cs]]), axis=1
+        )
+
+    model = cablegym.kinematics(pose, params=params)
+    np.testing.assert_allclose(model["lengths"], np.linalg.norm(TRAPEZOID - points, axis=1))
+    h = 1e-6
+    numeric = np.stack(
+        [(lengths(pose + h * e) - lengths(pose - h * e)) / (2 * h) for e in np.eye(3)]
+    )
+    np.testing.assert_allclose(model["jacobian"], numeric.T, atol=1e-8)
+
+
+def test_the_env_simulates_the_geometry_it_is_given():
+    # The env's torque mode on the trapezoid steps as simulate() does with the same params.
+    kwargs = {"anchors": TRAPEZOID, "attachments": PLATFORM}
+    env = cablegym.CableRobotEnv(action="torque", episode_time=0.5, **kwargs)
+    env.reset(seed=0)
+    actions = np.tile(np.array([0.30, 0.32, 0.10, 0.12], dtype=np.float32), (30, 1))
+    for a in actions:
+        env.step(a)
+    torque_scale = env.core.config["torque_scale"]
+    run = cablegym.simulate(
+        np.repeat(actions.astype(np.float64) * torque_scale, 10, axis=0), dt=0.001, params=kwargs
+    )
+    np.testing.assert_allclose(env.core.state(0)[0], run["pose"][-1], atol=1e-9)
+    kntu = cablegym.simulate(np.repeat(actions * torque_scale, 10, axis=0), dt=0.001)
+    assert np.abs(kntu["pose"][-1] - run["pose"][-1]).max() > 1e-3  # the geometry matters
+
+
+def test_a_robot_turned_half_round_tracks_the_turned_reference_with_the_same_tensions():
+    # On the horizontal table (no gravity along y to break the symmetry), negating every anchor
+    # and attachment turns the robot by 180°: it must track the turned reference along the
+    # turned path, each cable with the tension its counterpart had. The KNTU robot turned is
+    # itself with its cables relabelled (0 <-> 3, 1 <-> 2), so an env that ignored the given
+    # geometry would show cable 3's tensions as cable 0's.
+    reference = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.1, 0.05, 0.1], [2.0, -0.05, 0.1, 0.0]])
+    turned = reference * [1.0, -1.0, -1.0, 1.0]
+
+    def track(anchors, attachments, rows):
+        env = cablegym.CableRobotEnv(
+            task="custom", reference=rows, gravity=False, episode_time=2.0,
+            anchors=anchors, attachments=attachments,
+        )  # fmt: skip
+        env.reset(seed=0)
+        poses, tensions = [], []
+        for _ in range(200):
+            _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+            poses.append(env.core.state(0)[0])
+            tensions.append(info["tension"])
+        return np.array(poses), np.array(tensions)
+
+    poses, tensions = track(KNTU_ANCHORS, KNTU_ATTACHMENTS, reference)
+    turned_poses, turned_tensions = track(-KNTU_ANCHORS, -KNTU_ATTACHMENTS, turned)
+    np.testing.assert_allclose(turned_poses, poses * [-1.0, -1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(turned_tensions, tensions, atol=1e-9)
+    assert np.abs(tensions[:, 0] - tensions[:, 3]).max() > 1.0  # the relabelling would show
+
+
+def test_the_smc_tracks_the_circle_on_another_robot():
+    env = cablegym.CableRobotEnv(task="circle", anchors=TRAPEZOID, attachments=PLATFORM)
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        done = terminated or truncated
+    metrics = info["episode_metrics"]
+    assert info["termination_reason"] == "" and metrics["slack_events"] == 0
+    assert metrics["rmse_pos_mm"] < 1.0 and metrics["min_tension_n"] > 4.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field", "reason"),
+    [
+        # Every anchor above the platform: nothing pulls it down.
+        ({"anchors": [[-1, 1], [1, 1], [-1, 0.1], [1, 0.1]]}, "anchors", "wrench closure"),
+        # Every cable at the platform's centre: nothing holds its rotation.
+        ({"attachments": [[0, 0]] * 4}, "attachments", "wrench closure"),
+        # A frame 4 cm tall: holding the weight needs tensions above 60 N.
+        (
+            {
+                "anchors": [[-0.2, 0.02], [0.2, 0.02], [-0.2, -0.02], [0.2, -0.02]],
+                "attachments": [[-0.1, 0], [0.1, 0], [-0.1, 0], [0.1, 0]],
+            },
+            "anchors",
+            "between tension_min = 5 N and 60 N",
+        ),  # fmt: skip
+        ({"anchors": [[-1, 1], [1, 1], [-1, -1], [1, -200]]}, "anchors", r"\[-100, 100\]"),
+    ],
+)
+def test_a_geometry_that_cannot_hold_the_platform_at_home_is_refused(kwargs, field, reason):
+    with pytest.raises(InvalidParameterError, match=f"invalid {field} = .*{reason}"):
+        cablegym.CableRobotEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("value", "error"),
+    [
+        ([[0.0, 1.0]] * 3, InvalidShapeError),
+        ([[0.0, 1.0, 2.0]] * 4, InvalidShapeError),
+        (1.0, TypeError),
+        ("kntu", TypeError),
+    ],
+)
+def test_anchors_that_are_not_four_points_are_refused(value, error):
+    with pytest.raises(error, match="anchors"):
+        cablegym.CableRobotEnv(anchors=value)
+    with pytest.raises((InvalidShapeError, TypeError), match="anchors"):
+        cablegym.kinematics(np.zeros(3), params={"anchors": value})
+
+
+def test_the_renderer_draws_the_envs_frame():
+    env = cablegym.CableRobotEnv(anchors=TRAPEZOID, attachments=PLATFORM, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3
+    np.testing.assert_array_equal(env._renderer._anchors, TRAPEZOID)
