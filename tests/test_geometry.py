@@ -1,4 +1,5 @@
-"""A robot of one's own geometry: the `anchors` and `attachments` options and params."""
+"""A robot of one's own: the `anchors`, `attachments`, `drum_radius` and `motor_inertia`
+options and params, and the `nominal_mass` and `nominal_inertia` its controllers assume."""
 
 import numpy as np
 import pytest
@@ -42,7 +43,12 @@ def test_the_models_cables_run_from_the_given_anchors_to_the_given_attachments()
 
 def test_the_env_simulates_the_geometry_it_is_given():
     # The env's torque mode on the trapezoid steps as simulate() does with the same params.
-    kwargs = {"anchors": TRAPEZOID, "attachments": PLATFORM}
+    kwargs = {
+        "anchors": TRAPEZOID,
+        "attachments": PLATFORM,
+        "drum_radius": 0.04,
+        "motor_inertia": 3e-4,
+    }
     env = cablegym.CableRobotEnv(action="torque", episode_time=0.5, **kwargs)
     env.reset(seed=0)
     actions = np.tile(np.array([0.30, 0.32, 0.10, 0.12], dtype=np.float32), (30, 1))
@@ -144,3 +150,24 @@ def test_the_renderer_draws_the_envs_frame():
     frame = env.render()
     assert frame.ndim == 3
     np.testing.assert_array_equal(env._renderer._anchors, TRAPEZOID)
+
+
+def test_a_controller_told_the_true_mass_loses_the_load_mismatchs_error():
+    # At 3.5 kg the SMC's model of 2.5 kg leaves a steady error inside its boundary layer; told
+    # nominal_mass = 3.5 it plans on the platform's true mass, with the slackest cable at the
+    # floor instead of below it.
+    def circle(**kwargs):
+        env = cablegym.CableRobotEnv(task="circle", mass=3.5, **kwargs)
+        env.reset(seed=0)
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+            done = terminated or truncated
+        return info["episode_metrics"]
+
+    assumed, told = circle(), circle(nominal_mass=3.5)
+    assert told["rmse_pos_mm"] < assumed["rmse_pos_mm"] / 3
+    assert told["min_tension_n"] == pytest.approx(5.0, abs=0.05)
+    assert assumed["min_tension_n"] < 4.5
+    # Told a heavier inertia than the plant has, it tracks phi differently.
+    assert circle(nominal_inertia=0.1)["rmse_phi_mrad"] != assumed["rmse_phi_mrad"]

@@ -7,6 +7,7 @@ use crate::error::{within, Error, Result};
 use crate::experiment::Experiment;
 use crate::kinematics::Kinematics;
 use crate::metrics::SettleBand;
+use crate::observer::ADAPTED_MASS_MAX_SHARE;
 use crate::options::{env_options, Bounds, Kind};
 use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
@@ -277,6 +278,26 @@ env_options! {
         per_episode: false, none_default: false,
         doc: "the cables' attachment points B_i on the platform, four points (x, y) in the platform's frame (its origin is the tracked point P), in the order of `anchors` (the default is the KNTU robot's)",
     }
+    "drum_radius" => drum_radius: f64 = RobotParams::default().drum_radius; {
+        kind: Kind::Number, unit: "m", bounds: Some(Bounds::closed(1e-3, 1.0)),
+        per_episode: false, none_default: false,
+        doc: "the drums' radius r (the KNTU robot's by default), for the plant and the controllers' model alike; `torque_scale` and `residual_torque_scale` do not follow it",
+    }
+    "motor_inertia" => motor_inertia: f64 = RobotParams::default().motor_inertia; {
+        kind: Kind::Number, unit: "kg·m²", bounds: Some(Bounds::left_open(0.0, 1.0)),
+        per_episode: false, none_default: false,
+        doc: "each drum's inertia I_m as seen at the drum (seed eq. (5): the KNTU robot's by default), for the plant and the controllers' model alike",
+    }
+    "nominal_mass" => nominal_mass: f64 = RobotParams::default().mass; {
+        kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(MIN_MASS, MAX_MASS)),
+        per_episode: false, none_default: false,
+        doc: "the platform mass the base controller's model assumes (the seed's 2.5 kg; `mass` is the plant's)",
+    }
+    "nominal_inertia" => nominal_inertia: f64 = RobotParams::default().inertia; {
+        kind: Kind::Number, unit: "kg·m²", bounds: Some(Bounds::left_open(0.0, 100.0)),
+        per_episode: false, none_default: false,
+        doc: "the platform inertia about P the base controller's model assumes (`inertia` is the plant's)",
+    }
     "base" => base: BaseKind = BaseKind::Smc; {
         kind: Kind::Choice(&BaseKind::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: true,
@@ -498,7 +519,7 @@ env_options! {
     "observer_adapted_mass_min" => observer_adapted_mass_min: f64 = 0.25; {
         kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(0.1, 7.5)),
         per_episode: false, none_default: false,
-        doc: "the lightest mass `observer_mass_adaptation` plans on, at most 3× the nominal mass (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0",
+        doc: "the lightest mass `observer_mass_adaptation` plans on, at most 3× `nominal_mass` (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0",
     }
     "friction_compensation" => friction_compensation: f64 = 0.0; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::closed(0.0, 10.0)),
@@ -795,6 +816,17 @@ impl EnvConfig {
                 "0",
             ));
         }
+        let heaviest_adapted = ADAPTED_MASS_MAX_SHARE * self.nominal_mass;
+        if self.observer_mass_adaptation > 0.0 && self.observer_adapted_mass_min > heaviest_adapted
+        {
+            return Err(Error::invalid(
+                "observer_adapted_mass_min",
+                self.observer_adapted_mass_min,
+                &format!(
+                    "at most {ADAPTED_MASS_MAX_SHARE}x nominal_mass = {heaviest_adapted} kg (the heaviest the adaptation plans on)"
+                ),
+            ));
+        }
         let (light, heavy) = self.observer_schedule_masses;
         if light >= heavy {
             return Err(Error::invalid(
@@ -935,6 +967,10 @@ impl EnvConfig {
             gravity: self.gravity,
             anchors: self.anchors,
             attachments: self.attachments,
+            drum_radius: self.drum_radius,
+            motor_inertia: self.motor_inertia,
+            mass: self.nominal_mass,
+            inertia: self.nominal_inertia,
             ..RobotParams::default()
         }
     }

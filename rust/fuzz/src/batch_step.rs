@@ -160,6 +160,10 @@ pub struct BatchInput {
     gravity: bool,
     anchors: [[Real; 2]; 4],
     attachments: [[Real; 2]; 4],
+    drum_radius: Real,
+    motor_inertia: Real,
+    nominal_mass: Real,
+    nominal_inertia: Real,
     robots: u8,
     seed: u64,
     ops: Vec<OpInput>,
@@ -360,6 +364,10 @@ impl BatchInput {
             gravity: self.gravity,
             anchors: points(&self.anchors, &KNTU_ANCHORS),
             attachments: points(&self.attachments, &KNTU_ATTACHMENTS),
+            drum_radius: self.drum_radius.value(d.drum_radius),
+            motor_inertia: self.motor_inertia.value(d.motor_inertia),
+            nominal_mass: self.nominal_mass.value(d.nominal_mass),
+            nominal_inertia: self.nominal_inertia.value(d.nominal_inertia),
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
         let dim = cfg.action_dim();
