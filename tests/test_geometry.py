@@ -118,7 +118,7 @@ def test_the_smc_tracks_the_circle_on_another_robot():
                 "attachments": [[-0.1, 0], [0.1, 0], [-0.1, 0], [0.1, 0]],
             },
             "anchors",
-            "between tension_min = 5 N and 60 N",
+            "between tension_min = 5 N and tension_max = 60 N",
         ),  # fmt: skip
         ({"anchors": [[-1, 1], [1, 1], [-1, -1], [1, -200]]}, "anchors", r"\[-100, 100\]"),
     ],

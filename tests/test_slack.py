@@ -93,10 +93,36 @@ def test_the_slack_reward_is_the_share_of_slack_physics_steps():
     assert 0 < max(shares) <= 1
 
 
-@pytest.mark.parametrize("value", [0.0, 1e-300, -1.0, 60.0, 75.0, float("nan")])
+@pytest.mark.parametrize("value", [0.0, 1e-300, -1.0, 2e6, float("nan")])
 def test_tension_min_outside_its_range_is_an_error_naming_it(value):
-    with pytest.raises(_core.InvalidParameterError, match=r"tension_min.*\[0\.001, 60\)"):
+    with pytest.raises(_core.InvalidParameterError, match=r"tension_min.*\[0\.001, 1e\+?6\)"):
         cablegym.CableRobotEnv(tension_min=value)
+
+
+@pytest.mark.parametrize("value", [60.0, 75.0])
+def test_tension_min_at_or_above_tension_max_is_refused_naming_both(value):
+    with pytest.raises(_core.InvalidParameterError, match="tension_min .*below tension_max = 60 N"):
+        cablegym.CableRobotEnv(tension_min=value)
+    cablegym.CableRobotEnv(tension_min=value, tension_max=120.0)  # a stronger robot's floor
+
+
+def test_tension_max_caps_the_planned_tensions():
+    # The integral SMC's circle at 3.5 kg plans peaks up to 51 N under the default 60 N.
+    def peak(**kwargs):
+        metrics = cablegym.run_experiment("circle", "smc_integral", 3.5)["metrics"]
+        env = cablegym.CableRobotEnv(task="circle", base="smc_integral", mass=3.5, **kwargs)
+        env.reset(seed=0)
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+            done = terminated or truncated
+        return metrics["max_tension_n"], info["episode_metrics"]["max_tension_n"]
+
+    experiment, default = peak()
+    assert default == pytest.approx(experiment)
+    _, capped = peak(tension_max=40.0)
+    # The plan stays within 40 N; the plant's 1 kg heavier platform pulls up to 2 N past it.
+    assert capped <= 40.0 + 3.0 and capped < default - 5.0
 
 
 def test_a_higher_planning_floor_raises_the_tensions():

@@ -232,7 +232,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, in full scales (`residual_scale`) per second (1/s; in [0, 1e4]). |
     | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command; 0 passes the action through; not with `"residual_rate"` (s; in [0, 1000]). |
     | `residual_torque_scale` | float | `0.2` | residual motor torque per unit action (N·m; ≥ 0). |
-    | `torque_scale` | float | `2.1` | motor torque per unit action in `"torque"` mode (r τ_max) (N·m; ≥ 0). |
+    | `torque_scale` | float | `2.1` | motor torque per unit action in `"torque"` mode (the default is the KNTU robot's r·τ_max) (N·m; ≥ 0). |
     | `mass` | float or (float, float) | `2.5` | true platform mass; training uses (1.5, 3.5) (kg; in [0.1, 1000]; (lo, hi): drawn per episode). |
     | `inertia` | float or (float, float) | `0.05` | true platform inertia (kg·m²; in (0, 100]; (lo, hi): drawn per episode). |
     | `viscous_friction` | float or (float, float) | `0.0` | true viscous motor friction (N·m·s/rad; in [0, 10]; (lo, hi): drawn per episode). |
@@ -249,8 +249,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `action_weight` | float | `0.0` | weight of the action-magnitude penalty, the squared command in force (see Rewards) (in [0, 1e6]). |
     | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step) (in [0, 1e6]). |
     | `reward_relative_to_base` | bool | `False` | reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller. |
-    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction` (N; in [0.001, 60)). |
-    | `pretension` | float | `0.0` | pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 60]). |
+    | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7), below `tension_max`; also the floor of P and of `slack_fraction` (N; in [0.001, 1e6)). |
+    | `tension_max` | float | `60.0` | the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; `torque_scale` does not follow it (N; in (0.001, 1e6]). |
+    | `pretension` | float | `0.0` | pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 1e6]). |
     | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; not with `base="none"` under a torque action (nothing plans tensions there) (1/s; in [0, 1e4]). |
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
     | `observer_bandwidth` | float | `0.0` | bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard_classical.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller (rad/s; in [0, 1e4]). |

@@ -234,9 +234,11 @@ impl Range {
 /// The smallest planning floor `tension_min`, N: P divides by it, and a subnormal floor made a
 /// slack tick's penalty infinite (a NaN reward under a zero weight; found by the fuzzer).
 pub const MIN_TENSION_MIN: f64 = 1e-3;
-/// The largest cable tension τ_max, N: the upper end of `tension_min` and of
-/// `tension_min + pretension` (the tension distribution's upper bound, [`RobotParams::tau_max`]).
+/// The KNTU robot's largest cable tension τ_max, N: `tension_max`'s default (the tension
+/// distribution's upper bound, [`RobotParams::tau_max`]).
 const TAU_MAX: f64 = 60.0;
+/// The largest `tension_max`, N: far beyond any cable robot, so that every product stays finite.
+const MAX_TENSION_MAX: f64 = 1e6;
 
 // The option table. Each entry: the Python keyword (`=> field: type = default` where EnvConfig
 // holds it as a field), its kind, unit, the valid range of each of its numbers, whether it is
@@ -374,7 +376,7 @@ env_options! {
     "torque_scale" => torque_scale: f64 = 2.1; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::NON_NEGATIVE),
         per_episode: false, none_default: false,
-        doc: "motor torque per unit action in `\"torque\"` mode (r τ_max)",
+        doc: "motor torque per unit action in `\"torque\"` mode (the default is the KNTU robot's r·τ_max)",
     }
     "mass" => mass: Range = Range::point(2.5); {
         kind: Kind::Range, unit: "kg", bounds: Some(Bounds::closed(MIN_MASS, MAX_MASS)),
@@ -457,14 +459,19 @@ env_options! {
         doc: "reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller",
     }
     "tension_min" => tension_min: f64 = 5.0; {
-        kind: Kind::Number, unit: "N", bounds: Some(Bounds::right_open(MIN_TENSION_MIN, TAU_MAX)),
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::right_open(MIN_TENSION_MIN, MAX_TENSION_MAX)),
         per_episode: false, none_default: false,
-        doc: "the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7); also the floor of P and of `slack_fraction`",
+        doc: "the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7), below `tension_max`; also the floor of P and of `slack_fraction`",
+    }
+    "tension_max" => tension_max: f64 = TAU_MAX; {
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::left_open(MIN_TENSION_MIN, MAX_TENSION_MAX)),
+        per_episode: false, none_default: false,
+        doc: "the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; `torque_scale` does not follow it",
     }
     "pretension" => pretension: f64 = 0.0; {
-        kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, TAU_MAX)),
+        kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, MAX_TENSION_MAX)),
         per_episode: false, none_default: false,
-        doc: "pretension action, at most 60 − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `\"residual\"` and `\"residual_rate\"` only",
+        doc: "pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `\"residual\"` and `\"residual_rate\"` only",
     }
     "tension_feedback_gain" => tension_feedback_gain: f64 = 0.0; {
         kind: Kind::Number, unit: "1/s", bounds: Some(Bounds::closed(0.0, 1e4)),
@@ -695,11 +702,18 @@ impl EnvConfig {
                 "0 with action=\"residual_rate\" (its command already integrates the action)",
             ));
         }
+        if self.tension_min >= self.tension_max {
+            return Err(Error::invalid(
+                "tension_min",
+                self.tension_min,
+                &format!("a floor below tension_max = {} N", self.tension_max),
+            ));
+        }
         within(
             "pretension",
             self.pretension,
             0.0,
-            TAU_MAX - self.tension_min,
+            self.tension_max - self.tension_min,
         )?;
         self.residual_entry("pretension", self.pretension)?;
         if self.tension_feedback_gain > 0.0 && !self.plans_tensions() {
@@ -942,8 +956,8 @@ impl EnvConfig {
                 points(given),
                 &format!(
                     "a robot that holds the nominal {} kg platform at rest at the home pose \
-                     with every cable between tension_min = {} N and {TAU_MAX} N",
-                    params.mass, self.tension_min
+                     with every cable between tension_min = {} N and tension_max = {} N",
+                    params.mass, self.tension_min, self.tension_max
                 ),
             ));
         }
@@ -964,6 +978,7 @@ impl EnvConfig {
             cable_stiffness: 0.5 * (self.cable_stiffness.lo + self.cable_stiffness.hi),
             cable_damping: self.cable_damping,
             tau_min: self.tension_min,
+            tau_max: self.tension_max,
             gravity: self.gravity,
             anchors: self.anchors,
             attachments: self.attachments,

@@ -164,6 +164,7 @@ pub struct BatchInput {
     motor_inertia: Real,
     nominal_mass: Real,
     nominal_inertia: Real,
+    tension_max: Real,
     robots: u8,
     seed: u64,
     ops: Vec<OpInput>,
@@ -368,6 +369,7 @@ impl BatchInput {
             motor_inertia: self.motor_inertia.value(d.motor_inertia),
             nominal_mass: self.nominal_mass.value(d.nominal_mass),
             nominal_inertia: self.nominal_inertia.value(d.nominal_inertia),
+            tension_max: self.tension_max.value(d.tension_max),
         };
         let robots = usize::from(self.robots) % MAX_ROBOTS + 1;
         let dim = cfg.action_dim();
