@@ -76,7 +76,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `tension_min` to `tension_min + pretension·max(a_p, 0)` for the step, which adds internal
     tension along the null space of Jᵀ (MODEL.md §7's λ) without changing the wrench; a_p ≤ 0
     adds none, so a zero action leaves the base controller as it is. `tension_min + pretension`
-    is at most τ_max = 60 N, so the raised floor never exceeds the distribution's upper bound.
+    is at most `tension_max` (τ_max, 60 N by default), so the raised floor never exceeds the
+    distribution's upper bound.
 
     With `observer_delay_action` > 0 (and an observer), they take one entry more, a_d, after
     a_p if there is one: from the step on, the observer assumes the measurement delay
@@ -442,7 +443,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
             config = self._env_core.config
             self._renderer = CableRobotRenderer(
-                np.array(config["anchors"]), np.array(config["attachments"])
+                np.array(config["anchors"]),
+                np.array(config["attachments"]),
+                tau_max=config["tension_max"],
             )
         pose, _, t = self._core.state(0)
         if self._path is None:

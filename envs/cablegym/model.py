@@ -51,10 +51,11 @@ def distribute_tensions(
     ``acceleration`` (m/s², m/s², rad/s²) at ``pose`` and ``velocity`` on the rigid model of
     ``params`` (gravity and the drums' inertia included), with the slackest cable at
     ``tension_min`` (N, default 5): ``{"torque", "tension" (N, (4,)), "feasible"}``, feasible
-    False where the tensions had to be clipped to [tension_min, 60 N] (the wrench is then not
-    delivered exactly). Pose, velocity and acceleration are each 3 numbers within ±10⁶. The
-    base controllers realise their commands this way at 1 kHz; with
-    ``action="torque"`` a controller of one's own may too."""
+    False where the tensions had to be clipped to [tension_min, 60 N] (60 N: the KNTU robot's
+    τ_max, the env's `tension_max` default; the wrench is then not delivered exactly). Pose,
+    velocity and acceleration are each 3 numbers within ±10⁶. The base controllers realise
+    their commands this way at 1 kHz; with ``action="torque"`` a controller of one's own may
+    too."""
     return _core.distribute(
         vec3_arg("pose", pose),
         vec3_arg("velocity", velocity),

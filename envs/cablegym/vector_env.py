@@ -304,6 +304,7 @@ class CableRobotVectorEnv(VectorEnv):
             self._renderer = CableRobotRenderer(
                 np.array(config["anchors"]),
                 np.array(config["attachments"]),
+                tau_max=config["tension_max"],
                 width=size,
                 height=size,
             )
