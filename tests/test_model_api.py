@@ -66,3 +66,15 @@ def test_bad_poses_and_parameters_name_themselves():
         cablegym.kinematics([[0.0, 0.0, 0.0]])
     with pytest.raises(TypeError, match="acceleration must be 3 numbers .*got NoneType"):
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), None)
+
+
+def test_tension_max_caps_the_distributed_tensions_and_says_the_wrench_was_not_met():
+    # 5 m/s² up at home plans the upper cables at 28.7 N under the KNTU robot's 60 N.
+    free = cablegym.distribute_tensions(np.zeros(3), np.zeros(3), [0.0, 5.0, 0.0])
+    capped = cablegym.distribute_tensions(
+        np.zeros(3), np.zeros(3), [0.0, 5.0, 0.0], tension_max=20.0
+    )
+    assert free["feasible"] and free["tension"].max() > 25.0
+    assert not capped["feasible"] and capped["tension"].max() == pytest.approx(20.0)
+    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 5: .*\(0, 3\)"):
+        cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_max=3.0)

@@ -119,6 +119,7 @@ def distribute(
     acceleration: npt.NDArray[np.float64],
     params: dict[str, Any] | None = None,
     tension_min: float | None = None,
+    tension_max: float | None = None,
 ) -> dict[str, Any]: ...
 def run_experiment(
     task: str,

@@ -46,13 +46,14 @@ def distribute_tensions(
     *,
     params: dict[str, Any] | None = None,
     tension_min: float | None = None,
+    tension_max: float | None = None,
 ) -> dict[str, Any]:
     """The motor torques (N·m, (4,), positive winds in) that give the task-space
     ``acceleration`` (m/s², m/s², rad/s²) at ``pose`` and ``velocity`` on the rigid model of
     ``params`` (gravity and the drums' inertia included), with the slackest cable at
     ``tension_min`` (N, default 5): ``{"torque", "tension" (N, (4,)), "feasible"}``, feasible
-    False where the tensions had to be clipped to [tension_min, 60 N] (60 N: the KNTU robot's
-    τ_max, the env's `tension_max` default; the wrench is then not delivered exactly). Pose,
+    False where the tensions had to be clipped to [tension_min, tension_max] (``tension_max``
+    N, default the KNTU robot's 60; the wrench is then not delivered exactly). Pose,
     velocity and acceleration are each 3 numbers within ±10⁶. The base controllers realise
     their commands this way at 1 kHz; with ``action="torque"`` a controller of one's own may
     too."""
@@ -62,4 +63,5 @@ def distribute_tensions(
         vec3_arg("acceleration", acceleration),
         params,
         tension_min,
+        tension_max,
     )

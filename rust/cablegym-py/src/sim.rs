@@ -253,7 +253,8 @@ fn kinematics<'py>(
 /// `velocity` on the rigid model of `params`, the slackest cable at `tension_min`, with the
 /// tensions (4,) they imply and whether the bounds were met (the core's `tension::distribute`).
 #[pyfunction]
-#[pyo3(signature = (pose, velocity, acceleration, params=None, tension_min=None))]
+#[pyo3(signature = (pose, velocity, acceleration, params=None, tension_min=None, tension_max=None))]
+#[allow(clippy::too_many_arguments)]
 fn distribute<'py>(
     py: Python<'py>,
     pose: PyReadonlyArray1<'_, f64>,
@@ -261,8 +262,20 @@ fn distribute<'py>(
     acceleration: PyReadonlyArray1<'_, f64>,
     params: Option<&Bound<'_, PyDict>>,
     tension_min: Option<f64>,
+    tension_max: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut p = params_from_dict(params)?;
+    if let Some(t) = tension_max {
+        // The env's bounds for its option of the same name.
+        if !(t > 1e-3 && t <= 1e6) {
+            return Err(to_py(Error::invalid(
+                "tension_max",
+                t,
+                "a number in (0.001, 1e6]",
+            )));
+        }
+        p.tau_max = t;
+    }
     if let Some(t) = tension_min {
         if !(t > 0.0 && t < p.tau_max) {
             let range = format!("a number in (0, {}) (τ_max)", p.tau_max);
