@@ -76,5 +76,11 @@ def test_tension_max_caps_the_distributed_tensions_and_says_the_wrench_was_not_m
     )
     assert free["feasible"] and free["tension"].max() > 25.0
     assert not capped["feasible"] and capped["tension"].max() == pytest.approx(20.0)
-    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 5: .*\(0, 3\)"):
+    with pytest.raises(
+        cablegym.InvalidParameterError, match="tension_max = 3: .*tension_min = 5 N"
+    ):
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_max=3.0)
+    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 8: .*\(0, 6\)"):
+        cablegym.distribute_tensions(
+            np.zeros(3), np.zeros(3), np.zeros(3), tension_min=8.0, tension_max=6.0
+        )

@@ -283,6 +283,10 @@ fn distribute<'py>(
         }
         p.tau_min = t;
     }
+    if p.tau_min >= p.tau_max {
+        let floor = format!("a number above tension_min = {} N", p.tau_min);
+        return Err(to_py(Error::invalid("tension_max", p.tau_max, &floor)));
+    }
     let state = State::platform(
         bounded_vec3("pose", pose)?,
         bounded_vec3("velocity", velocity)?,
