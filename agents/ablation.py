@@ -397,7 +397,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         )
     try:
         args.delays_ms = number_list(args.delays_ms)
-    except ValueError:
+    except argparse.ArgumentTypeError:
         parser.error(f"--delays-ms: expected comma-separated numbers of ms, got {args.delays_ms!r}")
     if not all(0.0 <= d <= MAX_DELAY_MS for d in args.delays_ms):
         parser.error(f"--delays-ms: each delay must lie in [0, {MAX_DELAY_MS:g}] ms")

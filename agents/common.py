@@ -289,8 +289,16 @@ def name_list(text: str) -> list[str]:
 
 
 def number_list(text: str) -> list[float]:
-    """The numbers of a comma-separated command-line value (``"5,7.5,10"``)."""
-    return [float(v) for v in text.split(",") if v.strip()]
+    """An argparse ``type``: the numbers of a comma-separated value (``"5,7.5,10"``; nothing at
+    all is none), an empty or non-numeric item refused as `name_list` refuses an empty name."""
+    if not text.strip():
+        return []
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
 
 
 def scores_table(

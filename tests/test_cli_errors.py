@@ -21,7 +21,7 @@ from agents import (
     tune_observer,
     tune_tension,
 )
-from agents.common import CONFIG_DIR, reports_bad_input
+from agents.common import CONFIG_DIR, number_list, reports_bad_input
 
 
 def test_a_programs_value_and_path_errors_end_it_in_one_line():
@@ -186,3 +186,13 @@ def test_a_default_output_path_is_checked_as_a_given_one(tmp_path, monkeypatch, 
     with pytest.raises(SystemExit):
         evaluate.parse_args(["--tasks", "circle"])
     assert "cannot make results/eval: results is a file" in capsys.readouterr().err
+
+
+def test_a_list_of_numbers_refuses_an_empty_or_non_numeric_item(capsys):
+    for value in ("20,,40", "20,fast"):
+        with pytest.raises(SystemExit):
+            tune_observer.main(["--bandwidths", value])
+        assert f"--bandwidths: expected comma-separated numbers, got {value!r}" in (
+            capsys.readouterr().err
+        )
+    assert number_list("20, 40") == [20.0, 40.0] and number_list("") == []

@@ -230,7 +230,7 @@ def test_same_seed_reproduces_and_another_seed_differs():
 
 def test_an_episode_that_ends_before_the_metrics_window_is_not_scored_as_perfect():
     # Full reverse torque leaves the workspace in about 0.4 s, before the window's 1 s: its
-    # tracking figures cover the steps it ran (they were 0, a perfect track over no tick).
+    # tracking figures cover the steps it ran, not an empty window's perfect 0.
     env = cablegym.CableRobotEnv(action="torque")
     env.reset(seed=0)
     errors = []
@@ -281,8 +281,8 @@ def test_render_without_a_render_mode_warns_and_returns_none():
 
 
 def test_human_render_mode_steps_headless_and_says_once_that_it_shows_nothing():
-    # matplotlib falls back to Agg without a display (as here): a frame was drawn each step
-    # for nothing, silently.
+    # matplotlib falls back to Agg without a display (as here): no frame is drawn, and the
+    # first reset says why.
     env = cablegym.CableRobotEnv(render_mode="human", episode_time=0.05)
     with pytest.warns(UserWarning, match="(?i)render_mode='human' shows nothing: .*'agg'"):
         env.reset(seed=0)

@@ -73,10 +73,10 @@ def test_a_robot_turned_half_round_tracks_the_turned_reference_with_the_same_ten
     turned = reference * [1.0, -1.0, -1.0, 1.0]
 
     def track(anchors, attachments, rows):
+        geometry = {"anchors": anchors, "attachments": attachments}
         env = cablegym.CableRobotEnv(
-            task="custom", reference=rows, gravity=False, episode_time=2.0,
-            anchors=anchors, attachments=attachments,
-        )  # fmt: skip
+            task="custom", reference=rows, gravity=False, episode_time=2.0, **geometry
+        )
         env.reset(seed=0)
         poses, tensions = [], []
         for _ in range(200):
@@ -104,6 +104,13 @@ def test_the_smc_tracks_the_circle_on_another_robot():
     assert metrics["rmse_pos_mm"] < 1.0 and metrics["min_tension_n"] > 4.0
 
 
+# A frame 4 cm tall: in wrench closure, but holding the weight needs tensions above 60 N.
+FLAT_FRAME = {
+    "anchors": [[-0.2, 0.02], [0.2, 0.02], [-0.2, -0.02], [0.2, -0.02]],
+    "attachments": [[-0.1, 0.0], [0.1, 0.0], [-0.1, 0.0], [0.1, 0.0]],
+}
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field", "reason"),
     [
@@ -111,16 +118,7 @@ def test_the_smc_tracks_the_circle_on_another_robot():
         ({"anchors": [[-1, 1], [1, 1], [-1, 0.1], [1, 0.1]]}, "anchors", "wrench closure"),
         # Every cable at the platform's centre: nothing holds its rotation.
         ({"attachments": [[0, 0]] * 4}, "attachments", "wrench closure"),
-        # A frame 4 cm tall: holding the weight needs tensions above 60 N.
-        (
-            {
-                "anchors": [[-0.2, 0.02], [0.2, 0.02], [-0.2, -0.02], [0.2, -0.02]],
-                "attachments": [[-0.1, 0], [0.1, 0], [-0.1, 0], [0.1, 0]],
-            },
-            "anchors",
-            "between tension_min = 5 N and tension_max = 60 N",
-        ),  # fmt: skip
-        ({"anchors": [[-1, 1], [1, 1], [-1, -1], [1, -200]]}, "anchors", r"\[-100, 100\]"),
+        ({"anchors": [[-1, 1], [1, 1], [-1, -1], [1, -200]]}, r"anchors\[3\]", r"\[-100, 100\]"),
     ],
 )
 def test_a_geometry_that_cannot_hold_the_platform_at_home_is_refused(kwargs, field, reason):
@@ -128,19 +126,33 @@ def test_a_geometry_that_cannot_hold_the_platform_at_home_is_refused(kwargs, fie
         cablegym.CableRobotEnv(**kwargs)
 
 
+def test_tension_bounds_too_low_for_the_load_are_reported_as_infeasible_ticks_not_refused():
+    # Whether the bounds suffice depends on the mass, the floor and the motion: the distribution
+    # clips and counts the ticks it could not meet (a high floor on the KNTU robot alike).
+    for kwargs in (FLAT_FRAME, {"tension_min": 50.0}, {"nominal_mass": 10.0, "mass": 10.0}):
+        env = cablegym.CableRobotEnv(task="step_x", episode_time=0.1, **kwargs)
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+        assert info["infeasible_ticks"] > 0, kwargs
+    env = cablegym.CableRobotEnv(task="step_x", episode_time=0.1)
+    env.reset(seed=0)
+    assert env.step(np.zeros(3, dtype=np.float32))[4]["infeasible_ticks"] == 0
+
+
 @pytest.mark.parametrize(
-    ("value", "error"),
+    ("value", "error", "message"),
     [
-        ([[0.0, 1.0]] * 3, InvalidShapeError),
-        ([[0.0, 1.0, 2.0]] * 4, InvalidShapeError),
-        (1.0, TypeError),
-        ("kntu", TypeError),
+        ([[0.0, 1.0]] * 3, InvalidShapeError, r"got 3 rows of lengths \(2, 2, 2\)"),
+        ([[0.0, 1.0, 2.0]] * 4, InvalidShapeError, r"got 4 rows of lengths \(3, 3, 3, 3\)"),
+        (1.0, TypeError, "got float"),
+        ("kntu", TypeError, "got str"),
+        ([[True, 1.0]] * 4, TypeError, "got bool"),
     ],
 )
-def test_anchors_that_are_not_four_points_are_refused(value, error):
+def test_anchors_that_are_not_four_points_are_refused(value, error, message):
     with pytest.raises(error, match="anchors"):
         cablegym.CableRobotEnv(anchors=value)
-    with pytest.raises((InvalidShapeError, TypeError), match="anchors"):
+    with pytest.raises(error, match=f"anchors.* must be 4 points .*{message}"):
         cablegym.kinematics(np.zeros(3), params={"anchors": value})
 
 
@@ -171,3 +183,10 @@ def test_a_controller_told_the_true_mass_loses_the_load_mismatchs_error():
     assert assumed["min_tension_n"] < 4.5
     # Told a heavier inertia than the plant has, it tracks phi differently.
     assert circle(nominal_inertia=0.1)["rmse_phi_mrad"] != assumed["rmse_phi_mrad"]
+
+
+def test_the_observers_mass_adaptation_plans_from_the_nominal_mass_up_to_three_times_it():
+    kwargs = {"observer_bandwidth": 80.0, "observer_mass_adaptation": 0.1, "mass": 8.0}
+    cablegym.CableRobotEnv(nominal_mass=8.0, observer_adapted_mass_min=8.0, **kwargs)
+    with pytest.raises(InvalidParameterError, match=r"at most 3x nominal_mass = 6 kg"):
+        cablegym.CableRobotEnv(nominal_mass=2.0, observer_adapted_mass_min=8.0, **kwargs)

@@ -58,8 +58,8 @@ def test_bad_poses_and_parameters_name_themselves():
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_min=80.0)
     with pytest.raises(cablegym.UnknownChoiceError, match="unknown params key"):
         cablegym.kinematics(np.zeros(3), params={"mas": 2.0})
-    # A batch of poses or none at all: numpy's conversion said "'ndarray' object cannot be cast
-    # as 'ndarray'" or "got (1,)".
+    # A batch of poses or none at all is named as the argument it is, not as numpy's conversion
+    # would put it ("'ndarray' object cannot be cast as 'ndarray'").
     with pytest.raises(
         cablegym.InvalidShapeError, match=r"pose must have shape \(3,\), got \(1, 3\)"
     ):

@@ -76,9 +76,11 @@ def test_the_core_refuses_each_number_outside_its_declared_bounds():
         outside += [lo] if lo_open and math.isfinite(lo) else []
         outside += [hi] if hi_open and math.isfinite(hi) else []
         for value in outside:
-            if spec["kind"] == "points":  # one coordinate of the default points
+            name = spec["name"]
+            if spec["kind"] == "points":  # the first point's x, named as that point
                 value = ((value, spec["default"][0][1]), *spec["default"][1:])
-            with pytest.raises(InvalidParameterError, match=f"invalid {spec['name']} "):
+                name = f"{name}\\[0\\]"
+            with pytest.raises(InvalidParameterError, match=f"invalid {name} "):
                 _core.validate_config(env_options(**{spec["name"]: value}))
 
 
@@ -294,7 +296,7 @@ def test_env_mass_and_init_pose_overrides_use_the_envs_own_core_and_stream():
 def test_resets_after_a_seeded_one_with_options_depend_on_its_seed_alone(history):
     # Gymnasium's rule: after reset(seed=s) the unseeded resets are fixed by s. An options key
     # other than a mass or pose runs the episode on a core of its own; the env's stream still
-    # restarts from s (it continued from wherever the env's past had left it).
+    # restarts from s, whatever the env did before.
     env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
     if history is not None:
         env.reset(seed=history)
@@ -346,8 +348,8 @@ def test_random_max_frequency_is_refused_outside_its_range():
 
 
 def test_a_reset_mass_or_pose_is_refused_with_the_constructors_range_and_the_users_shape():
-    # The reset path said "(0, 1000]" for a negative mass, blamed a payload change of (0, 0)
-    # for a light one, and gave the batch's shape [1, 3] for a single env's pose.
+    # A reset's mass is judged as the constructor's is, the payload change named only when it
+    # is the reason, and a single env's pose shape is the user's, not the batch's (1, 3).
     env = cablegym.CableRobotEnv()
     for bad in (-1.0, 0.05):
         with pytest.raises(InvalidParameterError, match=r"expected a number in \[0.1, 1000\]$"):
@@ -359,3 +361,18 @@ def test_a_reset_mass_or_pose_is_refused_with_the_constructors_range_and_the_use
     envs = cablegym.CableRobotVectorEnv(2)
     with pytest.raises(InvalidShapeError, match=r"shape \(2, 3\), a pose per sub-env .*got \(3,\)"):
         envs.reset(options={"init_pose": [0.0, 0.0, 0.0]})
+
+
+def test_a_refused_reset_leaves_the_running_episode_and_np_random_as_they_were():
+    env = cablegym.CableRobotEnv(task="random", mass=(1.5, 3.5))
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(np.zeros(3, dtype=np.float32))
+    state = env.core.state(0)
+    generator = env.np_random.bit_generator.state
+    for options in ({"inertia": -1.0}, {"init_pose_noise": 0.01, "init_pose": (5.0, 0.0, 0.0)}):
+        with pytest.raises(InvalidParameterError):
+            env.reset(seed=1, options=options)
+        np.testing.assert_array_equal(env.core.state(0)[0], state[0])
+        assert env.core.state(0)[2] == state[2] == pytest.approx(0.5)
+        assert env.np_random.bit_generator.state == generator

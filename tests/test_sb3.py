@@ -267,7 +267,7 @@ def test_sac_trains_a_few_thousand_steps():
 
 
 def test_an_episode_end_carries_its_true_mass_and_length_for_vec_monitor():
-    # VecMonitor(info_keywords=("mass",)) raised KeyError: the end-of-episode info had no mass.
+    # VecMonitor(info_keywords=("mass",)) reads the mass from the end-of-episode info.
     kwargs = {**KWARGS, "payload_change": (-1.0, -1.0), "payload_time": (0.1, 0.1)}
     env = VecMonitor(CableRobotVecEnv(3, **kwargs), info_keywords=("mass", "time"))
     env.seed(4)

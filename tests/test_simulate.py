@@ -115,8 +115,8 @@ def test_bad_simulate_arguments_raise_their_error_class(kwargs, error):
     ],
 )
 def test_simulate_arguments_of_the_wrong_type_are_a_type_error_naming_them(kwargs, message):
-    # They were accepted (a numeric string or a bool as dt) or named nothing ("must be real
-    # number, not str").
+    # A numeric string or a bool is not a number here, and the error names the argument (not
+    # pyo3's "must be real number, not str").
     with pytest.raises(TypeError, match=message):
         cablegym.simulate(np.zeros((5, 4)), **{"dt": 0.001, **kwargs})
     with pytest.raises(TypeError, match="mass must be a number, got bool"):

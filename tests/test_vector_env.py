@@ -89,7 +89,7 @@ def test_seed_list_gives_each_sub_env_its_own_seed():
 
 
 def test_a_numpy_integer_seed_seeds_np_random_as_a_python_one_does():
-    # np_random_seed kept its previous value for an np.int64 seed (the sub-envs were seeded).
+    # np_random follows an np.int64 seed as it follows an int (the sub-envs' seeds do anyway).
     envs = cablegym.CableRobotVectorEnv(2, **RANDOM_TASK)
     envs.reset(seed=9)
     python = envs.np_random.random()

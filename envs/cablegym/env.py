@@ -44,10 +44,11 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     and simulation of a sliding mode controller for a cable-driven parallel-planar robot*: a
     platform of mass m (default 2.5 kg) moving in a vertical plane (x right, y up, φ
     counter-clockwise), held by four cables wound on drum motors at the corners of a 2.1 m ×
-    2.24 m frame — three degrees of freedom, four actuators, one degree of redundancy. Cables can
-    only pull. The physics (MODEL.md §4: exact pose-dependent Jacobian, drum inertia, RK4) runs in
-    Rust. By default a sliding mode controller (the *base* controller, on the nominal 2.5 kg
-    model) tracks the reference and the agent adds a **residual** acceleration to its command;
+    2.24 m frame — three degrees of freedom, four actuators, one degree of redundancy (another
+    planar four-cable robot: `anchors`, `attachments`, `drum_radius`, `motor_inertia`,
+    `tension_max`). Cables can only pull. The physics (MODEL.md §4: exact pose-dependent
+    Jacobian, drum inertia, RK4) runs in Rust. By default a sliding mode controller (the *base*
+    controller, on a model of the nominal 2.5 kg, `nominal_mass`) tracks the reference and the agent adds a **residual** acceleration to its command;
     the agent's job is to beat sliding mode when the true mass differs from the nominal one.
 
     Time structure: one agent step lasts `agent_dt` (10 ms); inside it the base controller runs
@@ -163,8 +164,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     mass (`mass`), inertia (`inertia`) and viscous and Coulomb motor friction
     (`viscous_friction`, `coulomb_friction`) are each a number, or a range (lo, hi) drawn
     uniformly at every reset from the env's own random stream (as is every option marked "drawn
-    per episode" below); the base controller always assumes the nominal 2.5 kg, 0.05 kg·m², no
-    friction. `task` sets the
+    per episode" below); the base controller assumes `nominal_mass` and `nominal_inertia`
+    (2.5 kg, 0.05 kg·m²) and no friction. `task` sets the
     reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
     10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15 rad,
     0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
@@ -263,7 +264,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `observer_bandwidth_heavy` | float | `0.0` | schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard_classical.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt` (rad/s; in [0, 1e4]). |
     | `observer_schedule_masses` | (float, float) | `(2.0, 2.5)` | the estimated masses between which `observer_bandwidth_heavy`'s schedule rises from `observer_bandwidth` to it, the first less than the second (kg; in (0, 100]). |
     | `observer_mass_adaptation` | float | `0.0` | time constant with which the mass the base controller plans its tensions on follows the platform's mass, estimated from the observer's vertical disturbance estimate (as for `observer_bandwidth_heavy`), from `observer_adapted_mass_min` up to 3× the nominal mass: the loop's gain then stays the nominal design's on a platform lighter or heavier than the nominal (docs/hard_classical.md); 0 plans on the nominal mass throughout; needs `observer_bandwidth` > 0 (s; in [0, 100]). |
-    | `observer_adapted_mass_min` | float | `0.25` | the lightest mass `observer_mass_adaptation` plans on, at most 3× `nominal_mass` (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0 (kg; in [0.1, 7.5]). |
+    | `observer_adapted_mass_min` | float | `0.25` | the lightest mass `observer_mass_adaptation` plans on, at most 3× `nominal_mass` (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0 (kg; in [0.1, 3000]). |
     | `friction_compensation` | float | `0.0` | Coulomb friction Ĉ the base controller's model gives each drum, fed forward in its torques as Ĉ·tanh(q̇/0.01 rad/s), the drums' speeds q̇ taken from the velocity the law sees (the observer's prediction, or the measured one); 0 leaves it out; not with `base="none"` under a torque action (nothing plans torques there) (N·m; in [0, 10]). |
     | `observer_ignores_residual` | bool | `False` | drive the observer with the law's command alone, so that it counts the residual as part of the disturbance: the residual's steady part is cancelled with the disturbance and its changes act (for about 2/ω), so a residual that steps when the disturbance steps (the drums' friction reversing) cancels the step without the observer's lag; needs `observer_bandwidth` > 0. |
     | `terminate_on_slack` | bool | `False` | end the episode when a cable goes slack (τᵢ ≤ 0 at a physics step). |
@@ -389,31 +390,54 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 "the workspace"
             )
         episode = None if mass_only else episode_options(self._kwargs, options)
-        super().reset(seed=seed)
-        obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
-        rows = new_info_rows(1)
-        if episode is None:
-            core = self._env_core
-            masses = np.array([mass], dtype=np.float64) if mass_only else None
-            core.reset(obs, rows, seeds=seed_array(seed, 1), mass=masses, init_pose=pose)
-        else:
-            if seed is None:
-                seed = int(self.np_random.integers(2**63))
-            else:
-                # The env's own stream restarts from the seed too, so that the unseeded resets
-                # after this one are fixed by the seed alone (Gymnasium's rule), not by what the
-                # env did before.
-                self._env_core.reset(
-                    np.zeros_like(obs), new_info_rows(1), seeds=seed_array(seed, 1)
-                )
-            core = new_core(1, seed, 1, episode)
-            core.reset(obs, rows, seeds=seed_array(seed, 1), init_pose=pose)
+        if episode is not None:
+            _core.validate_config(episode)
+        # The core checks a pose against the workspace as it resets: should it refuse one,
+        # np_random is put back as it was (the cores reset nothing they refuse).
+        generator, generator_seed = self._np_random, self._np_random_seed
+        state = None if generator is None else generator.bit_generator.state
+        try:
+            core, obs, rows = self._start_episode(seed, episode, mass if mass_only else None, pose)
+        except Exception:
+            self._np_random, self._np_random_seed = generator, generator_seed
+            if generator is not None:
+                generator.bit_generator.state = state
+            raise
         self._core, self._rows, self._episode_options = core, rows, episode
         self._path = None
         self._done = False
         if self.render_mode == "human":
             self.render()
         return obs[0], single_info(self._rows[0])
+
+    def _start_episode(
+        self,
+        seed: int | None,
+        episode: dict[str, Any] | None,
+        mass: float | None,
+        pose: np.ndarray | None,
+    ) -> tuple[Any, np.ndarray, np.ndarray]:
+        """Reseed np_random and reset the core of the episode (the env's own, or one built for
+        ``episode``'s options): (its core, its first observation, its info rows)."""
+        super().reset(seed=seed)
+        obs = np.zeros((1, self._core.obs_dim), dtype=np.float32)
+        rows = new_info_rows(1)
+        if episode is None:
+            core = self._env_core
+            masses = None if mass is None else np.array([mass], dtype=np.float64)
+            core.reset(obs, rows, seeds=seed_array(seed, 1), mass=masses, init_pose=pose)
+        else:
+            episode_seed = int(self.np_random.integers(2**63)) if seed is None else seed
+            core = new_core(1, episode_seed, 1, episode)
+            core.reset(obs, rows, seeds=seed_array(episode_seed, 1), init_pose=pose)
+            if seed is not None:
+                # The env's own stream restarts from the seed too (once the episode's core has
+                # taken its options and pose), so that the unseeded resets after this one are
+                # fixed by the seed alone, Gymnasium's rule.
+                self._env_core.reset(
+                    np.zeros_like(obs), new_info_rows(1), seeds=seed_array(seed, 1)
+                )
+        return core, obs, rows
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = validate_action(action, self.action_space.shape)[None, :]

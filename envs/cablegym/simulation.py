@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import numbers
 import warnings
 from typing import Any
 
 import numpy as np
 
 from cablegym import _core
+from cablegym.config import _is_number
 from cablegym.model import vec3_arg
 
 
@@ -55,7 +55,7 @@ def simulate(
 
 def _check_real(name: str, value: Any) -> None:
     """A TypeError unless ``value`` is a real number (a bool or a numeric string is not)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not _is_number(value):
         raise TypeError(f"{name} must be a number, got {type(value).__name__}")
 
 

@@ -502,7 +502,7 @@ impl Batch {
 
 /// Starts every [`Batch::snapshot`]; the number is the layout's version, raised whenever a
 /// serialised type changes, so that an old snapshot is refused rather than misread.
-const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/7\n";
+const SNAPSHOT_HEADER: &[u8] = b"cablegym-batch-state/8\n";
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 

@@ -13,7 +13,7 @@ use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::tension;
-use crate::{Vec2, Vec3, Vec4};
+use crate::{Vec2, Vec3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -524,7 +524,7 @@ env_options! {
         doc: "time constant with which the mass the base controller plans its tensions on follows the platform's mass, estimated from the observer's vertical disturbance estimate (as for `observer_bandwidth_heavy`), from `observer_adapted_mass_min` up to 3× the nominal mass: the loop's gain then stays the nominal design's on a platform lighter or heavier than the nominal (docs/hard_classical.md); 0 plans on the nominal mass throughout; needs `observer_bandwidth` > 0",
     }
     "observer_adapted_mass_min" => observer_adapted_mass_min: f64 = 0.25; {
-        kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(0.1, 7.5)),
+        kind: Kind::Number, unit: "kg", bounds: Some(Bounds::closed(MIN_MASS, ADAPTED_MASS_MAX_SHARE * MAX_MASS)),
         per_episode: false, none_default: false,
         doc: "the lightest mass `observer_mass_adaptation` plans on, at most 3× `nominal_mass` (the default is a tenth of the nominal 2.5 kg; 2.5 keeps a light platform's loop gain above the design's and adapts to heavy platforms only); needs `observer_mass_adaptation` > 0",
     }
@@ -912,10 +912,11 @@ impl EnvConfig {
         }
     }
 
-    /// The robot's geometry (`anchors`, `attachments`) holds the platform at the home pose:
-    /// no attachment on its anchor, the four cables in wrench closure there (a null vector of
-    /// `Jᵀ` with every component positive, without which no distribution keeps every cable
-    /// taut) and the nominal platform held at rest within the tension bounds.
+    /// The robot's geometry (`anchors`, `attachments`) can hold the platform at the home pose:
+    /// no attachment on its anchor, and the four cables in wrench closure there (a null vector
+    /// of `Jᵀ` with every component positive, without which no distribution keeps every cable
+    /// taut). Whether the tension bounds suffice for the loads is the distribution's to report
+    /// (`infeasible_ticks`), not a refusal: it depends on the mass, the floor and the motion.
     fn check_geometry(&self) -> Result<()> {
         let params = self.nominal_params();
         params.validate()?;
@@ -924,7 +925,8 @@ impl EnvConfig {
             let xy: Vec<String> = p.iter().map(|v| format!("({}, {})", v.x, v.y)).collect();
             format!("({})", xy.join(", "))
         };
-        // The error names what the user changed: the anchors, or the attachments alone.
+        // Only the geometry decides wrench closure: the error names what the user changed of
+        // it, the anchors, or the attachments alone.
         let (field, given) = if self.anchors == EnvConfig::default().anchors {
             ("attachments", &self.attachments)
         } else {
@@ -940,24 +942,6 @@ impl EnvConfig {
                      the cables' Jᵀ there with every component positive)",
                     points(&self.anchors),
                     points(&self.attachments)
-                ),
-            ));
-        }
-        let rest = tension::distribute(
-            &params,
-            &home.jacobian,
-            &Vec4::zeros(),
-            &Vec3::zeros(),
-            &Vec3::zeros(),
-        );
-        if !rest.feasible {
-            return Err(Error::invalid(
-                field,
-                points(given),
-                &format!(
-                    "a robot that holds the nominal {} kg platform at rest at the home pose \
-                     with every cable between tension_min = {} N and tension_max = {} N",
-                    params.mass, self.tension_min, self.tension_max
                 ),
             ));
         }

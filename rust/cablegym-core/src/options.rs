@@ -392,10 +392,13 @@ impl OptionField for [Vec2; 4] {
             other => Err(wrong(name, &other, "4 points (x, y)")),
         }
     }
+    /// Names the point whose coordinate is out of bounds: `anchors[3]`.
     fn check(&self, name: &str, bounds: &Bounds) -> Result<()> {
-        self.iter()
-            .flat_map(|p| [p.x, p.y])
-            .try_for_each(|v| bounds.check(name, v).map(drop))
+        self.iter().enumerate().try_for_each(|(i, p)| {
+            let point = format!("{name}[{i}]");
+            bounds.check(&point, p.x)?;
+            bounds.check(&point, p.y).map(drop)
+        })
     }
 }
 

@@ -1,6 +1,6 @@
 //! docs/environment.md's two tables of the seed's experiments are what the `experiments` binary
-//! prints now (they had kept a column and a slack count from before the slack definition
-//! changed).
+//! prints: a change to the metrics or the controllers shows here until the tables are pasted
+//! anew.
 
 use std::process::Command;
 

@@ -2,7 +2,7 @@
 //! GIL released.
 
 use crate::config::{config_dict, config_from_dict};
-use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use crate::errors::{to_py, type_name, InvalidShapeError, UnknownChoiceError};
 use crate::sim::metrics_dict;
 use cablegym_core::batch::{self, Autoreset, Batch, Overrides, Reason};
 use numpy::ndarray::{Dimension, Ix1, Ix2};
@@ -70,10 +70,7 @@ fn array_arg<'a, 'py, T: Element, D: Dimension>(
 fn describe(obj: &Bound<'_, PyAny>) -> String {
     match (obj.getattr("dtype"), obj.getattr("shape")) {
         (Ok(dtype), Ok(shape)) => format!("an array of dtype {dtype} and shape {shape}"),
-        _ => match obj.get_type().name() {
-            Ok(t) => format!("{t}"),
-            Err(_) => String::from("an object of unknown type"),
-        },
+        _ => type_name(obj),
     }
 }
 

@@ -1,7 +1,7 @@
 //! Conversion of the environment's keyword arguments (a dict) to `EnvConfig`, and back, driven
 //! by the core's option table (`cablegym_core::env::OPTIONS`).
 
-use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use crate::errors::{to_py, type_name, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::env::{BaseKind, EnvConfig, Task, OPTIONS};
 use cablegym_core::options::{self, Kind, OptionField, OptionSpec, Value, DEPRECATED_ALIASES};
 use cablegym_core::reference::Waypoints;
@@ -88,32 +88,60 @@ fn value(spec: &OptionSpec, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     })
 }
 
+/// What [`points`] takes.
+const POINTS: &str = "4 points (x, y), one per cable: a (4, 2) array or 4 pairs of numbers";
+
 /// Four points `(x, y)` (a sequence of four pairs of numbers, or a (4, 2) array) as their 8
-/// numbers, or a TypeError naming the option.
+/// numbers: a TypeError naming `key` for what is not a sequence of pairs of numbers (a bool is
+/// not a number), InvalidShapeError for another count.
 pub fn points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
-    let shape = || {
-        InvalidShapeError::new_err(format!(
-            "{key} must be 4 points (x, y), one per cable: a (4, 2) array or 4 pairs of numbers"
-        ))
-    };
-    if is_number(v) || v.is_instance_of::<PyString>() {
-        return Err(shape());
-    }
-    let rows: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| shape())?;
-    if rows.len() != 4 {
-        return Err(shape());
-    }
+    let rows = items(key, v)?;
     let mut xs = Vec::with_capacity(8);
     for row in &rows {
-        let pair: Vec<Bound<'_, PyAny>> = row.extract().map_err(|_| shape())?;
-        if pair.len() != 2 || !pair.iter().all(is_number) {
-            return Err(shape());
+        let pair = items(key, row)?;
+        if pair.len() != 2 {
+            return Err(point_count(key, &rows));
         }
         for x in &pair {
+            if x.is_instance_of::<PyBool>() || !is_number(x) {
+                return Err(not_points(key, x));
+            }
             xs.push(float(key, x)?);
         }
     }
+    if rows.len() != 4 {
+        return Err(point_count(key, &rows));
+    }
     Ok(Value::Numbers(xs))
+}
+
+/// The items of a sequence (not a number, string or bool), or [`not_points`].
+fn items<'py>(key: &str, v: &Bound<'py, PyAny>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    if is_number(v) || v.is_instance_of::<PyString>() || v.is_instance_of::<PyBool>() {
+        return Err(not_points(key, v));
+    }
+    v.extract().map_err(|_| not_points(key, v))
+}
+
+/// A TypeError: `key` is not points, `got` where a sequence or a number should be.
+fn not_points(key: &str, got: &Bound<'_, PyAny>) -> PyErr {
+    PyTypeError::new_err(format!("{key} must be {POINTS}, got {}", type_name(got)))
+}
+
+/// An InvalidShapeError for points given as `rows` of the wrong count.
+fn point_count(key: &str, rows: &[Bound<'_, PyAny>]) -> PyErr {
+    let lengths: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            r.len()
+                .map_or_else(|_| String::from("?"), |n| n.to_string())
+        })
+        .collect();
+    InvalidShapeError::new_err(format!(
+        "{key} must be {POINTS}, got {} rows of lengths ({})",
+        rows.len(),
+        lengths.join(", ")
+    ))
 }
 
 /// The Python object of option `spec`'s value: as `to_object`, with four points as a tuple of

@@ -34,6 +34,13 @@ pub fn to_py(e: Error) -> PyErr {
     }
 }
 
+/// The name of `v`'s type, for messages that say what was given instead.
+pub fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| String::from("an object"), |n| n.to_string())
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add(

@@ -1,7 +1,7 @@
 //! Open-loop simulation and the seed's experiments.
 
 use crate::config::{points, vec3};
-use crate::errors::{to_py, InvalidShapeError, UnknownChoiceError};
+use crate::errors::{to_py, type_name, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::Metrics;
@@ -45,13 +45,6 @@ const PARAM_KEYS: [&str; 10] = [
 fn param_points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<[Vec2; 4]> {
     let value = points(&format!("params[{key:?}]"), v)?;
     <[Vec2; 4] as OptionField>::from_value(key, value).map_err(to_py)
-}
-
-/// The type name of `v`, for error messages.
-fn type_name(v: &Bound<'_, PyAny>) -> String {
-    v.get_type()
-        .name()
-        .map_or_else(|_| String::from("an object"), |n| n.to_string())
 }
 
 /// `params[key]` as a float: a real number, not a bool or a string (a TypeError naming the key).

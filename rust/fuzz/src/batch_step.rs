@@ -158,8 +158,11 @@ pub struct BatchInput {
     sliding_slope: [Real; 3],
     random_max_frequency: Real,
     gravity: bool,
-    anchors: [[Real; 2]; 4],
-    attachments: [[Real; 2]; 4],
+    /// None: the KNTU robot's; else each coordinate moved by the offset × 4 mm (up to ±0.5 m),
+    /// so that a fair share of the geometries drawn hold the platform in wrench closure.
+    anchors: Option<[[i8; 2]; 4]>,
+    /// None: the KNTU robot's; else each coordinate moved by the offset × 1 mm.
+    attachments: Option<[[i8; 2]; 4]>,
     drum_radius: Real,
     motor_inertia: Real,
     nominal_mass: Real,
@@ -202,9 +205,10 @@ fn vec3(v: &[Real; 3], nominal: Vec3) -> Vec3 {
     )
 }
 
-/// Four points, each coordinate relative to its nominal one.
-fn points(v: &[[Real; 2]; 4], nominal: &[[f64; 2]; 4]) -> [Vec2; 4] {
-    [0, 1, 2, 3].map(|i| Vec2::new(v[i][0].value(nominal[i][0]), v[i][1].value(nominal[i][1])))
+/// The points `nominal`, each coordinate moved by its `offset` times `step` (m).
+fn moved(nominal: &[[f64; 2]; 4], offset: Option<&[[i8; 2]; 4]>, step: f64) -> [Vec2; 4] {
+    let by = |i: usize, k: usize| offset.map_or(0.0, |o| f64::from(o[i][k]) * step);
+    [0, 1, 2, 3].map(|i| Vec2::new(nominal[i][0] + by(i, 0), nominal[i][1] + by(i, 1)))
 }
 
 fn range(v: &[Real; 2], nominal: &Range) -> Range {
@@ -363,8 +367,8 @@ impl BatchInput {
             payload_time: range(&self.payload_time, &Range::point(0.05)),
             random_max_frequency: self.random_max_frequency.value(1.0),
             gravity: self.gravity,
-            anchors: points(&self.anchors, &KNTU_ANCHORS),
-            attachments: points(&self.attachments, &KNTU_ATTACHMENTS),
+            anchors: moved(&KNTU_ANCHORS, self.anchors.as_ref(), 4e-3),
+            attachments: moved(&KNTU_ATTACHMENTS, self.attachments.as_ref(), 1e-3),
             drum_radius: self.drum_radius.value(d.drum_radius),
             motor_inertia: self.motor_inertia.value(d.motor_inertia),
             nominal_mass: self.nominal_mass.value(d.nominal_mass),
