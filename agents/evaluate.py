@@ -39,6 +39,7 @@ from agents.common import (
     make_sb3_env,
     make_trace_env,
     name_list,
+    number_list,
     output_dir,
     output_file,
     policy_steps,
@@ -412,16 +413,6 @@ def write_outputs(
     return summary, table
 
 
-def mass_list(text: str) -> list[float]:
-    """An argparse ``type``: comma-separated true masses in kg, none empty."""
-    try:
-        return [float(m) for m in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated masses in kg, got {text!r}"
-        ) from None
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.evaluate",
@@ -454,7 +445,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--masses",
-        type=mass_list,
+        type=number_list,
         default=[1.5, 2.5, 3.5],
         help="comma-separated true masses, kg",
     )
@@ -538,6 +529,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "for a directory you trust (your own training run)",
     )
     args = parser.parse_args(argv)
+    if not args.masses:
+        parser.error("--masses: give at least one")
     if args.reference is not None and "custom" not in args.tasks:
         parser.error("--reference is the custom task's trajectory: add custom to --tasks")
     if args.seed < 0:

@@ -49,7 +49,8 @@ def test_evaluate_names_the_mass_the_core_refuses():
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--masses", "1.5,,3.5"], "--masses: expected comma-separated masses in kg"),
+        (["--masses", "1.5,,3.5"], "--masses: expected comma-separated numbers"),
+        (["--masses", ""], "--masses: give at least one"),
         (["--tasks", "circle", "--reference", "x.csv"], "--reference is the custom task's"),
         (["--seed", "-1"], "--seed must be at least 0"),
         (["--episode-time", "0"], "--episode-time must be positive"),
