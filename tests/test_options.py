@@ -376,3 +376,13 @@ def test_a_refused_reset_leaves_the_running_episode_and_np_random_as_they_were()
         np.testing.assert_array_equal(env.core.state(0)[0], state[0])
         assert env.core.state(0)[2] == state[2] == pytest.approx(0.5)
         assert env.np_random.bit_generator.state == generator
+
+
+def test_a_custom_reference_leaving_the_workspace_is_refused_naming_its_waypoint():
+    rows = [[0.0, 0.0, 0.0, 0.0], [1.0, 0.5, 0.0, 0.0], [2.0, 0.9, 0.0, 0.0]]
+    with pytest.raises(
+        InvalidParameterError, match=r"reference = a waypoint \(0.9, 0, 0\) at t = 2"
+    ):
+        cablegym.CableRobotEnv(task="custom", reference=rows)
+    wide = cablegym.CableRobotEnv(task="custom", reference=rows, workspace=(1.0, 0.7, 0.6))
+    assert wide.reset(seed=0)[0].shape == wide.observation_space.shape

@@ -210,7 +210,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
     | `task` | str | `"circle"` | the reference: `"step_x"`, `"step_phi"`, `"circle"`, `"random"` (new random sinusoids each episode) or `"custom"` (`reference`). |
-    | `reference` | array, path or None | `None` | rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments; only for `task="custom"` (s, m, m, rad). |
+    | `reference` | array, path or None | `None` | rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments, each waypoint inside `workspace`; only for `task="custom"` (s, m, m, rad). |
     | `random_max_frequency` | float | `0.3` | `task="random"`: the highest frequency of the reference's sinusoids (three per axis, each drawn from 0.05 Hz up to it; their amplitudes do not depend on it): at the default the reference moves at up to 0.5 m/s and 0.9 m/s²; its speed grows in proportion to this, its acceleration with the square (Hz; in (0.05, 2]). |
     | `plant` | str | `"rigid"` | `"rigid"` (exact J(X)), `"paper"` (the seed's constant J) or `"elastic"` (spring–damper cables that really go slack; the base controller still models rigid cables). |
     | `gravity` | bool | `True` | whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike. |

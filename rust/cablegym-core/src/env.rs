@@ -253,7 +253,7 @@ env_options! {
     "reference" {
         kind: Kind::Rows, unit: "s, m, m, rad", bounds: None,
         per_episode: false, none_default: true,
-        doc: "rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments; only for `task=\"custom\"`",
+        doc: "rows `[t, x, y, phi]`, an array or a CSV with header `t,x,y,phi`, interpolated by quintic Hermite segments, each waypoint inside `workspace`; only for `task=\"custom\"`",
     }
     "random_max_frequency" => random_max_frequency: f64 = 0.3; {
         kind: Kind::Number, unit: "Hz", bounds: Some(Bounds::left_open(RANDOM_MIN_FREQUENCY, 2.0)),
@@ -878,6 +878,22 @@ impl EnvConfig {
             ));
         }
         self.check_geometry()?;
+        if let Task::Custom(waypoints) = &self.task {
+            let w = self.workspace;
+            if let Some((t, p)) = waypoints
+                .points()
+                .find(|(_, p)| p.iter().zip(w.iter()).any(|(x, half)| x.abs() > *half))
+            {
+                return Err(Error::invalid(
+                    "reference",
+                    format!("a waypoint ({}, {}, {}) at t = {t} s", p.x, p.y, p.z),
+                    &format!(
+                        "waypoints inside the workspace, |x| <= {}, |y| <= {}, |phi| <= {} (the episode ends outside it)",
+                        w.x, w.y, w.z
+                    ),
+                ));
+            }
+        }
         if self.plant == PlantKind::Elastic {
             let limit = self.nominal_plant()?.max_stable_step();
             if self.physics_dt > limit {

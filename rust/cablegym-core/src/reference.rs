@@ -108,6 +108,11 @@ fn poly3(c: &[f64; 6], s: f64) -> (f64, f64, f64) {
 }
 
 impl Waypoints {
+    /// The waypoints as `(t, pose)`, in time order.
+    pub fn points(&self) -> impl Iterator<Item = (f64, &Vec3)> {
+        self.times.iter().copied().zip(self.poses.iter())
+    }
+
     /// Waypoints at strictly increasing `times` (s) with `poses` (m, m, rad).
     pub fn new(times: Vec<f64>, poses: Vec<Vec3>) -> Result<Self> {
         if times.is_empty() || times.len() != poses.len() {
