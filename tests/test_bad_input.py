@@ -3,6 +3,8 @@ TypeError; a value out of range: a ValueError subclass), leaves the env usable, 
 valid) commands end episodes cleanly without NaN."""
 
 import inspect
+import subprocess
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -403,3 +405,20 @@ def test_the_single_env_takes_a_numpy_integer_seed_as_the_vector_env_does(seed):
     obs, _ = env.reset(seed=seed)
     np.testing.assert_array_equal(obs, envs.reset(seed=seed)[0][0])
     np.testing.assert_array_equal(obs, env.reset(seed=3)[0])
+
+
+def test_a_batch_too_large_to_allocate_names_num_envs_instead_of_aborting_python():
+    # Under a 3 GiB address-space limit, 10 million robots (about 33 GiB) cannot be allocated;
+    # the allocator's failure must come back as an error, not abort the interpreter.
+    code = (
+        "import resource\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))\n"
+        "import cablegym\n"
+        "try:\n"
+        "    cablegym.CableRobotVectorEnv(num_envs=10**7, num_threads=1)\n"
+        "except cablegym.InvalidParameterError as refused:\n"
+        "    print(refused)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "num_envs = 10000000" in out.stdout and "fewer robots" in out.stdout

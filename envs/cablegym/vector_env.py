@@ -68,7 +68,7 @@ class CableRobotVectorEnv(VectorEnv):
 
     | Parameter        | Type          | Default     | Description |
     |------------------|---------------|-------------|-------------|
-    | `num_envs`       | int           | 1           | Robots in the batch. |
+    | `num_envs`       | int           | 1           | Robots in the batch (4–14 KB each; one the allocator refuses is an InvalidParameterError naming it). |
     | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`; a str names one by its value, `"SameStep"`, or its name in any case, `"same_step"`). |
     | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
     | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |

@@ -229,9 +229,10 @@ impl Batch {
             )
         };
         let nominal = cfg.nominal_params();
-        let robots = (0..n)
-            .map(|i| new_robot(&cfg, &nominal, seed.wrapping_add(i as u64)))
-            .collect::<Result<Vec<_>>>()?;
+        let mut robots = reserve_robots(n)?;
+        for i in 0..n {
+            robots.push(new_robot(&cfg, &nominal, seed.wrapping_add(i as u64))?);
+        }
         Ok(Batch {
             cfg,
             nominal,
@@ -1244,6 +1245,21 @@ fn end_step(
         }
     }
     Ok(())
+}
+
+/// Room for `n` robots, or an error naming `num_envs` where the allocator refuses it: an
+/// allocation failure would otherwise abort the process (and the Python holding it).
+fn reserve_robots(n: usize) -> Result<Vec<Robot>> {
+    let mut robots = Vec::new();
+    robots.try_reserve_exact(n).map_err(|_| {
+        let gib = n as f64 * std::mem::size_of::<Robot>() as f64 / f64::from(1u32 << 30);
+        Error::invalid(
+            "num_envs",
+            n,
+            &format!("fewer robots: {gib:.1} GiB for the robots alone could not be allocated"),
+        )
+    })?;
+    Ok(robots)
 }
 
 /// A reward as the f32 the buffers hold, clamped to f32's finite range (a huge penalty would
