@@ -244,6 +244,28 @@ def test_an_episode_that_ends_before_the_metrics_window_is_not_scored_as_perfect
     assert np.sqrt(np.mean(np.square(errors))) / 2 < metrics["rmse_pos_mm"] < max(errors)
 
 
+@pytest.mark.parametrize("end", ["truncated", "terminated"])
+def test_a_step_after_the_episode_ended_is_refused_and_the_metrics_stay_the_episodes(end):
+    # Stepping on would run the ended episode further and rescore it (as the vector env with
+    # autoreset disabled, and SB3's Monitor, it is refused until a reset).
+    # Full reverse torque leaves the workspace in about 0.4 s; the SMC runs to the 0.5 s end.
+    action_mode = "residual" if end == "truncated" else "torque"
+    env = cablegym.CableRobotEnv(episode_time=0.5, action=action_mode)
+    env.reset(seed=0)
+    action = np.zeros(3, np.float32) if end == "truncated" else -np.ones(4, np.float32)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, info = env.step(action)
+    assert terminated if end == "terminated" else truncated
+    metrics = info["episode_metrics"]
+    with pytest.raises(RuntimeError, match=r"call reset\(\) first"):
+        env.step(action)
+    assert env.episode_metrics() == metrics
+    env.reset(seed=0)
+    _, _, terminated, truncated, _ = env.step(action)
+    assert not (terminated or truncated)
+
+
 def platform_centroid(frame: np.ndarray) -> np.ndarray:
     """(row, column) centroid of the platform's fill colour in ``frame``."""
     mask = np.all(np.abs(frame.astype(int) - np.array(PLATFORM_COLOR)) <= 12, axis=-1)

@@ -94,7 +94,9 @@ def test_torque_action_defaults_to_no_base_controller():
     env.reset(seed=0)
     # Zero torque and no controller: the platform falls.
     for _ in range(50):
-        *_, info = env.step(np.zeros(4, dtype=np.float32))
+        *_, terminated, truncated, info = env.step(np.zeros(4, dtype=np.float32))
+        if terminated or truncated:
+            break
     assert info["tracking_error"][1] > 0.01
 
 

@@ -30,6 +30,7 @@ from hypothesis import strategies as st
 import cablegym
 from cablegym import _core
 from cablegym.config import OPTION_DEFAULTS, RANDOMIZE_PRESETS
+from cablegym.core_io import new_info_rows
 from cablegym.sb3 import CableRobotVecEnv
 
 CLEAR_ERRORS = (ValueError, TypeError, gym.error.Error)
@@ -373,8 +374,9 @@ def test_a_wrongly_typed_option_is_named_in_its_error():
 
 
 def test_stepping_on_after_a_non_finite_end_does_not_panic():
-    """Stepping again after the state diverged, without the reset Gymnasium asks for, may be
-    refused or go on with finite outputs, but must not panic in Rust."""
+    """Stepping again after the state diverged, without the reset Gymnasium asks for, is refused
+    (a RuntimeError, "reset first"), not a panic in Rust; the raw core, which has no such guard,
+    goes on with finite outputs."""
     # Overflowing torques diverge at once, with the rate limiter holding the last ones.
     env = cablegym.CableRobotEnv(
         base="none", action="torque", torque_scale=1e308, torque_rate_limit=1e300
@@ -383,12 +385,16 @@ def test_stepping_on_after_a_non_finite_end_does_not_panic():
     action = np.ones(env.action_space.shape, dtype=np.float32)
     *_, info = env.step(action)
     assert info["termination_reason"] == "non_finite"
-    try:
-        obs, reward, *_ = env.step(action)
-    except (ValueError, RuntimeError) as refused:  # "reset first", as the vector env says
-        assert str(refused)
-        return
-    assert_sane(obs, reward, "step after the end")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(action)
+    core = env.core
+    obs = np.empty((1, core.obs_dim), dtype=np.float32)
+    reward, terminated, truncated = np.empty(1, np.float32), np.empty(1, bool), np.empty(1, bool)
+    rows = new_info_rows(1)
+    core.step(
+        action[None, :], "disabled", obs, np.empty_like(obs), reward, terminated, truncated, rows
+    )
+    assert_sane(obs[0], float(reward[0]), "the core's step after the end")
 
 
 SNAPSHOT_ENV = CableRobotVecEnv(2, task="random", randomize="full")

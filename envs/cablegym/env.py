@@ -204,7 +204,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     observer assumes after the step, s: set by `observer_delay_action`, or identified with
     `observer_delay_dither`; 0 without an observer), `"reward_base"` (the shadow's reward with
     `reward_relative_to_base`, see Rewards), and, at the end of an episode,
-    `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode).
+    `"episode_metrics"` (MODEL.md §10; `slack_events` > 0 makes it a slack episode). A step
+    after the episode ended raises RuntimeError until `reset()` (as the vector env's with
+    autoreset disabled), so `episode_metrics` stay those of the episode that ended.
 
     ## Arguments
     | Parameter | Type | Default | Description |
@@ -440,6 +442,10 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         return core, obs, rows
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._done:
+            raise RuntimeError(
+                "step() after the episode ended (terminated or truncated): call reset() first"
+            )
         a = validate_action(action, self.action_space.shape)[None, :]
         obs = np.empty((1, self._core.obs_dim), dtype=np.float32)
         out = self._out
@@ -448,6 +454,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         terminated, truncated = bool(out[2][0]), bool(out[3][0])
         if terminated or truncated:
             info["episode_metrics"] = self._core.episode_metrics(0)
+            self._done = True
         if self.render_mode == "human":
             self.render()
         return obs[0], float(out[1][0]), terminated, truncated, info
