@@ -23,6 +23,24 @@ pub const MAX_OPS: usize = 64;
 /// inputs so that each run stays fast.
 pub const MAX_RK4_STEPS: usize = 40_000;
 
+/// The plants an input draws from.
+pub const PLANTS: [PlantKind; 3] = [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic];
+/// The base controllers an input draws from.
+pub const BASES: [BaseKind; 5] = [
+    BaseKind::Smc,
+    BaseKind::SmcSign,
+    BaseKind::Pid,
+    BaseKind::SmcIntegral,
+    BaseKind::None,
+];
+/// The action modes an input draws from.
+pub const ACTIONS: [ActionMode; 4] = [
+    ActionMode::Residual,
+    ActionMode::ResidualTorque,
+    ActionMode::Torque,
+    ActionMode::ResidualRate,
+];
+
 /// The reference to track.
 #[derive(Arbitrary, Debug, Clone)]
 pub enum TaskInput {
@@ -277,23 +295,21 @@ impl BatchInput {
     pub fn case(&self) -> Option<BatchCase> {
         let d = EnvConfig::default();
         let (agent_dt, control_dt, physics_dt) = self.timing.periods();
+        let base = BASES[usize::from(self.base) % BASES.len()];
+        let action = ACTIONS[usize::from(self.action) % ACTIONS.len()];
+        // The nominal values of the options that only some modes take are 0 in the others, so
+        // that an input of nominal values is a valid configuration in every mode and the
+        // fuzzer reaches stepping from any of them.
+        let only = |applies: bool, nominal: f64| if applies { nominal } else { 0.0 };
+        let observed = base != BaseKind::None;
+        let tension_command = matches!(action, ActionMode::Residual | ActionMode::ResidualRate);
+        let filtered = action != ActionMode::ResidualRate;
+        let plans = observed || tension_command;
         let cfg = EnvConfig {
             task: self.task.task()?,
-            plant: [PlantKind::Rigid, PlantKind::Paper, PlantKind::Elastic]
-                [usize::from(self.plant % 3)],
-            base: [
-                BaseKind::Smc,
-                BaseKind::SmcSign,
-                BaseKind::Pid,
-                BaseKind::SmcIntegral,
-                BaseKind::None,
-            ][usize::from(self.base % 5)],
-            action: [
-                ActionMode::Residual,
-                ActionMode::ResidualTorque,
-                ActionMode::Torque,
-                ActionMode::ResidualRate,
-            ][usize::from(self.action % 4)],
+            plant: PLANTS[usize::from(self.plant) % PLANTS.len()],
+            base,
+            action,
             agent_dt,
             control_dt,
             physics_dt,
@@ -301,7 +317,7 @@ impl BatchInput {
             residual_scale: vec3(&self.residual_scale, d.residual_scale),
             integral_gain: vec3(&self.integral_gain, d.integral_gain),
             residual_rate: self.residual_rate.value(d.residual_rate),
-            action_filter_time: self.action_filter_time.value(0.05),
+            action_filter_time: self.action_filter_time.value(only(filtered, 0.05)),
             residual_torque_scale: self.residual_torque_scale.value(d.residual_torque_scale),
             torque_scale: self.torque_scale.value(d.torque_scale),
             mass: range(&self.mass, &d.mass),
@@ -321,19 +337,19 @@ impl BatchInput {
             slack_weight: self.slack_weight.value(1.0),
             reward_relative_to_base: self.reward_relative_to_base,
             tension_min: self.tension_min.value(d.tension_min),
-            pretension: self.pretension.value(10.0),
-            tension_feedback_gain: self.tension_feedback_gain.value(200.0),
+            pretension: self.pretension.value(only(tension_command, 10.0)),
+            tension_feedback_gain: self.tension_feedback_gain.value(only(plans, 200.0)),
             tension_feedback_time: self.tension_feedback_time.value(d.tension_feedback_time),
-            observer_bandwidth: self.observer_bandwidth.value(40.0),
-            observer_delay: self.observer_delay.value(0.003),
-            observer_delay_action: self.observer_delay_action.value(0.002),
-            observer_delay_dither: self.observer_delay_dither.value(0.05),
-            observer_delay_confidence: self.observer_delay_confidence.value(10.0),
+            observer_bandwidth: self.observer_bandwidth.value(only(observed, 40.0)),
+            observer_delay: self.observer_delay.value(only(observed, 0.003)),
+            observer_delay_action: self.observer_delay_action.value(0.0),
+            observer_delay_dither: self.observer_delay_dither.value(only(observed, 0.05)),
+            observer_delay_confidence: self.observer_delay_confidence.value(only(observed, 10.0)),
             observer_ignores_residual: self.observer_ignores_residual,
-            friction_compensation: self.friction_compensation.value(0.02),
-            observer_bandwidth_heavy: self.observer_bandwidth_heavy.value(240.0),
+            friction_compensation: self.friction_compensation.value(only(plans, 0.02)),
+            observer_bandwidth_heavy: self.observer_bandwidth_heavy.value(only(observed, 240.0)),
             observer_schedule_masses: pair(&self.observer_schedule_masses, (1.6, 2.0)),
-            observer_mass_adaptation: self.observer_mass_adaptation.value(0.1),
+            observer_mass_adaptation: self.observer_mass_adaptation.value(only(observed, 0.1)),
             observer_adapted_mass_min: self
                 .observer_adapted_mass_min
                 .value(d.observer_adapted_mass_min),
@@ -458,10 +474,11 @@ fn assert_finite_info(what: &str, info: &[f64], case: &BatchCase) {
     }
 }
 
-/// The property of the module docs, for one case.
-pub fn check(case: &BatchCase) {
+/// The property of the module docs, for one case; returns whether the configuration built a
+/// batch (false: `Batch::new` refused it, and nothing ran).
+pub fn check(case: &BatchCase) -> bool {
     let Ok(mut batch) = Batch::new(case.cfg.clone(), case.robots, case.seed, 1) else {
-        return;
+        return false;
     };
     // Kept across calls, as the Python environments keep theirs.
     let mut out = batch.buffers();
@@ -518,4 +535,5 @@ pub fn check(case: &BatchCase) {
             }
         }
     }
+    true
 }

@@ -3,6 +3,8 @@
 
 use arbitrary::{Arbitrary, Unstructured};
 use cablegym_fuzz::{batch_step, params, simulate};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
 use std::fs;
 use std::path::PathBuf;
 
@@ -39,6 +41,37 @@ fn batch_step_seeds_pass() {
             batch_step::check(&case);
         }
     });
+}
+
+#[test]
+fn batch_step_seeds_step_every_plant_base_and_action() {
+    // The seeds that pass validation are where the fuzzer starts stepping from: without one in a
+    // mode, the replay (and a short fuzz pass) exercises only the refusal of that mode.
+    let built = RefCell::new(BTreeSet::new());
+    replay("batch_step", |input: batch_step::BatchInput| {
+        let Some(case) = input.case() else { return };
+        let steps = case
+            .ops
+            .iter()
+            .filter(|op| matches!(op, batch_step::Op::Step(..)));
+        if steps.count() > 0 && batch_step::check(&case) {
+            let mut built = built.borrow_mut();
+            built.insert(format!("plant {:?}", case.cfg.plant));
+            built.insert(format!("base {:?}", case.cfg.base));
+            built.insert(format!("action {:?}", case.cfg.action));
+        }
+    });
+    let expected: BTreeSet<String> = batch_step::PLANTS
+        .iter()
+        .map(|p| format!("plant {p:?}"))
+        .chain(batch_step::BASES.iter().map(|b| format!("base {b:?}")))
+        .chain(batch_step::ACTIONS.iter().map(|a| format!("action {a:?}")))
+        .collect();
+    let missing: Vec<_> = expected.difference(&built.borrow()).cloned().collect();
+    assert!(
+        missing.is_empty(),
+        "no seed builds and steps a batch with {missing:?}"
+    );
 }
 
 #[test]
