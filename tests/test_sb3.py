@@ -56,6 +56,9 @@ def test_episode_ends_carry_terminal_observation_and_timelimit_flag():
             assert info["termination_reason"] == final_info["termination_reason"][i]
             for name, value in info["episode_metrics"].items():
                 assert value == final_info["episode_metrics"][name][i]
+            # reset_infos hold the new episode's first info, as SB3's DummyVecEnv's do.
+            for name in ("tension", "tracking_error"):
+                np.testing.assert_array_equal(env.reset_infos[i][name], ref_info[name][i])
         truncations += truncated.sum()
         terminations += terminated.sum()
     assert truncations > 0 and terminations > 0

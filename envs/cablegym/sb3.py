@@ -37,7 +37,8 @@ class CableRobotVecEnv(VecEnv):
     observation, ``info["TimeLimit.truncated"]`` tells truncation from termination,
     ``info["termination_reason"]``, ``info["episode_metrics"]``, ``info["mass"]`` (the
     episode's true mass, kg, at its end) and ``info["time"]`` (its length, s) describe the
-    episode (so that ``VecMonitor(env, info_keywords=("mass",))`` logs them). Every
+    episode (so that ``VecMonitor(env, info_keywords=("mass",))`` logs them), and
+    ``reset_infos[i]`` becomes the new episode's first info, as in SB3's own VecEnvs. Every
     step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s +
     i (s an integer, with 0 <= s and s + num_envs - 1 < 2**64, checked by ``seed`` itself).
 
@@ -101,33 +102,41 @@ class CableRobotVecEnv(VecEnv):
             raise RuntimeError("step_wait() without step_async()")
         n, d = self.num_envs, self._core.obs_dim
         obs = np.empty((n, d), dtype=np.float32)
-        final_obs = np.zeros((n, d), dtype=np.float32)
+        unused = np.empty((n, d), dtype=np.float32)
         reward = np.empty(n, dtype=np.float32)
         terminated = np.empty(n, dtype=bool)
         truncated = np.empty(n, dtype=bool)
         rows = new_info_rows(n)
-        self._core.step(
-            self._actions, "same_step", obs, final_obs, reward, terminated, truncated, rows
-        )
+        # The finished robots are reset after the step (the vector env's SAME_STEP), so that
+        # reset_infos get their new episodes' first info, as SB3's own VecEnvs refresh them.
+        self._core.step(self._actions, "disabled", obs, unused, reward, terminated, truncated, rows)
         self._actions = None
         decoded = decode_info(rows)
         infos = self._step_infos(decoded)
         dones = terminated | truncated
-        for i in np.flatnonzero(dones):
-            infos[i]["terminal_observation"] = final_obs[i]
+        ended = np.flatnonzero(dones)
+        final_obs = obs[ended]
+        for k, i in enumerate(ended):
+            infos[i]["terminal_observation"] = final_obs[k]
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             infos[i]["termination_reason"] = str(decoded["termination_reason"][i])
             infos[i]["episode_metrics"] = self._core.episode_metrics(int(i))
             # The episode's own true mass and length, for VecMonitor(info_keywords=...).
             infos[i]["mass"] = float(decoded["mass"][i])
             infos[i]["time"] = float(decoded["time"][i])
+        if ended.size:
+            reset_rows = rows.copy()
+            self._core.reset(obs, reset_rows, mask=dones)
+            reset_infos = self._step_infos(decode_info(reset_rows[ended]))
+            for i, info in zip(ended, reset_infos, strict=True):
+                self.reset_infos[i] = info
         return obs, reward, dones, infos
 
     def _step_infos(self, decoded: dict[str, np.ndarray]) -> list[dict[str, Any]]:
-        """One info dict per robot where ``step_info``: its tension and tracking error, and the
-        base-alone shadow's reward under ``reward_relative_to_base``."""
+        """One info dict per row of ``decoded`` where ``step_info``: its tension and tracking
+        error, and the base-alone shadow's reward under ``reward_relative_to_base``."""
         if not self._step_info:
-            return [{} for _ in range(self.num_envs)]
+            return [{} for _ in range(len(decoded["time"]))]
         tension, error = decoded["tension"], decoded["tracking_error"]
         infos = [{"tension": t, "tracking_error": e} for t, e in zip(tension, error, strict=True)]
         if self._info_base_reward:
