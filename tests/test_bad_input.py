@@ -357,7 +357,12 @@ def test_diverging_step_terminates_with_the_last_finite_state(torque_scale):
         (
             lambda: CableRobotVecEnv(2, num_threads=-1),
             ValueError,
-            "num_threads must be an integer >= 0",
+            r"num_threads must be an integer in \[0, 1024\]",
+        ),
+        (
+            lambda: cablegym.CableRobotVectorEnv(2, num_threads=1025),
+            InvalidParameterError,
+            r"invalid num_threads = 1025: expected an integer in \[0, 1024\]",
         ),
         (
             lambda: cablegym.CableRobotVectorEnv(2).reset(seed="1"),

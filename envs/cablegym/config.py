@@ -338,7 +338,7 @@ def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[st
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
     if num_threads < 0:
         raise ValueError(
-            f"num_threads must be an integer >= 0 (0: one per core), got {num_threads!r}"
+            f"num_threads must be an integer in [0, 1024] (0: one per core), got {num_threads!r}"
         )
     return _core.BatchCore(int(num_envs), draw_seed(seed), options, int(num_threads))
 

@@ -70,7 +70,7 @@ class CableRobotVectorEnv(VectorEnv):
     |------------------|---------------|-------------|-------------|
     | `num_envs`       | int           | 1           | Robots in the batch (4–14 KB each; one the allocator refuses is an InvalidParameterError naming it). |
     | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`; a str names one by its value, `"SameStep"`, or its name in any case, `"same_step"`). |
-    | `num_threads`    | int           | 0           | Worker threads (0: one per core). Results do not depend on it. |
+    | `num_threads`    | int           | 0           | Worker threads, at most 1024 (0: one per core). Results do not depend on it. |
     | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |
     | `max_episode_steps` | int or None | None       | truncate after this many steps too (an integer >= 1; a `max_episode_steps` keyword of `gym.make_vec` lands here). |
 

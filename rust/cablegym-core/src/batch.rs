@@ -202,6 +202,9 @@ struct Row<'a> {
     info: &'a mut [f64],
 }
 
+/// The most worker threads a batch takes (a pool spawns them all at once).
+pub const MAX_THREADS: usize = 1024;
+
 /// A batch of robots sharing one [`EnvConfig`].
 pub struct Batch {
     cfg: EnvConfig,
@@ -217,6 +220,13 @@ impl Batch {
         cfg.validate()?;
         if n == 0 {
             return Err(Error::invalid("num_envs", 0, "an integer >= 1"));
+        }
+        if num_threads > MAX_THREADS {
+            return Err(Error::invalid(
+                "num_threads",
+                num_threads,
+                &format!("an integer in [0, {MAX_THREADS}] (0: one per core)"),
+            ));
         }
         let pool = if num_threads == 1 {
             None
