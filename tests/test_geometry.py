@@ -1,11 +1,15 @@
 """A robot of one's own: the `anchors`, `attachments`, `drum_radius` and `motor_inertia`
 options and params, and the `nominal_mass` and `nominal_inertia` its controllers assume."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
 import cablegym
 from cablegym import InvalidParameterError, InvalidShapeError
+from cablegym.sb3 import CableRobotVecEnv
 
 KNTU_ANCHORS = np.array([[-1.05, 1.12], [1.05, 1.12], [-1.05, -1.12], [1.05, -1.12]])
 KNTU_ATTACHMENTS = np.array([[-0.155, 0.0], [0.155, 0.0], [-0.155, 0.0], [0.155, 0.0]])
@@ -190,3 +194,29 @@ def test_the_observers_mass_adaptation_plans_from_the_nominal_mass_up_to_three_t
     cablegym.CableRobotEnv(nominal_mass=8.0, observer_adapted_mass_min=8.0, **kwargs)
     with pytest.raises(InvalidParameterError, match=r"at most 3x nominal_mass = 6 kg"):
         cablegym.CableRobotEnv(nominal_mass=2.0, observer_adapted_mass_min=8.0, **kwargs)
+
+
+def test_an_array_the_caller_changes_after_construction_changes_no_env():
+    # The envs copy their options: an episode with reset options, a copy and a pickle all keep
+    # the geometry and the reference the env was built with.
+    anchors = TRAPEZOID.copy()
+    original = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.05, 0.0, 0.0]])
+    reference = original.copy()
+    env = cablegym.CableRobotEnv(anchors=anchors, task="custom", reference=reference)
+    vector = cablegym.CableRobotVectorEnv(2, anchors=anchors)
+    sb3_env = CableRobotVecEnv(2, anchors=anchors)
+    anchors *= 1.5
+    reference[1, 1] = 0.3
+    # A mass range in the options builds the episode's core from the env's options.
+    unchanged = cablegym.CableRobotEnv(anchors=TRAPEZOID, task="custom", reference=original)
+    for each in (env, unchanged):
+        each.reset(seed=0, options={"mass": (2.0, 3.0)})
+    np.testing.assert_array_equal(env.core.config["anchors"], TRAPEZOID)
+    action = np.zeros(3, dtype=np.float32)
+    for _ in range(30):
+        np.testing.assert_array_equal(env.step(action)[0], unchanged.step(action)[0])
+    for copied in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        np.testing.assert_array_equal(copied.core.config["anchors"], TRAPEZOID)
+    for batch in (vector, sb3_env):
+        for copied in (copy.deepcopy(batch), pickle.loads(pickle.dumps(batch))):
+            np.testing.assert_array_equal(copied.core.config["anchors"], TRAPEZOID)

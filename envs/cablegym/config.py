@@ -8,6 +8,7 @@ is drawn per episode), exported as ``_core.OPTION_SPECS``.
 
 from __future__ import annotations
 
+import copy
 import difflib
 import inspect
 import math
@@ -198,6 +199,13 @@ def _check_type(name: str, annotation: Any, value: Any, none_ok: bool = False) -
     check = _TYPE_CHECKS.get(f"{annotation} | None" if none_ok else str(annotation))
     if check is not None and not check[0](value):
         raise TypeError(f"option {name} must be {check[1]}, got {type(value).__name__}")
+
+
+def own_options(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with every value copied, so that an env's options are its own: an array or
+    list (``anchors``, ``reference``) the caller changes later must not change the episodes the
+    env starts, its pickles or its copies."""
+    return copy.deepcopy(kwargs)
 
 
 def resolve_aliases(kwargs: dict[str, Any], stacklevel: int = 2) -> dict[str, Any]:

@@ -20,6 +20,7 @@ from cablegym.config import (
     env_options,
     episode_options,
     new_core,
+    own_options,
     pose_rows,
     resolve_aliases,
     seed_array,
@@ -300,6 +301,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         check_option_names(kwargs, "CableRobotEnv.__init__")
+        kwargs = own_options(kwargs)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"

@@ -14,6 +14,7 @@ from cablegym.config import (
     check_option_names,
     env_options,
     new_core,
+    own_options,
     resolve_aliases,
     seed_array,
     validate_action,
@@ -28,19 +29,20 @@ _SUB_ENV_METHODS = ("episode_metrics",)
 class CableRobotVecEnv(VecEnv):
     """``num_envs`` cable robots as one stable-baselines3 VecEnv.
 
-    Takes every keyword argument of `cablegym.CableRobotEnv`, plus ``num_threads`` (0: one per
-    core) and ``step_info`` (default True: every step's info dicts hold ``"tension"`` and
-    ``"tracking_error"``, and ``"reward_base"`` where ``reward_relative_to_base`` is set; False
-    leaves them empty except at episode ends, which saves building SB3's per-env dicts every
-    step, for learners that read only episode ends; docs/performance.md measures it). Episodes
-    reset in the step that ends them: ``info["terminal_observation"]`` holds the last
-    observation, ``info["TimeLimit.truncated"]`` tells truncation from termination,
-    ``info["termination_reason"]``, ``info["episode_metrics"]``, ``info["mass"]`` (the
-    episode's true mass, kg, at its end) and ``info["time"]`` (its length, s) describe the
-    episode (so that ``VecMonitor(env, info_keywords=("mass",))`` logs them), and
-    ``reset_infos[i]`` becomes the new episode's first info, as in SB3's own VecEnvs. Every
-    step returns fresh arrays. ``seed(s)`` makes sub-env i behave as `CableRobotEnv` seeded s +
-    i (s an integer, with 0 <= s and s + num_envs - 1 < 2**64, checked by ``seed`` itself).
+    Takes every keyword argument of `cablegym.CableRobotEnv`, plus ``num_threads`` (at most
+    1024; 0: one per core) and ``step_info`` (default True: every step's info dicts hold
+    ``"tension"`` and ``"tracking_error"``, and ``"reward_base"`` where
+    ``reward_relative_to_base`` is set; False leaves them empty except at episode ends, which
+    saves building SB3's per-env dicts every step, for learners that read only episode ends;
+    docs/performance.md measures it). Episodes reset in the step that ends them:
+    ``info["terminal_observation"]`` holds the last observation, ``info["TimeLimit.truncated"]``
+    tells truncation from termination, ``info["termination_reason"]``,
+    ``info["episode_metrics"]``, ``info["mass"]`` (the episode's true mass, kg, at its end) and
+    ``info["time"]`` (its length, s) describe the episode (so that ``VecMonitor(env,
+    info_keywords=("mass",))`` logs them), and ``reset_infos[i]`` becomes the new episode's
+    first info, as in SB3's own VecEnvs. Every step returns fresh arrays. ``seed(s)`` makes
+    sub-env i behave as `CableRobotEnv` seeded s + i (s an integer, with 0 <= s and
+    s + num_envs - 1 < 2**64, checked by ``seed`` itself).
 
     The sub-envs are rows of one Rust batch, not Python envs, so SB3's per-sub-env calls mean:
     ``env_method(name, indices=...)`` calls a sub-env's own method once per index, with no
@@ -61,7 +63,7 @@ class CableRobotVecEnv(VecEnv):
         if not isinstance(step_info, bool):
             raise TypeError(f"step_info must be a bool, got {type(step_info).__name__}")
         check_option_names(env_kwargs, "CableRobotVecEnv.__init__")
-        env_kwargs = resolve_aliases(env_kwargs, stacklevel=2)
+        env_kwargs = resolve_aliases(own_options(env_kwargs), stacklevel=2)
         # Not `_options`: SB3's VecEnv keeps its per-env reset options there.
         self._env_options = env_options(**env_kwargs)
         self._core = new_core(num_envs, None, num_threads, self._env_options)

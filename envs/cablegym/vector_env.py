@@ -16,6 +16,7 @@ from cablegym.config import (
     check_option_names,
     env_options,
     new_core,
+    own_options,
     pose_rows,
     resolve_aliases,
     seed_array,
@@ -100,7 +101,7 @@ class CableRobotVectorEnv(VectorEnv):
         **kwargs: Any,
     ) -> None:
         check_option_names(kwargs, "CableRobotVectorEnv.__init__")
-        kwargs = resolve_aliases(kwargs, stacklevel=2)
+        kwargs = resolve_aliases(own_options(kwargs), stacklevel=2)
         if max_episode_steps is not None:
             _check_integer("max_episode_steps", max_episode_steps, "an integer >= 1 or None")
             # Refused here: it becomes episode_time, whose error would name the wrong option.
