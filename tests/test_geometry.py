@@ -151,6 +151,8 @@ def test_tension_bounds_too_low_for_the_load_are_reported_as_infeasible_ticks_no
         (1.0, TypeError, "got float"),
         ("kntu", TypeError, "got str"),
         ([[True, 1.0]] * 4, TypeError, "got bool"),
+        (np.ones((4, 2), dtype=bool), TypeError, "got bool"),
+        (TRAPEZOID.astype(complex), TypeError, "got complex"),
     ],
 )
 def test_anchors_that_are_not_four_points_are_refused(value, error, message):
@@ -220,3 +222,26 @@ def test_an_array_the_caller_changes_after_construction_changes_no_env():
     for batch in (vector, sb3_env):
         for copied in (copy.deepcopy(batch), pickle.loads(pickle.dumps(batch))):
             np.testing.assert_array_equal(copied.core.config["anchors"], TRAPEZOID)
+
+
+@pytest.mark.parametrize("call", ["kinematics", "distribute_tensions", "simulate"])
+def test_the_models_params_take_the_envs_bounds_on_points(call):
+    # ±210 m is beyond the env's [-100, 100] for anchors: the model functions refuse it too.
+    params = {"anchors": TRAPEZOID * 150}
+    zero = np.zeros(3)
+    run = {
+        "kinematics": lambda: cablegym.kinematics(zero, params=params),
+        "distribute_tensions": lambda: cablegym.distribute_tensions(
+            zero, zero, zero, params=params
+        ),
+        "simulate": lambda: cablegym.simulate(np.full((3, 4), 0.3), dt=0.01, params=params),
+    }[call]
+    with pytest.raises(InvalidParameterError, match=r"invalid anchors\[0\] = .*\[-100, 100\]"):
+        run()
+
+
+@pytest.mark.parametrize("bound", ["tension_min", "tension_max"])
+def test_distribute_tensions_takes_only_numbers_as_tension_bounds(bound):
+    zero = np.zeros(3)
+    with pytest.raises(TypeError, match=f"{bound} must be a number"):
+        cablegym.distribute_tensions(zero, zero, zero, **{bound: True})

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from cablegym import _core
+from cablegym.config import _is_number
 
 
 def vec3_arg(name: str, v: npt.ArrayLike) -> np.ndarray:
@@ -57,6 +58,9 @@ def distribute_tensions(
     velocity and acceleration are each 3 numbers within ±10⁶. The base controllers realise
     their commands this way at 1 kHz; with ``action="torque"`` a controller of one's own may
     too."""
+    for name, bound in (("tension_min", tension_min), ("tension_max", tension_max)):
+        if bound is not None and not _is_number(bound):
+            raise TypeError(f"{name} must be a number (N) or None, got {type(bound).__name__}")
     return _core.distribute(
         vec3_arg("pose", pose),
         vec3_arg("velocity", velocity),

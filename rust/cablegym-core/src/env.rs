@@ -9,7 +9,7 @@ use crate::kinematics::Kinematics;
 use crate::metrics::SettleBand;
 use crate::observer::ADAPTED_MASS_MAX_SHARE;
 use crate::options::{env_options, Bounds, Kind};
-use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_MASS};
+use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_COORDINATE, MAX_MASS};
 use crate::plant::{Plant, PlantKind};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::tension;
@@ -271,12 +271,12 @@ env_options! {
         doc: "whether gravity (9.8 m/s²) acts along −y, as in the seed's vertical plane; `False` is the horizontal-table variant (MODEL.md §1), for the plant and the controllers' model alike",
     }
     "anchors" => anchors: [Vec2; 4] = KNTU_ANCHORS.map(|a| Vec2::new(a[0], a[1])); {
-        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-100.0, 100.0)),
+        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-MAX_COORDINATE, MAX_COORDINATE)),
         per_episode: false, none_default: false,
         doc: "the frame's cable anchors A_i, four points (x, y) in the world frame, one per cable (the default is the KNTU robot's, MODEL.md §2: upper left, upper right, lower left, lower right), for the plant and the controllers' model alike (`anchor_error` moves the plant's); the home pose (0, 0, 0) must hold the platform in wrench closure; every reference, `init_pose` and `workspace` are in this frame",
     }
     "attachments" => attachments: [Vec2; 4] = KNTU_ATTACHMENTS.map(|b| Vec2::new(b[0], b[1])); {
-        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-100.0, 100.0)),
+        kind: Kind::Points, unit: "m", bounds: Some(Bounds::closed(-MAX_COORDINATE, MAX_COORDINATE)),
         per_episode: false, none_default: false,
         doc: "the cables' attachment points B_i on the platform, four points (x, y) in the platform's frame (its origin is the tracked point P), in the order of `anchors` (the default is the KNTU robot's)",
     }

@@ -10,6 +10,10 @@ pub const STANDARD_GRAVITY: f64 = 9.8;
 /// The largest platform mass any parameter set may have, kg.
 pub const MAX_MASS: f64 = 1000.0;
 
+/// The largest |coordinate| of an anchor or an attachment point, m (the env's `anchors` and
+/// `attachments` options and the model's parameters alike).
+pub const MAX_COORDINATE: f64 = 100.0;
+
 /// Drum speed over which the Coulomb friction's sign is smoothed, rad/s.
 pub const COULOMB_SMOOTHING: f64 = 0.01;
 
@@ -107,21 +111,24 @@ impl RobotParams {
         if self.tau_max <= self.tau_min {
             return Err(Error::invalid("tau_max", self.tau_max, "a value > tau_min"));
         }
+        let coordinates =
+            format!("a point with coordinates in [-{MAX_COORDINATE}, {MAX_COORDINATE}]");
+        let within_frame = |p: &Vec2| p.iter().all(|c| c.abs() <= MAX_COORDINATE);
         for (i, a) in self.anchors.iter().enumerate() {
-            if !(a.x.is_finite() && a.y.is_finite()) {
+            if !within_frame(a) {
                 return Err(Error::invalid(
                     &format!("anchors[{i}]"),
                     format!("{:?}", a.as_slice()),
-                    "finite",
+                    &coordinates,
                 ));
             }
         }
         for (i, b) in self.attachments.iter().enumerate() {
-            if !(b.x.is_finite() && b.y.is_finite()) {
+            if !within_frame(b) {
                 return Err(Error::invalid(
                     &format!("attachments[{i}]"),
                     format!("{:?}", b.as_slice()),
-                    "finite",
+                    &coordinates,
                 ));
             }
             if (self.anchors[i] - b).norm() < 1e-6 {

@@ -44,6 +44,16 @@ fn float(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     }
 }
 
+/// Whether `v` is a real number as the Python side judges one (`numbers.Real`, not a bool): a
+/// NumPy bool or complex, which `float` also takes, is not.
+pub fn is_real(v: &Bound<'_, PyAny>) -> bool {
+    if v.is_instance_of::<PyBool>() {
+        return false;
+    }
+    let real = v.py().import("numbers").and_then(|m| m.getattr("Real"));
+    real.and_then(|real| v.is_instance(&real)).unwrap_or(false)
+}
+
 /// One number, or a sequence of numbers (their count is checked by the core).
 fn numbers(key: &str, count: usize, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if is_number(v) {
@@ -103,7 +113,7 @@ pub fn points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
             return Err(point_count(key, &rows));
         }
         for x in &pair {
-            if x.is_instance_of::<PyBool>() || !is_number(x) {
+            if !is_real(x) {
                 return Err(not_points(key, x));
             }
             xs.push(float(key, x)?);

@@ -1,6 +1,6 @@
 //! Open-loop simulation and the seed's experiments.
 
-use crate::config::{points, vec3};
+use crate::config::{is_real, points, vec3};
 use crate::errors::{to_py, type_name, InvalidShapeError, UnknownChoiceError};
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::kinematics::Kinematics;
@@ -13,7 +13,7 @@ use cablegym_core::{Error, Vec2, Vec3, Vec4};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict};
+use pyo3::types::PyDict;
 
 /// The §10 metrics as a dict keyed by their MODEL.md names.
 pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
@@ -55,7 +55,7 @@ fn param_number(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
             type_name(v)
         ))
     };
-    if v.is_instance_of::<PyBool>() {
+    if !is_real(v) {
         return Err(refused());
     }
     v.extract::<f64>().map_err(|_| refused())
