@@ -3,7 +3,7 @@
 
 use crate::real::Real;
 use arbitrary::Arbitrary;
-use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS};
+use cablegym_core::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_COORDINATE};
 use cablegym_core::plant::{Plant, PlantKind};
 use cablegym_core::{Error, Vec2};
 
@@ -59,8 +59,8 @@ impl ParamsInput {
 /// `validate`: masses, inertias, radius, frictions, stiffness and damping within their documented
 /// bounds (mass (0, 1000] kg, inertia (0, 100] kg·m², motor inertia (0, 1] kg·m², drum radius
 /// [1 mm, 1 m], frictions [0, 10], EA [1e2, 1e10] N, damping [0, 1e6] N·s/m); positive tension
-/// bounds with `tau_max > tau_min`; finite points, each attachment away (≥ 1 µm) from its anchor
-/// at the home pose.
+/// bounds with `tau_max > tau_min`; points with coordinates within ±`MAX_COORDINATE` (100 m),
+/// each attachment away (≥ 1 µm) from its anchor at the home pose.
 pub fn violations(p: &RobotParams) -> Vec<String> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     let between = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
@@ -82,12 +82,12 @@ pub fn violations(p: &RobotParams) -> Vec<String> {
             bad.push(name.to_string());
         }
     }
-    let finite = |v: &Vec2| v.x.is_finite() && v.y.is_finite();
+    let in_frame = |v: &Vec2| v.x.abs() <= MAX_COORDINATE && v.y.abs() <= MAX_COORDINATE;
     for (i, (a, b)) in p.anchors.iter().zip(&p.attachments).enumerate() {
-        if !finite(a) {
+        if !in_frame(a) {
             bad.push(format!("anchors[{i}]"));
         }
-        if !finite(b) || (finite(a) && (a - b).norm() < 1e-6) {
+        if !in_frame(b) || (in_frame(a) && (a - b).norm() < 1e-6) {
             bad.push(format!("attachments[{i}]"));
         }
     }
