@@ -122,6 +122,13 @@ FLAT_FRAME = {
         ({"anchors": [[-1, 1], [1, 1], [-1, 0.1], [1, 0.1]]}, "anchors", "wrench closure"),
         # Every cable at the platform's centre: nothing holds its rotation.
         ({"attachments": [[0, 0]] * 4}, "attachments", "wrench closure"),
+        # Both changed: the trapezoid holds the KNTU platform, so the attachments are at fault.
+        ({"anchors": TRAPEZOID, "attachments": [[0, 0.5]] * 4}, "attachments", "wrench closure"),
+        (
+            {"anchors": [[-1, 1], [1, 1], [-1, 0.1], [1, 0.1]], "attachments": PLATFORM},
+            "anchors",
+            "wrench closure",
+        ),
         ({"anchors": [[-1, 1], [1, 1], [-1, -1], [1, -200]]}, r"anchors\[3\]", r"\[-100, 100\]"),
     ],
 )

@@ -941,27 +941,39 @@ impl EnvConfig {
             let xy: Vec<String> = p.iter().map(|v| format!("({}, {})", v.x, v.y)).collect();
             format!("({})", xy.join(", "))
         };
+        if tension::null_vector(&home.jacobian).is_some() {
+            return Ok(());
+        }
         // Only the geometry decides wrench closure: the error names what the user changed of
-        // it, the anchors, or the attachments alone.
-        let (field, given) = if self.anchors == EnvConfig::default().anchors {
+        // it, the anchors or the attachments alone; where both changed, the attachments if the
+        // anchors hold the KNTU robot's platform, else the anchors.
+        let kntu = EnvConfig::default();
+        let anchors_hold_kntu_platform = || {
+            let probe = EnvConfig {
+                attachments: kntu.attachments,
+                ..self.clone()
+            };
+            let home = Kinematics::at(&probe.nominal_params(), &Vec3::zeros());
+            tension::null_vector(&home.jacobian).is_some()
+        };
+        let blame_attachments = self.anchors == kntu.anchors
+            || (self.attachments != kntu.attachments && anchors_hold_kntu_platform());
+        let (field, given) = if blame_attachments {
             ("attachments", &self.attachments)
         } else {
             ("anchors", &self.anchors)
         };
-        if tension::null_vector(&home.jacobian).is_none() {
-            return Err(Error::invalid(
-                field,
-                points(given),
-                &format!(
-                    "a robot whose cables from the anchors {} to the attachments {} hold the \
-                     platform at the home pose (0, 0, 0) in wrench closure (a null vector of \
-                     the cables' Jᵀ there with every component positive)",
-                    points(&self.anchors),
-                    points(&self.attachments)
-                ),
-            ));
-        }
-        Ok(())
+        Err(Error::invalid(
+            field,
+            points(given),
+            &format!(
+                "a robot whose cables from the anchors {} to the attachments {} hold the \
+                 platform at the home pose (0, 0, 0) in wrench closure (a null vector of the \
+                 cables' Jᵀ there with every component positive)",
+                points(&self.anchors),
+                points(&self.attachments)
+            ),
+        ))
     }
 
     /// Whether a controller plans the tensions (and the torques that deliver them): a base
