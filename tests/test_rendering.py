@@ -230,3 +230,39 @@ def test_render_reuses_the_figure(renderer):
     assert len(figure.findobj()) == n_artists
     assert len(figure.axes) == 2  # the robot and the colour bar
     assert plt.get_fignums() == []  # rgb rendering does not go through pyplot
+
+
+def pixel(renderer: CableRobotRenderer, frame: np.ndarray, point) -> tuple[int, int]:
+    """(row, column) of world ``point`` (m) in ``frame``."""
+    x, y = renderer.figure.axes[0].transData.transform(point)
+    return int(round(frame.shape[0] - y)), int(round(x))
+
+
+def test_a_platform_wider_than_the_frame_stays_in_view():
+    # Attachments 2 m out, past the anchors' ±1.05 m: the view holds the platform too.
+    wide = np.array([[-2.0, 0.05], [2.0, 0.05], [-2.0, -0.05], [2.0, -0.05]])
+    r = CableRobotRenderer(ANCHORS, wide, width=320, height=320)
+    frame = r.render([0.0, 0.0, 0.0], TAUT)
+    rows, cols = np.nonzero(mask_of(frame, PLATFORM_COLOR))
+    assert cols.min() > 0 and cols.max() < frame.shape[1] - 1
+    for end in wide[[0, 1]]:
+        row, col = pixel(r, frame, end)
+        assert 0 <= col < frame.shape[1] and 0 <= row < frame.shape[0]
+    r.close()
+
+
+def test_the_frame_is_drawn_through_the_anchors_not_their_bounding_box():
+    trapezoid = np.array([[-1.4, 1.3], [1.4, 1.3], [-1.0, -1.2], [1.0, -1.2]])
+    r = CableRobotRenderer(trapezoid, ATTACHMENTS, width=320, height=320)
+    frame = r.render([0.0, 0.0, 0.0], TAUT)
+    grey = (89, 89, 89)  # the frame's line colour, "0.35"
+
+    def drawn_near(point) -> bool:
+        row, col = pixel(r, frame, point)
+        return bool(mask_of(frame[row - 3 : row + 4, col - 3 : col + 4], grey, tol=40).any())
+
+    # The slanted sides' midpoints are drawn; the bounding box's lower corners are not.
+    assert drawn_near(0.5 * (trapezoid[0] + trapezoid[2]))
+    assert drawn_near(0.5 * (trapezoid[1] + trapezoid[3]))
+    assert not drawn_near([-1.4, -1.2]) and not drawn_near([1.4, -1.2])
+    r.close()

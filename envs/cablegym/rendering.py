@@ -1,7 +1,7 @@
 """Matplotlib rendering of the planar cable-driven robot.
 
-`CableRobotRenderer` draws one frame of the robot as an RGB array: the frame (the rectangle
-through the anchors), the anchors, the cables shaded by tension, the platform, and optionally a
+`CableRobotRenderer` draws one frame of the robot as an RGB array: the frame (the convex hull
+of the anchors), the anchors, the cables shaded by tension, the platform, and optionally a
 reference path, a target pose and a time label. It draws off screen on one reused
 `matplotlib.figure.Figure` with the Agg canvas; the static parts are drawn once and every frame
 blits only the moving artists onto a saved background, so a frame costs a few milliseconds.
@@ -71,6 +71,28 @@ def display_backend() -> str | None:
     finally:
         plt.close(figure)
     return plt.get_backend() if shows else None
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """The corners of the convex hull of ``points`` (n, 2), counter-clockwise (Andrew's
+    monotone chain); the frame drawn through the anchors."""
+    ordered = sorted({(float(x), float(y)) for x, y in points})
+    if len(ordered) <= 2:
+        return np.array(ordered)
+
+    def chain(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for p in pts:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(ordered), chain(ordered[::-1])
+    return np.array(lower[:-1] + upper[:-1])
 
 
 def _rotation(phi: float) -> np.ndarray:
@@ -199,7 +221,10 @@ class CableRobotRenderer:
         """Create the axes with the frame, the anchors and the tension colour bar."""
         axes = self._figure.add_axes(_AXES_BOX)
         axes.set_axis_off()
-        low, high = self._anchors.min(axis=0), self._anchors.max(axis=0)
+        # The view holds the anchors and the platform at home (its attachments may reach past
+        # the anchors' extent).
+        extent = np.vstack([self._anchors, self._attachments])
+        low, high = extent.min(axis=0), extent.max(axis=0)
         margin = 0.08 * float(np.max(high - low)) + _TARGET_TICK_LENGTH
         # Equal scale on both axes: limits in the proportion of the axes box, in pixels.
         box = np.array([_AXES_BOX[2] * self._width, _AXES_BOX[3] * self._height])
@@ -207,9 +232,10 @@ class CableRobotRenderer:
         centre = 0.5 * (low + high)
         axes.set_xlim(centre[0] - half_span[0], centre[0] + half_span[0])
         axes.set_ylim(centre[1] - half_span[1], centre[1] + half_span[1])
+        frame = _convex_hull(self._anchors)
         axes.plot(
-            [low[0], high[0], high[0], low[0], low[0]],
-            [low[1], low[1], high[1], high[1], low[1]],
+            np.append(frame[:, 0], frame[0, 0]),
+            np.append(frame[:, 1], frame[0, 1]),
             color="0.35",
             linewidth=1.5,
             zorder=1,
