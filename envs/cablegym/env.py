@@ -161,15 +161,15 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     until the robot's episode ends. The shadow about doubles a step's cost.
 
     ## Starting State
-    At rest at home (the frame's centre), offset uniformly by up to `init_pose_noise`. The true
-    mass (`mass`), inertia (`inertia`) and viscous and Coulomb motor friction
-    (`viscous_friction`, `coulomb_friction`) are each a number, or a range (lo, hi) drawn
-    uniformly at every reset from the env's own random stream (as is every option marked "drawn
-    per episode" below); the base controller assumes `nominal_mass` and `nominal_inertia`
-    (2.5 kg, 0.05 kg·m²) and no friction. `task` sets the
+    At rest at home, the pose (0, 0, 0) in the anchors' coordinates (the KNTU frame's centre),
+    offset uniformly by up to `init_pose_noise`. The true mass (`mass`), inertia (`inertia`) and
+    viscous and Coulomb motor friction (`viscous_friction`, `coulomb_friction`) are each a
+    number, or a range (lo, hi) drawn uniformly at every reset from the env's own random stream
+    (as is every option marked "drawn per episode" below); the base controller assumes
+    `nominal_mass` and `nominal_inertia` (2.5 kg, 0.05 kg·m²) and no friction. `task` sets the
     reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
-    10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15 rad,
-    0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
+    10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15
+    rad, 0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
     interpolated by quintic Hermite segments).
 
     `reset(options=...)` overrides options for one episode: any of
