@@ -88,6 +88,36 @@ def test_seed_list_gives_each_sub_env_its_own_seed():
         assert info["mass"][i] == single_info["mass"]
 
 
+def test_a_none_in_the_seed_list_continues_that_sub_envs_stream():
+    # As SyncVectorEnv's sub-envs reset with seed=None: sub-env 1 goes on from its seed 6.
+    envs = cablegym.CableRobotVectorEnv(2, **RANDOM_TASK)
+    envs.reset(seed=5)
+    obs, info = envs.reset(seed=[11, None])
+    single = cablegym.CableRobotEnv(**RANDOM_TASK)
+    single.reset(seed=6)
+    continued_obs, continued_info = single.reset()
+    np.testing.assert_array_equal(obs[1], continued_obs)
+    assert info["mass"][1] == continued_info["mass"]
+    seeded_obs, seeded_info = cablegym.CableRobotEnv(**RANDOM_TASK).reset(seed=11)
+    np.testing.assert_array_equal(obs[0], seeded_obs)
+    assert info["mass"][0] == seeded_info["mass"]
+
+
+def test_arrays_the_caller_changes_in_place_change_nothing_in_the_env():
+    # A masked reset gives the other sub-envs' observations as they were, whatever the caller
+    # did to the arrays the env returned.
+    envs = cablegym.CableRobotVectorEnv(2, autoreset_mode=AutoresetMode.DISABLED, episode_time=0.5)
+    obs, info = envs.reset(seed=0)
+    for _ in range(5):
+        obs, *_, info = envs.step(np.zeros((2, 3), dtype=np.float32))
+    kept = obs[1].copy()
+    obs *= 0
+    info["tension"][:] = 0
+    again, _ = envs.reset(options={"reset_mask": np.array([True, False])})
+    np.testing.assert_array_equal(again[1], kept)
+    assert (envs.snapshot()["info"][1] != 0).any()
+
+
 def test_a_numpy_integer_seed_seeds_np_random_as_a_python_one_does():
     # np_random follows an np.int64 seed as it follows an int (the sub-envs' seeds do anyway).
     envs = cablegym.CableRobotVectorEnv(2, **RANDOM_TASK)

@@ -369,7 +369,9 @@ def _check_integer(name: str, value: Any, expected: str = "an integer") -> None:
 
 
 def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | None:
-    """Per-robot seeds for the core: s + i for an int s, a list as given, None to continue."""
+    """Per-robot seeds for the core: s + i for an int s, a list as given, None to continue. A
+    None entry of a list is a placeholder 0: the caller resets that robot without a seed
+    (`unseeded`), so that its stream continues."""
     if seed is None:
         return None
     if isinstance(seed, int | np.integer):
@@ -388,7 +390,16 @@ def seed_array(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | 
     seeds = list(seed)
     if len(seeds) != n:
         raise ValueError(f"seed list must have length num_envs={n}, got {len(seeds)}")
-    return np.array([draw_seed(s) for s in seeds], dtype=np.uint64)
+    return np.array([0 if s is None else draw_seed(s) for s in seeds], dtype=np.uint64)
+
+
+def unseeded(seed: int | Sequence[int | None] | None, n: int) -> np.ndarray | None:
+    """Where a list of per-robot seeds holds None (those robots' streams continue), as a bool
+    mask of shape (n,); None where there is no such entry (an int, None, or a list of ints)."""
+    if seed is None or isinstance(seed, int | np.integer | str | bytes):
+        return None
+    entries = np.array([s is None for s in seed], dtype=bool)
+    return entries if entries.any() else None
 
 
 #: The keys ``CableRobotEnv.reset(options=...)`` takes: options drawn or fixed per episode that

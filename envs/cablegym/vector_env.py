@@ -20,6 +20,7 @@ from cablegym.config import (
     pose_rows,
     resolve_aliases,
     seed_array,
+    unseeded,
     validate_action,
 )
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
@@ -151,7 +152,8 @@ class CableRobotVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i.
+        """Reset all sub-envs (or those in ``options["reset_mask"]``); seed s gives s + i to i,
+        a list gives sub-env i its entry (None: its stream continues, as with ``seed=None``).
 
         Besides ``reset_mask`` (a bool array of shape (num_envs,)), ``options`` may hold per-sub-env
         overrides for the episodes that start: ``"mass"``, the true masses (num_envs,), kg (a
@@ -188,14 +190,22 @@ class CableRobotVectorEnv(VectorEnv):
         pose = None
         if "init_pose" in options:
             pose = pose_rows("init_pose", options["init_pose"], self.num_envs)
-        obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
-        if mask is not None:
-            obs[:] = self._obs
-        rows = new_info_rows(self.num_envs)
-        self._core.reset(obs, rows, seeds=seeds, mask=mask, mass=mass, init_pose=pose)
+        obs = self._obs.copy()
+        rows = self._last_info.copy()
+        continuing = unseeded(seed, self.num_envs)
+        if continuing is None:
+            self._core.reset(obs, rows, seeds=seeds, mask=mask, mass=mass, init_pose=pose)
+        else:
+            # A None in the seed list: that sub-env's stream continues, as with seed=None.
+            chosen = np.ones(self.num_envs, dtype=bool) if mask is None else mask
+            for part, part_seeds in ((chosen & ~continuing, seeds), (chosen & continuing, None)):
+                if part.any():
+                    self._core.reset(
+                        obs, rows, seeds=part_seeds, mask=part, mass=mass, init_pose=pose
+                    )
         self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
-        self._obs = obs
-        self._last_info = rows
+        # The env keeps its own copies: the caller may change the arrays it is given.
+        self._obs, self._last_info = obs.copy(), rows.copy()
         reset = np.ones(self.num_envs, dtype=bool) if mask is None else mask
         return obs, decode_info(rows) | self._masks(reset)
 
@@ -236,8 +246,7 @@ class CableRobotVectorEnv(VectorEnv):
             info["final_info"], info["_final_info"] = final_info, done.copy()
         if self.autoreset_mode == AutoresetMode.DISABLED:
             self._needs_reset |= done
-        self._obs = obs
-        self._last_info = rows
+        self._obs, self._last_info = obs.copy(), rows.copy()
         return obs, reward, terminated, truncated, info
 
     def __getstate__(self) -> dict[str, Any]:
