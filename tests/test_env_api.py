@@ -320,7 +320,7 @@ def test_human_render_mode_steps_headless_and_says_once_that_it_shows_nothing():
 def test_vector_env_renders_its_sub_envs_in_one_image():
     envs = cablegym.CableRobotVectorEnv(3, render_mode="rgb_array")
     envs.reset(seed=0)
-    image = envs.render()
+    image = envs.render_tiles()
     assert image.shape == (480, 480, 3) and image.dtype == np.uint8  # 2 × 2 tiles of 240 px
     for r, c in [(0, 0), (0, 1), (1, 0)]:
         platform_centroid(image[r * 240 : (r + 1) * 240, c * 240 : (c + 1) * 240])

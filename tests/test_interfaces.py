@@ -135,10 +135,10 @@ def test_matplotlib_is_imported_only_when_an_env_first_renders():
         "envs = cablegym.CableRobotVectorEnv(2, render_mode='rgb_array')\n"
         "env.reset(seed=0)\n"
         "assert 'matplotlib' not in sys.modules\n"
-        "print(env.render().shape, envs.render().shape)\n"
+        "print(env.render().shape, envs.render()[1].shape, envs.render_tiles().shape)\n"
         "assert 'matplotlib' in sys.modules\n"
     )
-    assert fresh_python(code) == "(480, 480, 3) (240, 480, 3)"
+    assert fresh_python(code) == "(480, 480, 3) (480, 480, 3) (240, 480, 3)"
 
 
 def test_a_missing_attribute_of_cablegym_is_an_attribute_error():
@@ -330,7 +330,7 @@ def tiles(image, columns):
 def test_vector_render_tiles_every_sub_env():
     envs = cablegym.CableRobotVectorEnv(5, render_mode="rgb_array", init_pose_noise=0.1)
     envs.reset(seed=[0, 0, 1, 2, 3])
-    image = envs.render()
+    image = envs.render_tiles()
     assert image.shape == (2 * RENDER_TILE_SIZE, 3 * RENDER_TILE_SIZE, 3)
     cells = tiles(image, 3)
     np.testing.assert_array_equal(cells[0], cells[1])  # the same seed, the same picture
@@ -343,10 +343,46 @@ def test_vector_render_tiles_every_sub_env():
 def test_vector_render_draws_at_most_max_render_tiles():
     envs = cablegym.CableRobotVectorEnv(MAX_RENDER_TILES + 3, render_mode="rgb_array")
     envs.reset(seed=0)
-    image = envs.render()
+    image = envs.render_tiles()
     assert image.shape == (4 * RENDER_TILE_SIZE, 4 * RENDER_TILE_SIZE, 3)
     assert not any((cell == 255).all() for cell in tiles(image, 4))
-    assert cablegym.CableRobotVectorEnv(2).render() is None  # no render_mode
+    assert cablegym.CableRobotVectorEnv(2).render_tiles() is None  # no render_mode
+    assert cablegym.CableRobotVectorEnv(2).render() is None
+
+
+def test_vector_render_gives_each_sub_envs_frame_as_a_single_env_draws_it():
+    kwargs = {"task": "random", "init_pose_noise": 0.1, "render_mode": "rgb_array"}
+    envs = cablegym.CableRobotVectorEnv(3, **kwargs)
+    singles = [cablegym.CableRobotEnv(**kwargs) for _ in range(3)]
+    envs.reset(seed=4)
+    for i, env in enumerate(singles):
+        env.reset(seed=4 + i)
+    actions = np.zeros((3, 3), dtype=np.float32)
+    for _ in range(20):
+        envs.step(actions)
+        for env in singles:
+            env.step(actions[0])
+    frames = envs.render()
+    assert isinstance(frames, tuple) and len(frames) == 3
+    for frame, env in zip(frames, singles, strict=True):
+        np.testing.assert_array_equal(frame, env.render())
+
+
+def test_gymnasiums_vector_record_video_records_the_vector_env(tmp_path):
+    pytest.importorskip("moviepy")
+    from gymnasium.wrappers.vector import RecordVideo
+
+    folder = tmp_path / "videos"  # one that does not exist yet (else RecordVideo warns)
+    envs = RecordVideo(
+        cablegym.CableRobotVectorEnv(2, render_mode="rgb_array", episode_time=0.1),
+        str(folder),
+        episode_trigger=lambda episode: episode == 0,
+    )
+    envs.reset(seed=0)
+    for _ in range(12):  # past the 10-step episode: its video is written at the next reset
+        envs.step(np.zeros((2, 3), dtype=np.float32))
+    envs.close()
+    assert [p.suffix for p in folder.iterdir()] == [".mp4"]
 
 
 # The episode length is episode_time.

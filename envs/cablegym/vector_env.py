@@ -37,9 +37,9 @@ _MODES = {
 }
 
 
-#: Most sub-envs `CableRobotVectorEnv.render` draws (the first ones), in a near-square grid.
+#: Most sub-envs `CableRobotVectorEnv.render_tiles` draws (the first ones), in a near-square grid.
 MAX_RENDER_TILES = 16
-#: Side of one sub-env's tile, px (a batch of one robot is drawn at twice this).
+#: Side of one sub-env's tile, px (a batch of one robot, and `render`'s frames, are twice this).
 RENDER_TILE_SIZE = 240
 
 # Gymnasium's "_key" masks, one per entry of the decoded info.
@@ -73,7 +73,7 @@ class CableRobotVectorEnv(VectorEnv):
     | `num_envs`       | int           | 1           | Robots in the batch (4–14 KB each; one the allocator refuses is an InvalidParameterError naming it). |
     | `autoreset_mode` | AutoresetMode | `NEXT_STEP` | Gymnasium's autoreset mode (`NEXT_STEP`, `SAME_STEP` or `DISABLED`; a str names one by its value, `"SameStep"`, or its name in any case, `"same_step"`). |
     | `num_threads`    | int           | 0           | Worker threads, at most 1024 (0: one per core). Results do not depend on it. |
-    | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one image of the sub-envs (see `render`). |
+    | `render_mode`    | str or None   | None        | `"rgb_array"`: `render()` returns one frame per sub-env, `render_tiles()` one image of the first 16 (see each). |
     | `max_episode_steps` | int or None | None       | truncate after this many steps too (an integer >= 1; a `max_episode_steps` keyword of `gym.make_vec` lands here). |
 
     Sub-env i of a batch reset with seed s behaves exactly as a `CableRobotEnv` reset with seed
@@ -138,7 +138,8 @@ class CableRobotVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self._mode = _MODES[mode]
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
-        self._renderer: CableRobotRenderer | None = None
+        # By frame size: render's full frames and render_tiles' tiles.
+        self._renderers: dict[int, CableRobotRenderer] = {}
         self._last_info = new_info_rows(self.num_envs)
         # Observations of every sub-env, so that a first reset with a reset_mask has the others'.
         self._obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
@@ -292,32 +293,41 @@ class CableRobotVectorEnv(VectorEnv):
         """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
         return self._core.episode_metrics(i)
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """In ``"rgb_array"`` mode, one frame per sub-env, as Gymnasium's vector envs give them
+        (so that its vector ``RecordVideo`` records them): frame i is what a `CableRobotEnv` in
+        sub-env i's state draws (RGB uint8, 480 × 480 × 3: pose, cable tensions, reference path,
+        target, time). Drawing costs a few milliseconds per frame; `render_tiles` draws an
+        overview of the first few sub-envs in one image. None in any other mode.
+        """
+        if self.render_mode != "rgb_array":
+            return None
+        renderer = self._frame_renderer(2 * RENDER_TILE_SIZE)
+        episode_time = self._options["episode_time"]
+        path_times = np.linspace(0.0, episode_time, 400)
+        tensions = decode_info(self._last_info)["tension"]
+        frames = []
+        for i in range(self.num_envs):
+            pose, _, t = self._core.state(i)
+            path = self._core.reference_poses(i, path_times)[:, :2]
+            target = self._core.reference_poses(i, np.array([t]))[0]
+            frames.append(
+                renderer.render(pose, tensions[i], reference_path=path, target=target, time=t)
+            )
+        return tuple(frames)
+
+    def render_tiles(self) -> np.ndarray | None:
         """In ``"rgb_array"`` mode, one RGB image (uint8, rows × columns × 3) tiling the first
         min(num_envs, `MAX_RENDER_TILES` = 16) sub-envs row by row in a near-square grid (4 × 4
-        for 16), each a `RENDER_TILE_SIZE` = 240 px square frame as `CableRobotEnv` draws it
-        (pose, cable tensions, target, time); empty cells of the grid are white. A batch of one
-        robot gives one 480 px frame. None in any other mode.
-
-        Drawing costs a few milliseconds per tile. It is one image, not one frame per sub-env, so
-        Gymnasium's vector wrappers that expect the latter (``RecordVideo``,
-        ``HumanRendering``) do not apply.
+        for 16), each a `RENDER_TILE_SIZE` = 240 px square frame (pose, cable tensions, target,
+        time); empty cells of the grid are white. A batch of one robot gives one 480 px frame.
+        None in any other mode.
         """
         if self.render_mode != "rgb_array":
             return None
         count = min(self.num_envs, MAX_RENDER_TILES)
         size = 2 * RENDER_TILE_SIZE if count == 1 else RENDER_TILE_SIZE
-        if self._renderer is None:
-            from cablegym.rendering import CableRobotRenderer
-
-            config = self._core.config
-            self._renderer = CableRobotRenderer(
-                np.array(config["anchors"]),
-                np.array(config["attachments"]),
-                tau_max=config["tension_max"],
-                width=size,
-                height=size,
-            )
+        renderer = self._frame_renderer(size)
         columns = math.ceil(math.sqrt(count))
         rows = math.ceil(count / columns)
         image = np.full((rows * size, columns * size, 3), 255, dtype=np.uint8)
@@ -325,15 +335,32 @@ class CableRobotVectorEnv(VectorEnv):
         for i in range(count):
             pose, _, t = self._core.state(i)
             target = self._core.reference_poses(i, np.array([t]))[0]
-            frame = self._renderer.render(pose, tensions[i], target=target, time=t)
+            frame = renderer.render(pose, tensions[i], target=target, time=t)
             r, c = divmod(i, columns)
             image[r * size : (r + 1) * size, c * size : (c + 1) * size] = frame
         return image
 
+    def _frame_renderer(self, size: int) -> CableRobotRenderer:
+        """The renderer of ``size`` px square frames of this env's robot (made on first use)."""
+        renderer = self._renderers.get(size)
+        if renderer is None:
+            from cablegym.rendering import CableRobotRenderer
+
+            config = self._core.config
+            renderer = CableRobotRenderer(
+                np.array(config["anchors"]),
+                np.array(config["attachments"]),
+                tau_max=config["tension_max"],
+                width=size,
+                height=size,
+            )
+            self._renderers[size] = renderer
+        return renderer
+
     def close_extras(self, **kwargs: Any) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers = {}
 
     def _masses(self, value: Any) -> np.ndarray:
         """reset's ``options["mass"]`` as a (num_envs,) float64 array; a number is every
