@@ -359,8 +359,12 @@ def test_a_reset_mass_or_pose_is_refused_with_the_constructors_range_and_the_use
     with pytest.raises(InvalidShapeError, match=r"must have shape \(3,\), one pose .*got \(2,\)$"):
         env.reset(options={"init_pose": [0.0, 0.0]})
     envs = cablegym.CableRobotVectorEnv(2)
-    with pytest.raises(InvalidShapeError, match=r"shape \(2, 3\), a pose per sub-env .*got \(3,\)"):
-        envs.reset(options={"init_pose": [0.0, 0.0, 0.0]})
+    with pytest.raises(InvalidShapeError, match=r"or \(2, 3\), one each .*got \(3, 2\)"):
+        envs.reset(options={"init_pose": [[0.0, 0.0]] * 3})
+    # One pose is every sub-env's, as one number is every sub-env's mass.
+    obs, _ = envs.reset(options={"init_pose": [0.05, -0.02, 0.1]})
+    np.testing.assert_array_equal(obs[0], obs[1])
+    assert not np.array_equal(obs[0], envs.reset(seed=0)[0][0])
 
 
 def test_a_refused_reset_leaves_the_running_episode_and_np_random_as_they_were():

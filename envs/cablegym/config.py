@@ -448,18 +448,21 @@ def check_reset_options(options: Any) -> dict[str, Any]:
 
 
 def pose_rows(name: str, value: Any, n: int) -> np.ndarray:
-    """An (n, 3) float64 array of poses (one pose for n = 1); TypeError if not numbers,
-    InvalidShapeError for another count (the core checks the values)."""
+    """An (n, 3) float64 array of poses (one pose, shape (3,), is every robot's, as a number
+    is every sub-env's mass); TypeError if not numbers, InvalidShapeError for another count (the
+    core checks the values)."""
     try:
         rows = np.array(value, dtype=np.float64, ndmin=2)
     except (TypeError, ValueError):
         raise TypeError(f"option {name} must be poses [x, y, phi] of numbers") from None
-    if rows.size != 3 * n:
-        want = "(3,), one pose" if n == 1 else f"({n}, 3), a pose per sub-env"
+    if rows.shape == (1, 3):
+        return np.repeat(rows, n, axis=0)
+    if rows.shape != (n, 3):
+        want = "(3,), one pose" if n == 1 else f"(3,), every sub-env's, or ({n}, 3), one each"
         raise _core.InvalidShapeError(
             f"{name} must have shape {want} (x, y, phi), got {np.shape(value)}"
         )
-    return rows.reshape(n, 3)
+    return rows
 
 
 def episode_options(env_kwargs: dict[str, Any], options: dict[str, Any]) -> dict[str, Any] | None:

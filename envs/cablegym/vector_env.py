@@ -159,7 +159,8 @@ class CableRobotVectorEnv(VectorEnv):
         Besides ``reset_mask`` (a bool array of shape (num_envs,)), ``options`` may hold per-sub-env
         overrides for the episodes that start: ``"mass"``, the true masses (num_envs,), kg (a
         number sets every sub-env's), and
-        ``"init_pose"``, absolute starting poses (num_envs, 3), m, m, rad, inside ``workspace``,
+        ``"init_pose"``, absolute starting poses (num_envs, 3), m, m, rad, inside ``workspace``
+        (one pose (3,) sets every sub-env's),
         each replacing that episode's draw (still drawn, so the streams stay aligned; NaN, or a
         row of NaN, keeps the draw). Only the entries of the sub-envs being reset are read.
         Other per-episode option overrides are `CableRobotEnv.reset`'s.
