@@ -283,3 +283,40 @@ def test_an_episode_end_carries_its_true_mass_and_length_for_vec_monitor():
         drawn = cablegym.CableRobotEnv(**kwargs).reset(seed=4 + i)[1]["mass"]
         assert info["episode"]["mass"] == pytest.approx(drawn - 1.0)
         assert info["episode"]["time"] == pytest.approx(0.3)
+
+
+def test_rgb_array_images_are_the_vector_envs_frames_after_auto_resets_too():
+    kwargs = {**KWARGS, "render_mode": "rgb_array"}
+    env = CableRobotVecEnv(2, **kwargs)
+    reference = cablegym.CableRobotVectorEnv(2, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
+    env.seed(3)
+    env.reset()
+    reference.reset(seed=3)
+    actions = np.zeros((2, 3), dtype=np.float32)
+    for _ in range(31):  # past the 30-step episodes' end
+        env.step(actions)
+        reference.step(actions)
+    for image, frame in zip(env.get_images(), reference.render(), strict=True):
+        np.testing.assert_array_equal(image, frame)
+    assert env.render().shape == (960, 480, 3)  # SB3 tiles the two, one above the other
+    assert CableRobotVecEnv(2).get_images() == [None, None]
+    with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
+        CableRobotVecEnv(2, render_mode="human")
+    env.close()
+
+
+def test_vec_video_recorder_records_the_vec_env(tmp_path):
+    pytest.importorskip("moviepy")
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    env = VecVideoRecorder(
+        CableRobotVecEnv(2, render_mode="rgb_array", **KWARGS),
+        str(tmp_path),
+        record_video_trigger=lambda step: step == 0,
+        video_length=5,
+    )
+    env.reset()
+    for _ in range(6):
+        env.step(np.zeros((2, 3), dtype=np.float32))
+    env.close()
+    assert [p.suffix for p in tmp_path.iterdir()] == [".mp4"]

@@ -328,7 +328,6 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             np.empty(1, dtype=bool),
             np.empty(1, dtype=bool),
         )
-        self._path: np.ndarray | None = None
         self._done = False
 
     def __deepcopy__(self, memo: dict[int, Any]) -> CableRobotEnv:
@@ -408,7 +407,6 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 generator.bit_generator.state = state
             raise
         self._core, self._rows, self._episode_options = core, rows, episode
-        self._path = None
         self._done = False
         if self.render_mode == "human":
             self.render()
@@ -471,24 +469,12 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             return None
         if self.render_mode == "human" and not self._can_show():
             return None
-        if self._renderer is None:
-            from cablegym.rendering import CableRobotRenderer
+        from cablegym.rendering import draw_robot, robot_renderer
 
-            config = self._env_core.config
-            self._renderer = CableRobotRenderer(
-                np.array(config["anchors"]),
-                np.array(config["attachments"]),
-                tau_max=config["tension_max"],
-            )
-        pose, _, t = self._core.state(0)
-        if self._path is None:
-            times = np.linspace(0.0, self._options["episode_time"], 400)
-            self._path = self._core.reference_poses(0, times)[:, :2]
-        target = self._core.reference_poses(0, np.array([t]))[0]
+        if self._renderer is None:
+            self._renderer = robot_renderer(self._env_core.config)
         tension = decode_info(self._rows)["tension"][0]
-        frame = self._renderer.render(
-            pose, tension, reference_path=self._path, target=target, time=t
-        )
+        frame = draw_robot(self._renderer, self._core, 0, tension, self._options["episode_time"])
         if self.render_mode == "human":
             self._renderer.show(frame, self.metadata["render_fps"])
             return None

@@ -12,6 +12,8 @@ and times in seconds. World frame: x to the right, y up.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.axes import Axes
@@ -387,3 +389,32 @@ class CableRobotRenderer:
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError("the renderer is closed")
+
+
+def robot_renderer(config: dict[str, Any], size: int = 480) -> CableRobotRenderer:
+    """A renderer of ``size`` px square frames of the robot of a core's ``config``: its anchors,
+    attachments and ``tension_max`` (the top of the tension colours)."""
+    return CableRobotRenderer(
+        np.array(config["anchors"]),
+        np.array(config["attachments"]),
+        tau_max=config["tension_max"],
+        width=size,
+        height=size,
+    )
+
+
+def draw_robot(
+    renderer: CableRobotRenderer,
+    core: Any,
+    i: int,
+    tension: np.ndarray,
+    episode_time: float | None = None,
+) -> np.ndarray:
+    """Robot ``i`` of a `cablegym._core.BatchCore` as `CableRobotEnv` draws it: its pose,
+    ``tension`` (N), target and time, and, given ``episode_time`` (s), its reference path."""
+    pose, _, t = core.state(i)
+    path = None
+    if episode_time is not None:
+        path = core.reference_poses(i, np.linspace(0.0, episode_time, 400))[:, :2]
+    target = core.reference_poses(i, np.array([t]))[0]
+    return renderer.render(pose, tension, reference_path=path, target=target, time=t)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -20,6 +20,10 @@ from cablegym.config import (
     validate_action,
 )
 from cablegym.core_io import decode_info, new_info_rows, single_spaces
+
+if TYPE_CHECKING:
+    # Imported where first drawn (`get_images`): SB3 training never imports matplotlib.
+    from cablegym.rendering import CableRobotRenderer
 
 # The sub-envs' own methods that `CableRobotVecEnv.env_method` calls once per index: the
 # VecEnv's methods of these names take the sub-env's index.
@@ -51,25 +55,37 @@ class CableRobotVecEnv(VecEnv):
     refuses them (AttributeError) rather than run them once per index. ``get_attr(name,
     indices)`` gives this VecEnv's attribute once per index (the sub-envs share every option
     and space); ``set_attr`` raises AttributeError (the options are fixed at construction).
-    This VecEnv does not render: ``render_mode`` is None, ``get_images`` gives None per sub-env
-    and ``render()`` warns (SB3's "no render_mode") and returns None
-    (`cablegym.CableRobotVectorEnv` renders a batch). Pickling and `copy.deepcopy` copy the
+    With ``render_mode="rgb_array"``, ``get_images()`` gives each sub-env's frame as
+    `CableRobotEnv` draws it (480 × 480 RGB, a few milliseconds each) and SB3's ``render()``
+    tiles them (and ``VecVideoRecorder`` records them); with the default None it draws nothing
+    (``get_images`` gives None per sub-env). Pickling and `copy.deepcopy` copy the
     whole batch (its `snapshot`, the pending seeds): the copy steps on as the original would.
     """
 
     def __init__(
-        self, num_envs: int = 1, *, num_threads: int = 0, step_info: bool = True, **env_kwargs: Any
+        self,
+        num_envs: int = 1,
+        *,
+        num_threads: int = 0,
+        step_info: bool = True,
+        render_mode: str | None = None,
+        **env_kwargs: Any,
     ) -> None:
         if not isinstance(step_info, bool):
             raise TypeError(f"step_info must be a bool, got {type(step_info).__name__}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         check_option_names(env_kwargs, "CableRobotVecEnv.__init__")
         env_kwargs = resolve_aliases(own_options(env_kwargs), stacklevel=2)
         # Not `_options`: SB3's VecEnv keeps its per-env reset options there.
         self._env_options = env_options(**env_kwargs)
         self._core = new_core(num_envs, None, num_threads, self._env_options)
         obs_space, act_space = single_spaces(self._core)
-        self.render_mode: str | None = None  # read by VecEnv.__init__ (which warns without it)
+        self.render_mode = render_mode  # read by VecEnv.__init__ (which warns without it)
         super().__init__(int(num_envs), obs_space, act_space)
+        # Each sub-env's last tensions, for get_images (kept only where it draws).
+        self._tension = np.zeros((self.num_envs, 4))
+        self._renderer: CableRobotRenderer | None = None
         self._actions: np.ndarray | None = None
         self._step_info = step_info
         self._info_base_reward = bool(self._env_options["reward_relative_to_base"])
@@ -93,7 +109,10 @@ class CableRobotVecEnv(VecEnv):
         self._core.reset(obs, rows, seeds=seeds)
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = self._step_infos(decode_info(rows))
+        decoded = decode_info(rows)
+        self.reset_infos = self._step_infos(decoded)
+        if self.render_mode is not None:
+            self._tension = decoded["tension"].copy()
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -132,6 +151,9 @@ class CableRobotVecEnv(VecEnv):
             reset_infos = self._step_infos(decode_info(reset_rows[ended]))
             for i, info in zip(ended, reset_infos, strict=True):
                 self.reset_infos[i] = info
+            rows = reset_rows
+        if self.render_mode is not None:
+            self._tension = decode_info(rows)["tension"].copy()
         return obs, reward, dones, infos
 
     def _step_infos(self, decoded: dict[str, np.ndarray]) -> list[dict[str, Any]]:
@@ -147,7 +169,10 @@ class CableRobotVecEnv(VecEnv):
         return infos
 
     def close(self) -> None:
-        """Nothing to release: the batch lives in Rust and is freed with this object."""
+        """Closes the renderer, if any (the batch lives in Rust and is freed with this object)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
         """Seeds ``seed + i`` for sub-env i at the next reset (None: a random ``seed``).
@@ -214,7 +239,17 @@ class CableRobotVecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]
+        if self.render_mode is None:
+            return [None for _ in range(self.num_envs)]
+        from cablegym.rendering import draw_robot, robot_renderer
+
+        if self._renderer is None:
+            self._renderer = robot_renderer(self._core.config)
+        episode_time = self._env_options["episode_time"]
+        return [
+            draw_robot(self._renderer, self._core, i, self._tension[i], episode_time)
+            for i in range(self.num_envs)
+        ]
 
     def __getstate__(self) -> dict[str, Any]:
         # The Rust batch does not pickle; its snapshot does, and the constructor's arguments
@@ -225,6 +260,7 @@ class CableRobotVecEnv(VecEnv):
                 "num_envs": self.num_envs,
                 "num_threads": self._num_threads,
                 "step_info": self._step_info,
+                "render_mode": self.render_mode,
                 **self.env_kwargs,
             },
             "snapshot": self.snapshot(),

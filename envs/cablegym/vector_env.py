@@ -303,18 +303,15 @@ class CableRobotVectorEnv(VectorEnv):
         """
         if self.render_mode != "rgb_array":
             return None
+        from cablegym.rendering import draw_robot
+
         renderer = self._frame_renderer(2 * RENDER_TILE_SIZE)
-        episode_time = self._options["episode_time"]
-        path_times = np.linspace(0.0, episode_time, 400)
         tensions = decode_info(self._last_info)["tension"]
-        frames = []
-        for i in range(self.num_envs):
-            pose, _, t = self._core.state(i)
-            path = self._core.reference_poses(i, path_times)[:, :2]
-            target = self._core.reference_poses(i, np.array([t]))[0]
-            frames.append(
-                renderer.render(pose, tensions[i], reference_path=path, target=target, time=t)
-            )
+        episode_time = self._options["episode_time"]
+        frames = [
+            draw_robot(renderer, self._core, i, tensions[i], episode_time)
+            for i in range(self.num_envs)
+        ]
         return tuple(frames)
 
     def render_tiles(self) -> np.ndarray | None:
@@ -326,6 +323,8 @@ class CableRobotVectorEnv(VectorEnv):
         """
         if self.render_mode != "rgb_array":
             return None
+        from cablegym.rendering import draw_robot
+
         count = min(self.num_envs, MAX_RENDER_TILES)
         size = 2 * RENDER_TILE_SIZE if count == 1 else RENDER_TILE_SIZE
         renderer = self._frame_renderer(size)
@@ -334,9 +333,7 @@ class CableRobotVectorEnv(VectorEnv):
         image = np.full((rows * size, columns * size, 3), 255, dtype=np.uint8)
         tensions = decode_info(self._last_info)["tension"]
         for i in range(count):
-            pose, _, t = self._core.state(i)
-            target = self._core.reference_poses(i, np.array([t]))[0]
-            frame = renderer.render(pose, tensions[i], target=target, time=t)
+            frame = draw_robot(renderer, self._core, i, tensions[i])
             r, c = divmod(i, columns)
             image[r * size : (r + 1) * size, c * size : (c + 1) * size] = frame
         return image
@@ -345,17 +342,9 @@ class CableRobotVectorEnv(VectorEnv):
         """The renderer of ``size`` px square frames of this env's robot (made on first use)."""
         renderer = self._renderers.get(size)
         if renderer is None:
-            from cablegym.rendering import CableRobotRenderer
+            from cablegym.rendering import robot_renderer
 
-            config = self._core.config
-            renderer = CableRobotRenderer(
-                np.array(config["anchors"]),
-                np.array(config["attachments"]),
-                tau_max=config["tension_max"],
-                width=size,
-                height=size,
-            )
-            self._renderers[size] = renderer
+            renderer = self._renderers[size] = robot_renderer(self._core.config, size)
         return renderer
 
     def close_extras(self, **kwargs: Any) -> None:
