@@ -356,8 +356,18 @@ def test_diverging_step_terminates_with_the_last_finite_state(torque_scale):
         (lambda: CableRobotVecEnv(2, num_threads=1.5), TypeError, "num_threads must be an integer"),
         (
             lambda: CableRobotVecEnv(2, num_threads=-1),
-            ValueError,
-            r"num_threads must be an integer in \[0, 1024\]",
+            InvalidParameterError,
+            r"invalid num_threads = -1: expected an integer in \[0, 1024\]",
+        ),
+        (
+            lambda: CableRobotVecEnv(2, num_threads=2**64),
+            InvalidParameterError,
+            r"invalid num_threads = 18446744073709551616: expected an integer in \[0, 1024\]",
+        ),
+        (
+            lambda: cablegym.CableRobotVectorEnv(2**64),
+            InvalidParameterError,
+            r"invalid num_envs = 18446744073709551616: expected fewer robots",
         ),
         (
             lambda: cablegym.CableRobotVectorEnv(2, num_threads=1025),
@@ -412,18 +422,27 @@ def test_the_single_env_takes_a_numpy_integer_seed_as_the_vector_env_does(seed):
     np.testing.assert_array_equal(obs, env.reset(seed=3)[0])
 
 
-def test_a_batch_too_large_to_allocate_names_num_envs_instead_of_aborting_python():
-    # Under a 3 GiB address-space limit, 10 million robots (about 33 GiB) cannot be allocated;
-    # the allocator's failure must come back as an error, not abort the interpreter.
+@pytest.mark.parametrize(
+    ("num_envs", "options"),
+    [
+        # About 33 GiB for the robots themselves.
+        (10**7, ""),
+        # 1.5 GiB for the robots, as much again for their delay lines and history buffers.
+        (400_000, "history_length=32, measurement_delay=0.05"),
+    ],
+)
+def test_a_batch_too_large_to_allocate_names_num_envs_instead_of_aborting_python(num_envs, options):
+    # Under a 3 GiB address-space limit the batch cannot be allocated; the allocator's failure
+    # must come back as an error, not abort the interpreter midway through the robots.
     code = (
         "import resource\n"
         "resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))\n"
         "import cablegym\n"
         "try:\n"
-        "    cablegym.CableRobotVectorEnv(num_envs=10**7, num_threads=1)\n"
+        f"    cablegym.CableRobotVectorEnv(num_envs={num_envs}, num_threads=1, {options})\n"
         "except cablegym.InvalidParameterError as refused:\n"
         "    print(refused)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert "num_envs = 10000000" in out.stdout and "fewer robots" in out.stdout
+    assert f"num_envs = {num_envs}" in out.stdout and "fewer robots" in out.stdout

@@ -252,3 +252,30 @@ def test_distribute_tensions_takes_only_numbers_as_tension_bounds(bound):
     zero = np.zeros(3)
     with pytest.raises(TypeError, match=f"{bound} must be a number"):
         cablegym.distribute_tensions(zero, zero, zero, **{bound: True})
+
+
+def test_a_reference_file_changed_after_construction_changes_no_env(tmp_path):
+    path = tmp_path / "reference.csv"
+    path.write_text("t,x,y,phi\n0,0,0,0\n2,0.05,0,0\n")
+    env = cablegym.CableRobotEnv(task="custom", reference=path)
+    unchanged = cablegym.CableRobotEnv(task="custom", reference=path)
+    path.write_text("t,x,y,phi\n0,0,0,0\n2,0.2,0,0\n")
+    for each in (env, unchanged):
+        each.reset(seed=0)
+    copied = copy.deepcopy(env)
+    path.unlink()
+    for each in (env, unchanged):
+        each.reset(seed=0, options={"mass": (2.0, 3.0)})
+    copied.reset(seed=0, options={"mass": (2.0, 3.0)})
+    action = np.zeros(3, dtype=np.float32)
+    for _ in range(30):
+        expected = unchanged.step(action)[0]
+        np.testing.assert_array_equal(env.step(action)[0], expected)
+        np.testing.assert_array_equal(copied.step(action)[0], expected)
+
+
+def test_an_option_that_is_not_a_sequence_is_refused_naming_it():
+    with pytest.raises(TypeError, match="anchors"):
+        cablegym.CableRobotEnv(anchors=(point for point in TRAPEZOID))
+    with pytest.raises(TypeError, match="mass"):
+        cablegym.CableRobotVectorEnv(2, mass=(m for m in (1.5, 2.5)))

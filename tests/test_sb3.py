@@ -1,6 +1,7 @@
 """cablegym.sb3.CableRobotVecEnv: the stable-baselines3 VecEnv protocol, wrappers and training."""
 
 import copy
+import pickle
 import warnings
 
 import numpy as np
@@ -299,6 +300,9 @@ def test_rgb_array_images_are_the_vector_envs_frames_after_auto_resets_too():
     for image, frame in zip(env.get_images(), reference.render(), strict=True):
         np.testing.assert_array_equal(image, frame)
     assert env.render().shape == (960, 480, 3)  # SB3 tiles the two, one above the other
+    for copied in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        for image, frame in zip(copied.get_images(), reference.render(), strict=True):
+            np.testing.assert_array_equal(image, frame)
     assert CableRobotVecEnv(2).get_images() == [None, None]
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
         CableRobotVecEnv(2, render_mode="human")

@@ -103,6 +103,20 @@ def test_a_none_in_the_seed_list_continues_that_sub_envs_stream():
     assert info["mass"][0] == seeded_info["mass"]
 
 
+def test_a_refused_reset_with_a_none_in_the_seed_list_leaves_every_sub_env_as_it_was():
+    # The seeded and the continuing sub-envs reset in two parts; a pose the second refuses
+    # puts the first back too.
+    envs = cablegym.CableRobotVectorEnv(3, **RANDOM_TASK)
+    envs.reset(seed=5)
+    for _ in range(3):
+        envs.step(np.zeros((3, 3), dtype=np.float32))
+    before = envs.snapshot()
+    poses = [[0.0, 0.0, 0.0], [50.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    with pytest.raises(cablegym.InvalidParameterError, match="init_pose"):
+        envs.reset(seed=[100, None, 102], options={"init_pose": poses})
+    assert envs.snapshot()["core"] == before["core"]
+
+
 def test_arrays_the_caller_changes_in_place_change_nothing_in_the_env():
     # A masked reset gives the other sub-envs' observations as they were, whatever the caller
     # did to the arrays the env returned.

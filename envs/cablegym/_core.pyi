@@ -13,6 +13,7 @@ __all__ = [
     "EXPERIMENTS",
     "INFO_BASE_REWARD",
     "INFO_DIM",
+    "MAX_THREADS",
     "INFO_INFEASIBLE_TICKS",
     "INFO_MASS",
     "INFO_MEASUREMENT_DELAY",
@@ -132,6 +133,7 @@ def run_experiment(
 ) -> dict[str, Any]: ...
 
 INFO_DIM: int
+MAX_THREADS: int
 INFO_TENSION: int
 INFO_TRACKING_ERROR: int
 INFO_REWARD_TERMS: int

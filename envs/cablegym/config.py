@@ -8,7 +8,6 @@ is drawn per episode), exported as ``_core.OPTION_SPECS``.
 
 from __future__ import annotations
 
-import copy
 import difflib
 import inspect
 import math
@@ -202,10 +201,24 @@ def _check_type(name: str, annotation: Any, value: Any, none_ok: bool = False) -
 
 
 def own_options(kwargs: dict[str, Any]) -> dict[str, Any]:
-    """``kwargs`` with every value copied, so that an env's options are its own: an array or
-    list (``anchors``, ``reference``) the caller changes later must not change the episodes the
-    env starts, its pickles or its copies."""
-    return copy.deepcopy(kwargs)
+    """``kwargs`` as the env's own: arrays, lists, tuples and dicts copied, and a ``reference``
+    CSV read once, so that what the caller changes later (an ``anchors`` array, the file) does
+    not change the episodes the env starts, its pickles or its copies. Other values are kept as
+    given, for validation to name what is wrong with them."""
+    out = {name: _own_copy(value) for name, value in kwargs.items()}
+    if isinstance(out.get("reference"), str | os.PathLike):
+        out["reference"] = load_reference(out["reference"])
+    return out
+
+
+def _own_copy(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if type(value) in (list, tuple):  # a subclass (a named tuple) is kept as given
+        return type(value)(_own_copy(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _own_copy(v) for k, v in value.items()}
+    return value
 
 
 def resolve_aliases(kwargs: dict[str, Any], stacklevel: int = 2) -> dict[str, Any]:
@@ -344,9 +357,12 @@ def new_core(num_envs: int, seed: int | None, num_threads: int, options: dict[st
     _check_integer("num_threads", num_threads)
     if num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    if num_threads < 0:
-        raise ValueError(
-            f"num_threads must be an integer in [0, 1024] (0: one per core), got {num_threads!r}"
+    if num_envs >= 2**63:  # past any index; the core refuses what memory cannot hold
+        raise _core.InvalidParameterError(f"invalid num_envs = {num_envs}: expected fewer robots")
+    if not 0 <= num_threads <= _core.MAX_THREADS:
+        raise _core.InvalidParameterError(
+            f"invalid num_threads = {num_threads}: expected an integer in "
+            f"[0, {_core.MAX_THREADS}] (0: one per core)"
         )
     return _core.BatchCore(int(num_envs), draw_seed(seed), options, int(num_threads))
 
@@ -448,9 +464,9 @@ def check_reset_options(options: Any) -> dict[str, Any]:
 
 
 def pose_rows(name: str, value: Any, n: int) -> np.ndarray:
-    """An (n, 3) float64 array of poses (one pose, shape (3,), is every robot's, as a number
-    is every sub-env's mass); TypeError if not numbers, InvalidShapeError for another count (the
-    core checks the values)."""
+    """An (n, 3) float64 array of poses (one pose, shape (3,) or (1, 3), is every robot's, as a
+    number is every sub-env's mass); TypeError if not numbers, InvalidShapeError for another
+    count (the core checks the values)."""
     try:
         rows = np.array(value, dtype=np.float64, ndmin=2)
     except (TypeError, ValueError):

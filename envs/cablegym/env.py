@@ -318,6 +318,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.observation_space, self.action_space = single_spaces(self._core)
         self.render_mode = render_mode
         self._renderer: CableRobotRenderer | None = None
+        self._path: np.ndarray | None = None
         # Whether "human" frames can be shown: unknown until the first one.
         self._shows_human: bool | None = None
         self._rows = new_info_rows(1)
@@ -407,6 +408,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 generator.bit_generator.state = state
             raise
         self._core, self._rows, self._episode_options = core, rows, episode
+        self._path = None
         self._done = False
         if self.render_mode == "human":
             self.render()
@@ -469,12 +471,14 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             return None
         if self.render_mode == "human" and not self._can_show():
             return None
-        from cablegym.rendering import draw_robot, robot_renderer
+        from cablegym.rendering import draw_robot, reference_path, robot_renderer
 
         if self._renderer is None:
             self._renderer = robot_renderer(self._env_core.config)
+        if self._path is None:  # the episode's, drawn at every frame
+            self._path = reference_path(self._core, 0, self._options["episode_time"])
         tension = decode_info(self._rows)["tension"][0]
-        frame = draw_robot(self._renderer, self._core, 0, tension, self._options["episode_time"])
+        frame = draw_robot(self._renderer, self._core, 0, tension, self._path)
         if self.render_mode == "human":
             self._renderer.show(frame, self.metadata["render_fps"])
             return None

@@ -403,18 +403,20 @@ def robot_renderer(config: dict[str, Any], size: int = 480) -> CableRobotRendere
     )
 
 
+def reference_path(core: Any, i: int, episode_time: float) -> np.ndarray:
+    """Robot ``i``'s reference positions (400, 2) over an episode of ``episode_time`` s."""
+    return core.reference_poses(i, np.linspace(0.0, episode_time, 400))[:, :2]
+
+
 def draw_robot(
     renderer: CableRobotRenderer,
     core: Any,
     i: int,
     tension: np.ndarray,
-    episode_time: float | None = None,
+    path: np.ndarray | None = None,
 ) -> np.ndarray:
     """Robot ``i`` of a `cablegym._core.BatchCore` as `CableRobotEnv` draws it: its pose,
-    ``tension`` (N), target and time, and, given ``episode_time`` (s), its reference path."""
+    ``tension`` (N), target and time, and its `reference_path` where given."""
     pose, _, t = core.state(i)
-    path = None
-    if episode_time is not None:
-        path = core.reference_poses(i, np.linspace(0.0, episode_time, 400))[:, :2]
     target = core.reference_poses(i, np.array([t]))[0]
     return renderer.render(pose, tension, reference_path=path, target=target, time=t)

@@ -241,13 +241,19 @@ class CableRobotVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         if self.render_mode is None:
             return [None for _ in range(self.num_envs)]
-        from cablegym.rendering import draw_robot, robot_renderer
+        from cablegym.rendering import draw_robot, reference_path, robot_renderer
 
         if self._renderer is None:
             self._renderer = robot_renderer(self._core.config)
         episode_time = self._env_options["episode_time"]
         return [
-            draw_robot(self._renderer, self._core, i, self._tension[i], episode_time)
+            draw_robot(
+                self._renderer,
+                self._core,
+                i,
+                self._tension[i],
+                reference_path(self._core, i, episode_time),
+            )
             for i in range(self.num_envs)
         ]
 
@@ -266,6 +272,7 @@ class CableRobotVecEnv(VecEnv):
             "snapshot": self.snapshot(),
             "seeds": list(self._seeds),
             "reset_infos": self.reset_infos,
+            "tension": self._tension.copy(),
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -273,6 +280,7 @@ class CableRobotVecEnv(VecEnv):
         self.restore(state["snapshot"])
         self._seeds = state["seeds"]
         self.reset_infos = state["reset_infos"]
+        self._tension = state["tension"]
 
     def snapshot(self) -> bytes:
         """Every robot's state, episode draws, clock, random streams and metrics, as bytes.
@@ -286,7 +294,8 @@ class CableRobotVecEnv(VecEnv):
 
     def restore(self, state: bytes) -> None:
         """Continue from a `snapshot` of a CableRobotVecEnv with the same options and
-        ``num_envs`` (``num_threads`` may differ); pending seeds are dropped.
+        ``num_envs`` (``num_threads`` may differ); pending seeds are dropped. The snapshot holds
+        no cable tensions: `get_images` draws this env's last ones until the next step.
 
         Raises `cablegym.InvalidParameterError` or `cablegym.InvalidShapeError` for anything
         else, leaving the env as it was.

@@ -198,13 +198,22 @@ class CableRobotVectorEnv(VectorEnv):
         if continuing is None:
             self._core.reset(obs, rows, seeds=seeds, mask=mask, mass=mass, init_pose=pose)
         else:
-            # A None in the seed list: that sub-env's stream continues, as with seed=None.
+            # A None in the seed list: that sub-env's stream continues, as with seed=None. Two
+            # resets, so the batch is put back should the second refuse its sub-envs' options.
             chosen = np.ones(self.num_envs, dtype=bool) if mask is None else mask
-            for part, part_seeds in ((chosen & ~continuing, seeds), (chosen & continuing, None)):
-                if part.any():
-                    self._core.reset(
-                        obs, rows, seeds=part_seeds, mask=part, mass=mass, init_pose=pose
-                    )
+            before = self._core.snapshot()
+            try:
+                for part, part_seeds in (
+                    (chosen & ~continuing, seeds),
+                    (chosen & continuing, None),
+                ):
+                    if part.any():
+                        self._core.reset(
+                            obs, rows, seeds=part_seeds, mask=part, mass=mass, init_pose=pose
+                        )
+            except Exception:
+                self._core.restore(before)
+                raise
         self._needs_reset[:] = False if mask is None else self._needs_reset & ~mask
         # The env keeps its own copies: the caller may change the arrays it is given.
         self._obs, self._last_info = obs.copy(), rows.copy()
@@ -303,13 +312,15 @@ class CableRobotVectorEnv(VectorEnv):
         """
         if self.render_mode != "rgb_array":
             return None
-        from cablegym.rendering import draw_robot
+        from cablegym.rendering import draw_robot, reference_path
 
         renderer = self._frame_renderer(2 * RENDER_TILE_SIZE)
         tensions = decode_info(self._last_info)["tension"]
         episode_time = self._options["episode_time"]
         frames = [
-            draw_robot(renderer, self._core, i, tensions[i], episode_time)
+            draw_robot(
+                renderer, self._core, i, tensions[i], reference_path(self._core, i, episode_time)
+            )
             for i in range(self.num_envs)
         ]
         return tuple(frames)

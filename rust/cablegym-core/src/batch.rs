@@ -239,8 +239,10 @@ impl Batch {
             )
         };
         let nominal = cfg.nominal_params();
-        let mut robots = reserve_robots(n)?;
-        for i in 0..n {
+        let first = new_robot(&cfg, &nominal, seed)?;
+        let mut robots = reserve_robots(n, &first)?;
+        robots.push(first);
+        for i in 1..n {
             robots.push(new_robot(&cfg, &nominal, seed.wrapping_add(i as u64))?);
         }
         Ok(Batch {
@@ -1257,18 +1259,29 @@ fn end_step(
     Ok(())
 }
 
-/// Room for `n` robots, or an error naming `num_envs` where the allocator refuses it: an
-/// allocation failure would otherwise abort the process (and the Python holding it).
-fn reserve_robots(n: usize) -> Result<Vec<Robot>> {
-    let mut robots = Vec::new();
-    robots.try_reserve_exact(n).map_err(|_| {
-        let gib = n as f64 * std::mem::size_of::<Robot>() as f64 / f64::from(1u32 << 30);
+/// Room for `n` robots like `first`, or an error naming `num_envs` where the allocator refuses
+/// it: an allocation failure would otherwise abort the process (and the Python holding it).
+/// Besides the robots themselves, the allocator is asked once (and the block given back) for
+/// what their buffers (delay lines, history, shadows) take, measured by `first`'s serialised
+/// size, so that a batch refused for them is refused here rather than midway.
+fn reserve_robots(n: usize, first: &Robot) -> Result<Vec<Robot>> {
+    let inline = std::mem::size_of::<Robot>();
+    let buffers = postcard::to_allocvec(first).map_or(0, |bytes| bytes.len());
+    let refused = |bytes: f64| {
+        let gib = bytes / f64::from(1u32 << 30);
         Error::invalid(
             "num_envs",
             n,
-            &format!("fewer robots: {gib:.1} GiB for the robots alone could not be allocated"),
+            &format!("fewer robots: the {gib:.1} GiB they take could not be allocated"),
         )
-    })?;
+    };
+    let total = n as f64 * (inline + buffers) as f64;
+    let mut robots = Vec::new();
+    robots.try_reserve_exact(n).map_err(|_| refused(total))?;
+    let mut probe: Vec<u8> = Vec::new();
+    probe
+        .try_reserve_exact(n.saturating_mul(buffers))
+        .map_err(|_| refused(total))?;
     Ok(robots)
 }
 

@@ -389,6 +389,7 @@ impl BatchCore {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BatchCore>()?;
     m.add("INFO_DIM", batch::INFO_DIM)?;
+    m.add("MAX_THREADS", batch::MAX_THREADS)?;
     m.add("INFO_TENSION", batch::INFO_TENSION)?;
     m.add("INFO_TRACKING_ERROR", batch::INFO_TRACKING_ERROR)?;
     m.add("INFO_REWARD_TERMS", batch::INFO_REWARD_TERMS)?;
