@@ -40,6 +40,24 @@ def test_the_decoded_observation_is_the_true_state_without_sensor_noise():
     assert batch["tension"].shape == (2, 4)
     with pytest.raises(ValueError, match="at least 25 entries"):
         cablegym.decode_observation(obs[:20])
+    with pytest.raises(ValueError, match="tension_max must be a positive"):
+        cablegym.decode_observation(obs, tension_max=0.0)
+    with pytest.raises(TypeError, match="tension_max must be a number"):
+        cablegym.decode_observation(obs, tension_max="60")
+
+
+def test_the_tensions_are_observed_about_half_the_envs_tension_max():
+    # A 40 kg platform on cables good for 2000 N: its tensions of several hundred newtons are
+    # observed within ±1 of the middle of [0, 2000] N, and decoded with that tension_max.
+    kwargs = {"mass": 40.0, "nominal_mass": 40.0, "tension_max": 2000.0, "tension_noise": 0.0}
+    env = cablegym.CableRobotEnv(task="circle", **kwargs)
+    obs, _ = env.reset(seed=0)
+    for _ in range(50):
+        obs, *_, info = env.step(np.zeros(3, np.float32))
+    assert info["tension"].max() > 100.0
+    np.testing.assert_array_less(np.abs(obs[21:25]), 1.0)
+    decoded = cablegym.decode_observation(obs, tension_max=2000.0)
+    np.testing.assert_allclose(decoded["tension"], info["tension"], rtol=1e-6, atol=1e-3)
 
 
 def test_the_decoded_blocks_are_the_docstrings_observation_table():

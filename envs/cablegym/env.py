@@ -101,7 +101,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | 12–14 | velocity Ẋ | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 15–17 | reference velocity Ẋ_d | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
-    | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − 30)/30 | N | 30 |
+    | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − τ_max/2)/(τ_max/2) with τ_max = `tension_max` (the scale is 30 at its default 60 N) | N | 30 |
     | 25–   | previous action (`"residual_rate"`: the residual r in force; with `action_filter_time`: the filtered command) | — | 1 |
 
     With `observe_base_command` three entries follow the previous action: the base controller's
@@ -255,7 +255,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `slack_weight` | float | `0.0` | weight of the slack penalty S, the share of the step's physics steps with a slack cable (τᵢ ≤ 0; 1 for a diverged step) (in [0, 1e6]). |
     | `reward_relative_to_base` | bool | `False` | reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller. |
     | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7), below `tension_max`; also the floor of P and of `slack_fraction` (N; in [0.001, 1e6)). |
-    | `tension_max` | float | `60.0` | the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; `torque_scale` does not follow it (N; in (0.001, 1e6]). |
+    | `tension_max` | float | `60.0` | the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; the observation's tensions are scaled about τ_max/2 (`decode_observation` takes it); `torque_scale` does not follow it (N; in (0.001, 1e6]). |
     | `pretension` | float | `0.0` | pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 1e6]). |
     | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; not with `base="none"` under a torque action (nothing plans tensions there) (1/s; in [0, 1e4]). |
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |

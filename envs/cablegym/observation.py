@@ -9,10 +9,14 @@ blocks) depend on the options and are left to the caller.
 
 from __future__ import annotations
 
+import math
+import numbers
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+
+from cablegym.config import OPTION_DEFAULTS
 
 
 class ObservationBlock(NamedTuple):
@@ -27,6 +31,9 @@ class ObservationBlock(NamedTuple):
     unit: str
 
 
+#: `tension_max`'s default, N: the KNTU robot's cable force limit.
+DEFAULT_TENSION_MAX: float = OPTION_DEFAULTS["tension_max"]
+
 OBSERVATION_BLOCKS: tuple[ObservationBlock, ...] = (
     ObservationBlock("tracking_error", 0, 3, (0.01,) * 3, 0.0, "m, m, rad"),
     ObservationBlock("error_rate", 3, 3, (0.1,) * 3, 0.0, "m/s, m/s, rad/s"),
@@ -35,18 +42,27 @@ OBSERVATION_BLOCKS: tuple[ObservationBlock, ...] = (
     ObservationBlock("velocity", 12, 3, (0.5, 0.5, 1.0), 0.0, "m/s, m/s, rad/s"),
     ObservationBlock("reference_velocity", 15, 3, (0.5, 0.5, 1.0), 0.0, "m/s, m/s, rad/s"),
     ObservationBlock("reference_acceleration", 18, 3, (1.0,) * 3, 0.0, "m/s², m/s², rad/s²"),
+    # At the default tension_max; under another, both are half of it (`decode_observation`).
     ObservationBlock("tension", 21, 4, (30.0,) * 4, 30.0, "N"),
 )
 
 
-def decode_observation(obs: npt.ArrayLike) -> dict[str, np.ndarray]:
+def decode_observation(
+    obs: npt.ArrayLike, tension_max: float = DEFAULT_TENSION_MAX
+) -> dict[str, np.ndarray]:
     """The physical values of an observation's first 25 entries (one observation, shape
     ``(n,)``, or a batch, ``(..., n)``), by block name of `OBSERVATION_BLOCKS`: the tracking
     error X_d − X̃ (m, m, rad, from the measured pose), its rate, the leaky integral of the
     error, the measured pose, the velocity, the reference's velocity and acceleration (each
     ``(..., 3)``) and the measured cable tensions (N, ``(..., 4)``), as float64. A block's value
     is saturated where the observation's clip (±50 scaled units: 0.5 m of tracking error) cut it.
-    Raises ValueError for an observation shorter than 25 entries."""
+    The tensions are observed about half the env's ``tension_max`` (N, default the KNTU robot's
+    60), which the decoding takes. Raises ValueError for an observation shorter than 25
+    entries or a ``tension_max`` that is not positive, TypeError for one that is not a number."""
+    if isinstance(tension_max, bool) or not isinstance(tension_max, numbers.Real):
+        raise TypeError(f"tension_max must be a number (N), got {type(tension_max).__name__}")
+    if not (math.isfinite(tension_max) and tension_max > 0):
+        raise ValueError(f"tension_max must be a positive finite number (N), got {tension_max!r}")
     array = np.asarray(obs, dtype=np.float64)
     last = OBSERVATION_BLOCKS[-1]
     needed = last.start + last.size
@@ -54,7 +70,10 @@ def decode_observation(obs: npt.ArrayLike) -> dict[str, np.ndarray]:
         raise ValueError(
             f"obs must have at least {needed} entries in its last axis, got shape {array.shape}"
         )
-    return {
+    decoded = {
         b.name: array[..., b.start : b.start + b.size] * np.asarray(b.scale) + b.offset
         for b in OBSERVATION_BLOCKS
     }
+    # The block's scale and offset are both half the tension_max it was observed under.
+    decoded["tension"] *= tension_max / DEFAULT_TENSION_MAX
+    return decoded

@@ -97,7 +97,6 @@ const INTEGRAL_SCALE: f64 = 0.01;
 const POSE_SCALE: f64 = 0.5;
 const VEL_SCALE: [f64; 3] = [0.5, 0.5, 1.0];
 const ACC_SCALE: f64 = 1.0;
-const TENSION_OFFSET: f64 = 30.0;
 
 /// Batches smaller than this step on the calling thread: splitting them costs more than it saves.
 const MIN_PARALLEL: usize = 32;
@@ -1402,9 +1401,12 @@ fn write_obs(robot: &mut Robot, cfg: &EnvConfig, now: &Readout, obs: &mut [f32])
     (0..3).for_each(|i| put(s.vel[i] / VEL_SCALE[i]));
     (0..3).for_each(|i| put(r.vel[i] / VEL_SCALE[i]));
     r.acc.iter().for_each(|v| put(v / ACC_SCALE));
+    // Tensions about the middle of the distribution's range, [0, tension_max] onto [-1, 1]
+    // (30 N each way for the KNTU robot's 60 N).
+    let half_range = 0.5 * cfg.tension_max;
     now.measured_tension
         .iter()
-        .for_each(|t| put((t - TENSION_OFFSET) / TENSION_OFFSET));
+        .for_each(|t| put((t - half_range) / half_range));
     robot.held[..cfg.action_dim()].iter().for_each(|a| put(*a));
     if cfg.observe_base_command {
         robot.base_command.iter().for_each(|v| put(v / ACC_SCALE));

@@ -466,7 +466,7 @@ env_options! {
     "tension_max" => tension_max: f64 = TAU_MAX; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::left_open(MIN_TENSION_MIN, MAX_TENSION_MAX)),
         per_episode: false, none_default: false,
-        doc: "the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; `torque_scale` does not follow it",
+        doc: "the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; the observation's tensions are scaled about τ_max/2 (`decode_observation` takes it); `torque_scale` does not follow it",
     }
     "pretension" => pretension: f64 = 0.0; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, MAX_TENSION_MAX)),
