@@ -420,3 +420,14 @@ def draw_robot(
     pose, _, t = core.state(i)
     target = core.reference_poses(i, np.array([t]))[0]
     return renderer.render(pose, tension, reference_path=path, target=target, time=t)
+
+
+def draw_robots(
+    renderer: CableRobotRenderer, core: Any, tensions: np.ndarray, episode_time: float
+) -> list[np.ndarray]:
+    """Every robot of ``core`` as `draw_robot` draws it with its reference path over an
+    episode of ``episode_time`` s, ``tensions`` (n, 4) N their last cable tensions."""
+    return [
+        draw_robot(renderer, core, i, tension, reference_path(core, i, episode_time))
+        for i, tension in enumerate(tensions)
+    ]

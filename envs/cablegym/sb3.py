@@ -241,21 +241,13 @@ class CableRobotVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         if self.render_mode is None:
             return [None for _ in range(self.num_envs)]
-        from cablegym.rendering import draw_robot, reference_path, robot_renderer
+        from cablegym.rendering import draw_robots, robot_renderer
 
         if self._renderer is None:
             self._renderer = robot_renderer(self._core.config)
-        episode_time = self._env_options["episode_time"]
-        return [
-            draw_robot(
-                self._renderer,
-                self._core,
-                i,
-                self._tension[i],
-                reference_path(self._core, i, episode_time),
-            )
-            for i in range(self.num_envs)
-        ]
+        return draw_robots(
+            self._renderer, self._core, self._tension, self._env_options["episode_time"]
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         # The Rust batch does not pickle; its snapshot does, and the constructor's arguments

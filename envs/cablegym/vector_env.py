@@ -312,18 +312,11 @@ class CableRobotVectorEnv(VectorEnv):
         """
         if self.render_mode != "rgb_array":
             return None
-        from cablegym.rendering import draw_robot, reference_path
+        from cablegym.rendering import draw_robots
 
         renderer = self._frame_renderer(2 * RENDER_TILE_SIZE)
         tensions = decode_info(self._last_info)["tension"]
-        episode_time = self._options["episode_time"]
-        frames = [
-            draw_robot(
-                renderer, self._core, i, tensions[i], reference_path(self._core, i, episode_time)
-            )
-            for i in range(self.num_envs)
-        ]
-        return tuple(frames)
+        return tuple(draw_robots(renderer, self._core, tensions, self._options["episode_time"]))
 
     def render_tiles(self) -> np.ndarray | None:
         """In ``"rgb_array"`` mode, one RGB image (uint8, rows × columns × 3) tiling the first
