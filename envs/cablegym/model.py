@@ -18,6 +18,12 @@ from cablegym import _core
 from cablegym.config import _is_number
 
 
+def check_real(name: str, value: Any) -> None:
+    """A TypeError unless ``value`` is a real number (a bool or a numeric string is not)."""
+    if not _is_number(value):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+
+
 def vec3_arg(name: str, v: npt.ArrayLike) -> np.ndarray:
     """``v`` as the 3 numbers (x, y, φ) of argument ``name``: a TypeError for what is not
     numbers, `InvalidShapeError` for any other count (the core then checks their values)."""
@@ -59,8 +65,8 @@ def distribute_tensions(
     their commands this way at 1 kHz; with ``action="torque"`` a controller of one's own may
     too."""
     for name, bound in (("tension_min", tension_min), ("tension_max", tension_max)):
-        if bound is not None and not _is_number(bound):
-            raise TypeError(f"{name} must be a number (N) or None, got {type(bound).__name__}")
+        if bound is not None:
+            check_real(name, bound)
     return _core.distribute(
         vec3_arg("pose", pose),
         vec3_arg("velocity", velocity),

@@ -10,13 +10,13 @@ blocks) depend on the options and are left to the caller.
 from __future__ import annotations
 
 import math
-import numbers
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from cablegym.config import OPTION_DEFAULTS
+from cablegym.model import check_real
 
 
 class ObservationBlock(NamedTuple):
@@ -59,8 +59,7 @@ def decode_observation(
     The tensions are observed about half the env's ``tension_max`` (N, default the KNTU robot's
     60), which the decoding takes. Raises ValueError for an observation shorter than 25
     entries or a ``tension_max`` that is not positive, TypeError for one that is not a number."""
-    if isinstance(tension_max, bool) or not isinstance(tension_max, numbers.Real):
-        raise TypeError(f"tension_max must be a number (N), got {type(tension_max).__name__}")
+    check_real("tension_max", tension_max)
     if not (math.isfinite(tension_max) and tension_max > 0):
         raise ValueError(f"tension_max must be a positive finite number (N), got {tension_max!r}")
     array = np.asarray(obs, dtype=np.float64)

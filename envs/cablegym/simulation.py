@@ -8,8 +8,7 @@ from typing import Any
 import numpy as np
 
 from cablegym import _core
-from cablegym.config import _is_number
-from cablegym.model import vec3_arg
+from cablegym.model import check_real, vec3_arg
 
 
 def simulate(
@@ -46,17 +45,11 @@ def simulate(
     u = np.asarray(torques, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 4:
         raise ValueError(f"torques must have shape (T, 4), got {u.shape}")
-    _check_real("dt", dt)
+    check_real("dt", dt)
     vec = [None if v is None else vec3_arg(name, v) for name, v in (("x0", x0), ("v0", v0))]
     return _core.simulate(
         np.ascontiguousarray(u), float(dt), vec[0], vec[1], plant, params, substeps
     )
-
-
-def _check_real(name: str, value: Any) -> None:
-    """A TypeError unless ``value`` is a real number (a bool or a numeric string is not)."""
-    if not _is_number(value):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
 
 
 class _Default(str):
@@ -108,9 +101,9 @@ def run_experiment(
             base = value
         else:
             episode_time = value
-    _check_real("mass", mass)
+    check_real("mass", mass)
     if episode_time is not None:
-        _check_real("episode_time", episode_time)
+        check_real("episode_time", episode_time)
     return _core.run_experiment(task, base, mass, plant, episode_time, trace, integral_gain)
 
 
