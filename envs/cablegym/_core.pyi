@@ -13,7 +13,6 @@ __all__ = [
     "EXPERIMENTS",
     "INFO_BASE_REWARD",
     "INFO_DIM",
-    "MAX_THREADS",
     "INFO_INFEASIBLE_TICKS",
     "INFO_MASS",
     "INFO_MEASUREMENT_DELAY",
@@ -28,6 +27,7 @@ __all__ = [
     "INFO_TRACKING_ERROR",
     "InvalidParameterError",
     "InvalidShapeError",
+    "MAX_THREADS",
     "METRIC_NAMES",
     "OBS_BOUND",
     "OPTION_ALIASES",
@@ -133,7 +133,6 @@ def run_experiment(
 ) -> dict[str, Any]: ...
 
 INFO_DIM: int
-MAX_THREADS: int
 INFO_TENSION: int
 INFO_TRACKING_ERROR: int
 INFO_REWARD_TERMS: int
@@ -147,6 +146,7 @@ INFO_TORQUE: int
 INFO_OBSERVER_DELAY: int
 INFO_MEASUREMENT_DELAY: int
 INFO_BASE_REWARD: int
+MAX_THREADS: int
 TERMINATION_REASONS: list[str]
 OBS_BOUND: float
 OPTION_SPECS: list[dict[str, Any]]

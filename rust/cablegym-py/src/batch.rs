@@ -389,7 +389,6 @@ impl BatchCore {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BatchCore>()?;
     m.add("INFO_DIM", batch::INFO_DIM)?;
-    m.add("MAX_THREADS", batch::MAX_THREADS)?;
     m.add("INFO_TENSION", batch::INFO_TENSION)?;
     m.add("INFO_TRACKING_ERROR", batch::INFO_TRACKING_ERROR)?;
     m.add("INFO_REWARD_TERMS", batch::INFO_REWARD_TERMS)?;
@@ -403,6 +402,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INFO_OBSERVER_DELAY", batch::INFO_OBSERVER_DELAY)?;
     m.add("INFO_MEASUREMENT_DELAY", batch::INFO_MEASUREMENT_DELAY)?;
     m.add("INFO_BASE_REWARD", batch::INFO_BASE_REWARD)?;
+    m.add("MAX_THREADS", batch::MAX_THREADS)?;
     m.add("TERMINATION_REASONS", Reason::NAMES.to_vec())?;
     m.add("OBS_BOUND", cablegym_core::env::OBS_BOUND)?;
     Ok(())
