@@ -170,6 +170,28 @@ def test_wrong_type_is_a_type_error_naming_the_option(kind, name, value, expecte
     assert str(excinfo.value) == (f"option {name} must be {expected}, got {type(value).__name__}")
 
 
+@pytest.mark.parametrize("gain", [True, (1.0, True, 1.0), "40", (1.0, "2", 3.0), 1j])
+def test_run_experiments_integral_gain_of_a_wrong_type_is_a_type_error_naming_it(gain):
+    """A bool is no gain (it ran as a gain of 1), as the env's integral_gain option judges it."""
+    got = type(gain).__name__ if not isinstance(gain, tuple) else type(gain[1]).__name__
+    message = f"^integral_gain must be a number or 3 numbers, got {got}$"
+    with pytest.raises(TypeError, match=message):
+        cablegym.run_experiment("step_x", "smc_integral", integral_gain=gain, episode_time=0.01)
+
+
+def test_run_experiments_integral_gain_takes_numpy_numbers():
+    as_floats = cablegym.run_experiment(
+        "step_x", "smc_integral", integral_gain=(3.0, 2.0, 1.0), episode_time=0.2
+    )
+    as_numpy = cablegym.run_experiment(
+        "step_x",
+        "smc_integral",
+        integral_gain=(np.int64(3), np.float32(2.0), 1),
+        episode_time=0.2,
+    )
+    assert as_numpy["metrics"] == as_floats["metrics"]
+
+
 def test_right_types_of_every_kind_pass_the_type_check():
     # numpy scalars and arrays are numbers too; an int is a number; np.bool_ is a bool.
     env = cablegym.CableRobotEnv(

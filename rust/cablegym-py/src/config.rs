@@ -25,11 +25,6 @@ pub fn vec3(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
     <Vec3 as OptionField>::from_value(key, numbers(key, 3, v)?).map_err(to_py)
 }
 
-/// Whether `v` is a Python number that `float` takes (an int of any size, a float).
-fn is_number(v: &Bound<'_, PyAny>) -> bool {
-    v.is_instance_of::<PyInt>() || v.extract::<f64>().is_ok()
-}
-
 /// `v` as a float. An int beyond a float's range is ±inf, which the core then judges against
 /// the option's range (`float()` would raise OverflowError, which names no range).
 fn float(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
@@ -54,20 +49,30 @@ pub fn is_real(v: &Bound<'_, PyAny>) -> bool {
     real.and_then(|real| v.is_instance(&real)).unwrap_or(false)
 }
 
-/// One number, or a sequence of numbers (their count is checked by the core).
+/// One number, or a sequence of numbers (their count is checked by the core): a TypeError
+/// naming `key` for a bool, a string or a sequence holding anything but real numbers, as the
+/// Python side's options give.
 fn numbers(key: &str, count: usize, v: &Bound<'_, PyAny>) -> PyResult<Value> {
-    if is_number(v) {
+    if is_real(v) {
         return Ok(Value::Number(float(key, v)?));
     }
-    let shape = || InvalidShapeError::new_err(format!("{key} must be a number or {count} numbers"));
-    let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| shape())?;
+    let not_numbers = |got: &Bound<'_, PyAny>| {
+        PyTypeError::new_err(format!(
+            "{key} must be a number or {count} numbers, got {}",
+            type_name(got)
+        ))
+    };
+    if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+        return Err(not_numbers(v));
+    }
+    let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| not_numbers(v))?;
     items
         .iter()
         .map(|x| {
-            if is_number(x) {
+            if is_real(x) {
                 float(key, x)
             } else {
-                Err(shape())
+                Err(not_numbers(x))
             }
         })
         .collect::<PyResult<Vec<f64>>>()
@@ -127,7 +132,7 @@ pub fn points(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
 
 /// The items of a sequence (not a number, string or bool), or [`not_points`].
 fn items<'py>(key: &str, v: &Bound<'py, PyAny>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    if is_number(v) || v.is_instance_of::<PyString>() || v.is_instance_of::<PyBool>() {
+    if is_real(v) || v.is_instance_of::<PyString>() || v.is_instance_of::<PyBool>() {
         return Err(not_points(key, v));
     }
     v.extract().map_err(|_| not_points(key, v))
