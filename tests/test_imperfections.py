@@ -217,6 +217,43 @@ def test_simulate_starts_the_elastic_plant_in_static_balance_with_the_first_torq
     assert slack["tension"][0][2] == 0.0
 
 
-def test_simulate_refuses_an_elastic_step_too_coarse_to_be_stable():
+def test_simulate_refuses_an_elastic_step_too_coarse_to_be_accurate():
     with pytest.raises(cablegym.InvalidParameterError, match="substeps"):
         cablegym.simulate(np.zeros((2, 4)), dt=0.05, plant="elastic", substeps=1)
+    with pytest.raises(cablegym.InvalidParameterError, match=r"substeps .*\[1, 1000000\]"):
+        cablegym.simulate(np.zeros((2, 4)), dt=1e-3, substeps=2_000_000)
+
+
+def slack_of_a_stiff_lightly_damped_cable(**options) -> int:
+    """The boundary-layer SMC's slack events over 2 s of step_x on cables
+    25 times stiffer and 5 times less damped than the default: a drum mode the 1 kHz loop
+    destabilises (MODEL.md §5)."""
+    env = cablegym.CableRobotEnv(
+        plant="elastic",
+        cable_stiffness=2.5e6,
+        cable_damping=10.0,
+        task="step_x",
+        base="smc",
+        episode_time=2.0,
+        **options,
+    )
+    env.reset(seed=0)
+    events = 0
+    truncated = False
+    while not truncated:
+        _, _, terminated, truncated, info = env.step(np.zeros(3, np.float32))
+        assert not terminated
+        events += info["slack_events"]
+    return events
+
+
+def test_a_physics_step_whose_numerical_damping_would_hide_the_drum_modes_instability_is_refused():
+    """RK4 is stable to 2.8/ω; the env took steps up to 2.5/ω, where its numerical damping kept
+    this cable taut at the default 0.5 ms step. The coarsest step it now takes (0.5/ω) sees the
+    instability as a 4 times finer one does."""
+    with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt .*<= 1\.19e-4 s"):
+        slack_of_a_stiff_lightly_damped_cable()
+    coarsest = slack_of_a_stiff_lightly_damped_cable(physics_dt=1e-4)
+    finer = slack_of_a_stiff_lightly_damped_cable(physics_dt=2.5e-5)
+    assert coarsest > 100 and finer > 100
+    assert 0.5 < coarsest / finer < 2.0

@@ -33,8 +33,9 @@ def simulate(
             ``drum_radius`` (m), ``viscous_friction`` (N·m·s/rad), ``gravity`` (bool),
             ``cable_stiffness`` (EA, N), ``cable_damping`` (N·s/m), ``anchors`` and
             ``attachments`` (4 points (x, y), m; the env's options of the same names).
-        substeps: RK4 steps per interval (default: steps of at most 0.5 ms, and for the elastic
-            plant at most 0.12/ω of its stiffest mode; an unstable choice is an error).
+        substeps: RK4 steps per interval, at most 10⁶ (default: steps of at most 0.5 ms, and for
+            the elastic plant at most 0.3/ω of its stiffest mode; a step over 0.5/ω, where RK4's
+            numerical damping stops being negligible, is an error).
 
     Returns:
         ``{"pose": (T+1, 3), "velocity": (T+1, 3), "tension": (T, 4), "diverged": bool}``;

@@ -10,7 +10,7 @@ use crate::metrics::SettleBand;
 use crate::observer::ADAPTED_MASS_MAX_SHARE;
 use crate::options::{env_options, Bounds, Kind};
 use crate::params::{RobotParams, KNTU_ANCHORS, KNTU_ATTACHMENTS, MAX_COORDINATE, MAX_MASS};
-use crate::plant::{Plant, PlantKind};
+use crate::plant::{Plant, PlantKind, MAX_OMEGA_STEP};
 use crate::reference::{Reference, Sinusoids, Waypoints};
 use crate::tension;
 use crate::{Vec2, Vec3};
@@ -343,7 +343,7 @@ env_options! {
     "physics_dt" => physics_dt: f64 = 0.0005; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-6, 0.005)),
         per_episode: false, none_default: false,
-        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is within the stable step of its stiffest mode)",
+        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness`, where RK4 stays accurate: about 1.4·10⁵ N at the default step)",
     }
     "episode_time" => episode_time: f64 = 10.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
@@ -895,12 +895,16 @@ impl EnvConfig {
             }
         }
         if self.plant == PlantKind::Elastic {
-            let limit = self.nominal_plant()?.max_stable_step();
+            let limit = self.nominal_plant()?.max_step();
             if self.physics_dt > limit {
                 return Err(Error::invalid(
                     "physics_dt",
                     self.physics_dt,
-                    &format!("a step <= {limit:.2e} s, the stable limit of the elastic plant's stiffest mode"),
+                    &format!(
+                        "a step <= {limit:.2e} s, at which RK4 stays accurate on the elastic \
+                         plant's stiffest mode (ω·physics_dt <= {MAX_OMEGA_STEP}) for the \
+                         stiffest cable_stiffness"
+                    ),
                 ));
             }
         }

@@ -172,12 +172,15 @@ pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     );
     let mut robot = ClosedLoop::new(plant, Some(controller), cfg.control_dt, cfg.substeps);
     robot.hold_in_equilibrium();
-    let limit = robot.plant.max_stable_step();
+    let limit = robot.plant.max_step();
     if cfg.control_dt / cfg.substeps as f64 > limit {
         return Err(Error::invalid(
             "substeps",
             cfg.substeps,
-            &format!("enough substeps that control_dt/substeps <= {limit:.2e} s (elastic plant)"),
+            &format!(
+                "enough substeps that control_dt/substeps <= {limit:.2e} s, the step at which \
+                 RK4 stays accurate on the elastic plant's stiffest mode"
+            ),
         ));
     }
     let reference = cfg.experiment.reference();

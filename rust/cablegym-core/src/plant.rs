@@ -240,16 +240,24 @@ impl Plant {
         }
     }
 
-    /// The largest RK4 step that is stable for this plant, s: `2.5/ω` for the elastic plant's
-    /// stiffest mode (a drum on a cable at half its home length), infinite for the rigid ones.
-    pub fn max_stable_step(&self) -> f64 {
+    /// The angular frequency of the elastic plant's stiffest mode, rad/s: a drum on a cable at
+    /// half its home length (0 for the rigid plants, which have none).
+    pub fn stiffest_mode(&self) -> f64 {
         match self.kind {
             PlantKind::Elastic => {
                 let shortest = 0.5 * self.rest_lengths.min();
                 let k = self.params.cable_stiffness / shortest;
-                let omega = (k / self.params.reflected_inertia()).sqrt();
-                2.5 / omega
+                (k / self.params.reflected_inertia()).sqrt()
             }
+            _ => 0.0,
+        }
+    }
+
+    /// The longest RK4 step this plant takes, s: [`MAX_OMEGA_STEP`]/ω of the elastic plant's
+    /// [stiffest mode](Self::stiffest_mode), infinite for the rigid plants.
+    pub fn max_step(&self) -> f64 {
+        match self.kind {
+            PlantKind::Elastic => MAX_OMEGA_STEP / self.stiffest_mode(),
             _ => f64::INFINITY,
         }
     }
@@ -474,6 +482,18 @@ pub const MAX_SUBSTEPS: usize = 1_000_000;
 /// The largest RK4 step [`simulate`] takes when the caller does not choose, s.
 pub const DEFAULT_MAX_SUBSTEP: f64 = 5e-4;
 
+/// The largest ω·h, ω the elastic plant's stiffest mode and h the RK4 step, that a step may
+/// take (MODEL.md §5: a step that keeps RK4 accurate there). On an undamped mode RK4's numerical
+/// damping ratio is about (ωh)⁵/144 and its relative frequency error (ωh)⁴/120: 2·10⁻⁴ and
+/// 5·10⁻⁴ at 0.5, against the default cable's damping ratio of 0.21, so the integrator neither
+/// damps away nor brings on the drum mode's instability under the 1 kHz controllers. (RK4 is
+/// stable up to 2.83, where its numerical damping is a third of the mode's; the default cable
+/// at the default 0.5 ms step is at 0.42.)
+pub const MAX_OMEGA_STEP: f64 = 0.5;
+
+/// The ω·h of [`simulate`]'s default substeps on the elastic plant, below [`MAX_OMEGA_STEP`].
+pub const DEFAULT_OMEGA_STEP: f64 = 0.3;
+
 /// An open-loop trajectory: one more pose and velocity than torques.
 #[derive(Debug, Clone, Default)]
 pub struct OpenLoop {
@@ -487,9 +507,20 @@ pub struct OpenLoop {
     pub diverged: bool,
 }
 
+/// The longest of [`simulate`]'s default substeps on `plant`, s: [`DEFAULT_MAX_SUBSTEP`], and on
+/// the elastic plant at most [`DEFAULT_OMEGA_STEP`]/ω of its stiffest mode.
+pub fn default_substep(plant: &Plant) -> f64 {
+    let omega = plant.stiffest_mode();
+    if omega > 0.0 {
+        DEFAULT_MAX_SUBSTEP.min(DEFAULT_OMEGA_STEP / omega)
+    } else {
+        DEFAULT_MAX_SUBSTEP
+    }
+}
+
 /// Applies each row of `torques` (N·m) for `dt` seconds from `start`, in `substeps` RK4 steps per
-/// interval (default: enough that each is at most [`DEFAULT_MAX_SUBSTEP`], and for the elastic
-/// plant at most 0.12/ω of its stiffest mode, so that RK4 stays accurate). The elastic plant
+/// interval (default: enough that each is at most [`default_substep`]; any step at most
+/// [`Plant::max_step`]). The elastic plant
 /// starts with each cable stretched to carry `u_i(0)/r` (to the ε/2 correction of
 /// [`Plant::evaluate`], so that the drums start in exact static balance).
 pub fn simulate(
@@ -528,24 +559,37 @@ pub fn simulate(
         let tension = u0.map(|u| ea * ((1.0 + 2.0 * (u / r).max(0.0) / ea).sqrt() - 1.0));
         plant.pretension(&start, &tension);
     }
-    let limit = plant.max_stable_step();
+    let limit = plant.max_step();
     let substeps = match substeps {
         Some(0) => return Err(Error::invalid("substeps", 0, "an integer >= 1")),
+        Some(n) if n > MAX_SUBSTEPS => {
+            return Err(Error::invalid(
+                "substeps",
+                n,
+                &format!("an integer in [1, {MAX_SUBSTEPS}]"),
+            ))
+        }
         Some(n) => n,
-        None => (dt / DEFAULT_MAX_SUBSTEP.min(0.12 * limit)).ceil().max(1.0) as usize,
+        None => {
+            let n = (dt / default_substep(&plant)).ceil().max(1.0);
+            if n > MAX_SUBSTEPS as f64 {
+                return Err(Error::invalid(
+                    "dt",
+                    dt,
+                    &format!("an interval of at most {MAX_SUBSTEPS} RK4 steps (here {n})"),
+                ));
+            }
+            n as usize
+        }
     };
-    if substeps > MAX_SUBSTEPS {
-        return Err(Error::invalid(
-            "dt",
-            dt,
-            &format!("an interval of at most {MAX_SUBSTEPS} RK4 steps (here {substeps})"),
-        ));
-    }
     if dt / substeps as f64 > limit {
         return Err(Error::invalid(
             "substeps",
             substeps,
-            &format!("enough substeps that dt/substeps <= {limit:.2e} s (the elastic plant's stiffest mode)"),
+            &format!(
+                "enough substeps that dt/substeps <= {limit:.2e} s, the step at which RK4 stays \
+                 accurate on the elastic plant's stiffest mode (ω·h <= {MAX_OMEGA_STEP})"
+            ),
         ));
     }
     let mut out = OpenLoop {

@@ -6,7 +6,7 @@ use crate::params::ParamsInput;
 use crate::real::Real;
 use arbitrary::Arbitrary;
 use cablegym_core::params::RobotParams;
-use cablegym_core::plant::{simulate, Plant, PlantKind, State, DEFAULT_MAX_SUBSTEP};
+use cablegym_core::plant::{default_substep, simulate, Plant, PlantKind, State};
 use cablegym_core::{Vec3, Vec4};
 
 /// The most torque rows in one input.
@@ -85,9 +85,9 @@ impl SimulateInput {
 }
 
 impl SimulateCase {
-    /// The RK4 steps the case costs, by `simulate`'s documented default substep rule (at most
-    /// [`DEFAULT_MAX_SUBSTEP`] and 0.12/ω of the elastic plant's stiffest mode once the cables
-    /// are pretensioned for the first torques). Non-finite when the case makes no sense to run.
+    /// The RK4 steps the case costs, by `simulate`'s documented default substep rule (each at
+    /// most [`default_substep`] once the cables are pretensioned for the first torques).
+    /// Non-finite when the case makes no sense to run.
     fn rk4_steps(&self) -> f64 {
         let per_interval = match self.substeps {
             Some(n) => n as f64,
@@ -100,7 +100,7 @@ impl SimulateCase {
                         u0.map(|u| ea * ((1.0 + 2.0 * (u / r).max(0.0) / ea).sqrt() - 1.0));
                     plant.pretension(&self.start, &tension);
                 }
-                let step = DEFAULT_MAX_SUBSTEP.min(0.12 * plant.max_stable_step());
+                let step = default_substep(&plant);
                 (self.dt / step).ceil().max(1.0)
             }
         };
