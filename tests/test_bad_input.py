@@ -295,6 +295,21 @@ def test_a_range_error_writes_its_bounds_as_the_arguments_table_does(kwargs, mes
         cablegym.CableRobotEnv(**kwargs)
 
 
+@pytest.mark.parametrize("width", ["sigma_pos", "sigma_phi"])
+def test_a_reward_width_whose_square_underflows_is_refused(width):
+    """σ = 1e-200 squared to 0, and a zero error's reward was 0/0 = NaN."""
+    with pytest.raises(InvalidParameterError, match=rf"{width} = 1e-200: .*\[1e-6, 10\]"):
+        cablegym.CableRobotEnv(**{width: 1e-200})
+    # At the narrowest width a perfect step on the seed's plant (φ exactly 0) is rewarded 1.
+    still = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
+    env = cablegym.CableRobotEnv(
+        task="custom", reference=still, plant="paper", sigma_pos=1e-6, sigma_phi=1e-6
+    )
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.zeros(3, np.float32))
+    assert np.isfinite(reward) and info["tracking_error"][2] == 0.0
+
+
 def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
     assert _core.validate_config(env_options(task="random", mass=(1.0, 4.0))) is None

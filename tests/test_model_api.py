@@ -54,7 +54,9 @@ def test_bad_poses_and_parameters_name_themselves():
         cablegym.kinematics([np.nan, 0.0, 0.0])
     with pytest.raises(cablegym.InvalidParameterError, match=r"velocity = .*\[-1e6, 1e6\]"):
         cablegym.distribute_tensions(np.zeros(3), [1e300, 0.0, 0.0], np.zeros(3))
-    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 80: .*\(0, 60\)"):
+    with pytest.raises(
+        cablegym.InvalidParameterError, match=r"tension_min = 80: .*below tension_max = 60 N"
+    ):
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_min=80.0)
     with pytest.raises(cablegym.UnknownChoiceError, match="unknown params key"):
         cablegym.kinematics(np.zeros(3), params={"mas": 2.0})
@@ -77,10 +79,30 @@ def test_tension_max_caps_the_distributed_tensions_and_says_the_wrench_was_not_m
     assert free["feasible"] and free["tension"].max() > 25.0
     assert not capped["feasible"] and capped["tension"].max() == pytest.approx(20.0)
     with pytest.raises(
-        cablegym.InvalidParameterError, match="tension_max = 3: .*tension_min = 5 N"
+        cablegym.InvalidParameterError,
+        match="tension_max = 3: expected a ceiling above tension_min = 5 N",
     ):
         cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), tension_max=3.0)
-    with pytest.raises(cablegym.InvalidParameterError, match=r"tension_min = 8: .*\(0, 6\)"):
+    with pytest.raises(
+        cablegym.InvalidParameterError, match="tension_min = 8: .*below tension_max = 6 N"
+    ):
         cablegym.distribute_tensions(
             np.zeros(3), np.zeros(3), np.zeros(3), tension_min=8.0, tension_max=6.0
         )
+
+
+@pytest.mark.parametrize(
+    ("bounds", "message"),
+    [
+        ({"tension_min": 1e-300}, r"tension_min = 1e-300: expected a number in \[0\.001, 1e6\)"),
+        ({"tension_max": 1e-4}, r"tension_max = 0\.0001: expected a number in \(0\.001, 1e6\]"),
+    ],
+)
+def test_distribute_tensions_judges_its_bounds_as_the_envs_options_of_the_same_names(
+    bounds, message
+):
+    """A floor below rounding error planned cables pushing (-9e-16 N): the env refuses it."""
+    with pytest.raises(cablegym.InvalidParameterError, match=message):
+        cablegym.distribute_tensions(np.zeros(3), np.zeros(3), np.zeros(3), **bounds)
+    with pytest.raises(cablegym.InvalidParameterError, match=message):
+        cablegym.CableRobotEnv(**bounds)

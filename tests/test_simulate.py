@@ -121,3 +121,13 @@ def test_simulate_arguments_of_the_wrong_type_are_a_type_error_naming_them(kwarg
         cablegym.simulate(np.zeros((5, 4)), **{"dt": 0.001, **kwargs})
     with pytest.raises(TypeError, match="mass must be a number, got bool"):
         cablegym.run_experiment("circle", mass=True)
+
+
+def test_run_experiment_refuses_a_run_shorter_than_one_control_tick():
+    """Half a tick ran none and reported infinite extreme tensions."""
+    with pytest.raises(
+        cablegym.InvalidParameterError, match=r"episode_time = 0\.0001: .*\[0\.001, 3600\]"
+    ):
+        cablegym.run_experiment("step_x", episode_time=1e-4)
+    one_tick = cablegym.run_experiment("step_x", episode_time=1e-3)["metrics"]
+    assert 0 < one_tick["min_tension_n"] <= one_tick["max_tension_n"] < 60

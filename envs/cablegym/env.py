@@ -246,8 +246,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `velocity_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured velocity's noise (the observation's and the base controller's, which its observer and its delay identifier read) (m/s, m/s, rad/s; in [0, 10]). |
     | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise (N; in [0, 1000]). |
     | `integral_time` | float | `1.0` | time constant of the observation's leaky error integral (s; in [0.001, 1000]). |
-    | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the tracking reward (m; in (0, 10]). |
-    | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the tracking reward (rad; in (0, 10]). |
+    | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the tracking reward (m; in [1e-6, 10]). |
+    | `sigma_phi` | (float, float) | `(0.002, 0.02)` | narrow and wide orientation widths of the tracking reward (rad; in [1e-6, 10]). |
     | `tension_weight` | float | `1.0` | weight of the tension-floor penalty P = Σ relu(τ_min − τᵢ)/τ_min (in [0, 1e6]). |
     | `smooth_weight` | float | `0.01` | weight of the action-change penalty, the squared change of the action (with `action_filter_time`, of the filtered command) (in [0, 1e6]). |
     | `chatter_weight` | float | `0.0` | weight of the chattering penalty C, the mean over the step's control ticks of the motor torques' variation (MODEL.md §10's `chattering` over one step) (1/(N·m); in [0, 1e6]). |

@@ -60,7 +60,8 @@ def distribute_tensions(
     ``params`` (gravity and the drums' inertia included), with the slackest cable at
     ``tension_min`` (N, default 5): ``{"torque", "tension" (N, (4,)), "feasible"}``, feasible
     False where the tensions had to be clipped to [tension_min, tension_max] (``tension_max``
-    N, default the KNTU robot's 60; the wrench is then not delivered exactly). Pose,
+    N, default the KNTU robot's 60; the wrench is then not delivered exactly). Both bounds are
+    judged as the env's options of the same names. Pose,
     velocity and acceleration are each 3 numbers within ±10⁶. The base controllers realise
     their commands this way at 1 kHz; with ``action="torque"`` a controller of one's own may
     too."""

@@ -231,6 +231,9 @@ impl Range {
     }
 }
 
+/// The narrowest width of the tracking reward, m or rad (`sigma_pos`, `sigma_phi`): a width
+/// whose square underflows to 0 (below about 1e-162) made a zero error's reward 0/0, NaN.
+const MIN_REWARD_WIDTH: f64 = 1e-6;
 /// The smallest planning floor `tension_min`, N: P divides by it, and a subnormal floor made a
 /// slack tick's penalty infinite (a NaN reward under a zero weight; found by the fuzzer).
 pub const MIN_TENSION_MIN: f64 = 1e-3;
@@ -419,12 +422,12 @@ env_options! {
         doc: "time constant of the observation's leaky error integral",
     }
     "sigma_pos" => sigma_pos: (f64, f64) = (0.001, 0.01); {
-        kind: Kind::Pair, unit: "m", bounds: Some(Bounds::left_open(0.0, 10.0)),
+        kind: Kind::Pair, unit: "m", bounds: Some(Bounds::closed(MIN_REWARD_WIDTH, 10.0)),
         per_episode: false, none_default: false,
         doc: "narrow and wide position widths of the tracking reward",
     }
     "sigma_phi" => sigma_phi: (f64, f64) = (0.002, 0.02); {
-        kind: Kind::Pair, unit: "rad", bounds: Some(Bounds::left_open(0.0, 10.0)),
+        kind: Kind::Pair, unit: "rad", bounds: Some(Bounds::closed(MIN_REWARD_WIDTH, 10.0)),
         per_episode: false, none_default: false,
         doc: "narrow and wide orientation widths of the tracking reward",
     }
@@ -986,6 +989,40 @@ impl EnvConfig {
     pub fn plans_tensions(&self) -> bool {
         self.base != BaseKind::None
             || matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate)
+    }
+
+    /// `params` with the planning floor and ceiling of the options `tension_min` and
+    /// `tension_max` where given (each judged as the option is, and the floor below the
+    /// ceiling): what `distribute_tensions` takes under the env's names.
+    pub fn with_tension_bounds(
+        mut params: RobotParams,
+        tension_min: Option<f64>,
+        tension_max: Option<f64>,
+    ) -> Result<RobotParams> {
+        let bounds = |name: &str| crate::options::spec(name).and_then(|s| s.bounds);
+        if let (Some(t), Some(b)) = (tension_max, bounds("tension_max")) {
+            params.tau_max = b.check("tension_max", t)?;
+        }
+        if let (Some(t), Some(b)) = (tension_min, bounds("tension_min")) {
+            params.tau_min = b.check("tension_min", t)?;
+        }
+        if params.tau_min < params.tau_max {
+            return Ok(params);
+        }
+        // The bound the caller gave is at fault; the floor, where both were given.
+        Err(if tension_min.is_none() {
+            Error::invalid(
+                "tension_max",
+                params.tau_max,
+                &format!("a ceiling above tension_min = {} N", params.tau_min),
+            )
+        } else {
+            Error::invalid(
+                "tension_min",
+                params.tau_min,
+                &format!("a floor below tension_max = {} N", params.tau_max),
+            )
+        })
     }
 
     /// The nominal robot parameters with this configuration's cable properties.

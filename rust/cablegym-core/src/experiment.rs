@@ -3,7 +3,7 @@
 
 use crate::closed_loop::{ClosedLoop, Command};
 use crate::controller::{check_integral_gain, BaseController, IntegralGains, Law};
-use crate::error::{positive_at_most, Error, Result};
+use crate::error::{within, Error, Result};
 use crate::metrics::{Metrics, MetricsRecorder, SettleBand};
 use crate::params::RobotParams;
 use crate::plant::{check_step, Plant, PlantKind};
@@ -156,7 +156,13 @@ pub const MAX_EXPERIMENT_TIME: f64 = 3600.0;
 /// the Python arguments of `cablegym.run_experiment` (`episode_time`, `base`).
 pub fn run(cfg: &ExperimentConfig) -> Result<ExperimentResult> {
     check_step("control_dt", cfg.control_dt, 0.1)?;
-    positive_at_most("episode_time", cfg.duration, MAX_EXPERIMENT_TIME)?;
+    // At least one control tick: a run of none reported infinite extreme tensions.
+    within(
+        "episode_time",
+        cfg.duration,
+        cfg.control_dt,
+        MAX_EXPERIMENT_TIME,
+    )?;
     check_integral_gain(&cfg.integral_gain)?;
     if cfg.substeps == 0 {
         return Err(Error::invalid("substeps", 0, "an integer >= 1"));

@@ -2,6 +2,7 @@
 
 use crate::config::{is_real, points, vec3};
 use crate::errors::{to_py, type_name, InvalidShapeError, UnknownChoiceError};
+use cablegym_core::env::EnvConfig;
 use cablegym_core::experiment::{self, Experiment, ExperimentConfig};
 use cablegym_core::kinematics::Kinematics;
 use cablegym_core::metrics::Metrics;
@@ -257,29 +258,8 @@ fn distribute<'py>(
     tension_min: Option<f64>,
     tension_max: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut p = params_from_dict(params)?;
-    if let Some(t) = tension_max {
-        // The env's bounds for its option of the same name.
-        if !(t > 1e-3 && t <= 1e6) {
-            return Err(to_py(Error::invalid(
-                "tension_max",
-                t,
-                "a number in (0.001, 1e6]",
-            )));
-        }
-        p.tau_max = t;
-    }
-    if let Some(t) = tension_min {
-        if !(t > 0.0 && t < p.tau_max) {
-            let range = format!("a number in (0, {}) (τ_max)", p.tau_max);
-            return Err(to_py(Error::invalid("tension_min", t, &range)));
-        }
-        p.tau_min = t;
-    }
-    if p.tau_min >= p.tau_max {
-        let floor = format!("a number above tension_min = {} N", p.tau_min);
-        return Err(to_py(Error::invalid("tension_max", p.tau_max, &floor)));
-    }
+    let p = EnvConfig::with_tension_bounds(params_from_dict(params)?, tension_min, tension_max)
+        .map_err(to_py)?;
     let state = State::platform(
         bounded_vec3("pose", pose)?,
         bounded_vec3("velocity", velocity)?,
