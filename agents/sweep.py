@@ -130,7 +130,8 @@ def run_trial(config: dict[str, Any], sweep: dict[str, Any]) -> None:
             argv = ["--algo", config["algo"], "--config", str(config_path)]
             argv += ["--seed", str(config["seed"]), "--out", str(run)]
         else:
-            argv = ["--resume", str(run)]
+            # The trial's own run, which this loop wrote: its pickles are trusted.
+            argv = ["--resume", str(run), "--trust-pickle"]
         argv += ["--no-progress-bar"] + ([] if last else ["--stop-after", str(milestone)])
         train.main(argv)
         if last:

@@ -13,7 +13,7 @@ configuration; SB3's model.zip and vecnormalize.pkl, which resuming reads; comma
 ``checkpoints/step_<N>/`` every ``checkpoint_every`` steps (policy directories that also hold
 what resuming needs), and TensorBoard logs in ``tb/``.
 
-    python -m agents.train --resume runs/ppo_random_0
+    python -m agents.train --resume runs/ppo_random_0 --trust-pickle
 
 continues an interrupted run from its latest complete checkpoint, exactly as it would have gone.
 ``--stop-after STEPS`` trains only a run's first STEPS steps, with the schedules of the whole
@@ -26,7 +26,8 @@ retrains a shipped policy's command this way and compares the weights bit for bi
 fine-tunes a trained run under a (possibly different) config: a new run whose network,
 optimiser state and normalisation statistics start from that run's model.zip and
 vecnormalize.pkl, recorded as ``init_from`` in its config.yml. Those two files unpickle, which
-runs any code a crafted file holds, hence ``--trust-pickle``: give it only a run of one's own.
+runs any code a crafted file holds, hence ``--trust-pickle``: give it only a run of one's own
+(resuming reads a checkpoint's pickles too, and a config's ``init_from`` as ``--init-from`` does).
 
 The config's ``learning_rate`` and ``clip_range`` are numbers or, as in rl-baselines3-zoo,
 ``"lin_<start>"``: a linear decay from start to 0 over ``total_timesteps`` (with a
@@ -76,6 +77,7 @@ from agents.policy_format import (
     ALGOS,
     PICKLE_RISK,
     ObsNormalizer,
+    UnsafePolicyError,
     policy_name,
     save_safe,
 )
@@ -505,6 +507,7 @@ def train(
     max_seconds: float | None = None,
     resume_from: Path | None = None,
     stop_after: int | None = None,
+    trust_pickle: bool = False,
 ) -> TrainResult:
     """Train the resolved ``config`` and save it under ``out``.
 
@@ -516,7 +519,10 @@ def train(
     would have. A new run whose config names
     ``init_from`` (a policy directory of the same algorithm, observation and action spaces)
     starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
+    Both read SB3's pickles, and are refused (`UnsafePolicyError`, before anything is written)
+    unless ``trust_pickle``.
     """
+    refuse_untrusted_pickles(config, resume_from, trust_pickle)
     set_torch_threads(config.get("torch_threads", 1))
     out.mkdir(parents=True, exist_ok=True)
     venv = make_sb3_env(int(config["n_envs"]), **config["env"])
@@ -630,7 +636,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         type=Path,
         default=None,
         metavar="DIR",
-        help="continue the run in DIR (its config.yml) from its latest checkpoint",
+        help="continue the run in DIR (its config.yml) from its latest checkpoint; it unpickles "
+        "the checkpoint, so needs --trust-pickle",
     )
     parser.add_argument(
         "--init-from",
@@ -643,8 +650,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--trust-pickle",
         action="store_true",
-        help=f"let --init-from unpickle DIR's files. RISK: {PICKLE_RISK}; use it only for a "
-        "run you trained yourself",
+        help=f"let --init-from, --resume or the config's init_from unpickle the run's files. "
+        f"RISK: {PICKLE_RISK}; use it only for a run you trained yourself",
     )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
     args = parser.parse_args(argv)
@@ -665,6 +672,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if clashing:
             parser.error(
                 f"{', '.join(clashing)}: --resume continues the run's own config.yml and directory"
+            )
+        if not args.trust_pickle:
+            parser.error(
+                f"--resume reads {args.resume}'s checkpoint ({RESUME_FILE}, model.zip, "
+                f"vecnormalize.pkl): {PICKLE_RISK}; pass --trust-pickle if it is a run of your own"
             )
     elif args.algo is None:
         parser.error("--algo is required (unless --resume DIR)")
@@ -691,6 +703,25 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 f"{PICKLE_RISK}; pass --trust-pickle if it is a run of your own"
             )
     return args
+
+
+def refuse_untrusted_pickles(
+    config: dict[str, Any], resume_from: Path | None, trust_pickle: bool
+) -> None:
+    """Raise `UnsafePolicyError` where training would unpickle files (resuming from a
+    checkpoint, or a config's ``init_from``) and ``trust_pickle`` is not set."""
+    if trust_pickle:
+        return
+    if resume_from is not None:
+        reads = f"resuming reads {resume_from}'s {RESUME_FILE}, vecnormalize.pkl and model.zip"
+    elif config.get("init_from") is not None:
+        reads = f"init_from: {config['init_from']} is read from its model.zip and vecnormalize.pkl"
+    else:
+        return
+    raise UnsafePolicyError(
+        f"{reads}: {PICKLE_RISK}; pass --trust-pickle (trust_pickle=True) if it is a run of "
+        "your own"
+    )
 
 
 @reports_bad_input
@@ -740,6 +771,7 @@ def main(argv: list[str] | None = None) -> None:
         max_seconds=max_seconds,
         resume_from=resume_from,
         stop_after=args.stop_after,
+        trust_pickle=args.trust_pickle,
     )
     print(
         f"trained {result.timesteps} steps in {result.seconds:.1f} s "

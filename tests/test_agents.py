@@ -1,6 +1,7 @@
 """Tests of the agents package: baselines, training, policy directories, evaluation, main."""
 
 import json
+import pickle
 import shlex
 import shutil
 import statistics
@@ -365,6 +366,49 @@ def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, t
     fresh = tmp_path / "fresh"
     train.main([*common, "--out", str(fresh)])
     assert load_policy_dir(fresh).policy.action_net.weight.abs().max() == 0
+
+
+class LeavesAMark:
+    """A pickle that, loaded, writes the file ``path``: what a crafted run could run instead."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __reduce__(self):
+        return (Path.write_text, (self.path, "unpickled"))
+
+
+def crafted_run(trained: Path, tmp_path: Path) -> tuple[Path, Path]:
+    """A copy of the trained run whose pickles (the run's and its checkpoints') leave a mark."""
+    run, mark = tmp_path / "crafted", tmp_path / "unpickled.txt"
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
+    for pkl in [*run.rglob("*.pkl")]:
+        pkl.write_bytes(pickle.dumps(LeavesAMark(mark)))
+    return run, mark
+
+
+def test_training_unpickles_no_run_without_trust_pickle(trained, tmp_path, capsys):
+    """--init-from was refused without --trust-pickle, but a config's init_from and --resume
+    unpickled the run's files unasked."""
+    run, mark = crafted_run(trained, tmp_path)
+    config = tiny_config("ppo") | {"init_from": str(run)}
+    config_path = save_config_file(config, tmp_path / "init_from.yml")
+    out = tmp_path / "out"
+    argv = ["--algo", "ppo", "--config", str(config_path), "--out", str(out)]
+    with pytest.raises(SystemExit, match=r"init_from: .*pass --trust-pickle"):
+        train.main([*argv, "--no-progress-bar"])
+    with pytest.raises(SystemExit):
+        train.main(["--resume", str(run), "--no-progress-bar"])
+    assert "--resume reads" in capsys.readouterr().err
+    resolved = load_yaml(run / "config.yml")
+    with pytest.raises(policies.UnsafePolicyError, match="resuming reads"):
+        train.train(resolved, out, "", resume_from=train.latest_checkpoint(run))
+    assert not mark.exists() and not out.exists()
+    # Trusted, the crafted pickle runs: the flag is what stood between it and the machine (and
+    # the int that write_text returns is then no VecNormalize).
+    with pytest.raises(AttributeError):
+        train.main([*argv, "--no-progress-bar", "--trust-pickle"])
+    assert mark.read_text() == "unpickled"
 
 
 def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(
@@ -1009,7 +1053,7 @@ def test_resume_past_the_runs_end_is_refused_and_leaves_the_run_as_it_was(traine
     before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
     for extra in (["--stop-after", "1"], []):
         with pytest.raises(SystemExit, match="nothing is left to train"):
-            train.main(["--resume", str(run), *extra, "--no-progress-bar"])
+            train.main(["--resume", str(run), *extra, "--no-progress-bar", "--trust-pickle"])
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
 
 

@@ -96,7 +96,7 @@ def test_a_run_killed_mid_checkpoint_resumes_to_the_uninterrupted_result(algo, t
     first = train.latest_checkpoint(broken)
     assert first.name == checkpoints[1]
 
-    resumed = run_train("--resume", str(broken), "--no-progress-bar")
+    resumed = run_train("--resume", str(broken), "--no-progress-bar", "--trust-pickle")
     assert resumed.returncode == 0, resumed.stderr
     assert f"from {first.name}" in resumed.stdout
 
