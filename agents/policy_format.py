@@ -166,28 +166,88 @@ class ObsNormalizer:
 
     @classmethod
     def from_json(cls, data: Any, source: Path | str = STATS_FILE) -> ObsNormalizer:
-        """The statistics of `to_json`'s mapping; ValueError names what is wrong."""
+        """The statistics of `to_json`'s mapping; ValueError names what is wrong: a missing or
+        unknown key, a value that is not a finite JSON number (NaN, a string), a negative
+        variance or count, a clip or epsilon that is not positive."""
         if not isinstance(data, dict) or data.get("format") != STATS_FORMAT:
             raise ValueError(f"{source}: not a {STATS_FORMAT!r} file (its 'format' key)")
-        try:
-            obs, ret = data["obs_rms"], data["ret_rms"]
-            mean = np.asarray(obs["mean"], dtype=np.float64)
-            var = np.asarray(obs["var"], dtype=np.float64)
-            flags = {k: data[k] for k in ("norm_obs", "norm_reward")}
-            numbers = {
-                "obs_count": float(obs["count"]),
-                "ret_mean": float(ret["mean"]),
-                "ret_var": float(ret["var"]),
-                "ret_count": float(ret["count"]),
-                **{k: float(data[k]) for k in ("clip_obs", "clip_reward", "epsilon", "gamma")},
-            }
-        except (KeyError, TypeError, ValueError) as err:
-            raise ValueError(f"{source}: malformed statistics ({err!r})") from None
+        for where, expected in STATS_KEYS.items():
+            mapping = data if where is None else data.get(where)
+            if not isinstance(mapping, dict):
+                raise ValueError(f"{source}: {where} must be a mapping")
+            extra, absent = sorted(set(mapping) - expected), sorted(expected - set(mapping))
+            named = where or "the file"
+            if extra:
+                raise ValueError(f"{source}: {named} has unknown keys {extra}")
+            if absent:
+                raise ValueError(f"{source}: {named} lacks {absent}")
+        obs, ret = data["obs_rms"], data["ret_rms"]
+        mean = _finite_numbers(obs["mean"], source, "obs_rms.mean")
+        var = _finite_numbers(obs["var"], source, "obs_rms.var")
         if mean.ndim != 1 or mean.shape != var.shape:
             raise ValueError(f"{source}: obs_rms mean and var must be lists of one length")
+        flags = {k: data[k] for k in ("norm_obs", "norm_reward")}
         if not all(isinstance(v, bool) for v in flags.values()):
             raise ValueError(f"{source}: norm_obs and norm_reward must be true or false")
+        numbers = {
+            "obs_count": _finite_number(obs["count"], source, "obs_rms.count"),
+            "ret_mean": _finite_number(ret["mean"], source, "ret_rms.mean"),
+            "ret_var": _finite_number(ret["var"], source, "ret_rms.var"),
+            "ret_count": _finite_number(ret["count"], source, "ret_rms.count"),
+            **{
+                k: _finite_number(data[k], source, k)
+                for k in ("clip_obs", "clip_reward", "epsilon", "gamma")
+            },
+        }
+        negative = [
+            name
+            for name, value in (
+                ("obs_rms.var", var.min(initial=0.0)),
+                ("obs_rms.count", numbers["obs_count"]),
+                ("ret_rms.var", numbers["ret_var"]),
+                ("ret_rms.count", numbers["ret_count"]),
+            )
+            if value < 0
+        ]
+        if negative:
+            raise ValueError(f"{source}: {negative[0]} must not be negative")
+        for name in ("clip_obs", "clip_reward", "epsilon"):
+            if not numbers[name] > 0:
+                raise ValueError(f"{source}: {name} must be positive, not {numbers[name]}")
         return cls(obs_mean=mean, obs_var=var, **flags, **numbers)
+
+
+# The keys of `ObsNormalizer.to_json`'s mapping, by nested mapping (None: the top level).
+STATS_KEYS: dict[str | None, set[str]] = {
+    None: {
+        "format",
+        "obs_rms",
+        "ret_rms",
+        "clip_obs",
+        "clip_reward",
+        "epsilon",
+        "gamma",
+        "norm_obs",
+        "norm_reward",
+    },
+    "obs_rms": {"mean", "var", "count"},
+    "ret_rms": {"mean", "var", "count"},
+}
+
+
+def _finite_number(value: Any, source: Path | str, name: str) -> float:
+    """``value`` as a float, or a ValueError naming ``name`` in ``source``: a JSON number (not
+    a bool or a string) that is finite."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+        raise ValueError(f"{source}: {name} must be a finite number, not {value!r}")
+    return float(value)
+
+
+def _finite_numbers(values: Any, source: Path | str, name: str) -> np.ndarray:
+    """``values`` (a list of JSON numbers) as a float64 array, or a ValueError naming ``name``."""
+    if not isinstance(values, list):
+        raise ValueError(f"{source}: {name} must be a list of numbers")
+    return np.array([_finite_number(v, source, name) for v in values], dtype=np.float64)
 
 
 def policy_kwargs_of(config: dict[str, Any]) -> dict[str, Any]:
@@ -296,13 +356,22 @@ def load_safe(path: Path | str) -> tuple[BasePolicy, ObsNormalizer, dict[str, An
         weights = load_file(str(path / WEIGHTS_FILE), device="cpu")
     except (SafetensorError, OSError) as err:
         raise ValueError(f"{path / WEIGHTS_FILE}: not a safetensors file ({err})") from None
-    observation_space, action_space = env_spaces(config)
+    for name, tensor in weights.items():
+        if tensor.is_floating_point() and not bool(tensor.isfinite().all()):
+            raise ValueError(f"{path / WEIGHTS_FILE}: {name} holds non-finite values")
+    try:
+        observation_space, action_space = env_spaces(config)
+    except TypeError as err:  # an unknown or mistyped env option
+        raise ValueError(f"{path / CONFIG_FILE}: env: {err}") from None
     if observation_space.shape != normalizer.obs_mean.shape:
         raise ValueError(
             f"{path / STATS_FILE}: statistics of shape {normalizer.obs_mean.shape}, the "
             f"config's env observes {observation_space.shape}"
         )
-    policy = build_policy(config, observation_space, action_space)
+    try:
+        policy = build_policy(config, observation_space, action_space)
+    except TypeError as err:  # an unknown or mistyped policy_kwargs entry
+        raise ValueError(f"{path / CONFIG_FILE}: {err}") from None
     try:
         policy.load_state_dict(weights, strict=True)
     except RuntimeError as err:

@@ -115,3 +115,13 @@ def markdown_rows(table: str) -> list[dict[str, str]]:
     assert set(lines[1].replace("|", "")) == {"-"}
     return [dict(zip(head, (c.strip() for c in line.strip("|").split("|")), strict=True))
             for line in lines[2:]]  # fmt: skip
+
+
+class Payload:
+    """Unpickling this creates the file ``marker``: a stand-in for arbitrary code."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (exec, (f"import pathlib; pathlib.Path({self.marker!r}).write_text('ran')",))

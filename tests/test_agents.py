@@ -21,7 +21,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 import cablegym
 from cablegym import _core
 from cablegym.config import OPTION_DEFAULTS, OPTION_SPECS, env_options
-from helpers import save_config_file, tiny_config
+from helpers import Payload, save_config_file, tiny_config
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -368,22 +368,12 @@ def test_init_from_starts_from_the_policy_dirs_weights_and_statistics(trained, t
     assert load_policy_dir(fresh).policy.action_net.weight.abs().max() == 0
 
 
-class LeavesAMark:
-    """A pickle that, loaded, writes the file ``path``: what a crafted run could run instead."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def __reduce__(self):
-        return (Path.write_text, (self.path, "unpickled"))
-
-
 def crafted_run(trained: Path, tmp_path: Path) -> tuple[Path, Path]:
     """A copy of the trained run whose pickles (the run's and its checkpoints') leave a mark."""
     run, mark = tmp_path / "crafted", tmp_path / "unpickled.txt"
     shutil.copytree(trained, run, ignore=shutil.ignore_patterns("tb"))
     for pkl in [*run.rglob("*.pkl")]:
-        pkl.write_bytes(pickle.dumps(LeavesAMark(mark)))
+        pkl.write_bytes(pickle.dumps(Payload(mark)))
     return run, mark
 
 
@@ -405,10 +395,10 @@ def test_training_unpickles_no_run_without_trust_pickle(trained, tmp_path, capsy
         train.train(resolved, out, "", resume_from=train.latest_checkpoint(run))
     assert not mark.exists() and not out.exists()
     # Trusted, the crafted pickle runs: the flag is what stood between it and the machine (and
-    # the int that write_text returns is then no VecNormalize).
+    # the None it unpickles to is then no VecNormalize).
     with pytest.raises(AttributeError):
         train.main([*argv, "--no-progress-bar", "--trust-pickle"])
-    assert mark.read_text() == "unpickled"
+    assert mark.read_text() == "ran"
 
 
 def test_init_from_refuses_another_algorithm_other_spaces_and_a_non_policy_dir(

@@ -18,13 +18,15 @@ from agents.policy_format import (
     PICKLE_FILES,
     SAFE_FILES,
     STATS_FILE,
+    STATS_FORMAT,
     WEIGHTS_FILE,
     ObsNormalizer,
     load_safe,
 )
+from safetensors.torch import load_file, save_file
 from stable_baselines3.common.vec_env import VecNormalize
 
-from helpers import tiny_config
+from helpers import Payload, tiny_config
 
 ALGOS = ("ppo", "sac", "td3")
 
@@ -114,6 +116,64 @@ def test_the_statistics_json_reads_back_exactly_and_normalises_as_vecnormalize(r
         ObsNormalizer.from_json(broken)
 
 
+def tampered_statistics(**changes: object) -> dict:
+    """A valid statistics mapping (two observations) with ``changes``: "key" or "nest.key"."""
+    stats = {
+        "format": STATS_FORMAT,
+        "obs_rms": {"mean": [0.0, 1.0], "var": [1.0, 2.0], "count": 10.0},
+        "ret_rms": {"mean": 0.0, "var": 1.0, "count": 10.0},
+        "clip_obs": 10.0,
+        "clip_reward": 10.0,
+        "epsilon": 1e-8,
+        "gamma": 0.99,
+        "norm_obs": True,
+        "norm_reward": False,
+    }
+    for key, value in changes.items():
+        where, _, name = key.rpartition(".")
+        (stats[where] if where else stats)[name] = value
+    return stats
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"obs_rms.var": [1.0, float("nan")]}, r"obs_rms\.var must be a finite number, not nan"),
+        ({"obs_rms.var": [1.0, -2.0]}, r"obs_rms\.var must not be negative"),
+        ({"obs_rms.mean": "0, 1"}, r"obs_rms\.mean must be a list of numbers"),
+        ({"clip_obs": "nan"}, r"clip_obs must be a finite number, not 'nan'"),
+        ({"clip_obs": 0.0}, r"clip_obs must be positive"),
+        ({"epsilon": True}, r"epsilon must be a finite number, not True"),
+        ({"ret_rms.count": float("inf")}, r"ret_rms\.count must be a finite number"),
+        ({"clip_actions": 1.0}, r"the file has unknown keys \['clip_actions'\]"),
+        ({"obs_rms.median": [0.0, 0.0]}, r"obs_rms has unknown keys \['median'\]"),
+    ],
+)
+def test_statistics_that_would_make_nan_observations_are_refused_naming_the_key(changes, message):
+    """A NaN or negative variance loaded silently and failed deep in torch, naming no file."""
+    assert ObsNormalizer.from_json(tampered_statistics()).obs_var.tolist() == [1.0, 2.0]
+    with pytest.raises(ValueError, match=f"^stats.json: {message}"):
+        ObsNormalizer.from_json(tampered_statistics(**changes), "stats.json")
+
+
+def test_weights_with_non_finite_values_and_a_mistyped_config_are_refused(runs, tmp_path):
+    run = safe_only(runs / "ppo", tmp_path / "ppo")
+    weights = load_file(str(run / WEIGHTS_FILE))
+    name = sorted(weights)[0]
+    save_file(weights | {name: torch.full_like(weights[name], float("nan"))}, run / WEIGHTS_FILE)
+    with pytest.raises(ValueError, match=f"{WEIGHTS_FILE}: {name} holds non-finite values"):
+        load_safe(run)
+    run = safe_only(runs / "ppo", tmp_path / "ppo_config")
+    config = load_yaml(run / "config.yml")
+    save_yaml(config | {"env": config["env"] | {"bogus_option": 1}}, run / "config.yml")
+    with pytest.raises(ValueError, match=r"config\.yml: env: .*'bogus_option'"):
+        load_safe(run)
+    config["hyperparameters"]["policy_kwargs"]["bogus_kw"] = 1
+    save_yaml(config, run / "config.yml")
+    with pytest.raises(ValueError, match=r"config\.yml: .*'bogus_kw'"):
+        load_safe(run)
+
+
 def test_weights_that_do_not_fit_the_configs_network_are_refused(runs, tmp_path):
     run = safe_only(runs / "ppo", tmp_path / "ppo")
     config = load_yaml(run / "config.yml")
@@ -124,16 +184,6 @@ def test_weights_that_do_not_fit_the_configs_network_are_refused(runs, tmp_path)
     (run / WEIGHTS_FILE).write_bytes(b"\x80\x04not safetensors")
     with pytest.raises(ValueError, match="not a safetensors file"):
         load_safe(run)
-
-
-class Payload:
-    """Unpickling this creates the file ``marker``: a stand-in for arbitrary code."""
-
-    def __init__(self, marker: Path) -> None:
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return (exec, (f"import pathlib; pathlib.Path({self.marker!r}).write_text('ran')",))
 
 
 def crafted_model_zip(source: Path, dest: Path, marker: Path) -> None:
