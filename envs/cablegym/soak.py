@@ -165,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     header = (
         "|   robot-steps |   wall s | robot-steps/s |  RSS MiB | non-finite "
-        "|  slack ticks | terminated |   truncated |"
+        "| slack_events | terminated |   truncated |"
     )
     print(header)
     print("|" + "|".join("-" * (len(c)) for c in header.split("|")[1:-1]) + "|", flush=True)
