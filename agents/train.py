@@ -602,7 +602,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="YAML config (default: agents/configs/<algo>.yml; rppo has none, so it needs one)",
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the model and the envs")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the model and the envs (default: the config's seed, else 0)")
     parser.add_argument(
         "--total-timesteps",
         type=int,
@@ -756,10 +756,10 @@ def main(argv: list[str] | None = None) -> None:
         print(f"resuming {out} from {resume_from.name}")
     else:
         config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
-        seed = 0 if args.seed is None else args.seed
-        config = resolve_config(
-            load_yaml(config_path), args.algo, seed, args.task, args.total_timesteps
-        )
+        given = load_yaml(config_path)
+        # The command line's --seed, else the config's seed (a shipped run's config.yml), else 0.
+        seed = args.seed if args.seed is not None else given.get("seed", 0)
+        config = resolve_config(given, args.algo, seed, args.task, args.total_timesteps)
         if args.init_from is not None:
             config["init_from"] = str(args.init_from)
         out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{seed}"

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import difflib
 import inspect
-from collections.abc import Iterable
+import math
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym.config
-from agents.policy_format import ACTIVATIONS, ALGOS
+from agents.policy_format import ACTIVATIONS, ALGOS, policy_name
 from cablegym import _core
 
 # key: what it is (agents/README.md's "Training configs" table is `keys_table()`, kept so by
@@ -51,6 +52,99 @@ _SET_BY_TRAIN = {
 }
 
 
+def _is_int(value: Any, lo: int) -> bool:
+    # 2.0e6 is as good a step count as 2000000 (YAML reads both).
+    whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+    return whole and not isinstance(value, bool) and value >= lo
+
+
+def _is_real(value: Any, lo: float = -math.inf, hi: float = math.inf, open_lo: bool = False):
+    if not _is_number(value) or not math.isfinite(value):
+        return False
+    return (value > lo if open_lo else value >= lo) and value <= hi
+
+
+def _is_schedule(value: Any) -> bool:
+    """A positive number or ``"lin_<start>"`` with start positive (`agents.train.schedule`)."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            return _is_real(float(value[4:]), 0.0, open_lo=True)
+        except ValueError:
+            return False
+    return _is_real(value, 0.0, open_lo=True)
+
+
+def _is_net_arch(value: Any) -> bool:
+    """A list of layer widths, or a mapping of network names (pi, vf, qf) to such lists."""
+    if isinstance(value, dict):
+        return all(isinstance(k, str) and _is_net_arch(v) for k, v in value.items())
+    return isinstance(value, list) and all(_is_int(w, 1) for w in value)
+
+
+_POSITIVE_INT = (lambda v: _is_int(v, 1), "a positive integer")
+_BOOL = (lambda v: isinstance(v, bool), "true or false")
+_UNIT = (lambda v: _is_real(v, 0.0, 1.0), "a number in [0, 1]")
+_NON_NEGATIVE = (lambda v: _is_real(v, 0.0), "a number >= 0")
+_POSITIVE = (lambda v: _is_real(v, 0.0, open_lo=True), "a number > 0")
+
+# The values of the algorithms' constructor arguments, VecNormalize's and the policies'
+# keywords that a config sets most: what each must be (the others SB3 judges itself).
+VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
+    "hyperparameters": {
+        "learning_rate": (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0"),
+        "clip_range": (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0"),
+        "n_steps": _POSITIVE_INT,
+        "batch_size": _POSITIVE_INT,
+        "n_epochs": _POSITIVE_INT,
+        "buffer_size": _POSITIVE_INT,
+        "learning_starts": (lambda v: _is_int(v, 0), "an integer >= 0"),
+        "gradient_steps": (lambda v: v == -1 or _is_int(v, 1), "a positive integer or -1"),
+        "policy_delay": _POSITIVE_INT,
+        "gamma": _UNIT,
+        "gae_lambda": _UNIT,
+        "tau": _UNIT,
+        "vf_coef": _NON_NEGATIVE,
+        "max_grad_norm": _POSITIVE,
+        "target_kl": (
+            lambda v: v is None or _is_real(v, 0.0, open_lo=True),
+            "null or a number > 0",
+        ),
+        "ent_coef": (
+            lambda v: _is_real(v, 0.0) or (isinstance(v, str) and v.startswith("auto")),
+            "a number >= 0 (or, for sac, 'auto' or 'auto_<start>')",
+        ),
+        "normalize_advantage": _BOOL,
+        "use_sde": _BOOL,
+        "target_policy_noise": _NON_NEGATIVE,
+        "target_noise_clip": _NON_NEGATIVE,
+    },
+    "vecnormalize": {
+        "norm_obs": _BOOL,
+        "norm_reward": _BOOL,
+        "clip_obs": _POSITIVE,
+        "clip_reward": _POSITIVE,
+        "gamma": _UNIT,
+        "epsilon": _POSITIVE,
+    },
+    "hyperparameters.policy_kwargs": {
+        "net_arch": (_is_net_arch, "a list of layer widths or a mapping of such lists"),
+        "log_std_init": (_is_real, "a finite number"),
+        "ortho_init": _BOOL,
+        "lstm_hidden_size": _POSITIVE_INT,
+        "n_lstm_layers": _POSITIVE_INT,
+        "shared_lstm": _BOOL,
+        "enable_critic_lstm": _BOOL,
+        "n_critics": _POSITIVE_INT,
+    },
+}
+
+
+def _check_values(where: str, section: dict[str, Any]) -> None:
+    for key, (ok, expected) in VALUE_RULES[where].items():
+        if key in section and not ok(section[key]):
+            raise TrainConfigError(f"config: {where}.{key} = {section[key]!r}: expected {expected}")
+
+
 class TrainConfigError(ValueError):
     """An `agents.train` config with an unknown key or a value it cannot train with."""
 
@@ -68,10 +162,7 @@ def _positive_int(config: dict[str, Any], key: str, zero_ok: bool = False) -> No
     value = config.get(key)
     if value is None and key != "n_envs":
         return
-    # 2.0e6 is as good a step count as 2000000 (YAML reads both).
-    whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
-    ok = whole and not isinstance(value, bool) and value >= (0 if zero_ok else 1)
-    if not ok:
+    if not _is_int(value, 0 if zero_ok else 1):
         bound = "an integer >= 0" if zero_ok else "a positive integer"
         raise TrainConfigError(f"config: {key} = {value!r}: expected {bound}")
 
@@ -110,9 +201,15 @@ def check_train_config(config: dict[str, Any], algo: str) -> None:
     for key in ("total_timesteps", "n_envs", "torch_threads"):
         _positive_int(config, key)
     _positive_int(config, "checkpoint_every", zero_ok=True)
+    _positive_int(config, "seed", zero_ok=True)
     std = config.get("init_log_std")
-    if std is not None and not _is_number(std):
-        raise TrainConfigError(f"config: init_log_std = {std!r}: expected a number")
+    if std is not None and not _is_real(std):
+        raise TrainConfigError(f"config: init_log_std = {std!r}: expected a finite number")
+    init_from = config.get("init_from")
+    if init_from is not None and not isinstance(init_from, str):
+        raise TrainConfigError(
+            f"config: init_from = {init_from!r}: expected a policy directory's path or null"
+        )
     if "action_noise_std" in config:
         noise = config["action_noise_std"]
         if algo not in OFF_POLICY:
@@ -124,16 +221,22 @@ def check_train_config(config: dict[str, Any], algo: str) -> None:
     hyper = _mapping(config, "hyperparameters")
     valid = [a for a in constructor_arguments(ALGOS[algo]) if a not in _SET_BY_TRAIN]
     _unknown("hyperparameters.", hyper, valid)
+    _check_values("hyperparameters", hyper)
     kwargs = _mapping(hyper, "policy_kwargs")
+    policy = ALGOS[algo].policy_aliases.get(policy_name(config | {"algo": algo}))
+    if policy is not None:  # an unknown policy name is build_policy's to name
+        # The first three are the spaces and the learning-rate schedule, which SB3 passes.
+        _unknown("hyperparameters.policy_kwargs.", kwargs, constructor_arguments(policy)[3:])
+    _check_values("hyperparameters.policy_kwargs", kwargs)
     activation = kwargs.get("activation_fn")
     if activation is not None and activation not in ACTIVATIONS:
         raise TrainConfigError(
             f"config: hyperparameters.policy_kwargs.activation_fn = {activation!r}: expected one "
             f"of {', '.join(ACTIVATIONS)}"
         )
-    _unknown(
-        "vecnormalize.", _mapping(config, "vecnormalize"), constructor_arguments(VecNormalize)[1:]
-    )
+    vecnormalize = _mapping(config, "vecnormalize")
+    _unknown("vecnormalize.", vecnormalize, constructor_arguments(VecNormalize)[1:])
+    _check_values("vecnormalize", vecnormalize)
     env = _mapping(config, "env")
     _unknown("env.", env, [*cablegym.config.OPTION_NAMES, *cablegym.config.OPTION_ALIASES])
     try:

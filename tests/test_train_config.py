@@ -5,9 +5,11 @@ from pathlib import Path
 
 import pytest
 from agents import train
-from agents.common import CONFIG_DIR, load_yaml
+from agents.common import CONFIG_DIR, load_yaml, save_yaml
 from agents.train import resolve_config
 from agents.train_config import TrainConfigError, keys_table
+
+from helpers import tiny_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(CONFIG_DIR.glob("*.yml")) + sorted((ROOT / "agents" / "zoo").glob("*/config.yml"))
@@ -45,7 +47,7 @@ def ppo_config(**changes):
         ({"n_envs": 0}, "n_envs = 0: expected a positive integer"),
         ({"total_timesteps": 1.5}, "total_timesteps = 1.5: expected a positive integer"),
         ({"checkpoint_every": -1}, "checkpoint_every = -1: expected an integer >= 0"),
-        ({"init_log_std": "small"}, "init_log_std = 'small': expected a number"),
+        ({"init_log_std": "small"}, "init_log_std = 'small': expected a finite number"),
         ({"hyperparameters": []}, "hyperparameters must be a mapping, got list"),
         # PPO takes no action noise: build_model would pass it to PPO and fail after writing.
         ({"action_noise_std": 0.1}, "action_noise_std is for sac and td3, not ppo"),
@@ -53,6 +55,26 @@ def ppo_config(**changes):
             {"hyperparameters": {"policy_kwargs": {"activation_fn": "gelu"}}},
             "activation_fn = 'gelu': expected one of",
         ),
+        # Values that SB3 took and failed on with a traceback, after config.yml was written,
+        # or trained with (a discount of 5).
+        ({"hyperparameters": {"batch_size": "abc"}}, "batch_size = 'abc': expected a positive"),
+        ({"hyperparameters": {"n_steps": 0}}, "n_steps = 0: expected a positive integer"),
+        ({"hyperparameters": {"gamma": 5}}, r"gamma = 5: expected a number in \[0, 1\]"),
+        ({"hyperparameters": {"learning_rate": "lin_x"}}, "learning_rate = 'lin_x': expected"),
+        ({"hyperparameters": {"max_grad_norm": float("nan")}}, "max_grad_norm = nan: expected"),
+        ({"vecnormalize": {"clip_obs": "abc"}}, "vecnormalize.clip_obs = 'abc': expected a num"),
+        ({"vecnormalize": {"norm_obs": 1}}, "vecnormalize.norm_obs = 1: expected true or false"),
+        (
+            {"hyperparameters": {"policy_kwargs": {"bogus_kw": 1}}},
+            "unknown key 'hyperparameters.policy_kwargs.bogus_kw'",
+        ),
+        (
+            {"hyperparameters": {"policy_kwargs": {"net_arch": "64"}}},
+            "net_arch = '64': expected a list of layer widths",
+        ),
+        ({"init_from": 5}, "init_from = 5: expected a policy directory's path or null"),
+        ({"init_log_std": float("nan")}, "init_log_std = nan: expected a finite number"),
+        ({"seed": -1}, "seed = -1: expected an integer >= 0"),
     ],
 )
 def test_a_config_with_an_unknown_key_or_a_bad_value_is_refused(changes, message):
@@ -68,6 +90,17 @@ def test_hyperparameters_are_checked_against_the_algorithm_they_are_for():
     sac["hyperparameters"]["n_epochs"] = 8
     with pytest.raises(TrainConfigError, match="'hyperparameters.n_epochs'"):
         resolve_config(sac, "sac", 0, None, None)
+
+
+def test_a_configs_seed_is_the_runs_unless_the_command_line_gives_one(tmp_path):
+    """The key's doc says --seed replaces it; without --seed the run took seed 0."""
+    path = tmp_path / "seeded.yml"
+    save_yaml(tiny_config("ppo", seed=7), path)
+    common = ["--algo", "ppo", "--config", str(path), "--no-progress-bar"]
+    train.main([*common, "--out", str(tmp_path / "own")])
+    train.main([*common, "--seed", "2", "--out", str(tmp_path / "given")])
+    assert load_yaml(tmp_path / "own" / "config.yml")["seed"] == 7
+    assert load_yaml(tmp_path / "given" / "config.yml")["seed"] == 2
 
 
 def test_train_refuses_the_config_in_one_line_before_writing_anything(tmp_path, capsys):
