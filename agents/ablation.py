@@ -35,6 +35,7 @@ from gymnasium.vector import AutoresetMode
 from agents.baselines import BASELINES
 from agents.common import (
     TASK_SECONDS,
+    episode_seconds,
     name_list,
     number_list,
     output_file,
@@ -361,7 +362,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--episode-time",
-        type=float,
+        type=episode_seconds,
         default=None,
         help="episode length, s (default: each task's own, 10 s for the tracking tasks)",
     )

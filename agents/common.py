@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import math
 import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -14,6 +15,7 @@ import numpy as np
 import yaml
 from gymnasium.vector import AutoresetMode
 
+from cablegym.config import OPTION_SPECS
 from cablegym.sb3 import CableRobotVecEnv
 from cablegym.vector_env import CableRobotVectorEnv
 
@@ -299,6 +301,21 @@ def number_list(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated numbers, got {text!r}"
         ) from None
+
+
+def episode_seconds(text: str) -> float:
+    """An argparse ``type`` for ``--episode-time``: a positive, finite number of seconds within
+    the env's ``episode_time`` range (an infinite one failed converting to a step count)."""
+    (high,) = [s["bounds"][1] for s in OPTION_SPECS if s["name"] == "episode_time"]
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = math.nan
+    if not 0 < seconds <= high:
+        raise argparse.ArgumentTypeError(
+            f"expected a number of seconds in (0, {high:g}], got {text!r}"
+        )
+    return seconds
 
 
 def scores_table(

@@ -36,6 +36,7 @@ from agents.common import (
     PATH_TASKS,
     POLICY_OPTION_KEYS,
     TASK_SECONDS,
+    episode_seconds,
     make_sb3_env,
     make_trace_env,
     name_list,
@@ -457,7 +458,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--episode-time",
-        type=float,
+        type=episode_seconds,
         default=None,
         help="episode length, s, for every task (default: each task's own)",
     )
@@ -531,12 +532,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not args.masses:
         parser.error("--masses: give at least one")
+    for flag, values in (("--tasks", args.tasks), ("--masses", args.masses)):
+        named = [f"{v:g}" if isinstance(v, float) else v for v in values]
+        repeated = sorted({v for v in named if named.count(v) > 1})
+        if repeated:
+            # The cell would hold its episodes twice, counted as twice as many.
+            parser.error(f"{flag}: {', '.join(repeated)} given more than once")
     if args.reference is not None and "custom" not in args.tasks:
         parser.error("--reference is the custom task's trajectory: add custom to --tasks")
     if args.seed < 0:
         parser.error(f"--seed must be at least 0, not {args.seed}")
-    if args.episode_time is not None and not args.episode_time > 0:
-        parser.error(f"--episode-time must be positive, not {args.episode_time}")
     if args.target is not None:
         # Its bounds also apply at other masses (generalisation between and beyond the
         # target's own), so the masses are not checked against it.

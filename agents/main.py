@@ -36,6 +36,7 @@ from agents.common import (
     CONFIG_DIR,
     DEFAULT_REFERENCE,
     SEED_EXPERIMENTS,
+    episode_seconds,
     load_yaml,
     output_dir,
     reports_bad_input,
@@ -160,7 +161,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--episode-time",
-        type=float,
+        type=episode_seconds,
         default=None,
         help="episode length, s, for every task, for a quick smoke run "
         "(default: each task's own, 5 s for steps, 10 s otherwise)",
@@ -180,8 +181,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--train-minutes must be positive, not {args.train_minutes}")
     if args.seed < 0:
         parser.error(f"--seed must be at least 0, not {args.seed}")
-    if args.episode_time is not None and not args.episode_time > 0:
-        parser.error(f"--episode-time must be positive, not {args.episode_time}")
     return args
 
 

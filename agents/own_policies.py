@@ -36,7 +36,13 @@ def load_own_policy(spec: str) -> Policy:
         raise ValueError(f"--policies {spec}: {module_name} has no {attr}")
     found: Any = getattr(module, attr)
     factory = isinstance(found, type) or (callable(found) and not hasattr(found, "predict"))
-    policy = found() if factory else found
+    try:
+        policy = found() if factory else found
+    except TypeError as err:  # a function that needs arguments (py:os:system)
+        raise ValueError(
+            f"--policies {spec}: {attr} is called without arguments to make the policy, and "
+            f"that failed: {err}"
+        ) from None
     missing = [
         what
         for what, ok in (

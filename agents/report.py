@@ -294,7 +294,7 @@ def main(argv: list[str] | None = None) -> None:
         args.data.write_text(json.dumps(data, indent=1) + "\n")
         print(f"wrote {args.data}")
     data = json.loads(args.data.read_text())
-    if data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise SystemExit(f"error: {args.data} is not a {FORMAT} file")
     stale = write_documents(data, check=args.check)
     if not args.check:

@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES, Policy
-from agents.common import reports_bad_input, set_torch_threads
+from agents.common import episode_seconds, reports_bad_input, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
 from agents.policy_format import PICKLE_RISK, destination_problem, save_safe
@@ -254,7 +254,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--episode-time",
-        type=float,
+        type=episode_seconds,
         default=None,
         help="episode length, s, for a quick smoke run (default: each task's own)",
     )

@@ -35,7 +35,14 @@ from typing import Any
 import yaml
 
 from agents.baselines import BASELINES
-from agents.common import load_yaml, output_dir, parse_seeds, reports_bad_input, set_torch_threads
+from agents.common import (
+    episode_seconds,
+    load_yaml,
+    output_dir,
+    parse_seeds,
+    reports_bad_input,
+    set_torch_threads,
+)
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import load_policy_dir
 from agents.ray_setup import init_ray
@@ -273,7 +280,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument(
         "--episode-time",
-        type=float,
+        type=episode_seconds,
         default=None,
         help="validation episode length, s, for a quick smoke run (default: each task's own)",
     )

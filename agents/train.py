@@ -602,7 +602,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="YAML config (default: agents/configs/<algo>.yml; rppo has none, so it needs one)",
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the model and the envs (default: the config's seed, else 0)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the model and the envs (default: the config's seed, else 0)",
+    )
     parser.add_argument(
         "--total-timesteps",
         type=int,

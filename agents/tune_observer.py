@@ -218,6 +218,15 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--confirm must be at least 0 and --confirm-episodes at least 1")
     if args.tension_mins is not None and args.frictions is None:
         parser.error("--tension-mins needs --frictions")
+    for flag, values in (
+        ("--bandwidths", args.bandwidths),
+        ("--boundaries", args.boundaries),
+        ("--delays-ms", args.delays_ms),
+        ("--frictions", args.frictions),
+        ("--tension-mins", args.tension_mins),
+    ):
+        if values is not None and not values:
+            parser.error(f"{flag}: give at least one")
     steepness: list[tuple[float, ...]] = [(), *args.steep]
     if args.frictions is not None:
         floors: list[tuple[float, ...]] = [()]

@@ -53,7 +53,13 @@ def test_evaluate_names_the_mass_the_core_refuses():
         (["--masses", ""], "--masses: give at least one"),
         (["--tasks", "circle", "--reference", "x.csv"], "--reference is the custom task's"),
         (["--seed", "-1"], "--seed must be at least 0"),
-        (["--episode-time", "0"], "--episode-time must be positive"),
+        (["--episode-time", "0"], "--episode-time: expected a number of seconds in (0, 1e+06]"),
+        # An infinite or NaN episode failed converting to a step count, with a traceback.
+        (["--episode-time", "inf"], "--episode-time: expected a number of seconds"),
+        (["--episode-time", "nan"], "--episode-time: expected a number of seconds"),
+        # A repeated mass or task made one cell of twice the episodes, each counted twice.
+        (["--masses", "2.5,1.5,2.5"], "--masses: 2.5 given more than once"),
+        (["--tasks", "circle,circle"], "--tasks: circle given more than once"),
     ],
 )
 def test_evaluate_refuses_before_running(argv, message, capsys):
@@ -187,6 +193,23 @@ def test_a_default_output_path_is_checked_as_a_given_one(tmp_path, monkeypatch, 
     with pytest.raises(SystemExit):
         evaluate.parse_args(["--tasks", "circle"])
     assert "cannot make results/eval: results is a file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "message"),
+    [
+        (main, ["--episode-time", "inf"], "--episode-time: expected a number of seconds"),
+        (sweep, ["--episode-time", "-1"], "--episode-time: expected a number of seconds"),
+        (ablation, ["--episode-time", "nan"], "--episode-time: expected a number of seconds"),
+        (tune_tension, ["--floors", ""], "--floors: give at least one"),
+        (tune_observer, ["--bandwidths", ""], "--bandwidths: give at least one"),
+    ],
+)
+def test_an_empty_list_or_an_endless_episode_is_refused_in_one_line(module, argv, message, capsys):
+    """Each ended in a traceback (IndexError, OverflowError) after or before its work."""
+    with pytest.raises(SystemExit):
+        module.main(argv)
+    assert message in capsys.readouterr().err
 
 
 def test_a_list_of_numbers_refuses_an_empty_or_non_numeric_item(capsys):

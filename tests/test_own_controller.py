@@ -131,6 +131,8 @@ def test_py_items_load_ones_own_policy(tmp_path, monkeypatch):
         ("py:my_controllers:not_a_policy", "not a policy: it lacks a name"),
         ("py:my_controllers:Hold", "env_kwargs task are not a policy's options"),
         ("py:my_controllers:bad_scale", "residual_scale"),
+        # A function that needs arguments: its TypeError escaped as a traceback.
+        ("py:os:system", r"py:os:system: system is called without arguments .* failed"),
     ]:
         with pytest.raises(ValueError, match=message):
             load_own_policy(spec)

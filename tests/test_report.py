@@ -150,3 +150,11 @@ def test_main_runs_the_quick_evaluation_unless_full_and_says_which(capsys):
     with pytest.raises(SystemExit):
         main.parse_args(["--full", "--realistic-episodes", "7"])
     assert "--full runs 1000" in capsys.readouterr().err
+
+
+def test_check_names_a_data_file_that_is_no_mapping(tmp_path):
+    """A JSON list ended in an AttributeError traceback."""
+    data = tmp_path / "list.json"
+    data.write_text("[1, 2]")
+    with pytest.raises(SystemExit, match=f"^error: {data} is not a "):
+        report.main(["--check", "--data", str(data)])
