@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import numbers
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -222,7 +223,9 @@ def evaluate(
 
     Each cell's episodes run as one batch, or with ``chunk`` in batches of ``chunk`` episodes
     (`episode_chunks`; chunk (a, n) seeded from ``seed + a``, so episode i keeps seed + i).
+    Arguments are checked as `check_arguments` says.
     """
+    check_arguments(policies, tasks, masses, episodes, seed, chunk)
     chunks = episode_chunks(episodes, chunk or episodes)
     total = (
         len(chunks)
@@ -251,6 +254,46 @@ def evaluate(
                     ]
                     records += cell_records(policy, task, mass, scenario, metrics)
     return records
+
+
+def check_arguments(
+    policies: Sequence[Policy],
+    tasks: Sequence[str],
+    masses: Sequence[float],
+    episodes: int,
+    seed: int,
+    chunk: int | None,
+) -> None:
+    """A TypeError or ValueError naming the argument of `evaluate` or `evaluate_ray` that is
+    wrong: ``policies``, ``tasks`` and ``masses`` must be non-empty lists (not a string) of
+    policies, known task names and real numbers, tasks and masses each given once;
+    ``episodes`` an integer >= 1, ``seed`` one >= 0, ``chunk`` None or an integer >= 1. (An
+    empty list or a chunk of -1 returned no records; ``episodes=0`` failed inside ``range``.)"""
+    for name, values, kind in (
+        ("policies", policies, "policies"),
+        ("tasks", tasks, "task names"),
+        ("masses", masses, "masses (kg)"),
+    ):
+        if isinstance(values, str | bytes) or not isinstance(values, Sequence | np.ndarray):
+            raise TypeError(f"{name} must be a list of {kind}, got {type(values).__name__}")
+        if len(values) == 0:
+            raise ValueError(f"{name}: give at least one")
+    unknown = [t for t in tasks if t not in TASK_SECONDS]
+    if unknown:
+        raise ValueError(f"tasks: unknown {unknown[0]!r}; choose from {', '.join(TASK_SECONDS)}")
+    not_numbers = [m for m in masses if isinstance(m, bool) or not isinstance(m, numbers.Real)]
+    if not_numbers:
+        raise TypeError(f"masses must be real numbers, got {not_numbers[0]!r}")
+    for name, values in (("tasks", list(tasks)), ("masses", [float(m) for m in masses])):
+        if len(set(values)) < len(values):
+            raise ValueError(f"{name}: each must be given once, got {values}")
+    for name, value, low in (("episodes", episodes, 1), ("seed", seed, 0), ("chunk", chunk, 1)):
+        if name == "chunk" and value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+        if value < low:
+            raise ValueError(f"{name} must be at least {low}, not {value}")
 
 
 def cell_records(
@@ -308,6 +351,7 @@ def evaluate_ray(
     # The function as the package's (importable on the workers), also under python -m.
     from agents.evaluate import run_chunk
 
+    check_arguments(policies, tasks, masses, episodes, seed, chunk)
     remote = ray.remote(num_cpus=1)(run_chunk)
     chunks = episode_chunks(episodes, chunk or episodes)
     cells = [(p, t, float(m)) for p in policies for t in tasks for m in masses]

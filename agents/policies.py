@@ -82,7 +82,11 @@ def predict_in_blocks(
     """SB3's ``predict`` (a policy's or a model's) on rows ``obs`` run ``block`` rows at a time,
     the last block padded with copies of the last row (a fresh state, an episode start): the
     actions, and a recurrent policy's LSTM state (``(hidden, cell)``, each ``(layers, rows,
-    size)``; None for a policy without one). A single observation gives a single action."""
+    size)``; None for a policy without one). A single observation gives a single action.
+    ValueError for a ``block`` below 1, or a state or ``episode_start`` with another row count
+    than ``obs`` (each row's state goes with its observation)."""
+    if isinstance(block, bool) or not isinstance(block, int) or block < 1:
+        raise ValueError(f"block must be an integer >= 1, not {block!r}")
     obs = np.asarray(obs)
     if obs.ndim == 1:
         actions, state = predict_in_blocks(
@@ -90,6 +94,12 @@ def predict_in_blocks(
         )
         return actions[0], state
     rows = len(obs)
+    counts = [(f"state[{i}]", np.shape(s)[1]) for i, s in enumerate(state or ()) if np.ndim(s) == 3]
+    if episode_start is not None:
+        counts.append(("episode_start", len(np.asarray(episode_start))))
+    for name, count in counts:
+        if count != rows:
+            raise ValueError(f"{name} has {count} rows, obs has {rows}")
     if rows == 0:
         return predict(obs, state, episode_start, deterministic)
     padded = -rows % block
@@ -237,6 +247,8 @@ def resolve_policies(
     or a LABEL that is not a name or names ``zoo`` (`UnsafePolicyError` for a directory with
     only pickled files), FileNotFoundError for an incomplete policy directory.
     """
+    if isinstance(specs, str):
+        raise TypeError(f"specs must be a list of policy names, not the string {specs!r}")
     zoo = ZOO_DIR if zoo is None else zoo
     policies: list[Policy] = []
     for spec in specs:

@@ -21,7 +21,9 @@ from agents import (
     tune_observer,
     tune_tension,
 )
+from agents.baselines import BASELINES
 from agents.common import CONFIG_DIR, number_list, reports_bad_input
+from agents.policies import resolve_policies
 
 
 def test_a_programs_value_and_path_errors_end_it_in_one_line():
@@ -220,3 +222,32 @@ def test_a_list_of_numbers_refuses_an_empty_or_non_numeric_item(capsys):
             capsys.readouterr().err
         )
     assert number_list("20, 40") == [20.0, 40.0] and number_list("") == []
+
+
+@pytest.mark.parametrize(
+    ("changes", "error", "message"),
+    [
+        ({"masses": []}, ValueError, "masses: give at least one"),
+        ({"tasks": "circle"}, TypeError, "tasks must be a list of task names, got str"),
+        ({"tasks": ["circel"]}, ValueError, "tasks: unknown 'circel'"),
+        ({"masses": [2.5, 2.5]}, ValueError, r"masses: each must be given once, got \[2.5, 2.5\]"),
+        ({"masses": ["2.5"]}, TypeError, "masses must be real numbers, got '2.5'"),
+        ({"episodes": 0}, ValueError, "episodes must be at least 1, not 0"),
+        ({"episodes": 1.5}, TypeError, "episodes must be an integer, got float"),
+        ({"seed": "0"}, TypeError, "seed must be an integer, got str"),
+        ({"chunk": -1}, ValueError, "chunk must be at least 1, not -1"),
+    ],
+)
+def test_evaluate_names_a_bad_argument_of_its_python_api(changes, error, message):
+    """An empty list or a chunk of -1 returned no records; episodes=0 failed inside range()."""
+    arguments = {"tasks": ["circle"], "masses": [2.5], "episodes": 1, "seed": 0, "chunk": None}
+    arguments |= changes
+    with pytest.raises(error, match=f"^{message}"):
+        evaluate.evaluate([BASELINES["smc"]], show_progress=False, **arguments)
+
+
+def test_resolve_policies_takes_a_list_not_a_string():
+    """resolve_policies("smc") read each letter as a name ("unknown policy 's'")."""
+    with pytest.raises(TypeError, match="specs must be a list of policy names, not the string"):
+        resolve_policies("smc")
+    assert [p.name for p in resolve_policies(["smc"])] == ["smc"]

@@ -9,7 +9,7 @@ import pytest
 import torch
 from agents import evaluate
 from agents.common import ZOO_DIR, make_sb3_env
-from agents.policies import INFERENCE_BLOCK, load_policy_dir
+from agents.policies import INFERENCE_BLOCK, load_policy_dir, predict_in_blocks
 
 ROWS = 2 * INFERENCE_BLOCK + 22  # three blocks, the last one padded
 
@@ -101,3 +101,15 @@ def test_an_observation_of_the_wrong_width_or_not_finite_is_refused_naming_its_s
         bad[3, 5] = value
         with pytest.raises(ValueError, match=finite):
             policy.predict(bad, state, starts)
+
+
+def test_a_state_or_episode_start_of_another_row_count_is_refused(policy, batch):
+    """An LSTM state of 5 rows for 3 observations ran, each row with another row's state."""
+    obs, state, starts = batch
+    with pytest.raises(ValueError, match=r"episode_start has 5 rows, obs has 3"):
+        policy.predict(obs[:3], state_rows(state, slice(0, 3)), starts[:5])
+    if state is not None:
+        with pytest.raises(ValueError, match=r"state\[0\] has 5 rows, obs has 3"):
+            policy.predict(obs[:3], state_rows(state, slice(0, 5)), starts[:3])
+    with pytest.raises(ValueError, match="block must be an integer >= 1, not 0"):
+        predict_in_blocks(policy.predict, obs, block=0)
