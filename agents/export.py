@@ -129,6 +129,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--trust-pickle is required: {PICKLE_RISK}")
     if args.envs < 1 or args.steps < 0:
         parser.error("--envs must be at least 1 and --steps at least 0")
+    if args.seed < 0:  # refused here, before DEST is written, not by the env after
+        parser.error(f"--seed must be at least 0, not {args.seed}")
     # Converting in place (DEST = SOURCE) adds the safe files beside SB3's; any other
     # directory that holds a policy would be left half replaced.
     if args.dest.resolve() != args.source.resolve():

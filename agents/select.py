@@ -20,8 +20,9 @@ every candidate of each on the same episodes, each named ``RUN/CANDIDATE``, one 
 same rule, to choose among runs (seeds, configs) as among checkpoints. A policy directory with
 no ``checkpoints/`` (a chosen checkpoint, a shipped policy) is a run of one candidate.
 
-Prints the candidates' table and writes it to ``RUN/selection.md`` (with several runs, to
-``DIR/selection.md`` of ``--copy-to`` only, so that no run's own selection is overwritten);
+Prints the candidates' table and writes it to ``RUN/selection.md`` (with several runs, or a
+policy in agents/zoo/, to ``DIR/selection.md`` of ``--copy-to`` only, so that no run's own
+selection and no shipped policy's record is overwritten);
 ``--copy-to DIR`` writes the winner into DIR in the safe format (policy.safetensors,
 vecnormalize.json, config.yml; `agents.policy_format`) with its command.txt, and the table and
 the command in ``DIR/selection.md``.
@@ -42,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import BASELINES, Policy
-from agents.common import episode_seconds, reports_bad_input, set_torch_threads
+from agents.common import ZOO_DIR, episode_seconds, reports_bad_input, set_torch_threads
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
 from agents.policy_format import PICKLE_RISK, destination_problem, save_safe
@@ -309,7 +310,10 @@ def main(argv: list[str] | None = None) -> None:
         f"{target.condition}), {args.episodes} episodes per cell from seed {args.seed}.\n\n" + table
     )
     print(table + f"chosen: {chosen.name} ({chosen.path})")
-    if len(args.run) == 1:
+    if len(args.run) == 1 and ZOO_DIR.resolve() in args.run[0].resolve().parents:
+        # A shipped policy's selection.md records how it was chosen: it stays.
+        print(f"{args.run[0]} is in the zoo: its selection.md is left as it is", file=sys.stderr)
+    elif len(args.run) == 1:
         (args.run[0] / "selection.md").write_text(text)
     if args.copy_to is not None:
         copy_policy(chosen.path, args.copy_to, args.trust_pickle)

@@ -929,6 +929,21 @@ def test_select_final_judges_each_runs_final_model_alone(trained, tmp_path):
         select.main([str(run), str(other), *argv[:-1], str(tmp_path / "chosen_again")])
 
 
+def test_select_leaves_a_shipped_policys_selection_record_alone(trained, tmp_path, monkeypatch):
+    """Judging a policy of agents/zoo/ alone overwrote the selection.md that records how it was
+    chosen."""
+    zoo = tmp_path / "zoo"
+    shipped = zoo / "shipped"
+    shutil.copytree(trained / "checkpoints" / "step_128", shipped)
+    (shipped / "selection.md").write_text("how it was chosen")
+    monkeypatch.setattr(select, "ZOO_DIR", zoo)
+    select.main([str(shipped), "--episodes", "1", "--episode-time", "0.3"])
+    assert (shipped / "selection.md").read_text() == "how it was chosen"
+    monkeypatch.setattr(select, "ZOO_DIR", tmp_path / "elsewhere")
+    select.main([str(shipped), "--episodes", "1", "--episode-time", "0.3"])
+    assert (shipped / "selection.md").read_text().startswith("Command: ")
+
+
 def test_select_refuses_a_run_given_twice(trained):
     with pytest.raises(SystemExit, match="given twice"):
         select.main([str(trained), str(trained), "--episodes", "1"])

@@ -310,6 +310,13 @@ def test_a_reward_width_whose_square_underflows_is_refused(width):
     assert np.isfinite(reward) and info["tracking_error"][2] == 0.0
 
 
+def test_a_reference_csv_with_a_bad_value_is_refused_naming_the_file(tmp_path):
+    csv = tmp_path / "path.csv"
+    csv.write_text("t,x,y,phi\n0,0,0,0\n1,0,a,0\n")
+    with pytest.raises(ValueError, match=rf"^reference CSV {csv}: could not convert string 'a'"):
+        cablegym.CableRobotEnv(task="custom", reference=str(csv))
+
+
 def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
     assert _core.validate_config(env_options(task="random", mass=(1.0, 4.0))) is None

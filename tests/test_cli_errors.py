@@ -10,6 +10,7 @@ from agents import (
     bench_inference,
     delay_probe,
     evaluate,
+    export,
     main,
     ray_setup,
     slack_trace,
@@ -251,3 +252,12 @@ def test_resolve_policies_takes_a_list_not_a_string():
     with pytest.raises(TypeError, match="specs must be a list of policy names, not the string"):
         resolve_policies("smc")
     assert [p.name for p in resolve_policies(["smc"])] == ["smc"]
+
+
+def test_export_refuses_a_negative_seed_before_writing_its_destination(tmp_path, capsys):
+    """The env refused it only after DEST's safe files were written."""
+    dest = tmp_path / "dest"
+    with pytest.raises(SystemExit):
+        export.parse_args([str(tmp_path / "run"), str(dest), "--trust-pickle", "--seed", "-1"])
+    assert "--seed must be at least 0, not -1" in capsys.readouterr().err
+    assert not dest.exists()

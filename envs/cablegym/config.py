@@ -309,7 +309,10 @@ def load_reference(reference: np.ndarray | str | os.PathLike[str]) -> np.ndarray
             header = [h.strip() for h in f.readline().split(",")]
         if header != ["t", "x", "y", "phi"]:
             raise ValueError(f"reference CSV {path} must start with the header t,x,y,phi")
-        rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        try:
+            rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except ValueError as err:  # numpy's words name the row and column, not the file
+            raise ValueError(f"reference CSV {path}: {err}") from None
     else:
         try:
             rows = np.asarray(reference, dtype=np.float64)
