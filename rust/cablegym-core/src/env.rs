@@ -346,7 +346,7 @@ env_options! {
     "physics_dt" => physics_dt: f64 = 0.0005; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-6, 0.005)),
         per_episode: false, none_default: false,
-        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness`, where RK4 stays accurate: about 1.4·10⁵ N at the default step)",
+        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness` and the `cable_damping`, where RK4 stays accurate: up to about 1.4·10⁵ N and 340 N·s/m at the default step)",
     }
     "episode_time" => episode_time: f64 = 10.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
@@ -906,7 +906,7 @@ impl EnvConfig {
                     &format!(
                         "a step <= {limit:.2e} s, at which RK4 stays accurate on the elastic \
                          plant's stiffest mode (ω·physics_dt <= {MAX_OMEGA_STEP}) for the \
-                         stiffest cable_stiffness"
+                         stiffest cable_stiffness and the cable_damping"
                     ),
                 ));
             }

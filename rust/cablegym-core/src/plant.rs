@@ -240,14 +240,23 @@ impl Plant {
         }
     }
 
-    /// The angular frequency of the elastic plant's stiffest mode, rad/s: a drum on a cable at
-    /// half its home length (0 for the rigid plants, which have none).
+    /// The magnitude of the elastic plant's fastest eigenvalue, rad/s (0 for the rigid plants):
+    /// a drum on a cable at half its home length, `m s² + c s + k = 0` with `m` the drum's
+    /// reflected inertia, `k` the cable's stiffness and `c` its damping. Underdamped, it is the
+    /// mode's natural frequency ω₀; overdamped (a damping above `2√(k m)`), the faster of its
+    /// real roots, `c/2m + √((c/2m)² − ω₀²)`, which an explicit step must resolve as well.
     pub fn stiffest_mode(&self) -> f64 {
         match self.kind {
             PlantKind::Elastic => {
                 let shortest = 0.5 * self.rest_lengths.min();
-                let k = self.params.cable_stiffness / shortest;
-                (k / self.params.reflected_inertia()).sqrt()
+                let m = self.params.reflected_inertia();
+                let omega_sq = self.params.cable_stiffness / shortest / m;
+                let half_rate = 0.5 * self.params.cable_damping / m;
+                if half_rate * half_rate <= omega_sq {
+                    omega_sq.sqrt()
+                } else {
+                    half_rate + (half_rate * half_rate - omega_sq).sqrt()
+                }
             }
             _ => 0.0,
         }
