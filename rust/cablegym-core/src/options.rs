@@ -466,11 +466,14 @@ macro_rules! env_options {
         }
     )*) => {
         /// Every setting of the environment, one field per option of [`OPTIONS`] (which gives
-        /// each one's unit, default and valid range).
+        /// each one's unit, default and valid range); each field's doc ends with its option's
+        /// name, unit and default.
         #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
         pub struct EnvConfig {
             $($(
-                #[doc = concat!($doc, " (`", $name, "`; unit: ", $unit, ")")]
+                #[doc = concat!(
+                    $doc, " (`", $name, "`; unit: ", $unit, "; default: `", stringify!($default), "`)"
+                )]
                 pub $field: $ty,
             )?)*
         }
