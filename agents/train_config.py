@@ -86,13 +86,14 @@ _BOOL = (lambda v: isinstance(v, bool), "true or false")
 _UNIT = (lambda v: _is_real(v, 0.0, 1.0), "a number in [0, 1]")
 _NON_NEGATIVE = (lambda v: _is_real(v, 0.0), "a number >= 0")
 _POSITIVE = (lambda v: _is_real(v, 0.0, open_lo=True), "a number > 0")
+_SCHEDULE = (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0")
 
 # The values of the algorithms' constructor arguments, VecNormalize's and the policies'
 # keywords that a config sets most: what each must be (the others SB3 judges itself).
 VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
     "hyperparameters": {
-        "learning_rate": (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0"),
-        "clip_range": (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0"),
+        "learning_rate": _SCHEDULE,
+        "clip_range": _SCHEDULE,
         "n_steps": _POSITIVE_INT,
         "batch_size": _POSITIVE_INT,
         "n_epochs": _POSITIVE_INT,
