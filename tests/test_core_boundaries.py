@@ -139,7 +139,7 @@ def test_a_state_blown_up_to_huge_finite_values_ends_as_diverged_without_nan():
         (
             lambda: cablegym.run_experiment("step_x", episode_time=1e12),
             InvalidParameterError,
-            r"invalid episode_time = 1000000000000: expected a number in \(0, 3600\]",
+            r"invalid episode_time = 1000000000000: expected a number in \[0.001, 3600\]",
         ),
         (
             lambda: cablegym.run_experiment("step_x", base="none"),
