@@ -65,13 +65,14 @@ def _is_real(value: Any, lo: float = -math.inf, hi: float = math.inf, open_lo: b
 
 
 def _is_schedule(value: Any) -> bool:
-    """A positive number or ``"lin_<start>"`` with start positive (`agents.train.schedule`)."""
+    """A number >= 0 (0 freezes the optimiser, as fine-tuning checks do) or ``"lin_<start>"``
+    with start positive (`agents.train.schedule`)."""
     if isinstance(value, str) and value.startswith("lin_"):
         try:
             return _is_real(float(value[4:]), 0.0, open_lo=True)
         except ValueError:
             return False
-    return _is_real(value, 0.0, open_lo=True)
+    return _is_real(value, 0.0)
 
 
 def _is_net_arch(value: Any) -> bool:
@@ -86,7 +87,7 @@ _BOOL = (lambda v: isinstance(v, bool), "true or false")
 _UNIT = (lambda v: _is_real(v, 0.0, 1.0), "a number in [0, 1]")
 _NON_NEGATIVE = (lambda v: _is_real(v, 0.0), "a number >= 0")
 _POSITIVE = (lambda v: _is_real(v, 0.0, open_lo=True), "a number > 0")
-_SCHEDULE = (_is_schedule, "a number > 0 or 'lin_<start>' with start > 0")
+_SCHEDULE = (_is_schedule, "a number >= 0 or 'lin_<start>' with start > 0")
 
 # The values of the algorithms' constructor arguments, VecNormalize's and the policies'
 # keywords that a config sets most: what each must be (the others SB3 judges itself).

@@ -61,6 +61,7 @@ def ppo_config(**changes):
         ({"hyperparameters": {"n_steps": 0}}, "n_steps = 0: expected a positive integer"),
         ({"hyperparameters": {"gamma": 5}}, r"gamma = 5: expected a number in \[0, 1\]"),
         ({"hyperparameters": {"learning_rate": "lin_x"}}, "learning_rate = 'lin_x': expected"),
+        ({"hyperparameters": {"clip_range": -0.2}}, "clip_range = -0.2: expected a number >= 0"),
         ({"hyperparameters": {"max_grad_norm": float("nan")}}, "max_grad_norm = nan: expected"),
         ({"vecnormalize": {"clip_obs": "abc"}}, "vecnormalize.clip_obs = 'abc': expected a num"),
         ({"vecnormalize": {"norm_obs": 1}}, "vecnormalize.norm_obs = 1: expected true or false"),
