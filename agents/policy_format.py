@@ -194,9 +194,12 @@ class ObsNormalizer:
             "ret_mean": _finite_number(ret["mean"], source, "ret_rms.mean"),
             "ret_var": _finite_number(ret["var"], source, "ret_rms.var"),
             "ret_count": _finite_number(ret["count"], source, "ret_rms.count"),
+            "epsilon": _finite_number(data["epsilon"], source, "epsilon"),
+            "gamma": _finite_number(data["gamma"], source, "gamma"),
+            # A clip may be infinite (VecNormalize's clip_obs=inf: no clipping), not NaN.
             **{
-                k: _finite_number(data[k], source, k)
-                for k in ("clip_obs", "clip_reward", "epsilon", "gamma")
+                k: _finite_number(data[k], source, k, infinite_ok=True)
+                for k in ("clip_obs", "clip_reward")
             },
         }
         negative = [
@@ -235,11 +238,13 @@ STATS_KEYS: dict[str | None, set[str]] = {
 }
 
 
-def _finite_number(value: Any, source: Path | str, name: str) -> float:
+def _finite_number(value: Any, source: Path | str, name: str, infinite_ok: bool = False) -> float:
     """``value`` as a float, or a ValueError naming ``name`` in ``source``: a JSON number (not
-    a bool or a string) that is finite."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
-        raise ValueError(f"{source}: {name} must be a finite number, not {value!r}")
+    a bool or a string) that is finite (or, with ``infinite_ok``, not NaN)."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not number or np.isnan(value) or not (infinite_ok or np.isfinite(value)):
+        kind = "a number" if infinite_ok else "a finite number"
+        raise ValueError(f"{source}: {name} must be {kind}, not {value!r}")
     return float(value)
 
 

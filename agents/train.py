@@ -81,7 +81,7 @@ from agents.policy_format import (
     policy_name,
     save_safe,
 )
-from agents.train_config import check_train_config
+from agents.train_config import check_seed, check_train_config, counts_as_ints
 from cablegym.sb3 import CableRobotVecEnv
 
 # Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
@@ -206,9 +206,11 @@ def resolve_config(
     if str(config.get("algo", algo)).lower() != algo:
         raise ValueError(f"the config is for algo {config['algo']!r}, not {algo!r}")
     check_train_config(config, algo)
+    check_seed(seed)  # the seed the run takes: the command line's, or the config's
     resolved = copy.deepcopy(config)
     resolved["algo"] = algo
-    resolved["seed"] = int(seed)
+    resolved["seed"] = seed
+    counts_as_ints(resolved)
     # A section whose entries are all commented out reads as null: the same as left out.
     for section in ("env", "hyperparameters", "vecnormalize"):
         if resolved.get(section) is None:
@@ -763,11 +765,13 @@ def main(argv: list[str] | None = None) -> None:
         config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
         given = load_yaml(config_path)
         # The command line's --seed, else the config's seed (a shipped run's config.yml), else 0.
-        seed = args.seed if args.seed is not None else given.get("seed", 0)
-        config = resolve_config(given, args.algo, seed, args.task, args.total_timesteps)
+        seed = args.seed if args.seed is not None else given.get("seed")
+        config = resolve_config(
+            given, args.algo, 0 if seed is None else seed, args.task, args.total_timesteps
+        )
         if args.init_from is not None:
             config["init_from"] = str(args.init_from)
-        out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{seed}"
+        out = args.out or Path("runs") / f"{args.algo}_{config['env']['task']}_{config['seed']}"
     result = train(
         config,
         out,

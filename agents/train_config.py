@@ -11,7 +11,7 @@ import difflib
 import inspect
 import math
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, NamedTuple
 
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -82,16 +82,27 @@ def _is_net_arch(value: Any) -> bool:
     return isinstance(value, list) and all(_is_int(w, 1) for w in value)
 
 
-_POSITIVE_INT = (lambda v: _is_int(v, 1), "a positive integer")
-_BOOL = (lambda v: isinstance(v, bool), "true or false")
-_UNIT = (lambda v: _is_real(v, 0.0, 1.0), "a number in [0, 1]")
-_NON_NEGATIVE = (lambda v: _is_real(v, 0.0), "a number >= 0")
-_POSITIVE = (lambda v: _is_real(v, 0.0, open_lo=True), "a number > 0")
-_SCHEDULE = (_is_schedule, "a number >= 0 or 'lin_<start>' with start > 0")
+class Rule(NamedTuple):
+    """What a config value must be: ``ok`` says whether it is, ``expected`` in words;
+    ``integer``: a count, which a whole float (64.0) also gives and `resolve` makes an int."""
+
+    ok: Callable[[Any], bool]
+    expected: str
+    integer: bool = False
+
+
+_POSITIVE_INT = Rule(lambda v: _is_int(v, 1), "a positive integer", integer=True)
+_BOOL = Rule(lambda v: isinstance(v, bool), "true or false")
+_UNIT = Rule(lambda v: _is_real(v, 0.0, 1.0), "a number in [0, 1]")
+_NON_NEGATIVE = Rule(lambda v: _is_real(v, 0.0), "a number >= 0")
+_POSITIVE = Rule(lambda v: _is_real(v, 0.0, open_lo=True), "a number > 0")
+# VecNormalize's clips may be infinite: no clipping.
+_CLIP = Rule(lambda v: _is_number(v) and v > 0, "a number > 0 (.inf: no clipping)")
+_SCHEDULE = Rule(_is_schedule, "a number >= 0 or 'lin_<start>' with start > 0")
 
 # The values of the algorithms' constructor arguments, VecNormalize's and the policies'
 # keywords that a config sets most: what each must be (the others SB3 judges itself).
-VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
+VALUE_RULES: dict[str, dict[str, Rule]] = {
     "hyperparameters": {
         "learning_rate": _SCHEDULE,
         "clip_range": _SCHEDULE,
@@ -99,19 +110,21 @@ VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
         "batch_size": _POSITIVE_INT,
         "n_epochs": _POSITIVE_INT,
         "buffer_size": _POSITIVE_INT,
-        "learning_starts": (lambda v: _is_int(v, 0), "an integer >= 0"),
-        "gradient_steps": (lambda v: v == -1 or _is_int(v, 1), "a positive integer or -1"),
+        "learning_starts": Rule(lambda v: _is_int(v, 0), "an integer >= 0", integer=True),
+        "gradient_steps": Rule(
+            lambda v: v == -1 or _is_int(v, 1), "a positive integer or -1", integer=True
+        ),
         "policy_delay": _POSITIVE_INT,
         "gamma": _UNIT,
         "gae_lambda": _UNIT,
         "tau": _UNIT,
         "vf_coef": _NON_NEGATIVE,
         "max_grad_norm": _POSITIVE,
-        "target_kl": (
+        "target_kl": Rule(
             lambda v: v is None or _is_real(v, 0.0, open_lo=True),
             "null or a number > 0",
         ),
-        "ent_coef": (
+        "ent_coef": Rule(
             lambda v: _is_real(v, 0.0) or (isinstance(v, str) and v.startswith("auto")),
             "a number >= 0 (or, for sac, 'auto' or 'auto_<start>')",
         ),
@@ -123,14 +136,14 @@ VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
     "vecnormalize": {
         "norm_obs": _BOOL,
         "norm_reward": _BOOL,
-        "clip_obs": _POSITIVE,
-        "clip_reward": _POSITIVE,
+        "clip_obs": _CLIP,
+        "clip_reward": _CLIP,
         "gamma": _UNIT,
         "epsilon": _POSITIVE,
     },
     "hyperparameters.policy_kwargs": {
-        "net_arch": (_is_net_arch, "a list of layer widths or a mapping of such lists"),
-        "log_std_init": (_is_real, "a finite number"),
+        "net_arch": Rule(_is_net_arch, "a list of layer widths or a mapping of such lists"),
+        "log_std_init": Rule(_is_real, "a finite number"),
         "ortho_init": _BOOL,
         "lstm_hidden_size": _POSITIVE_INT,
         "n_lstm_layers": _POSITIVE_INT,
@@ -142,9 +155,47 @@ VALUE_RULES: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
 
 
 def _check_values(where: str, section: dict[str, Any]) -> None:
-    for key, (ok, expected) in VALUE_RULES[where].items():
-        if key in section and not ok(section[key]):
-            raise TrainConfigError(f"config: {where}.{key} = {section[key]!r}: expected {expected}")
+    for key, rule in VALUE_RULES[where].items():
+        if key in section and not rule.ok(section[key]):
+            raise TrainConfigError(
+                f"config: {where}.{key} = {section[key]!r}: expected {rule.expected}"
+            )
+
+
+# The top-level counts (`_positive_int`'s), which a whole float also gives.
+TOP_LEVEL_COUNTS = ("total_timesteps", "n_envs", "torch_threads", "checkpoint_every", "seed")
+
+
+def _whole(value: Any) -> Any:
+    """A whole float as an int (64.0 -> 64), in lists and mappings too; anything else as is."""
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    if isinstance(value, list):
+        return [_whole(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _whole(v) for k, v in value.items()}
+    return value
+
+
+def counts_as_ints(config: dict[str, Any]) -> None:
+    """Make every count of a checked ``config`` an int in place (SB3 slices with them: a
+    batch_size of 64.0 failed after the run's files were written)."""
+    for key in TOP_LEVEL_COUNTS:
+        if config.get(key) is not None:
+            config[key] = _whole(config[key])
+    hyper = config.get("hyperparameters") or {}
+    sections = {
+        "hyperparameters": hyper,
+        "vecnormalize": config.get("vecnormalize") or {},
+        "hyperparameters.policy_kwargs": hyper.get("policy_kwargs") or {},
+    }
+    for where, section in sections.items():
+        for key, rule in VALUE_RULES[where].items():
+            if rule.integer and key in section:
+                section[key] = _whole(section[key])
+    kwargs = sections["hyperparameters.policy_kwargs"]
+    if "net_arch" in kwargs:
+        kwargs["net_arch"] = _whole(kwargs["net_arch"])
 
 
 class TrainConfigError(ValueError):
@@ -191,6 +242,13 @@ def constructor_arguments(cls: type) -> list[str]:
     ]
 
 
+def check_seed(seed: Any) -> None:
+    """TrainConfigError unless ``seed`` is a run's seed: SB3 seeds NumPy's global generator,
+    which takes integers in [0, 2**32 - 1]."""
+    if not (_is_int(seed, 0) and seed < 2**32):
+        raise TrainConfigError(f"config: seed = {seed!r}: expected an integer in [0, 2**32 - 1]")
+
+
 def check_train_config(config: dict[str, Any], algo: str) -> None:
     """Raise `TrainConfigError` (a ValueError) naming the first key of ``config`` that
     `agents.train` does not know (at the top level, under ``hyperparameters`` for ``algo``'s
@@ -203,7 +261,8 @@ def check_train_config(config: dict[str, Any], algo: str) -> None:
     for key in ("total_timesteps", "n_envs", "torch_threads"):
         _positive_int(config, key)
     _positive_int(config, "checkpoint_every", zero_ok=True)
-    _positive_int(config, "seed", zero_ok=True)
+    if config.get("seed") is not None:
+        check_seed(config["seed"])
     std = config.get("init_log_std")
     if std is not None and not _is_real(std):
         raise TrainConfigError(f"config: init_log_std = {std!r}: expected a finite number")

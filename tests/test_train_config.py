@@ -75,7 +75,9 @@ def ppo_config(**changes):
         ),
         ({"init_from": 5}, "init_from = 5: expected a policy directory's path or null"),
         ({"init_log_std": float("nan")}, "init_log_std = nan: expected a finite number"),
-        ({"seed": -1}, "seed = -1: expected an integer >= 0"),
+        ({"seed": -1}, r"seed = -1: expected an integer in \[0, 2\*\*32 - 1\]"),
+        ({"seed": 2**32}, r"seed = 4294967296: expected an integer in \[0, 2\*\*32 - 1\]"),
+        ({"vecnormalize": {"clip_obs": -1.0}}, "vecnormalize.clip_obs = -1.0: expected a num"),
     ],
 )
 def test_a_config_with_an_unknown_key_or_a_bad_value_is_refused(changes, message):
@@ -93,6 +95,39 @@ def test_hyperparameters_are_checked_against_the_algorithm_they_are_for():
         resolve_config(sac, "sac", 0, None, None)
 
 
+def test_whole_float_counts_become_ints_and_infinite_clips_pass():
+    """A batch_size of 64.0 passed the check and failed in SB3's slicing after files were
+    written; VecNormalize's clip_obs of .inf is its way to say no clipping."""
+    config = ppo_config(
+        seed=7.0,
+        total_timesteps=2.0e6,
+        hyperparameters={
+            "batch_size": 64.0,
+            "n_steps": 256.0,
+            "policy_kwargs": {"net_arch": [32.0]},
+        },
+        vecnormalize={"clip_obs": float("inf")},
+    )
+    resolved = resolve_config(config, "ppo", 7.0, None, None)
+    hyper = resolved["hyperparameters"]
+    for value in (
+        resolved["seed"],
+        resolved["total_timesteps"],
+        hyper["batch_size"],
+        hyper["n_steps"],
+        *hyper["policy_kwargs"]["net_arch"],
+    ):
+        assert type(value) is int, value
+    assert resolved["vecnormalize"]["clip_obs"] == float("inf")
+
+
+def test_a_command_line_seed_out_of_range_is_refused_before_writing(tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit, match=r"seed = -1: expected an integer in \[0, 2\*\*32 - 1\]"):
+        train.main(["--algo", "ppo", "--seed", "-1", "--out", str(out)])
+    assert not out.exists()
+
+
 def test_a_configs_seed_is_the_runs_unless_the_command_line_gives_one(tmp_path):
     """The key's doc says --seed replaces it; without --seed the run took seed 0."""
     path = tmp_path / "seeded.yml"
@@ -102,6 +137,10 @@ def test_a_configs_seed_is_the_runs_unless_the_command_line_gives_one(tmp_path):
     train.main([*common, "--seed", "2", "--out", str(tmp_path / "given")])
     assert load_yaml(tmp_path / "own" / "config.yml")["seed"] == 7
     assert load_yaml(tmp_path / "given" / "config.yml")["seed"] == 2
+    # A seed of null is no seed: the run takes 0 (it failed converting None).
+    save_yaml(tiny_config("ppo") | {"seed": None}, path)
+    train.main([*common, "--out", str(tmp_path / "null")])
+    assert load_yaml(tmp_path / "null" / "config.yml")["seed"] == 0
 
 
 def test_train_refuses_the_config_in_one_line_before_writing_anything(tmp_path, capsys):
