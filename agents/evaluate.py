@@ -577,8 +577,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if not args.masses:
         parser.error("--masses: give at least one")
     for flag, values in (("--tasks", args.tasks), ("--masses", args.masses)):
-        named = [f"{v:g}" if isinstance(v, float) else v for v in values]
-        repeated = sorted({v for v in named if named.count(v) > 1})
+        repeated = sorted({str(v) for v in values if values.count(v) > 1})
         if repeated:
             # The cell would hold its episodes twice, counted as twice as many.
             parser.error(f"{flag}: {', '.join(repeated)} given more than once")

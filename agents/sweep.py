@@ -45,6 +45,7 @@ from agents.common import (
 )
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import load_policy_dir
+from agents.policy_format import PICKLE_RISK
 from agents.ray_setup import init_ray
 from agents.select import DEFAULT_SEED, Candidate, best, copy_policy, judge
 from agents.targets import MASSES, TARGETS
@@ -136,6 +137,8 @@ def run_trial(config: dict[str, Any], sweep: dict[str, Any]) -> None:
         if done == 0 and restored is None:
             argv = ["--algo", config["algo"], "--config", str(config_path)]
             argv += ["--seed", str(config["seed"]), "--out", str(run)]
+            # A config's init_from unpickles that run: only where the sweep was told to trust it.
+            argv += ["--trust-pickle"] if sweep["trust_pickle"] else []
         else:
             # The trial's own run, which this loop wrote: its pickles are trusted.
             argv = ["--resume", str(run), "--trust-pickle"]
@@ -287,6 +290,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--cpus-per-trial", type=float, default=1.0, help="Ray CPUs per trial (default: 1)"
     )
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help=f"let a config's init_from unpickle that run's files. RISK: {PICKLE_RISK}; use it "
+        "only for a run you trained yourself",
+    )
     args = parser.parse_args(argv)
     for name in ("total_timesteps", "checkpoint_every", "episodes"):
         value = getattr(args, name)
@@ -328,6 +337,7 @@ def main(argv: list[str] | None = None) -> None:
         "episodes": args.episodes,
         "val_seed": args.val_seed,
         "episode_time": args.episode_time,
+        "trust_pickle": args.trust_pickle,
     }
 
     # The trainable as the package's function (importable on the workers), also under -m.

@@ -53,6 +53,7 @@ from agents.common import (
 )
 from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import Policy, load_policy_dir
+from agents.policy_format import PICKLE_RISK
 from agents.select import DEFAULT_SEED, Candidate, candidate_dirs, judge
 from agents.targets import TARGETS, Target, target_rows
 from agents.train import TIMING_FILE, read_timing, resolve_config, train
@@ -80,9 +81,9 @@ def median_time(outcomes: list[Outcome]) -> float:
     return statistics.median(math.inf if o.seconds is None else o.seconds for o in outcomes)
 
 
-def train_seed(config_path: Path, seed: int, out: Path) -> None:
+def train_seed(config_path: Path, seed: int, out: Path, trust_pickle: bool = False) -> None:
     """Train the config at ``config_path`` with ``seed`` into ``out`` unless a finished run is
-    there."""
+    there (a config's ``init_from`` unpickles that run: only with ``trust_pickle``)."""
     if (out / TIMING_FILE).is_file():
         return
     config = load_yaml(config_path)
@@ -102,9 +103,10 @@ def train_seed(config_path: Path, seed: int, out: Path) -> None:
             "--out",
             str(out),
             "--no-progress-bar",
+            *(["--trust-pickle"] if trust_pickle else []),
         ]
     )
-    result = train(resolved, out, command, progress_bar=False)
+    result = train(resolved, out, command, progress_bar=False, trust_pickle=trust_pickle)
     print(
         f"seed {seed}: {result.timesteps} steps in {result.seconds:.1f} s "
         f"({result.steps_per_s:,.0f} agent-steps/s)",
@@ -286,6 +288,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "judges every candidate on every episode (default: %(default)s)",
     )
     parser.add_argument("--table", type=output_file, default=None, help="also write the table here")
+    parser.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help=f"let a config's init_from unpickle that run's files. RISK: {PICKLE_RISK}; use it "
+        "only for a run you trained yourself",
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
@@ -305,7 +313,7 @@ def main(argv: list[str] | None = None) -> None:
             "error: the config has no checkpoint_every: time-to-quality judges checkpoints"
         )
     for seed in args.seeds:
-        train_seed(args.config, seed, args.out / f"seed_{seed}")
+        train_seed(args.config, seed, args.out / f"seed_{seed}", args.trust_pickle)
     set_torch_threads(1)
     target = TARGETS[args.target]
     scenario = Scenario(condition=target.condition)

@@ -87,9 +87,8 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    for flag, values in (("--floors", args.floors), ("--gains", args.gains)):
-        if not values:
-            parser.error(f"{flag}: give at least one")
+    if not (args.floors or args.gains):
+        parser.error("--floors and --gains: give at least one candidate (either may be empty)")
     candidates = {
         "floor": [TensionAwareSmc(FAMILIES["floor"], v) for v in args.floors],
         "gain": [TensionAwareSmc(FAMILIES["gain"], v) for v in args.gains],

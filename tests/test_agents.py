@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import safetensors
-from agents import evaluate, export, main, policies, select, targets, train
+from agents import evaluate, export, main, policies, select, targets, time_to_quality, train
 from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
 from agents.common import CONFIG_DIR, POLICY_OPTION_KEYS, load_yaml, make_sb3_env, save_yaml
 from agents.evaluate import Scenario
@@ -393,6 +393,8 @@ def test_training_unpickles_no_run_without_trust_pickle(trained, tmp_path, capsy
     resolved = load_yaml(run / "config.yml")
     with pytest.raises(policies.UnsafePolicyError, match="resuming reads"):
         train.train(resolved, out, "", resume_from=train.latest_checkpoint(run))
+    with pytest.raises(policies.UnsafePolicyError, match="init_from: .*pass --trust-pickle"):
+        time_to_quality.train_seed(config_path, 0, out)
     assert not mark.exists() and not out.exists()
     # Trusted, the crafted pickle runs: the flag is what stood between it and the machine (and
     # the None it unpickles to is then no VecNormalize).

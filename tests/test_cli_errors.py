@@ -62,6 +62,7 @@ def test_evaluate_names_the_mass_the_core_refuses():
         (["--episode-time", "nan"], "--episode-time: expected a number of seconds"),
         # A repeated mass or task made one cell of twice the episodes, each counted twice.
         (["--masses", "2.5,1.5,2.5"], "--masses: 2.5 given more than once"),
+        (["--masses", "2.5,2.5000001,2.5"], "--masses: 2.5 given more than once"),
         (["--tasks", "circle,circle"], "--tasks: circle given more than once"),
     ],
 )
@@ -204,7 +205,7 @@ def test_a_default_output_path_is_checked_as_a_given_one(tmp_path, monkeypatch, 
         (main, ["--episode-time", "inf"], "--episode-time: expected a number of seconds"),
         (sweep, ["--episode-time", "-1"], "--episode-time: expected a number of seconds"),
         (ablation, ["--episode-time", "nan"], "--episode-time: expected a number of seconds"),
-        (tune_tension, ["--floors", ""], "--floors: give at least one"),
+        (tune_tension, ["--floors", "", "--gains", ""], "--floors and --gains: give at least one"),
         (tune_observer, ["--bandwidths", ""], "--bandwidths: give at least one"),
     ],
 )
