@@ -253,9 +253,14 @@ def test_a_physics_step_whose_numerical_damping_would_hide_the_drum_modes_instab
     instability as a 4 times finer one does."""
     with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt .*<= 1\.19e-4 s"):
         slack_of_a_stiff_lightly_damped_cable()
-    # A heavily damped cable's fast real root counts too: 10⁶ N·s/m ended episodes non-finite.
-    with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt .*cable_damping"):
-        cablegym.CableRobotEnv(plant="elastic", cable_damping=1e6)
+    # A heavily damped cable's fast real root counts too: 10⁶ N·s/m ended episodes non-finite,
+    # and no step physics_dt may take resolves it, so the damping is named.
+    with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt = 0\.0005: .*damping"):
+        cablegym.CableRobotEnv(plant="elastic", cable_damping=1000.0)
+    with pytest.raises(
+        cablegym.InvalidParameterError, match=r"cable_damping = 1000000: expected a cable the"
+    ):
+        cablegym.CableRobotEnv(plant="elastic", cable_damping=1e6, physics_dt=1e-6)
     coarsest = slack_of_a_stiff_lightly_damped_cable(physics_dt=1e-4)
     finer = slack_of_a_stiff_lightly_damped_cable(physics_dt=2.5e-5)
     assert coarsest > 100 and finer > 100

@@ -78,8 +78,8 @@ def run_experiment(
     ``"smc"`` (boundary layer), ``"smc_sign"`` (the seed's), ``"pid"`` or ``"smc_integral"``
     (boundary layer with integral action; ``integral_gain`` sets its Λ_I, 1/s², one number or
     one per axis x, y, φ, each in [0, 1e4], default the env's 40); it assumes 2.5 kg whatever
-    the true ``mass`` (kg). ``episode_time`` (s, at most 3600) defaults to the experiment's
-    length. Returns
+    the true ``mass`` (kg). ``episode_time`` (s, in [0.001, 3600]: at least one 1 ms control
+    tick) defaults to the experiment's length. Returns
     ``{"metrics": {...}, "infeasible_ticks", "diverged"}`` and, with ``trace``, the time series
     ``time``, ``pose``, ``reference``, ``tension`` and ``torque`` (one row per 1 ms control
     tick). The old keywords ``controller`` (``base``) and ``duration`` (``episode_time``) still

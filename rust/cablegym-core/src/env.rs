@@ -695,7 +695,7 @@ impl EnvConfig {
             return Err(Error::invalid(
                 "episode_time",
                 self.episode_time,
-                "at least agent_dt",
+                &format!("at least agent_dt = {} s", self.agent_dt),
             ));
         }
         if self.action_filter_time > 0.0 && self.action == ActionMode::ResidualRate {
@@ -899,6 +899,30 @@ impl EnvConfig {
         }
         if self.plant == PlantKind::Elastic {
             let limit = self.nominal_plant()?.max_step();
+            let smallest = crate::options::spec("physics_dt")
+                .and_then(|s| s.bounds)
+                .map_or(0.0, |b| b.lo);
+            if limit < smallest {
+                // No step physics_dt may take resolves the cable: the cable is at fault, its
+                // damping where the undamped cable could be stepped.
+                let undamped = EnvConfig {
+                    cable_damping: 0.0,
+                    ..self.clone()
+                };
+                let (field, value) = if undamped.nominal_plant()?.max_step() >= smallest {
+                    ("cable_damping", self.cable_damping)
+                } else {
+                    ("cable_stiffness", self.cable_stiffness.hi)
+                };
+                return Err(Error::invalid(
+                    field,
+                    value,
+                    &format!(
+                        "a cable the elastic plant can step: its stiffest mode needs a step <= \
+                         {limit:.2e} s, below physics_dt's smallest, {smallest:e} s"
+                    ),
+                ));
+            }
             if self.physics_dt > limit {
                 return Err(Error::invalid(
                     "physics_dt",

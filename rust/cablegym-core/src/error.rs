@@ -37,12 +37,27 @@ pub enum Error {
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// `x` in exponent form where it is far from 1 (1e-300, 1e300), as Rust's `Display` otherwise.
+fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 impl Error {
-    /// An [`Error::InvalidParameter`] for `field` with `value` and what was `expected`.
+    /// An [`Error::InvalidParameter`] for `field` with `value` and what was `expected`. A
+    /// number far from 1 is written as Python's `repr` writes it (1e-300, not its 300 digits).
     pub fn invalid(field: &str, value: impl fmt::Display, expected: &str) -> Self {
+        let value = value.to_string();
+        let value = match value.parse::<f64>() {
+            Ok(x) if value.len() > 17 => number(x),
+            _ => value,
+        };
         Error::InvalidParameter {
             field: field.to_string(),
-            value: value.to_string(),
+            value,
             expected: expected.to_string(),
         }
     }

@@ -179,18 +179,8 @@ impl Bounds {
         if self.contains(v) {
             Ok(v)
         } else {
-            Err(Error::invalid(field, number(v), &self.describe()))
+            Err(Error::invalid(field, v, &self.describe()))
         }
-    }
-}
-
-/// `x` as Python's `repr` writes a float far from 1 (1e-300, 1e+300 as 1e300) and as Rust
-/// does otherwise: Rust's `Display` writes every digit of 1e-300.
-fn number(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
     }
 }
 

@@ -493,11 +493,12 @@ pub const DEFAULT_MAX_SUBSTEP: f64 = 5e-4;
 
 /// The largest ω·h, ω the elastic plant's stiffest mode and h the RK4 step, that a step may
 /// take (MODEL.md §5: a step that keeps RK4 accurate there). On an undamped mode RK4's numerical
-/// damping ratio is about (ωh)⁵/144 and its relative frequency error (ωh)⁴/120: 2·10⁻⁴ and
-/// 5·10⁻⁴ at 0.5, against the default cable's damping ratio of 0.21, so the integrator neither
-/// damps away nor brings on the drum mode's instability under the 1 kHz controllers. (RK4 is
-/// stable up to 2.83, where its numerical damping is a third of the mode's; the default cable
-/// at the default 0.5 ms step is at 0.42.)
+/// damping ratio, −ln|R(iωh)|/(ωh), is about (ωh)⁵/144 for small ωh and its relative frequency
+/// error (ωh)⁴/120: 2·10⁻⁴ and 5·10⁻⁴ at 0.5, against the default cable's damping ratio of
+/// 0.21, so the integrator neither damps away nor brings on the drum mode's instability under
+/// the 1 kHz controllers. (RK4 is stable up to ωh = 2.83, but well before it damps heavily: its
+/// numerical damping ratio is 0.006 at 1 and 0.27 at 2.5, more than the cable's own. The
+/// default cable at the default 0.5 ms step is at 0.42.)
 pub const MAX_OMEGA_STEP: f64 = 0.5;
 
 /// The ω·h of [`simulate`]'s default substeps on the elastic plant, below [`MAX_OMEGA_STEP`].
