@@ -9,7 +9,7 @@ A policy in the safe format is a directory with three files:
     the VecNormalize statistics and options the policy was trained under (``obs_rms`` and
     ``ret_rms`` with their mean, var and count; ``clip_obs``, ``clip_reward``, ``epsilon``,
     ``gamma``, ``norm_obs``, ``norm_reward``), float64 values written so that they read back
-    exactly.
+    exactly, as strict JSON (a clip of null: none).
 ``config.yml``
     the resolved training configuration (`agents.train`): ``algo``, ``policy``,
     ``hyperparameters.policy_kwargs`` and ``env`` say which network to build and on which
@@ -34,6 +34,7 @@ runs); the command-line programs call it only under ``--trust-pickle``.
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,8 +157,9 @@ class ObsNormalizer:
                 "count": self.obs_count,
             },
             "ret_rms": {"mean": self.ret_mean, "var": self.ret_var, "count": self.ret_count},
-            "clip_obs": self.clip_obs,
-            "clip_reward": self.clip_reward,
+            # An infinite clip (no clipping) is null: JSON has no infinity.
+            "clip_obs": None if np.isinf(self.clip_obs) else self.clip_obs,
+            "clip_reward": None if np.isinf(self.clip_reward) else self.clip_reward,
             "epsilon": self.epsilon,
             "gamma": self.gamma,
             "norm_obs": self.norm_obs,
@@ -168,7 +170,8 @@ class ObsNormalizer:
     def from_json(cls, data: Any, source: Path | str = STATS_FILE) -> ObsNormalizer:
         """The statistics of `to_json`'s mapping; ValueError names what is wrong: a missing or
         unknown key, a value that is not a finite JSON number (NaN, a string), a negative
-        variance or count, a clip or epsilon that is not positive."""
+        variance or count, a clip or epsilon that is not positive. A clip of null is none
+        (infinite)."""
         if not isinstance(data, dict) or data.get("format") != STATS_FORMAT:
             raise ValueError(f"{source}: not a {STATS_FORMAT!r} file (its 'format' key)")
         for where, expected in STATS_KEYS.items():
@@ -196,9 +199,9 @@ class ObsNormalizer:
             "ret_count": _finite_number(ret["count"], source, "ret_rms.count"),
             "epsilon": _finite_number(data["epsilon"], source, "epsilon"),
             "gamma": _finite_number(data["gamma"], source, "gamma"),
-            # A clip may be infinite (VecNormalize's clip_obs=inf: no clipping), not NaN.
+            # A clip of null is infinite (VecNormalize's clip_obs=inf: no clipping).
             **{
-                k: _finite_number(data[k], source, k, infinite_ok=True)
+                k: math.inf if data[k] is None else _finite_number(data[k], source, k)
                 for k in ("clip_obs", "clip_reward")
             },
         }
@@ -238,13 +241,16 @@ STATS_KEYS: dict[str | None, set[str]] = {
 }
 
 
-def _finite_number(value: Any, source: Path | str, name: str, infinite_ok: bool = False) -> float:
+def _finite_number(value: Any, source: Path | str, name: str) -> float:
     """``value`` as a float, or a ValueError naming ``name`` in ``source``: a JSON number (not
-    a bool or a string) that is finite (or, with ``infinite_ok``, not NaN)."""
+    a bool or a string) that is finite as a float (an integer of 400 digits is not)."""
     number = isinstance(value, int | float) and not isinstance(value, bool)
-    if not number or np.isnan(value) or not (infinite_ok or np.isfinite(value)):
-        kind = "a number" if infinite_ok else "a finite number"
-        raise ValueError(f"{source}: {name} must be {kind}, not {value!r}")
+    try:
+        finite = number and math.isfinite(float(value))
+    except OverflowError:
+        finite = False
+    if not finite:
+        raise ValueError(f"{source}: {name} must be a finite number, not {value!r}")
     return float(value)
 
 
@@ -331,7 +337,8 @@ def save_safe(
     tensors = {k: v.detach().to("cpu").contiguous().clone() for k, v in policy.state_dict().items()}
     metadata = {"format": WEIGHTS_FORMAT, "algo": algo_of(config)}
     _write_atomically(path / WEIGHTS_FILE, lambda p: save_file(tensors, str(p), metadata))
-    stats = json.dumps(normalizer.to_json(), indent=1) + "\n"
+    # Strict JSON (no NaN or Infinity), which any JSON reader takes.
+    stats = json.dumps(normalizer.to_json(), indent=1, allow_nan=False) + "\n"
     _write_atomically(path / STATS_FILE, lambda p: p.write_text(stats))
     _write_atomically(path / CONFIG_FILE, lambda p: save_yaml(config, p))
 

@@ -233,6 +233,8 @@ def build_model(
     for name in SCHEDULED_HYPERPARAMETERS:
         if name in hyper:
             hyper[name] = schedule(name, hyper[name])
+    if isinstance(hyper.get("train_freq"), list):  # YAML's [4, episode]; SB3 takes a tuple
+        hyper["train_freq"] = tuple(hyper["train_freq"])
     policy_kwargs = hyper.pop("policy_kwargs", {})
     if "activation_fn" in policy_kwargs:
         policy_kwargs["activation_fn"] = ACTIVATIONS[policy_kwargs["activation_fn"]]

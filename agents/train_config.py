@@ -115,6 +115,20 @@ VALUE_RULES: dict[str, dict[str, Rule]] = {
             lambda v: v == -1 or _is_int(v, 1), "a positive integer or -1", integer=True
         ),
         "policy_delay": _POSITIVE_INT,
+        "stats_window_size": _POSITIVE_INT,
+        "train_freq": Rule(
+            lambda v: (
+                _is_int(v, 1)
+                or (
+                    isinstance(v, list)
+                    and len(v) == 2
+                    and _is_int(v[0], 1)
+                    and v[1] in ("step", "episode")
+                )
+            ),
+            "a positive integer or [N, 'step' or 'episode']",
+            integer=True,
+        ),
         "gamma": _UNIT,
         "gae_lambda": _UNIT,
         "tau": _UNIT,

@@ -317,6 +317,16 @@ def test_a_reference_csv_with_a_bad_value_is_refused_naming_the_file(tmp_path):
         cablegym.CableRobotEnv(task="custom", reference=str(csv))
 
 
+def test_an_error_writes_a_tiny_float_in_exponent_form_and_an_integer_in_full():
+    with pytest.raises(InvalidParameterError, match=r"^invalid tension_min = 1e-300: "):
+        cablegym.CableRobotEnv(tension_min=1e-300)
+    with pytest.raises(InvalidParameterError, match=r"^invalid episode_time = 1e-300: "):
+        cablegym.CableRobotEnv(episode_time=1e-300)
+    digits = "12345678901234567891"
+    with pytest.raises(InvalidParameterError, match=rf"^invalid history_length = {digits}: "):
+        cablegym.CableRobotEnv(history_length=12345678901234567891)
+
+
 def test_validate_config_accepts_valid_configs_and_returns_nothing():
     assert _core.validate_config(env_options()) is None
     assert _core.validate_config(env_options(task="random", mass=(1.0, 4.0))) is None

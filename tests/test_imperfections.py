@@ -258,9 +258,12 @@ def test_a_physics_step_whose_numerical_damping_would_hide_the_drum_modes_instab
     with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt = 0\.0005: .*damping"):
         cablegym.CableRobotEnv(plant="elastic", cable_damping=1000.0)
     with pytest.raises(
-        cablegym.InvalidParameterError, match=r"cable_damping = 1000000: expected a cable the"
+        cablegym.InvalidParameterError, match=r"cable_damping = 1000000: expected a drum mode the"
     ):
         cablegym.CableRobotEnv(plant="elastic", cable_damping=1e6, physics_dt=1e-6)
+    # A drum light enough to make the mode that fast is named, not the default damping.
+    with pytest.raises(cablegym.InvalidParameterError, match=r"^invalid motor_inertia = 1e-9: "):
+        cablegym.CableRobotEnv(plant="elastic", motor_inertia=1e-9)
     coarsest = slack_of_a_stiff_lightly_damped_cable(physics_dt=1e-4)
     finer = slack_of_a_stiff_lightly_damped_cable(physics_dt=2.5e-5)
     assert coarsest > 100 and finer > 100

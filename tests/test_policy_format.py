@@ -141,8 +141,9 @@ def tampered_statistics(**changes: object) -> dict:
         ({"obs_rms.var": [1.0, float("nan")]}, r"obs_rms\.var must be a finite number, not nan"),
         ({"obs_rms.var": [1.0, -2.0]}, r"obs_rms\.var must not be negative"),
         ({"obs_rms.mean": "0, 1"}, r"obs_rms\.mean must be a list of numbers"),
-        ({"clip_obs": "nan"}, r"clip_obs must be a number, not 'nan'"),
-        ({"clip_reward": float("nan")}, r"clip_reward must be a number, not nan"),
+        ({"clip_obs": "nan"}, r"clip_obs must be a finite number, not 'nan'"),
+        ({"clip_reward": float("inf")}, r"clip_reward must be a finite number, not inf"),
+        ({"ret_rms.count": 10**400}, r"ret_rms\.count must be a finite number"),
         ({"clip_obs": 0.0}, r"clip_obs must be positive"),
         ({"epsilon": True}, r"epsilon must be a finite number, not True"),
         ({"ret_rms.count": float("inf")}, r"ret_rms\.count must be a finite number"),
@@ -153,9 +154,11 @@ def tampered_statistics(**changes: object) -> dict:
 def test_statistics_that_would_make_nan_observations_are_refused_naming_the_key(changes, message):
     """A NaN or negative variance loaded silently and failed deep in torch, naming no file."""
     assert ObsNormalizer.from_json(tampered_statistics()).obs_var.tolist() == [1.0, 2.0]
-    # VecNormalize's clip_obs=inf (no clipping) reads back, through JSON's Infinity.
-    unclipped = json.loads(json.dumps(tampered_statistics(clip_obs=float("inf"))))
-    assert ObsNormalizer.from_json(unclipped).clip_obs == float("inf")
+    # VecNormalize's clip_obs=inf (no clipping) is null in the file, which stays strict JSON.
+    unclipped = ObsNormalizer.from_json(tampered_statistics(clip_obs=None))
+    assert unclipped.clip_obs == float("inf")
+    written = json.dumps(unclipped.to_json(), allow_nan=False)
+    assert ObsNormalizer.from_json(json.loads(written)).clip_obs == float("inf")
     with pytest.raises(ValueError, match=f"^stats.json: {message}"):
         ObsNormalizer.from_json(tampered_statistics(**changes), "stats.json")
 

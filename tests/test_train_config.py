@@ -77,6 +77,7 @@ def ppo_config(**changes):
         ({"init_log_std": float("nan")}, "init_log_std = nan: expected a finite number"),
         ({"seed": -1}, r"seed = -1: expected an integer in \[0, 2\*\*32 - 1\]"),
         ({"seed": 2**32}, r"seed = 4294967296: expected an integer in \[0, 2\*\*32 - 1\]"),
+        ({"hyperparameters": {"stats_window_size": 0}}, "stats_window_size = 0: expected a pos"),
         ({"vecnormalize": {"clip_obs": -1.0}}, "vecnormalize.clip_obs = -1.0: expected a num"),
     ],
 )
@@ -182,3 +183,21 @@ def test_an_unknown_algorithm_is_refused_by_name():
 
     with pytest.raises(TrainConfigError, match="algo 'a2c': expected one of ppo"):
         check_train_config({"algo": "a2c"}, "a2c")
+
+
+@pytest.mark.parametrize(("train_freq", "recorded"), [(4.0, 4), ([2.0, "step"], [2, "step"])])
+def test_sacs_train_freq_in_yamls_forms_trains(train_freq, recorded, tmp_path):
+    """A whole float or YAML's list form failed in SB3 (which takes an int or a tuple) after
+    config.yml was written."""
+    path = tmp_path / "sac.yml"
+    config = tiny_config("sac")
+    config["hyperparameters"]["train_freq"] = train_freq
+    save_yaml({k: v for k, v in config.items() if k != "seed"}, path)
+    out = tmp_path / "run"
+    train.main(["--algo", "sac", "--config", str(path), "--no-progress-bar", "--out", str(out)])
+    assert load_yaml(out / "config.yml")["hyperparameters"]["train_freq"] == recorded
+    episodic = {"hyperparameters": config["hyperparameters"] | {"train_freq": [2, "episode"]}}
+    resolve_config(config | episodic, "sac", 0, None, None)
+    hourly = {"hyperparameters": config["hyperparameters"] | {"train_freq": [2, "hour"]}}
+    with pytest.raises(TrainConfigError, match=r"train_freq = \[2, 'hour'\]: expected"):
+        resolve_config(config | hourly, "sac", 0, None, None)

@@ -694,7 +694,7 @@ impl EnvConfig {
         if self.episode_time < self.agent_dt {
             return Err(Error::invalid(
                 "episode_time",
-                self.episode_time,
+                crate::error::number(self.episode_time),
                 &format!("at least agent_dt = {} s", self.agent_dt),
             ));
         }
@@ -903,25 +903,7 @@ impl EnvConfig {
                 .and_then(|s| s.bounds)
                 .map_or(0.0, |b| b.lo);
             if limit < smallest {
-                // No step physics_dt may take resolves the cable: the cable is at fault, its
-                // damping where the undamped cable could be stepped.
-                let undamped = EnvConfig {
-                    cable_damping: 0.0,
-                    ..self.clone()
-                };
-                let (field, value) = if undamped.nominal_plant()?.max_step() >= smallest {
-                    ("cable_damping", self.cable_damping)
-                } else {
-                    ("cable_stiffness", self.cable_stiffness.hi)
-                };
-                return Err(Error::invalid(
-                    field,
-                    value,
-                    &format!(
-                        "a cable the elastic plant can step: its stiffest mode needs a step <= \
-                         {limit:.2e} s, below physics_dt's smallest, {smallest:e} s"
-                    ),
-                ));
+                return Err(self.unsteppable(limit, smallest));
             }
             if self.physics_dt > limit {
                 return Err(Error::invalid(
@@ -1047,6 +1029,45 @@ impl EnvConfig {
                 &format!("a floor below tension_max = {} N", params.tau_max),
             )
         })
+    }
+
+    /// The error for an elastic plant whose stiffest mode needs a step (`limit`, s) below
+    /// physics_dt's smallest (`smallest`): it names what the user changed that makes the drum
+    /// mode that fast — the cable's damping (where the undamped cable could be stepped), its
+    /// stiffness, the motor's inertia or the drum's radius — or physics_dt if none changed.
+    fn unsteppable(&self, limit: f64, smallest: f64) -> Error {
+        let default = EnvConfig::default();
+        let undamped = EnvConfig {
+            cable_damping: 0.0,
+            ..self.clone()
+        };
+        let damping_at_fault = undamped
+            .nominal_plant()
+            .is_ok_and(|p| p.max_step() >= smallest);
+        let stiffness = if self.cable_stiffness.lo == self.cable_stiffness.hi {
+            crate::error::number(self.cable_stiffness.hi)
+        } else {
+            format!("({}, {})", self.cable_stiffness.lo, self.cable_stiffness.hi)
+        };
+        let (field, value) = if damping_at_fault && self.cable_damping != default.cable_damping {
+            ("cable_damping", crate::error::number(self.cable_damping))
+        } else if self.cable_stiffness != default.cable_stiffness {
+            ("cable_stiffness", stiffness)
+        } else if self.motor_inertia != default.motor_inertia {
+            ("motor_inertia", crate::error::number(self.motor_inertia))
+        } else if self.drum_radius != default.drum_radius {
+            ("drum_radius", crate::error::number(self.drum_radius))
+        } else {
+            ("physics_dt", crate::error::number(self.physics_dt))
+        };
+        Error::invalid(
+            field,
+            value,
+            &format!(
+                "a drum mode the elastic plant can step: it needs a step <= {limit:.4e} s, \
+                 below physics_dt's smallest, {smallest:e} s"
+            ),
+        )
     }
 
     /// The nominal robot parameters with this configuration's cable properties.

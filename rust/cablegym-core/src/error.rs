@@ -37,8 +37,10 @@ pub enum Error {
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// `x` in exponent form where it is far from 1 (1e-300, 1e300), as Rust's `Display` otherwise.
-fn number(x: f64) -> String {
+/// A float as an error writes it: in exponent form where it is far from 1 (1e-300, 1e300, as
+/// Python's `repr` does; Rust's `Display` writes every digit), as `Display` otherwise. For
+/// floats only: an integer keeps every digit.
+pub fn number(x: f64) -> String {
     if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
         format!("{x}")
     } else {
@@ -47,17 +49,11 @@ fn number(x: f64) -> String {
 }
 
 impl Error {
-    /// An [`Error::InvalidParameter`] for `field` with `value` and what was `expected`. A
-    /// number far from 1 is written as Python's `repr` writes it (1e-300, not its 300 digits).
+    /// An [`Error::InvalidParameter`] for `field` with `value` and what was `expected`.
     pub fn invalid(field: &str, value: impl fmt::Display, expected: &str) -> Self {
-        let value = value.to_string();
-        let value = match value.parse::<f64>() {
-            Ok(x) if value.len() > 17 => number(x),
-            _ => value,
-        };
         Error::InvalidParameter {
             field: field.to_string(),
-            value,
+            value: value.to_string(),
             expected: expected.to_string(),
         }
     }

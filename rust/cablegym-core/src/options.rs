@@ -179,7 +179,11 @@ impl Bounds {
         if self.contains(v) {
             Ok(v)
         } else {
-            Err(Error::invalid(field, v, &self.describe()))
+            Err(Error::invalid(
+                field,
+                crate::error::number(v),
+                &self.describe(),
+            ))
         }
     }
 }
