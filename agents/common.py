@@ -212,6 +212,11 @@ def parse_seeds(text: str) -> list[int]:
             raise argparse.ArgumentTypeError(
                 f"--seeds: expected seeds such as 0-15 or 0,2,5-7, got {text!r}"
             ) from None
+    # A training run's seed range (agents.train_config.check_seed): checked here, not by
+    # each trial.
+    outside = [s for s in seeds if not 0 <= s < 2**32]
+    if outside:
+        raise argparse.ArgumentTypeError(f"--seeds: {outside[0]} is not in [0, 2**32 - 1]")
     return list(dict.fromkeys(seeds))
 
 

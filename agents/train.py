@@ -206,7 +206,7 @@ def resolve_config(
     if str(config.get("algo", algo)).lower() != algo:
         raise ValueError(f"the config is for algo {config['algo']!r}, not {algo!r}")
     check_train_config(config, algo)
-    check_seed(seed)  # the seed the run takes: the command line's, or the config's
+    check_seed(seed, where="")  # the seed the run takes: the command line's, or the config's
     resolved = copy.deepcopy(config)
     resolved["algo"] = algo
     resolved["seed"] = seed

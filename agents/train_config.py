@@ -256,11 +256,11 @@ def constructor_arguments(cls: type) -> list[str]:
     ]
 
 
-def check_seed(seed: Any) -> None:
+def check_seed(seed: Any, where: str = "config: ") -> None:
     """TrainConfigError unless ``seed`` is a run's seed: SB3 seeds NumPy's global generator,
-    which takes integers in [0, 2**32 - 1]."""
+    which takes integers in [0, 2**32 - 1]. ``where`` starts the message."""
     if not (_is_int(seed, 0) and seed < 2**32):
-        raise TrainConfigError(f"config: seed = {seed!r}: expected an integer in [0, 2**32 - 1]")
+        raise TrainConfigError(f"{where}seed = {seed!r}: expected an integer in [0, 2**32 - 1]")
 
 
 def check_train_config(config: dict[str, Any], algo: str) -> None:

@@ -162,6 +162,7 @@ def test_seeds_parse(text, seeds):
     ("args", "message"),
     [
         (["--seeds", "3-1"], "--seeds: expected seeds such as 0-15"),
+        (["--seeds", "0,4294967296"], "--seeds: 4294967296 is not in [0, 2**32 - 1]"),
         (["--grid", "learning_rate"], "--grid: expected KEY=V1,V2"),
         (["--total-timesteps", "0"], "--total-timesteps must be at least 1"),
         (["--config", "no/such.yml"], "--config: no such file"),

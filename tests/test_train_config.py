@@ -124,7 +124,7 @@ def test_whole_float_counts_become_ints_and_infinite_clips_pass():
 
 def test_a_command_line_seed_out_of_range_is_refused_before_writing(tmp_path):
     out = tmp_path / "run"
-    with pytest.raises(SystemExit, match=r"seed = -1: expected an integer in \[0, 2\*\*32 - 1\]"):
+    with pytest.raises(SystemExit, match=r"^error: seed = -1: expected an integer in \[0, 2\*\*32"):
         train.main(["--algo", "ppo", "--seed", "-1", "--out", str(out)])
     assert not out.exists()
 
