@@ -9,6 +9,7 @@ import pytest
 
 import cablegym
 from cablegym import InvalidParameterError, InvalidShapeError
+from cablegym.config import OPTION_DEFAULTS
 from cablegym.sb3 import CableRobotVecEnv
 
 KNTU_ANCHORS = np.array([[-1.05, 1.12], [1.05, 1.12], [-1.05, -1.12], [1.05, -1.12]])
@@ -106,6 +107,31 @@ def test_the_smc_tracks_the_circle_on_another_robot():
     metrics = info["episode_metrics"]
     assert info["termination_reason"] == "" and metrics["slack_events"] == 0
     assert metrics["rmse_pos_mm"] < 1.0 and metrics["min_tension_n"] > 4.0
+
+
+def test_a_quarter_size_robots_random_references_stay_inside_its_workspace():
+    """The random task's 0.25 m excursions were the KNTU frame's whatever the workspace: in a
+    0.1 m box about nine references in ten left it (a Monte Carlo of the draws); they now reach
+    at most half of it."""
+    kntu = {name: np.array(OPTION_DEFAULTS[name]) for name in ("anchors", "attachments")}
+    small = {name: 0.25 * points for name, points in kntu.items()}
+    env = cablegym.CableRobotVectorEnv(
+        8,
+        task="random",
+        workspace=(0.1, 0.1, 0.3),
+        mass=0.5,
+        nominal_mass=0.5,
+        inertia=0.003,
+        nominal_inertia=0.003,
+        **small,
+    )
+    env.reset(seed=0)
+    ended = []
+    for _ in range(1000):  # the 10 s episodes
+        _, _, terminated, truncated, info = env.step(np.zeros((8, 3), np.float32))
+        ended += list(info["termination_reason"][terminated])
+    assert ended == [] and truncated.all()
+    assert np.all(info["episode_metrics"]["rmse_pos_mm"] < 0.1)
 
 
 # A frame 4 cm tall: in wrench closure, but holding the weight needs tensions above 60 N.

@@ -169,8 +169,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `nominal_mass` and `nominal_inertia` (2.5 kg, 0.05 kg·m²) and no friction. `task` sets the
     reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
     10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15
-    rad, 0.05–0.3 Hz, a new one each episode) or `"custom"` (`reference` rows [t, x, y, φ]
-    interpolated by quintic Hermite segments).
+    rad and ≤ half of `workspace`, 0.05–0.3 Hz, a new one each episode) or `"custom"`
+    (`reference` rows [t, x, y, φ] interpolated by quintic Hermite segments).
 
     `reset(options=...)` overrides options for one episode: any of
     `cablegym.config.RESET_OPTIONS` (the mass, the other drawn parameters, the noise,

@@ -700,7 +700,9 @@ fn reset_robot(
     let start = init_pose.unwrap_or(offset);
     let imperfections = cfg.imperfections(rng);
     let noise_seed: u64 = rng.random();
-    robot.reference = cfg.task.reference(rng, cfg.random_max_frequency);
+    robot.reference = cfg
+        .task
+        .reference(rng, cfg.random_max_frequency, &cfg.workspace);
     robot.lp.plant = Plant::new(params, cfg.plant)?;
     let law = match cfg.base.law_name() {
         Some(name) => Some(Law::by_name(name)?),

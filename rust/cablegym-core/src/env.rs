@@ -96,12 +96,18 @@ impl Task {
     }
 
     /// The reference for a new episode, drawing from `rng` for the random task, whose
-    /// sinusoids' frequencies lie below `random_max_frequency`, Hz.
-    pub fn reference(&self, rng: &mut impl Rng, random_max_frequency: f64) -> Reference {
+    /// sinusoids' frequencies lie below `random_max_frequency`, Hz, and whose excursions fit
+    /// the `workspace` half-widths (m, m, rad; [`random_reference`]).
+    pub fn reference(
+        &self,
+        rng: &mut impl Rng,
+        random_max_frequency: f64,
+        workspace: &Vec3,
+    ) -> Reference {
         match self {
             Task::Seed(e) => e.reference(),
             Task::Custom(w) => Reference::Waypoints(w.clone()),
-            Task::Random => random_reference(rng, random_max_frequency),
+            Task::Random => random_reference(rng, random_max_frequency, workspace),
         }
     }
 
@@ -125,19 +131,38 @@ pub const RANDOM_PHI_AMPLITUDE: f64 = 0.15;
 /// The lowest frequency of the random task's sinusoids, Hz.
 pub const RANDOM_MIN_FREQUENCY: f64 = 0.05;
 
+/// The largest share of the `workspace` half-width the random task's reference reaches on each
+/// axis: on a frame smaller than the KNTU robot's, the references shrink with the box the user
+/// sets rather than leave it. The default workspace (0.6, 0.7, 0.6) allows more than
+/// [`RANDOM_POS_AMPLITUDE`] and [`RANDOM_PHI_AMPLITUDE`], so its references are those caps.
+pub const RANDOM_WORKSPACE_SHARE: f64 = 0.5;
+
+/// The random task's offset's share of its position excursion (±2 cm of 0.25 m).
+const RANDOM_OFFSET_SHARE: f64 = 0.08;
+
 /// Three sinusoids per axis with frequencies in [[`RANDOM_MIN_FREQUENCY`], `max_frequency`) Hz
-/// and amplitudes summing to at most [`RANDOM_POS_AMPLITUDE`] (x, y) and
-/// [`RANDOM_PHI_AMPLITUDE`] (φ), about an offset within ±2 cm: at the default 0.3 Hz a
-/// reference whose speed (≤ 0.5 m/s) and acceleration (≤ 0.9 m/s²) are like the seed's
-/// circle's or gentler, and which stays well inside the wrench-closure workspace; speed grows
-/// with the frequency and acceleration with its square.
-fn random_reference(rng: &mut impl Rng, max_frequency: f64) -> Reference {
+/// about an offset, their excursion (the amplitudes and the offset) at most
+/// [`RANDOM_POS_AMPLITUDE`] (x, y) and [`RANDOM_PHI_AMPLITUDE`] (φ), and at most
+/// [`RANDOM_WORKSPACE_SHARE`] of `workspace`'s half-widths; the offset is within 8 % of the
+/// position excursion (±2 cm at the default workspace). At the default 0.3 Hz a reference whose
+/// speed (≤ 0.5 m/s) and acceleration (≤ 0.9 m/s²) are like the seed's circle's or gentler, and
+/// which stays well inside the KNTU robot's wrench-closure workspace; speed grows with the
+/// frequency and acceleration with its square.
+fn random_reference(rng: &mut impl Rng, max_frequency: f64, workspace: &Vec3) -> Reference {
+    let reach = |cap: f64, half_width: f64| cap.min(RANDOM_WORKSPACE_SHARE * half_width);
+    let (reach_x, reach_y) = (
+        reach(RANDOM_POS_AMPLITUDE, workspace.x),
+        reach(RANDOM_POS_AMPLITUDE, workspace.y),
+    );
+    // A range of positive width for any positive workspace (an empty one would panic).
+    let offset_of = |reach: f64| (RANDOM_OFFSET_SHARE * reach).max(f64::MIN_POSITIVE);
+    let (offset_x, offset_y) = (offset_of(reach_x), offset_of(reach_y));
     let mut terms: [Vec<(f64, f64, f64)>; 3] = Default::default();
     for (axis, axis_terms) in terms.iter_mut().enumerate() {
-        let budget = if axis == 2 {
-            RANDOM_PHI_AMPLITUDE
-        } else {
-            RANDOM_POS_AMPLITUDE - 0.02
+        let budget = match axis {
+            0 => reach_x - offset_x,
+            1 => reach_y - offset_y,
+            _ => reach(RANDOM_PHI_AMPLITUDE, workspace.z),
         };
         let weights: [f64; 3] = [rng.random(), rng.random(), rng.random()];
         let scale = rng.random_range(0.3..1.0) * budget / weights.iter().sum::<f64>().max(1e-9);
@@ -147,8 +172,8 @@ fn random_reference(rng: &mut impl Rng, max_frequency: f64) -> Reference {
         }
     }
     let offset = Vec3::new(
-        rng.random_range(-0.02..0.02),
-        rng.random_range(-0.02..0.02),
+        rng.random_range(-offset_x..offset_x),
+        rng.random_range(-offset_y..offset_y),
         0.0,
     );
     Reference::Sinusoids(Sinusoids { offset, terms })
@@ -1266,9 +1291,11 @@ mod tests {
     fn random_frequencies(max_frequency: f64, draws: usize) -> Vec<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         (0..draws)
-            .flat_map(|_| match random_reference(&mut rng, max_frequency) {
-                Reference::Sinusoids(s) => s.terms.concat(),
-                other => panic!("the random task drew {other:?}"),
+            .flat_map(|_| {
+                match random_reference(&mut rng, max_frequency, &EnvConfig::default().workspace) {
+                    Reference::Sinusoids(s) => s.terms.concat(),
+                    other => panic!("the random task drew {other:?}"),
+                }
             })
             .map(|(_, w, _)| w / (2.0 * PI))
             .collect()
@@ -1284,6 +1311,42 @@ mod tests {
                 .iter()
                 .any(|&f| f > max - 0.2 * (max - RANDOM_MIN_FREQUENCY)));
         }
+    }
+
+    /// The largest |x|, |y|, |φ| of `draws` random references over 20 s on `workspace`.
+    fn random_reach(workspace: &Vec3, draws: usize) -> Vec3 {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut reach = Vec3::zeros();
+        for _ in 0..draws {
+            let r = random_reference(&mut rng, 0.3, workspace);
+            for k in 0..2000 {
+                let pose = r.sample(0.01 * k as f64).pose;
+                reach = reach.zip_map(&pose, |m, p| m.max(p.abs()));
+            }
+        }
+        reach
+    }
+
+    #[test]
+    fn random_references_fit_a_small_workspace_and_keep_the_kntu_caps_on_the_default() {
+        let small = Vec3::new(0.05, 0.08, 0.04);
+        let reach = random_reach(&small, 40);
+        for axis in 0..3 {
+            assert!(
+                reach[axis] <= RANDOM_WORKSPACE_SHARE * small[axis] + 1e-12,
+                "{reach}"
+            );
+            assert!(reach[axis] > 0.25 * small[axis], "{reach}"); // they use the room
+        }
+        let default = random_reach(&EnvConfig::default().workspace, 40);
+        assert!(
+            default.x <= RANDOM_POS_AMPLITUDE && default.x > 0.15,
+            "{default}"
+        );
+        assert!(
+            default.z <= RANDOM_PHI_AMPLITUDE && default.z > 0.08,
+            "{default}"
+        );
     }
 
     #[test]
