@@ -261,6 +261,15 @@ def test_a_physics_step_whose_numerical_damping_would_hide_the_drum_modes_instab
         cablegym.InvalidParameterError, match=r"cable_damping = 1000000: expected a drum mode the"
     ):
         cablegym.CableRobotEnv(plant="elastic", cable_damping=1e6, physics_dt=1e-6)
+    # The drums' viscous friction damps the same mode (D/r² on the cable): 1.5 N·m·s/rad was
+    # accepted at the default step and ended every episode non-finite at its second step.
+    with pytest.raises(cablegym.InvalidParameterError, match=r"physics_dt = 0\.0005: .*viscous"):
+        cablegym.CableRobotEnv(plant="elastic", viscous_friction=1.5)
+    env = cablegym.CableRobotEnv(plant="elastic", viscous_friction=1.5, physics_dt=5e-5)
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, _, terminated, _, _ = env.step(np.zeros(3, np.float32))
+        assert not terminated and np.isfinite(obs).all()
     # A drum light enough to make the mode that fast is named, not the default damping.
     with pytest.raises(cablegym.InvalidParameterError, match=r"^invalid motor_inertia = 1e-9: "):
         cablegym.CableRobotEnv(plant="elastic", motor_inertia=1e-9)

@@ -231,7 +231,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `action` | str | `"residual"` | `"residual"`, `"residual_rate"`, `"residual_torque"` or `"torque"` (see Action Space). |
     | `agent_dt` | float | `0.01` | agent step; `metadata["render_fps"]` is 1/`agent_dt` (s; in [1e-4, 1]). |
     | `control_dt` | float | `0.001` | base controller period; divides `agent_dt` (s; in [1e-5, 0.1]). |
-    | `physics_dt` | float | `0.0005` | RK4 step; divides `control_dt` (and, for `plant="elastic"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness` and the `cable_damping`, where RK4 stays accurate: up to about 1.4·10⁵ N and 340 N·s/m at the default step) (s; in [1e-6, 0.005]). |
+    | `physics_dt` | float | `0.0005` | RK4 step; divides `control_dt` (and, for `plant="elastic"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness`, the `cable_damping` and the most `viscous_friction`, where RK4 stays accurate: up to about 1.4·10⁵ N, and 340 N·s/m of damping with the drums' friction reflected to the cables, D/r², at the default step) (s; in [1e-6, 0.005]). |
     | `episode_time` | float | `10.0` | episode length before truncation, at least `agent_dt` (s; in (0, 1e6]). |
     | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action (m/s², m/s², rad/s²; ≥ 0). |
     | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, in full scales (`residual_scale`) per second (1/s; in [0, 1e4]). |

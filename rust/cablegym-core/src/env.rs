@@ -371,7 +371,7 @@ env_options! {
     "physics_dt" => physics_dt: f64 = 0.0005; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(1e-6, 0.005)),
         per_episode: false, none_default: false,
-        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness` and the `cable_damping`, where RK4 stays accurate: up to about 1.4·10⁵ N and 340 N·s/m at the default step)",
+        doc: "RK4 step; divides `control_dt` (and, for `plant=\"elastic\"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness`, the `cable_damping` and the most `viscous_friction`, where RK4 stays accurate: up to about 1.4·10⁵ N, and 340 N·s/m of damping with the drums' friction reflected to the cables, D/r², at the default step)",
     }
     "episode_time" => episode_time: f64 = 10.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
@@ -937,7 +937,8 @@ impl EnvConfig {
                     &format!(
                         "a step <= {limit:.2e} s, at which RK4 stays accurate on the elastic \
                          plant's stiffest mode (ω·physics_dt <= {MAX_OMEGA_STEP}) for the \
-                         stiffest cable_stiffness and the cable_damping"
+                         stiffest cable_stiffness, the cable_damping and the most \
+                         viscous_friction"
                     ),
                 ));
             }
@@ -1058,12 +1059,14 @@ impl EnvConfig {
 
     /// The error for an elastic plant whose stiffest mode needs a step (`limit`, s) below
     /// physics_dt's smallest (`smallest`): it names what the user changed that makes the drum
-    /// mode that fast — the cable's damping (where the undamped cable could be stepped), its
-    /// stiffness, the motor's inertia or the drum's radius — or physics_dt if none changed.
+    /// mode that fast — the cable's damping or the drum's viscous friction (where the undamped
+    /// cable could be stepped), its stiffness, the motor's inertia or the drum's radius — or
+    /// physics_dt if none changed.
     fn unsteppable(&self, limit: f64, smallest: f64) -> Error {
         let default = EnvConfig::default();
         let undamped = EnvConfig {
             cable_damping: 0.0,
+            viscous_friction: Range::point(0.0),
             ..self.clone()
         };
         let damping_at_fault = undamped
@@ -1076,6 +1079,11 @@ impl EnvConfig {
         };
         let (field, value) = if damping_at_fault && self.cable_damping != default.cable_damping {
             ("cable_damping", crate::error::number(self.cable_damping))
+        } else if damping_at_fault && self.viscous_friction != default.viscous_friction {
+            (
+                "viscous_friction",
+                crate::error::number(self.viscous_friction.hi),
+            )
         } else if self.cable_stiffness != default.cable_stiffness {
             ("cable_stiffness", stiffness)
         } else if self.motor_inertia != default.motor_inertia {
@@ -1114,9 +1122,10 @@ impl EnvConfig {
     }
 
     fn nominal_plant(&self) -> Result<Plant> {
-        // The stiffest cable the episodes can draw sets the stable step.
+        // The stiffest cable and the most friction the episodes can draw set the step.
         let params = RobotParams {
             cable_stiffness: self.cable_stiffness.hi,
+            viscous_friction: self.viscous_friction.hi,
             ..self.nominal_params()
         };
         Plant::new(params, self.plant)

@@ -242,16 +242,19 @@ impl Plant {
 
     /// The magnitude of the elastic plant's fastest eigenvalue, rad/s (0 for the rigid plants):
     /// a drum on a cable at half its home length, `m s² + c s + k = 0` with `m` the drum's
-    /// reflected inertia, `k` the cable's stiffness and `c` its damping. Underdamped, it is the
-    /// mode's natural frequency ω₀; overdamped (a damping above `2√(k m)`), the faster of its
-    /// real roots, `c/2m + √((c/2m)² − ω₀²)`, which an explicit step must resolve as well.
+    /// reflected inertia, `k` the cable's stiffness and `c` its damping plus the drum's viscous
+    /// friction reflected to the cable (`D/r²`). Underdamped, it is the mode's natural frequency
+    /// ω₀; overdamped (`c` above `2√(k m)`), the faster of its real roots,
+    /// `c/2m + √((c/2m)² − ω₀²)`, which an explicit step must resolve as well.
     pub fn stiffest_mode(&self) -> f64 {
         match self.kind {
             PlantKind::Elastic => {
                 let shortest = 0.5 * self.rest_lengths.min();
                 let m = self.params.reflected_inertia();
                 let omega_sq = self.params.cable_stiffness / shortest / m;
-                let half_rate = 0.5 * self.params.cable_damping / m;
+                let r = self.params.drum_radius;
+                let damping = self.params.cable_damping + self.params.viscous_friction / (r * r);
+                let half_rate = 0.5 * damping / m;
                 if half_rate * half_rate <= omega_sq {
                     omega_sq.sqrt()
                 } else {
