@@ -256,6 +256,27 @@ impl Range {
     }
 }
 
+/// `Ok` when the planning floor `tension_min` lies below the ceiling `tension_max` (N), else an
+/// error naming the floor, or the ceiling where `blame_ceiling` (the one the caller set).
+fn floor_below_ceiling(tension_min: f64, tension_max: f64, blame_ceiling: bool) -> Result<()> {
+    if tension_min < tension_max {
+        return Ok(());
+    }
+    Err(if blame_ceiling {
+        Error::invalid(
+            "tension_max",
+            tension_max,
+            &format!("a ceiling above tension_min = {tension_min} N"),
+        )
+    } else {
+        Error::invalid(
+            "tension_min",
+            tension_min,
+            &format!("a floor below tension_max = {tension_max} N"),
+        )
+    })
+}
+
 /// The narrowest width of the tracking reward, m or rad (`sigma_pos`, `sigma_phi`): a width
 /// whose square underflows to 0 (below about 1e-162) made a zero error's reward 0/0, NaN.
 const MIN_REWARD_WIDTH: f64 = 1e-6;
@@ -730,13 +751,7 @@ impl EnvConfig {
                 "0 with action=\"residual_rate\" (its command already integrates the action)",
             ));
         }
-        if self.tension_min >= self.tension_max {
-            return Err(Error::invalid(
-                "tension_min",
-                self.tension_min,
-                &format!("a floor below tension_max = {} N", self.tension_max),
-            ));
-        }
+        floor_below_ceiling(self.tension_min, self.tension_max, false)?;
         within(
             "pretension",
             self.pretension,
@@ -1038,23 +1053,9 @@ impl EnvConfig {
         if let (Some(t), Some(b)) = (tension_min, bounds("tension_min")) {
             params.tau_min = b.check("tension_min", t)?;
         }
-        if params.tau_min < params.tau_max {
-            return Ok(params);
-        }
         // The bound the caller gave is at fault; the floor, where both were given.
-        Err(if tension_min.is_none() {
-            Error::invalid(
-                "tension_max",
-                params.tau_max,
-                &format!("a ceiling above tension_min = {} N", params.tau_min),
-            )
-        } else {
-            Error::invalid(
-                "tension_min",
-                params.tau_min,
-                &format!("a floor below tension_max = {} N", params.tau_max),
-            )
-        })
+        floor_below_ceiling(params.tau_min, params.tau_max, tension_min.is_none())?;
+        Ok(params)
     }
 
     /// The error for an elastic plant whose stiffest mode needs a step (`limit`, s) below

@@ -266,12 +266,9 @@ impl Plant {
     }
 
     /// The longest RK4 step this plant takes, s: [`MAX_OMEGA_STEP`]/ω of the elastic plant's
-    /// [stiffest mode](Self::stiffest_mode), infinite for the rigid plants.
+    /// [stiffest mode](Self::stiffest_mode), infinite for the rigid plants (whose ω is 0).
     pub fn max_step(&self) -> f64 {
-        match self.kind {
-            PlantKind::Elastic => MAX_OMEGA_STEP / self.stiffest_mode(),
-            _ => f64::INFINITY,
-        }
+        MAX_OMEGA_STEP / self.stiffest_mode()
     }
 
     /// `J` and `J̇Ẋ` as this plant models them at `state`.
@@ -523,12 +520,8 @@ pub struct OpenLoop {
 /// The longest of [`simulate`]'s default substeps on `plant`, s: [`DEFAULT_MAX_SUBSTEP`], and on
 /// the elastic plant at most [`DEFAULT_OMEGA_STEP`]/ω of its stiffest mode.
 pub fn default_substep(plant: &Plant) -> f64 {
-    let omega = plant.stiffest_mode();
-    if omega > 0.0 {
-        DEFAULT_MAX_SUBSTEP.min(DEFAULT_OMEGA_STEP / omega)
-    } else {
-        DEFAULT_MAX_SUBSTEP
-    }
+    // A rigid plant's ω of 0 makes the second bound infinite.
+    DEFAULT_MAX_SUBSTEP.min(DEFAULT_OMEGA_STEP / plant.stiffest_mode())
 }
 
 /// Applies each row of `torques` (N·m) for `dt` seconds from `start`, in `substeps` RK4 steps per
