@@ -195,6 +195,11 @@ def task_kwargs(
     }
 
 
+# The largest seed of a training run: SB3 seeds NumPy's global generator, which takes seeds
+# below 2**32 (`agents.train_config.check_seed`, `parse_seeds`).
+MAX_SEED = 2**32 - 1
+
+
 def parse_seeds(text: str) -> list[int]:
     """``"0-15"``, ``"3"`` or ``"0,2,5-7"`` as a list of seeds."""
     seeds: list[int] = []
@@ -212,9 +217,8 @@ def parse_seeds(text: str) -> list[int]:
             raise argparse.ArgumentTypeError(
                 f"--seeds: expected seeds such as 0-15 or 0,2,5-7, got {text!r}"
             ) from None
-    # A training run's seed range (agents.train_config.check_seed): checked here, not by
-    # each trial.
-    outside = [s for s in seeds if not 0 <= s < 2**32]
+    # A training run's seed range: checked here, not by each trial.
+    outside = [s for s in seeds if not 0 <= s <= MAX_SEED]
     if outside:
         raise argparse.ArgumentTypeError(f"--seeds: {outside[0]} is not in [0, 2**32 - 1]")
     return list(dict.fromkeys(seeds))

@@ -81,13 +81,12 @@ from agents.policy_format import (
     policy_name,
     save_safe,
 )
-from agents.train_config import check_seed, check_train_config, counts_as_ints
+from agents.train_config import check_seed, check_train_config, counts_as_ints, linear_start
 from cablegym.sb3 import CableRobotVecEnv
 
 # Hyperparameters SB3 takes as a function of the remaining progress; the config may write them
 # as rl-baselines3-zoo does, "lin_<start>": from start at the first step to 0 at total_timesteps.
 SCHEDULED_HYPERPARAMETERS = ("learning_rate", "clip_range")
-LINEAR_PREFIX = "lin_"
 LOGGED_METRICS = (
     "rmse_pos_mm",
     "rmse_phi_mrad",
@@ -261,13 +260,9 @@ def schedule(name: str, value: Any) -> float | LinearSchedule:
     linear decay from start to 0 over the run's total_timesteps."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
-    if isinstance(value, str) and value.startswith(LINEAR_PREFIX):
-        try:
-            start = float(value[len(LINEAR_PREFIX) :])
-        except ValueError:
-            start = float("nan")
-        if np.isfinite(start) and start > 0:
-            return LinearSchedule(start, 0.0, 1.0)
+    start = linear_start(value)
+    if start is not None:
+        return LinearSchedule(start, 0.0, 1.0)
     raise ValueError(
         f"hyperparameters.{name}: expected a number or 'lin_<start>' with start a positive "
         f"number (linear decay to 0 over total_timesteps), got {value!r}"

@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 from stable_baselines3.common.vec_env import VecNormalize
 
 import cablegym.config
+from agents.common import MAX_SEED
 from agents.policy_format import ACTIVATIONS, ALGOS, policy_name
 from cablegym import _core
 
@@ -64,15 +65,26 @@ def _is_real(value: Any, lo: float = -math.inf, hi: float = math.inf, open_lo: b
     return (value > lo if open_lo else value >= lo) and value <= hi
 
 
+# A scheduled hyperparameter written "lin_<start>": a linear decay from start to 0.
+LINEAR_PREFIX = "lin_"
+
+
+def linear_start(value: Any) -> float | None:
+    """The start of a ``"lin_<start>"`` schedule, a positive finite number; None for anything
+    else (`agents.train.schedule` builds the decay from it)."""
+    if not (isinstance(value, str) and value.startswith(LINEAR_PREFIX)):
+        return None
+    try:
+        start = float(value[len(LINEAR_PREFIX) :])
+    except ValueError:
+        return None
+    return start if _is_real(start, 0.0, open_lo=True) else None
+
+
 def _is_schedule(value: Any) -> bool:
     """A number >= 0 (0 freezes the optimiser, as fine-tuning checks do) or ``"lin_<start>"``
     with start positive (`agents.train.schedule`)."""
-    if isinstance(value, str) and value.startswith("lin_"):
-        try:
-            return _is_real(float(value[4:]), 0.0, open_lo=True)
-        except ValueError:
-            return False
-    return _is_real(value, 0.0)
+    return linear_start(value) is not None or _is_real(value, 0.0)
 
 
 def _is_net_arch(value: Any) -> bool:
@@ -84,7 +96,8 @@ def _is_net_arch(value: Any) -> bool:
 
 class Rule(NamedTuple):
     """What a config value must be: ``ok`` says whether it is, ``expected`` in words;
-    ``integer``: a count, which a whole float (64.0) also gives and `resolve` makes an int."""
+    ``integer``: counts (one, or in a list or mapping), which a whole float (64.0) also gives
+    and `counts_as_ints` makes ints."""
 
     ok: Callable[[Any], bool]
     expected: str
@@ -156,7 +169,9 @@ VALUE_RULES: dict[str, dict[str, Rule]] = {
         "epsilon": _POSITIVE,
     },
     "hyperparameters.policy_kwargs": {
-        "net_arch": Rule(_is_net_arch, "a list of layer widths or a mapping of such lists"),
+        "net_arch": Rule(
+            _is_net_arch, "a list of layer widths or a mapping of such lists", integer=True
+        ),
         "log_std_init": Rule(_is_real, "a finite number"),
         "ortho_init": _BOOL,
         "lstm_hidden_size": _POSITIVE_INT,
@@ -207,9 +222,6 @@ def counts_as_ints(config: dict[str, Any]) -> None:
         for key, rule in VALUE_RULES[where].items():
             if rule.integer and key in section:
                 section[key] = _whole(section[key])
-    kwargs = sections["hyperparameters.policy_kwargs"]
-    if "net_arch" in kwargs:
-        kwargs["net_arch"] = _whole(kwargs["net_arch"])
 
 
 class TrainConfigError(ValueError):
@@ -257,9 +269,9 @@ def constructor_arguments(cls: type) -> list[str]:
 
 
 def check_seed(seed: Any, where: str = "config: ") -> None:
-    """TrainConfigError unless ``seed`` is a run's seed: SB3 seeds NumPy's global generator,
-    which takes integers in [0, 2**32 - 1]. ``where`` starts the message."""
-    if not (_is_int(seed, 0) and seed < 2**32):
+    """TrainConfigError unless ``seed`` is a run's seed, an integer in [0, `MAX_SEED`].
+    ``where`` starts the message."""
+    if not (_is_int(seed, 0) and seed <= MAX_SEED):
         raise TrainConfigError(f"{where}seed = {seed!r}: expected an integer in [0, 2**32 - 1]")
 
 
