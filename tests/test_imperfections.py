@@ -108,6 +108,16 @@ def test_measurement_delay_lags_the_observed_pose():
     assert pos_error_mm(late)[200:].mean() > pos_error_mm(fresh)[200:].mean()
 
 
+def test_measurement_delay_leaves_the_observed_tensions_current():
+    # The delay is the pose sensor's; the tensions the observation reports are those of this
+    # step, as `measurement_delay`'s doc says (a policy may read them for undelayed evidence).
+    late = run(task="circle", measurement_delay=0.02)
+    observed = late["obs"][:, 21:25] * 30 + 30
+    np.testing.assert_allclose(observed, late["tension"], rtol=1e-6, atol=1e-4)
+    a_step_late = np.abs(observed[2:] - late["tension"][:-2]).max()
+    assert a_step_late > 100 * np.abs(observed - late["tension"]).max()
+
+
 @pytest.mark.parametrize("kind", ["step", "impulse", "sinusoid"])
 def test_each_disturbance_profile_pushes_the_platform(kind: str):
     calm = run(task="step_x", steps=300)

@@ -280,7 +280,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it) (N·s/m; in [0, 1e6]). |
     | `coulomb_friction` | float or (float, float) | `0.0` | true Coulomb motor friction (N·m; in [0, 10]; (lo, hi): drawn per episode). |
     | `anchor_error` | float | `0.0` | half-width of the true anchors' uniform position error per coordinate; the controller keeps the nominal ones (m; in [0, 0.05]; per episode). |
-    | `measurement_delay` | float or (float, float) | `0.0` | delay of the controller's and the observation's measurements, rounded to control ticks (s; in [0, 0.05]; (lo, hi): drawn per episode). |
+    | `measurement_delay` | float or (float, float) | `0.0` | delay of the measured pose and velocity (the base controller's and the observation's), rounded to control ticks; the observed tensions are not delayed (s; in [0, 0.05]; (lo, hi): drawn per episode). |
     | `torque_limit` | float | `inf` | largest motor torque magnitude (inf: unlimited) (N·m; in (0, ∞]). |
     | `torque_rate_limit` | float | `inf` | largest motor torque rate (inf: unlimited) (N·m/s; in (0, ∞]). |
     | `disturbance` | str | `"none"` | external wrench profile: `"none"`, `"step"`, `"impulse"` or `"sinusoid"`. |

@@ -640,7 +640,7 @@ env_options! {
     "measurement_delay" => measurement_delay: Range = Range::point(0.0); {
         kind: Kind::Range, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
         per_episode: true, none_default: false,
-        doc: "delay of the controller's and the observation's measurements, rounded to control ticks",
+        doc: "delay of the measured pose and velocity (the base controller's and the observation's), rounded to control ticks; the observed tensions are not delayed",
     }
     "torque_limit" => torque_limit: f64 = f64::INFINITY; {
         kind: Kind::Number, unit: "N·m", bounds: Some(Bounds::left_open(0.0, f64::INFINITY)),
