@@ -285,6 +285,47 @@ def test_a_time_step_error_names_the_step_the_user_changed_with_both_values(kwar
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
+        (
+            {"disturbance": "sinusoid", "disturbance_frequency": 500.0},
+            r"disturbance_frequency = 500: expected below half the control rate, "
+            r"0\.5/control_dt = 500 Hz",
+        ),
+        (
+            {"disturbance": "impulse", "disturbance_duration": 0.0005},
+            r"disturbance_duration = 0\.0005: expected at least control_dt = 0\.001 s",
+        ),
+        (
+            {"init_pose_noise": (0.0, 0.0, 0.2), "workspace": (0.6, 0.7, 0.1)},
+            r"init_pose_noise = \(0, 0, 0\.2\): expected half-widths at most workspace's, "
+            r"\(0\.6, 0\.7, 0\.1\) \(phi exceeds it\)",
+        ),
+    ],
+)
+def test_a_disturbance_or_start_the_control_tick_or_workspace_cannot_hold_is_refused(
+    kwargs, message
+):
+    """A 1 kHz-held sinusoid at 1000 Hz pushed nothing (sampled at its zero crossings) and one at
+    999 Hz pushed as one at -1 Hz; a 0.1 ms impulse pushed for a whole 1 ms tick, or for none;
+    an init_pose_noise wider than workspace ended episodes at their first step."""
+    with pytest.raises(InvalidParameterError, match=message):
+        cablegym.CableRobotEnv(**kwargs)
+
+
+def test_the_disturbance_and_start_bounds_follow_control_dt_and_the_kind():
+    cablegym.CableRobotEnv(disturbance="sinusoid", disturbance_frequency=499.0)
+    # A faster tick holds a faster sinusoid; another kind leaves the frequency and length unused.
+    cablegym.CableRobotEnv(disturbance="sinusoid", disturbance_frequency=500.0, control_dt=0.0005)
+    cablegym.CableRobotEnv(disturbance="step", disturbance_frequency=1000.0)
+    cablegym.CableRobotEnv(disturbance="step", disturbance_duration=1e-4)
+    cablegym.CableRobotEnv(init_pose_noise=0.1, workspace=0.1)
+    env = cablegym.CableRobotEnv(workspace=0.1)
+    with pytest.raises(InvalidParameterError, match="init_pose_noise"):
+        env.reset(seed=0, options={"init_pose_noise": 0.2})  # a reset's options are checked too
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
         ({"integral_gain": -1.0}, r"integral_gain = -1: expected a number in \[0, 1e4\]"),
         ({"observer_delay_action": -0.001, "observer_bandwidth": 40.0}, r"\[0, 0\.05\]"),
     ],

@@ -179,6 +179,17 @@ def test_torque_rate_limit_bounds_the_seed_smc_chattering():
     assert unlimited > 10 * 4 * 2.0 * 1e-3
 
 
+def test_torque_rate_limit_takes_the_first_ticks_command_as_the_motors_starting_torque():
+    # As the option's doc says: the episode's first tick sets the torque (there is no earlier
+    # one to limit against); from the second on it moves at most torque_rate_limit·control_dt.
+    env = cablegym.CableRobotEnv(base="none", action="torque", torque_rate_limit=1.0)
+    env.reset(seed=0)
+    *_, info = env.step(np.ones(4, np.float32))
+    np.testing.assert_allclose(info["torque"], 2.1)  # torque_scale, reached at the first tick
+    *_, info = env.step(-np.ones(4, np.float32))
+    np.testing.assert_allclose(info["torque"], 2.1 - 10 * 1.0 * 1e-3)  # 10 ticks of 1 ms
+
+
 @pytest.mark.parametrize("delta", [1.0, -1.0])
 def test_payload_change_alters_the_true_mass_mid_episode(delta: float):
     r = run(task="circle", steps=500, payload_change=delta, payload_time=3.0)

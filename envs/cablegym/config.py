@@ -145,8 +145,9 @@ OPTION_SPECS: tuple[dict[str, Any], ...] = (
         "none_default": False,
         "doc": "domain-randomization preset, filling only the options not passed (an explicit "
         'value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or '
-        '`"full"` (every imperfection above) or `"hard"` (elastic cables, larger ranges, motor '
-        "limits); see `cablegym.config.RANDOMIZE_PRESETS`",
+        '`"full"` (the imperfections above, less velocity noise, motor limits and start '
+        'offsets) or `"hard"` (elastic cables, larger ranges, motor limits); see '
+        "`cablegym.config.RANDOMIZE_PRESETS`",
     },
 )
 

@@ -77,7 +77,9 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     `"residual_rate"`, its rate): the base controller's planning floor is raised from
     `tension_min` to `tension_min + pretension·max(a_p, 0)` for the step, which adds internal
     tension along the null space of Jᵀ (MODEL.md §7's λ) without changing the wrench; a_p ≤ 0
-    adds none, so a zero action leaves the base controller as it is. `tension_min + pretension`
+    adds none, so under `"residual"` a zero action leaves the base controller as it is (under
+    `"residual_rate"` a zero rate holds the a_p reached, and `action_filter_time` filters a_p
+    as it filters the residual). `tension_min + pretension`
     is at most `tension_max` (τ_max, 60 N by default), so the raised floor never exceeds the
     distribution's upper bound.
 
@@ -85,20 +87,23 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     a_p if there is one: from the step on, the observer assumes the measurement delay
     `observer_delay + observer_delay_action·a_d` (at least 0, rounded to control ticks), so a
     zero action keeps the base controller's own assumption and a policy can set the delay it
-    identifies from what it observes (docs/hard_residuals.md). The magnitude penalty leaves a_d out.
+    identifies from what it observes (docs/hard_residuals.md); a_d is integrated under
+    `"residual_rate"` and filtered with `action_filter_time` as a_p is. The magnitude penalty
+    leaves a_d out.
 
     ## Observation Space
     `Box(-50, 50, (25 + action size,), float32)`, 3 more with `observe_base_command`, 2 more with
     `observe_delay_evidence` and k·(3 + action size) more with `history_length` = k; each block
-    is divided by its scale and clipped to ±50 (X̃ is the measured pose, with `pose_noise`):
+    is divided by its scale and clipped to ±50 (X̃ and Ẋ̃ are the measured pose and velocity,
+    `measurement_delay` late, with `pose_noise` and `velocity_noise`; the tensions are current):
 
     | index | observation | unit | scale |
     |-------|-------------|------|-------|
     | 0–2   | tracking error X_d − X̃ (x, y, φ) | m, m, rad | 0.01 |
-    | 3–5   | error rate Ẋ_d − Ẋ | m/s, m/s, rad/s | 0.1 |
+    | 3–5   | error rate Ẋ_d − Ẋ̃ | m/s, m/s, rad/s | 0.1 |
     | 6–8   | leaky integral z of the error, ż = e − z/`integral_time` | m·s, m·s, rad·s | 0.01 |
     | 9–11  | measured pose X̃ | m, m, rad | 0.5 |
-    | 12–14 | velocity Ẋ | m/s, m/s, rad/s | 0.5, 0.5, 1 |
+    | 12–14 | measured velocity Ẋ̃ | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 15–17 | reference velocity Ẋ_d | m/s, m/s, rad/s | 0.5, 0.5, 1 |
     | 18–20 | reference acceleration Ẍ_d | m/s², m/s², rad/s² | 1 |
     | 21–24 | measured cable tensions τ̃ (with `tension_noise`), as (τ̃ − τ_max/2)/(τ_max/2) with τ_max = `tension_max` (the scale is 30 at its default 60 N) | N | 30 |
@@ -166,7 +171,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     viscous and Coulomb motor friction (`viscous_friction`, `coulomb_friction`) are each a
     number, or a range (lo, hi) drawn uniformly at every reset from the env's own random stream
     (as is every option marked "drawn per episode" below); the base controller assumes
-    `nominal_mass` and `nominal_inertia` (2.5 kg, 0.05 kg·m²) and no friction. `task` sets the
+    `nominal_mass` and `nominal_inertia` (2.5 kg, 0.05 kg·m²) and no friction but
+    `friction_compensation`'s. `task` sets the
     reference: `"step_x"` (to x = 0.2 m), `"step_phi"` (to φ = π/9), `"circle"` (radius 0.2 m in
     10 s, starting 0.2 m away), `"random"` (three random sinusoids per axis, ≤ 0.25 m, ≤ 0.15
     rad and ≤ half of `workspace`, 0.05–0.3 Hz, a new one each episode) or `"custom"`
@@ -186,12 +192,12 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     sub-env's draw", which a single env gets by leaving the key out).
 
     ## Episode End
-    Terminated when the platform leaves the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
-    (`workspace`), when a cable goes slack and `terminate_on_slack`, or when the simulation
+    Terminated when the platform is outside the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
+    (`workspace`) at the end of a step, when a cable goes slack and `terminate_on_slack`, or when the simulation
     diverges: a state component stops being finite or exceeds 10⁶ (m, rad, m/s, rad/s; the
     observation then holds the last state within that bound); `info["termination_reason"]` says
     which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
-    (10 s, 1000 steps), by the env itself: the registered ids add no TimeLimit, so
+    (10 s, 1000 steps; rounded to whole steps), by the env itself: the registered ids add no TimeLimit, so
     `gym.make(..., episode_time=20)` runs 2000 steps (a TimeLimit added with
     `gym.make(..., max_episode_steps=N)` ends episodes the env does not know have ended, without
     `episode_metrics`: set `episode_time` instead). `info` always has `"tension"` (4 true
@@ -232,7 +238,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `agent_dt` | float | `0.01` | agent step; `metadata["render_fps"]` is 1/`agent_dt` (s; in [1e-4, 1]). |
     | `control_dt` | float | `0.001` | base controller period; divides `agent_dt` (s; in [1e-5, 0.1]). |
     | `physics_dt` | float | `0.0005` | RK4 step; divides `control_dt` (and, for `plant="elastic"`, is at most 0.5/ω of its stiffest mode at the stiffest `cable_stiffness`, the `cable_damping` and the most `viscous_friction`, where RK4 stays accurate: up to about 1.4·10⁵ N, and 340 N·s/m of damping with the drums' friction reflected to the cables, D/r², at the default step) (s; in [1e-6, 0.005]). |
-    | `episode_time` | float | `10.0` | episode length before truncation, at least `agent_dt` (s; in (0, 1e6]). |
+    | `episode_time` | float | `10.0` | episode length before truncation, at least `agent_dt`; rounded to whole agent steps (s; in (0, 1e6]). |
     | `residual_scale` | float or 3 floats | `(5.0, 5.0, 5.0)` | residual acceleration per unit action (m/s², m/s², rad/s²; ≥ 0). |
     | `residual_rate` | float | `5.0` | `"residual_rate"` mode: the residual's speed at a full action, in full scales (`residual_scale`) per second (1/s; in [0, 1e4]). |
     | `action_filter_time` | float | `0.0` | time constant of a first-order low-pass filter from the action to the command; 0 passes the action through; not with `"residual_rate"` (s; in [0, 1000]). |
@@ -241,7 +247,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `mass` | float or (float, float) | `2.5` | true platform mass; training uses (1.5, 3.5) (kg; in [0.1, 1000]; (lo, hi): drawn per episode). |
     | `inertia` | float or (float, float) | `0.05` | true platform inertia (kg·m²; in (0, 100]; (lo, hi): drawn per episode). |
     | `viscous_friction` | float or (float, float) | `0.0` | true viscous motor friction (N·m·s/rad; in [0, 10]; (lo, hi): drawn per episode). |
-    | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the uniform initial pose offset from home (m, m, rad; in [0, 0.3]; per episode). |
+    | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the uniform initial pose offset from home, each at most `workspace`'s (m, m, rad; in [0, 0.3]; per episode). |
     | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's) (m, m, rad; in [0, 1]). |
     | `velocity_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured velocity's noise (the observation's and the base controller's, which its observer and its delay identifier read) (m/s, m/s, rad/s; in [0, 10]). |
     | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise (N; in [0, 1000]). |
@@ -256,13 +262,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `reward_relative_to_base` | bool | `False` | reward a step by what the action gains on the base controller alone: the reward less that of a shadow robot on the same episode (the same draws, sensor noise and disturbances) that the base controller steps with a zero action (see Rewards); the optimum is unchanged, the reward's variance from the episode's draws goes; about doubles a step's cost; needs a base controller. |
     | `tension_min` | float | `5.0` | the base controller's planning floor τ_min: the slackest cable's planned tension (MODEL.md §7), below `tension_max`; also the floor of P and of `slack_fraction` (N; in [0.001, 1e6)). |
     | `tension_max` | float | `60.0` | the tension distribution's upper bound τ_max (the KNTU robot's cable force limit by default; MODEL.md §7), above `tension_min`; the observation's tensions are scaled about τ_max/2 (`decode_observation` takes it); `torque_scale` does not follow it (N; in (0.001, 1e6]). |
-    | `pretension` | float | `0.0` | pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `"residual"` and `"residual_rate"` only (N; in [0, 1e6]). |
-    | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; not with `base="none"` under a torque action (nothing plans tensions there) (1/s; in [0, 1e4]). |
+    | `pretension` | float | `0.0` | pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space; like the residual, a_p is integrated under `"residual_rate"` and filtered with `action_filter_time`); `"residual"` and `"residual_rate"` only (N; in [0, 1e6]). |
+    | `tension_feedback_gain` | float | `0.0` | gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ) while a tension is below it (the plant's tensions at the control tick's start, as a load cell without noise or delay would read them: `tension_noise` and `measurement_delay` are the observation's and the pose sensor's); 0 turns it off; not with `base="none"` under a torque action (nothing plans tensions there) (1/s; in [0, 1e4]). |
     | `tension_feedback_time` | float | `0.5` | decay time of the tension feedback's floor raise (s; in (0, 1000]). |
     | `observer_bandwidth` | float | `0.0` | bandwidth ω of the base controller's extended-state observer, which estimates the lumped task-space disturbance from the measured velocity and cancels it (ADRC; docs/hard_classical.md); 0 turns it off; at most 0.5/`control_dt`; needs a base controller (rad/s; in [0, 1e4]). |
     | `observer_delay` | float | `0.0` | the measurement delay the observer assumes, rounded to control ticks: it is driven by the command of that long ago and predicts the state forward to now; needs `observer_bandwidth` > 0 (s; in [0, 0.05]). |
-    | `observer_delay_action` | float | `0.0` | observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space); needs `observer_bandwidth` > 0; `"residual"` and `"residual_rate"` only (s; in [0, 0.05]). |
-    | `observer_delay_dither` | float | `0.0` | amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard_classical.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action` (m/s²; in [0, 1]). |
+    | `observer_delay_action` | float | `0.0` | observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space; like the residual, a_d is integrated under `"residual_rate"` and filtered with `action_filter_time`); needs `observer_bandwidth` > 0; `"residual"` and `"residual_rate"` only (s; in [0, 0.05]). |
+    | `observer_delay_dither` | float | `0.0` | amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard_classical.md); 0 turns it off; needs `observer_bandwidth` > 0 and `control_dt` ≥ 0.25 ms; not with `observer_delay_action` (m/s²; in [0, 1]). |
     | `observer_delay_confidence` | float | `0.0` | the least t-statistic of the identifier's largest response at which it reads the delay (the response over its standard error from the regression's residual); below it the observer keeps the delay it assumes, so that velocity noise that buries the dither's response leaves `observer_delay` in force; 0 reads any onset; needs `observer_delay_dither` > 0 (in [0, 1000]). |
     | `observer_bandwidth_heavy` | float | `0.0` | schedule the observer's bandwidth on the platform's mass, estimated from its vertical disturbance estimate: `observer_bandwidth` up to the lighter of `observer_schedule_masses`, this from the heavier on, linear in between (the elastic cables bound the bandwidth of a light platform, not of a heavy one; docs/hard_classical.md); 0 keeps `observer_bandwidth` throughout; otherwise at least `observer_bandwidth` and at most 0.5/`control_dt` (rad/s; in [0, 1e4]). |
     | `observer_schedule_masses` | (float, float) | `(2.0, 2.5)` | the estimated masses between which `observer_bandwidth_heavy`'s schedule rises from `observer_bandwidth` to it, the first less than the second (kg; in (0, 100]). |
@@ -274,7 +280,7 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `observe_base_command` | bool | `False` | append the base controller's own command to the observation (see Observation Space); needs a base controller. |
     | `observe_delay_evidence` | bool | `False` | append the sensors' delay that the observer's estimate implies, in a high and a low band, to the observation (see Observation Space); needs `observer_bandwidth` > 0. |
     | `history_length` | int | `0` | k: append the last k steps' tracking errors and applied commands (the error and previous-action blocks of the k observations before this one), oldest first, zeros before the episode's start (see Observation Space) (steps; in [0, 32]). |
-    | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (m, m, rad; > 0). |
+    | `workspace` | float or 3 floats | `(0.6, 0.7, 0.6)` | half-widths in x, y, φ of the box beyond which the episode ends (the pose is checked at the end of each agent step) (m, m, rad; > 0). |
     | `metrics_window_start` | float | `1.0` | start of the tracking window of `episode_metrics` (`rmse_pos_mm`, `rmse_phi_mrad`, `max_err_pos_mm`); an episode that ends before it has them over all its steps (s; finite). |
     | `cable_stiffness` | float or (float, float) | `100000.0` | `plant="elastic"`: cable axial stiffness EA (N; in [100, 1e10]; (lo, hi): drawn per episode). |
     | `cable_damping` | float | `50.0` | `plant="elastic"`: cable damping (damping ratio 0.21 of the 95 Hz drum mode; below about 0.2 the 1 kHz SMC destabilises it) (N·s/m; in [0, 1e6]). |
@@ -282,15 +288,15 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `anchor_error` | float | `0.0` | half-width of the true anchors' uniform position error per coordinate; the controller keeps the nominal ones (m; in [0, 0.05]; per episode). |
     | `measurement_delay` | float or (float, float) | `0.0` | delay of the measured pose and velocity (the base controller's and the observation's), rounded to control ticks; the observed tensions are not delayed (s; in [0, 0.05]; (lo, hi): drawn per episode). |
     | `torque_limit` | float | `inf` | largest motor torque magnitude (inf: unlimited) (N·m; in (0, ∞]). |
-    | `torque_rate_limit` | float | `inf` | largest motor torque rate (inf: unlimited) (N·m/s; in (0, ∞]). |
-    | `disturbance` | str | `"none"` | external wrench profile: `"none"`, `"step"`, `"impulse"` or `"sinusoid"`. |
+    | `torque_rate_limit` | float | `inf` | largest motor torque rate (inf: unlimited), from an episode's second control tick on (the first tick's command is the motors' starting torque) (N·m/s; in (0, ∞]). |
+    | `disturbance` | str | `"none"` | external wrench profile: `"none"`, `"step"`, `"impulse"` or `"sinusoid"`; the wrench at each control tick's start is held over the tick (as the payload change takes effect at the first tick from `payload_time` on). |
     | `disturbance_wrench` | float or 3 floats | `(0.0, 0.0, 0.0)` | disturbance amplitude (F_x, F_y, M_z) (N, N, N·m; in [-1e4, 1e4]). |
     | `disturbance_time` | float or (float, float) | `1.0` | start of the disturbance (s; in [0, 1e6]; (lo, hi): drawn per episode). |
-    | `disturbance_duration` | float | `0.1` | length of an impulse disturbance (s; in (0, 1e6]). |
-    | `disturbance_frequency` | float | `1.0` | frequency of a sinusoidal disturbance (Hz; in (0, 1000]). |
+    | `disturbance_duration` | float | `0.1` | length of an impulse disturbance, at least `control_dt` for `disturbance="impulse"`: it acts over the control ticks that start within it (s; in (0, 1e6]). |
+    | `disturbance_frequency` | float | `1.0` | frequency of a sinusoidal disturbance, below half the control rate, 0.5/`control_dt`, for `disturbance="sinusoid"` (the wrench is held over each control tick) (Hz; in (0, 1000]). |
     | `payload_change` | float or (float, float) | `0.0` | change of the true mass during the episode (a load picked up > 0 or dropped < 0), leaving the mass in [0.1, 1000] kg (kg; in [-1000, 1000]; (lo, hi): drawn per episode). |
     | `payload_time` | float or (float, float) | `(2.0, 8.0)` | time of the payload change (s; in [0, 1e6]; (lo, hi): drawn per episode). |
-    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (every imperfection above) or `"hard"` (elastic cables, larger ranges, motor limits); see `cablegym.config.RANDOMIZE_PRESETS`. |
+    | `randomize` | str | `"none"` | domain-randomization preset, filling only the options not passed (an explicit value wins, even the default one): `"none"`, `"seed"` (mass in (1.5, 3.5) kg) or `"full"` (the imperfections above, less velocity noise, motor limits and start offsets) or `"hard"` (elastic cables, larger ranges, motor limits); see `cablegym.config.RANDOMIZE_PRESETS`. |
     | `render_mode` | str or None | `None` | `"rgb_array"` (`render()` returns the frame) or `"human"` (a matplotlib window; without a display it warns once and draws nothing). |
 
     ## Version History

@@ -397,7 +397,7 @@ env_options! {
     "episode_time" => episode_time: f64 = 10.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
         per_episode: false, none_default: false,
-        doc: "episode length before truncation, at least `agent_dt`",
+        doc: "episode length before truncation, at least `agent_dt`; rounded to whole agent steps",
     }
     "residual_scale" => residual_scale: Vec3 = Vec3::repeat(5.0); {
         kind: Kind::Triple, unit: "m/s², m/s², rad/s²", bounds: Some(Bounds::NON_NEGATIVE),
@@ -445,7 +445,7 @@ env_options! {
     "init_pose_noise" => init_pose_noise: Vec3 = Vec3::zeros(); {
         kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::closed(0.0, 0.3)),
         per_episode: true, none_default: false,
-        doc: "half-widths of the uniform initial pose offset from home",
+        doc: "half-widths of the uniform initial pose offset from home, each at most `workspace`'s",
     }
     "pose_noise" => pose_noise: Vec3 = Vec3::zeros(); {
         kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::closed(0.0, 1.0)),
@@ -520,12 +520,12 @@ env_options! {
     "pretension" => pretension: f64 = 0.0; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, MAX_TENSION_MAX)),
         per_episode: false, none_default: false,
-        doc: "pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space); `\"residual\"` and `\"residual_rate\"` only",
+        doc: "pretension action, at most `tension_max` − `tension_min`: > 0 adds an action entry a_p that raises the planning floor by `pretension`·max(a_p, 0) (see Action Space; like the residual, a_p is integrated under `\"residual_rate\"` and filtered with `action_filter_time`); `\"residual\"` and `\"residual_rate\"` only",
     }
     "tension_feedback_gain" => tension_feedback_gain: f64 = 0.0; {
         kind: Kind::Number, unit: "1/s", bounds: Some(Bounds::closed(0.0, 1e4)),
         per_episode: false, none_default: false,
-        doc: "gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ̃) while a measured tension is below it; 0 turns it off; not with `base=\"none\"` under a torque action (nothing plans tensions there)",
+        doc: "gain g of the base controller's tension feedback: the floor rises at g·(τ_min − min τ) while a tension is below it (the plant's tensions at the control tick's start, as a load cell without noise or delay would read them: `tension_noise` and `measurement_delay` are the observation's and the pose sensor's); 0 turns it off; not with `base=\"none\"` under a torque action (nothing plans tensions there)",
     }
     "tension_feedback_time" => tension_feedback_time: f64 = 0.5; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e3)),
@@ -545,12 +545,12 @@ env_options! {
     "observer_delay_action" => observer_delay_action: f64 = 0.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::closed(0.0, 0.05)),
         per_episode: false, none_default: false,
-        doc: "observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space); needs `observer_bandwidth` > 0; `\"residual\"` and `\"residual_rate\"` only",
+        doc: "observer delay action: > 0 adds an action entry a_d that sets the delay the observer assumes to `observer_delay` + this·a_d (at least 0, rounded to control ticks) from the step on, so that a policy can identify the sensors' delay (see Action Space; like the residual, a_d is integrated under `\"residual_rate\"` and filtered with `action_filter_time`); needs `observer_bandwidth` > 0; `\"residual\"` and `\"residual_rate\"` only",
     }
     "observer_delay_dither" => observer_delay_dither: f64 = 0.0; {
         kind: Kind::Number, unit: "m/s²", bounds: Some(Bounds::closed(0.0, 1.0)),
         per_episode: false, none_default: false,
-        doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard_classical.md); 0 turns it off; needs `observer_bandwidth` > 0; not with `observer_delay_action`",
+        doc: "amplitude of a dither the base controller adds to its x and y command (a random ±1 telegraph per axis, redrawn with probability 1/3 per control tick), from whose response the observer identifies the sensors' delay and assumes it from 0.5 s on (the first lag at which the measured velocity responds, up to 10 ms; `cablegym_core::identify`, docs/hard_classical.md); 0 turns it off; needs `observer_bandwidth` > 0 and `control_dt` ≥ 0.25 ms; not with `observer_delay_action`",
     }
     "observer_delay_confidence" => observer_delay_confidence: f64 = 0.0; {
         kind: Kind::Number, unit: "", bounds: Some(Bounds::closed(0.0, 1e3)),
@@ -610,7 +610,7 @@ env_options! {
     "workspace" => workspace: Vec3 = Vec3::new(0.6, 0.7, 0.6); {
         kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::POSITIVE),
         per_episode: false, none_default: false,
-        doc: "half-widths in x, y, φ of the box beyond which the episode ends",
+        doc: "half-widths in x, y, φ of the box beyond which the episode ends (the pose is checked at the end of each agent step)",
     }
     "metrics_window_start" => metrics_window_start: f64 = 1.0; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::FINITE),
@@ -650,12 +650,12 @@ env_options! {
     "torque_rate_limit" => torque_rate_limit: f64 = f64::INFINITY; {
         kind: Kind::Number, unit: "N·m/s", bounds: Some(Bounds::left_open(0.0, f64::INFINITY)),
         per_episode: false, none_default: false,
-        doc: "largest motor torque rate (inf: unlimited)",
+        doc: "largest motor torque rate (inf: unlimited), from an episode's second control tick on (the first tick's command is the motors' starting torque)",
     }
     "disturbance" => disturbance: DisturbanceKind = DisturbanceKind::None; {
         kind: Kind::Choice(&DisturbanceKind::NAMES), unit: "", bounds: None,
         per_episode: false, none_default: false,
-        doc: "external wrench profile: `\"none\"`, `\"step\"`, `\"impulse\"` or `\"sinusoid\"`",
+        doc: "external wrench profile: `\"none\"`, `\"step\"`, `\"impulse\"` or `\"sinusoid\"`; the wrench at each control tick's start is held over the tick (as the payload change takes effect at the first tick from `payload_time` on)",
     }
     "disturbance_wrench" => disturbance_wrench: Vec3 = Vec3::zeros(); {
         kind: Kind::Triple, unit: "N, N, N·m", bounds: Some(Bounds::closed(-1e4, 1e4)),
@@ -670,12 +670,12 @@ env_options! {
     "disturbance_duration" => disturbance_duration: f64 = 0.1; {
         kind: Kind::Number, unit: "s", bounds: Some(Bounds::left_open(0.0, 1e6)),
         per_episode: false, none_default: false,
-        doc: "length of an impulse disturbance",
+        doc: "length of an impulse disturbance, at least `control_dt` for `disturbance=\"impulse\"`: it acts over the control ticks that start within it",
     }
     "disturbance_frequency" => disturbance_frequency: f64 = 1.0; {
         kind: Kind::Number, unit: "Hz", bounds: Some(Bounds::left_open(0.0, 1e3)),
         per_episode: false, none_default: false,
-        doc: "frequency of a sinusoidal disturbance",
+        doc: "frequency of a sinusoidal disturbance, below half the control rate, 0.5/`control_dt`, for `disturbance=\"sinusoid\"` (the wrench is held over each control tick)",
     }
     "payload_change" => payload_change: Range = Range::point(0.0); {
         kind: Kind::Range, unit: "kg", bounds: Some(Bounds::closed(-MAX_MASS, MAX_MASS)),
@@ -744,6 +744,8 @@ impl EnvConfig {
                 &format!("at least agent_dt = {} s", self.agent_dt),
             ));
         }
+        self.check_disturbance()?;
+        self.check_start()?;
         if self.action_filter_time > 0.0 && self.action == ActionMode::ResidualRate {
             return Err(Error::invalid(
                 "action_filter_time",
@@ -1159,6 +1161,58 @@ impl EnvConfig {
 
     /// An option that adds an entry to the residual's action (`value` > 0 turns it on) is valid
     /// only with `action="residual"` or `"residual_rate"`.
+    /// The disturbance's timing against the control tick that holds its wrench: a sinusoid at
+    /// or above half the control rate is aliased (at 0.5/`control_dt` it is sampled at its zero
+    /// crossings and pushes nothing), and an impulse shorter than a tick would act over one
+    /// whole tick or none, by its start's phase.
+    fn check_disturbance(&self) -> Result<()> {
+        let nyquist = 0.5 / self.control_dt;
+        match self.disturbance {
+            DisturbanceKind::Sinusoid if self.disturbance_frequency >= nyquist => {
+                Err(Error::invalid(
+                    "disturbance_frequency",
+                    self.disturbance_frequency,
+                    &format!(
+                        "below half the control rate, 0.5/control_dt = {nyquist} Hz, for \
+                         disturbance=\"sinusoid\" (the wrench is held over each control tick)"
+                    ),
+                ))
+            }
+            DisturbanceKind::Impulse if self.disturbance_duration < self.control_dt => {
+                Err(Error::invalid(
+                    "disturbance_duration",
+                    self.disturbance_duration,
+                    &format!(
+                        "at least control_dt = {} s for disturbance=\"impulse\" (it acts over \
+                         the control ticks that start within it)",
+                        self.control_dt
+                    ),
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The drawn start stays inside the box whose exit ends the episode: an offset beyond
+    /// `workspace` could end episodes at their first step.
+    fn check_start(&self) -> Result<()> {
+        let axes = ["x", "y", "phi"];
+        match (0..3).find(|&i| self.init_pose_noise[i] > self.workspace[i]) {
+            Some(i) => Err(Error::invalid(
+                "init_pose_noise",
+                format!(
+                    "({}, {}, {})",
+                    self.init_pose_noise.x, self.init_pose_noise.y, self.init_pose_noise.z
+                ),
+                &format!(
+                    "half-widths at most workspace's, ({}, {}, {}) ({} exceeds it)",
+                    self.workspace.x, self.workspace.y, self.workspace.z, axes[i]
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
     fn residual_entry(&self, field: &str, value: f64) -> Result<()> {
         if value > 0.0 && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate) {
             return Err(Error::invalid(

@@ -21,7 +21,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-/// The probability per control tick that an axis's dither changes sign (then drawn anew: ±1).
+/// The probability per control tick that an axis's dither is drawn anew (±1, so that it changes
+/// sign with half of it).
 pub const DITHER_SWITCH_PROBABILITY: f64 = 1.0 / 3.0;
 
 /// The share of the largest response above which a lag's response marks the onset.

@@ -57,8 +57,8 @@ pub struct BandwidthSchedule {
     pub heavy_mass: f64,
     /// The controller's nominal mass `m₀`, kg.
     pub nominal_mass: f64,
-    /// Gravity along −y, m/s² (0 without gravity: the mass is then not observable and the
-    /// observer keeps its own bandwidth).
+    /// Gravity along −y, m/s² (0 without gravity: the mass is then estimated only while the
+    /// vertical command accelerates the platform upward by more than 1 m/s², [`mass_estimate`]).
     pub gravity: f64,
 }
 
@@ -93,8 +93,8 @@ pub struct MassAdaptation {
     pub time_constant: f64,
     /// The controller's nominal mass `m₀`, kg: the planner's at the start of an episode.
     pub nominal_mass: f64,
-    /// Gravity along −y, m/s² (0 without gravity: the mass is then not observable and the
-    /// planner keeps the nominal mass).
+    /// Gravity along −y, m/s² (0 without gravity: the mass is then estimated only while the
+    /// vertical command accelerates the platform upward by more than 1 m/s², [`mass_estimate`]).
     pub gravity: f64,
     /// The lightest mass the planner adapts to, kg (below [`ADAPTED_MASS_MAX_SHARE`] times the
     /// nominal mass).
