@@ -147,9 +147,10 @@ def test_observe_base_command_needs_a_base_controller():
 def test_gym_make_circle_gives_a_cable_robot_that_limits_its_own_episodes():
     env = gym.make("cablegym/CableRobot-v0", task="circle")
     assert isinstance(env.unwrapped, cablegym.CableRobotEnv)
-    # No TimeLimit: the env truncates after episode_time itself (1000 steps by default).
-    assert env.spec.max_episode_steps is None
-    assert env.unwrapped.core.max_steps == 1000
+    # No TimeLimit: the env truncates after episode_time itself (1000 steps by default), and
+    # its spec gives that horizon.
+    assert not has_time_limit(env)
+    assert env.spec.max_episode_steps == env.unwrapped.core.max_steps == 1000
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     # The circle's reference starts 0.2 m to the right of home, where the robot rests.
@@ -186,8 +187,8 @@ def test_make_vec_with_vector_entry_point_gives_the_native_vector_env():
 )
 def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name, task, steps):
     env = gym.make(name)
-    assert env.spec.max_episode_steps is None  # the env's episode_time is the only limit
-    assert env.unwrapped.core.max_steps == steps
+    assert not has_time_limit(env)  # the env's episode_time is the only limit
+    assert env.spec.max_episode_steps == env.unwrapped.core.max_steps == steps
     env.reset(seed=0)
     times = np.linspace(0.0, 10.0, 50)
     expected = cablegym.CableRobotEnv(task=task, mass=(1.5, 3.5))
@@ -195,6 +196,45 @@ def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name
     np.testing.assert_array_equal(
         env.unwrapped.core.reference_poses(0, times), expected.core.reference_poses(0, times)
     )
+
+
+def has_time_limit(env: gym.Env) -> bool:
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.TimeLimit):
+            return True
+        env = env.env
+    return False
+
+
+@pytest.mark.parametrize(("kwargs", "steps"), [({}, 500), ({"episode_time": 0.3}, 30)])
+def test_wrappers_that_read_the_horizon_from_the_spec_see_the_envs_own(kwargs, steps):
+    """TimeAwareObservation refused the registered ids (no max_episode_steps in their spec) and
+    sb3-contrib's TimeFeatureWrapper fell back to 1000 steps: the StepX episode's 500 ended
+    with its time feature at 0.5."""
+    from sb3_contrib.common.wrappers import TimeFeatureWrapper
+
+    make = lambda: gym.make("cablegym/CableRobotStepX-v0", **kwargs)  # noqa: E731
+    assert make().spec.max_episode_steps == steps
+    timed = gym.wrappers.TimeAwareObservation(make(), normalize_time=True)
+    featured = TimeFeatureWrapper(make())
+    for env, end in ((timed, 1.0), (featured, 0.0)):
+        env.reset(seed=0)
+        taken, truncated = 0, False
+        while not truncated:
+            obs, _, terminated, truncated, _ = env.step(np.zeros(3, dtype=np.float32))
+            assert not terminated
+            taken += 1
+        assert taken == steps
+        assert obs[-1] == pytest.approx(end)
+
+
+def test_a_pickled_env_keeps_the_spec_gym_make_gave_it():
+    env = gym.make("cablegym/CableRobotCircle-v0", episode_time=2.0)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.unwrapped.spec == env.unwrapped.spec
+    assert clone.unwrapped.spec.kwargs["episode_time"] == 2.0
+    assert clone.spec.max_episode_steps == 200
+    assert pickle.loads(pickle.dumps(cablegym.CableRobotEnv())).spec is None
 
 
 def test_random_variant_draws_the_mass_from_the_training_range():

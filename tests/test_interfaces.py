@@ -306,11 +306,76 @@ def test_vector_env_reset_gives_a_number_mass_to_every_sub_env():
         envs.reset(options={"mass": True})
 
 
-def test_sb3_vec_env_refuses_reset_options():
+def sb3_pair(n: int = 3):
+    """A CableRobotVecEnv and SB3's DummyVecEnv over CableRobotEnv, alike and seeded alike."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    kwargs = {"task": "random", "mass": (1.5, 3.5), "episode_time": 0.05}
+    native = cablegym.sb3.CableRobotVecEnv(n, **kwargs)
+    dummy = DummyVecEnv([lambda: cablegym.CableRobotEnv(**kwargs)] * n)
+    native.seed(4)
+    dummy.seed(4)
+    return native, dummy
+
+
+def assert_reset_infos_alike(native, dummy):
+    for mine, theirs in zip(native.reset_infos, dummy.reset_infos, strict=True):
+        assert sorted(mine) == sorted(theirs)
+        for key in theirs:
+            np.testing.assert_array_equal(mine[key], theirs[key], err_msg=key)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"mass": 3.0},
+        [{"mass": 2.0}, {}, {"init_pose": (0.01, 0.0, 0.02), "mass": 1.7}],
+    ],
+)
+def test_sb3_vec_env_reset_options_start_the_episodes_dummy_vec_env_starts(options):
+    """set_options' mass and init_pose, for one reset alone, as SB3's DummyVecEnv passes them
+    to CableRobotEnv.reset (they were refused, and the refusal stopped every later reset)."""
+    native, dummy = sb3_pair()
+    for env in (native, dummy):
+        env.set_options(options)
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    assert_reset_infos_alike(native, dummy)
+    assert native.reset_infos[0]["mass"] == (2.0 if isinstance(options, list) else 3.0)
+    # Used once: the next reset draws its masses again, as the DummyVecEnv's does.
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    assert_reset_infos_alike(native, dummy)
+    assert native.reset_infos[0]["mass"] not in (2.0, 3.0)
+
+
+def test_sb3_vec_env_reset_infos_hold_what_the_single_envs_reset_and_autoreset_give():
+    native, dummy = sb3_pair()
+    native.reset()
+    dummy.reset()
+    assert_reset_infos_alike(native, dummy)
+    for _ in range(12):  # 5-step episodes: two auto-resets
+        actions = np.zeros((3, 3), dtype=np.float32)
+        native.step(actions)
+        dummy.step(actions)
+        assert_reset_infos_alike(native, dummy)
+
+
+@pytest.mark.parametrize(
+    ("options", "error", "message"),
+    [
+        ({"task": "step_x"}, ValueError, "unknown key 'task' for sub-env 0"),
+        ({"mass": float("nan")}, cablegym.InvalidParameterError, "mass must be finite"),
+        ({"mass": -1.0}, cablegym.InvalidParameterError, r"mass = -1"),
+        ({"mass": "3"}, TypeError, "mass must be a number"),
+        ({"init_pose": (0.0, 0.0)}, cablegym.InvalidShapeError, "init_pose must have shape"),
+        ([{"mass": 3.0}], TypeError, "a list of 2 dicts"),
+    ],
+)
+def test_sb3_vec_env_refuses_bad_reset_options_once(options, error, message):
     envs = cablegym.sb3.CableRobotVecEnv(2)
-    envs.set_options({"mass": 3.0})
-    with pytest.raises(ValueError, match="no reset options"):
+    envs.set_options(options)
+    with pytest.raises(error, match=message):
         envs.reset()
+    envs.reset()  # the options were used up by the refused reset
 
 
 # The vector env's render.

@@ -71,7 +71,9 @@ def test_without_step_info_only_episode_ends_carry_info_and_nothing_else_changes
     full.seed(2)
     lean.seed(2)
     np.testing.assert_array_equal(full.reset(), lean.reset())
-    assert all(info == {} for info in lean.reset_infos)
+    # reset_infos are built at resets alone, so step_info leaves them whole.
+    for mine, theirs in zip(lean.reset_infos, full.reset_infos, strict=True):
+        assert sorted(mine) == sorted(theirs) and mine["mass"] == theirs["mass"]
     ends = 0
     for actions in biased_actions(np.random.default_rng(1), n, 40):
         obs, reward, done, infos = full.step(actions)
@@ -307,6 +309,18 @@ def test_rgb_array_images_are_the_vector_envs_frames_after_auto_resets_too():
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array'"):
         CableRobotVecEnv(2, render_mode="human")
     env.close()
+
+
+@pytest.mark.parametrize("agent_dt", [0.01, 0.02])
+def test_vec_video_recorder_plays_the_vec_envs_frames_at_their_own_rate(tmp_path, agent_dt):
+    """One frame per agent step, as for DummyVecEnv over CableRobotEnv (it recorded at SB3's
+    fallback of 30 fps, 3.3 times slow, for want of a render_fps in the metadata)."""
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    env = CableRobotVecEnv(2, render_mode="rgb_array", agent_dt=agent_dt)
+    recorder = VecVideoRecorder(env, str(tmp_path), record_video_trigger=lambda step: False)
+    assert recorder.frames_per_sec == pytest.approx(1 / agent_dt)
+    assert env.metadata["render_modes"] == ["human", "rgb_array"]  # SB3's own entry stays
 
 
 def test_vec_video_recorder_records_the_vec_env(tmp_path):

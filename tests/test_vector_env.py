@@ -132,6 +132,47 @@ def test_arrays_the_caller_changes_in_place_change_nothing_in_the_env():
     assert (envs.snapshot()["info"][1] != 0).any()
 
 
+def test_each_info_mask_is_an_array_of_its_own_not_the_reset_mask():
+    """Gymnasium gives each key its own mask; one array shared by every key (and, after a
+    masked reset, the caller's reset_mask itself) turned an edit of one into an edit of all."""
+    envs = cablegym.CableRobotVectorEnv(3, episode_time=0.02)
+    envs.reset(seed=0)
+    mask = np.array([True, False, False])
+    _, info = envs.reset(options={"reset_mask": mask})
+    mask[:] = [False, True, True]
+    assert list(info["_mass"]) == [True, False, False]
+    info["_mass"][0] = False
+    assert info["_tension"][0]
+    for _ in range(2):  # the second step ends every episode
+        *_, info = envs.step(np.zeros((3, 3), dtype=np.float32))
+    info["_episode_metrics"][0] = False
+    info["episode_metrics"]["_rmse_pos_mm"][1] = False
+    assert info["_tension"].all() and info["episode_metrics"]["_rmse_phi_mrad"].all()
+
+
+def test_call_and_get_attr_give_what_sync_vector_envs_sub_envs_give():
+    n = 3
+    reference = SyncVectorEnv([lambda: cablegym.CableRobotEnv(**RANDOM_TASK) for _ in range(n)])
+    envs = gym.make_vec("cablegym/CableRobot-v0", num_envs=n, **RANDOM_TASK)  # the native env
+    for name in ("observation_space", "action_space", "render_mode"):
+        assert envs.get_attr(name) == reference.get_attr(name)
+    assert envs.call("episode_metrics") == reference.call("episode_metrics") == (None,) * n
+    reference.reset(seed=4)
+    envs.reset(seed=4)
+    for actions in biased_actions(np.random.default_rng(3), n, 70):
+        reference.step(actions)
+        envs.step(actions)
+    ended = reference.call("episode_metrics")
+    assert all(m is not None for m in ended)
+    assert envs.call("episode_metrics") == ended
+    with pytest.raises(AttributeError, match="no attribute 'reset' of their own"):
+        envs.call("reset")
+    with pytest.raises(TypeError, match="takes no arguments"):
+        envs.call("episode_metrics", 0)
+    with pytest.raises(AttributeError, match="no settable attribute 'mass'"):
+        envs.set_attr("mass", 3.0)
+
+
 def test_a_numpy_integer_seed_seeds_np_random_as_a_python_one_does():
     # np_random follows an np.int64 seed as it follows an int (the sub-envs' seeds do anyway).
     envs = cablegym.CableRobotVectorEnv(2, **RANDOM_TASK)

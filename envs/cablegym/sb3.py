@@ -9,17 +9,20 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
+from cablegym import _core
 from cablegym.config import (
     _check_integer,
     check_option_names,
     env_options,
     new_core,
     own_options,
+    pose_rows,
     resolve_aliases,
     seed_array,
     validate_action,
 )
-from cablegym.core_io import decode_info, new_info_rows, single_spaces
+from cablegym.core_io import decode_info, new_info_rows, single_info, single_spaces
+from cablegym.model import check_real
 
 if TYPE_CHECKING:
     # Imported where first drawn (`get_images`): SB3 training never imports matplotlib.
@@ -28,6 +31,9 @@ if TYPE_CHECKING:
 # The sub-envs' own methods that `CableRobotVecEnv.env_method` calls once per index: the
 # VecEnv's methods of these names take the sub-env's index.
 _SUB_ENV_METHODS = ("episode_metrics",)
+
+# The keys of SB3's per-sub-env reset options (`set_options`) that the batch takes.
+_RESET_OPTION_KEYS = ("mass", "init_pose")
 
 
 class CableRobotVecEnv(VecEnv):
@@ -44,7 +50,12 @@ class CableRobotVecEnv(VecEnv):
     ``info["episode_metrics"]``, ``info["mass"]`` (the episode's true mass, kg, at its end) and
     ``info["time"]`` (its length, s) describe the episode (so that ``VecMonitor(env,
     info_keywords=("mass",))`` logs them), and ``reset_infos[i]`` becomes the new episode's
-    first info, as in SB3's own VecEnvs. Every step returns fresh arrays. ``seed(s)`` makes
+    first info, as in SB3's own VecEnvs (every key of `CableRobotEnv.reset`'s info, whatever
+    ``step_info``). Every step returns fresh arrays. ``set_options`` takes, per sub-env, a
+    ``"mass"`` (kg) and an ``"init_pose"`` ((x, y, phi) inside ``workspace``) for the next
+    ``reset()`` alone, as `CableRobotEnv.reset`'s options do (a dict: every sub-env's; a list:
+    one dict per sub-env); other keys are refused, and the options are used once, refused or
+    not. ``seed(s)`` makes
     sub-env i behave as `CableRobotEnv` seeded s + i (s an integer, with 0 <= s and
     s + num_envs - 1 < 2**64, checked by ``seed`` itself).
 
@@ -83,6 +94,8 @@ class CableRobotVecEnv(VecEnv):
         obs_space, act_space = single_spaces(self._core)
         self.render_mode = render_mode  # read by VecEnv.__init__ (which warns without it)
         super().__init__(int(num_envs), obs_space, act_space)
+        # SB3's VecVideoRecorder takes the frame rate from here (30 fps without it).
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self._env_options["agent_dt"]}
         # Each sub-env's last tensions, for get_images (kept only where it draws).
         self._tension = np.zeros((self.num_envs, 4))
         self._renderer: CableRobotRenderer | None = None
@@ -98,22 +111,60 @@ class CableRobotVecEnv(VecEnv):
         return self._core
 
     def reset(self) -> np.ndarray:
-        if any(self._options):
-            raise ValueError(
-                "CableRobotVecEnv takes no reset options (set_options); per-episode option "
-                "overrides are CableRobotEnv.reset's"
-            )
+        mass, init_pose = self._reset_overrides()
         obs = np.zeros((self.num_envs, self._core.obs_dim), dtype=np.float32)
         rows = new_info_rows(self.num_envs)
         seeds = None if self._seeds[0] is None else seed_array(list(self._seeds), self.num_envs)
-        self._core.reset(obs, rows, seeds=seeds)
+        self._core.reset(obs, rows, seeds=seeds, mass=mass, init_pose=init_pose)
         self._reset_seeds()
-        self._reset_options()
-        decoded = decode_info(rows)
-        self.reset_infos = self._step_infos(decoded)
+        self.reset_infos = [single_info(row) for row in rows]
         if self.render_mode is not None:
-            self._tension = decoded["tension"].copy()
+            self._tension = decode_info(rows)["tension"].copy()
         return obs
+
+    def _reset_overrides(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The pending `set_options` as the core's per-robot overrides (mass (n,) and init_pose
+        (n, 3), NaN where a sub-env keeps its draw), or None where no sub-env sets one; the
+        options are cleared first, so that a refused set stops no later reset."""
+        options = self._options
+        self._reset_options()
+        n = self.num_envs
+        if not isinstance(options, list) or len(options) != n:
+            raise TypeError(f"set_options takes a dict or a list of {n} dicts (one per sub-env)")
+        for i, entry in enumerate(options):
+            if not isinstance(entry, dict):
+                raise TypeError(
+                    f"set_options: sub-env {i}'s options must be a dict, got {type(entry).__name__}"
+                )
+            unknown = sorted(set(entry) - set(_RESET_OPTION_KEYS))
+            if unknown:
+                raise ValueError(
+                    f"set_options: unknown key {unknown[0]!r} for sub-env {i}; CableRobotVecEnv "
+                    "takes 'mass' and 'init_pose' (other per-episode option overrides are "
+                    "CableRobotEnv.reset's)"
+                )
+        mass = pose = None
+        if any("mass" in entry for entry in options):
+            mass = np.full(n, np.nan)
+            for i, entry in enumerate(options):
+                if "mass" in entry:
+                    check_real("mass", entry["mass"])
+                    mass[i] = entry["mass"]
+        if any("init_pose" in entry for entry in options):
+            pose = np.full((n, 3), np.nan)
+            for i, entry in enumerate(options):
+                if "init_pose" in entry:
+                    pose[i] = pose_rows("init_pose", entry["init_pose"], 1)[0]
+        # NaN is the core's "keep the draw"; here, as in CableRobotEnv.reset, leaving the key
+        # out keeps it, so a NaN is a mistake.
+        for name, values in (("mass", mass), ("init_pose", pose)):
+            if values is not None:
+                given = np.array([name in entry for entry in options])
+                if np.isnan(values[given]).any():
+                    raise _core.InvalidParameterError(
+                        f"set_options: {name} must be finite, got NaN"
+                    )
+        return mass, pose
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = validate_action(actions, (self.num_envs, *self.action_space.shape))
@@ -148,9 +199,8 @@ class CableRobotVecEnv(VecEnv):
         if ended.size:
             reset_rows = rows.copy()
             self._core.reset(obs, reset_rows, mask=dones)
-            reset_infos = self._step_infos(decode_info(reset_rows[ended]))
-            for i, info in zip(ended, reset_infos, strict=True):
-                self.reset_infos[i] = info
+            for i in ended:
+                self.reset_infos[i] = single_info(reset_rows[i])
             rows = reset_rows
         if self.render_mode is not None:
             self._tension = decode_info(rows)["tension"].copy()

@@ -303,6 +303,43 @@ class CableRobotVectorEnv(VectorEnv):
         """MODEL.md §10 metrics of sub-env i's last finished episode (None before one ends)."""
         return self._core.episode_metrics(i)
 
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Each sub-env's ``name``, as `gymnasium.vector.SyncVectorEnv.call` gives it over
+        `CableRobotEnv` sub-envs: ``"episode_metrics"`` (each sub-env's own, called without
+        arguments), or an attribute the sub-envs share: ``"observation_space"`` and
+        ``"action_space"`` (a sub-env's, the ``single_`` ones), ``"render_mode"``. The sub-envs
+        are rows of one Rust batch, so their other methods (reset, step, render) act on all of
+        them at once: AttributeError for any other name, TypeError for arguments."""
+        shared = {
+            "observation_space": self.single_observation_space,
+            "action_space": self.single_action_space,
+            "render_mode": self.render_mode,
+        }
+        if name != "episode_metrics" and name not in shared:
+            raise AttributeError(
+                f"CableRobotVectorEnv.call: the sub-envs have no attribute {name!r} of their own "
+                "(they are rows of one Rust batch; reset, step and render act on all of them); "
+                f"call takes 'episode_metrics', {', '.join(map(repr, shared))}"
+            )
+        if args or kwargs:
+            raise TypeError(f"call({name!r}) takes no arguments")
+        if name == "episode_metrics":
+            return tuple(self.episode_metrics(i) for i in range(self.num_envs))
+        return (shared[name],) * self.num_envs
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Each sub-env's attribute ``name``, as `call` gives it."""
+        return self.call(name)
+
+    def set_attr(self, name: str, values: Any) -> None:
+        """Refused (AttributeError): the sub-envs' options are fixed at construction; a
+        per-episode ``mass`` or ``init_pose`` is ``reset(options=...)``'s."""
+        raise AttributeError(
+            f"CableRobotVectorEnv sub-envs have no settable attribute {name!r}: the options are "
+            "fixed at construction (reset(options={'mass': ..., 'init_pose': ...}) sets an "
+            "episode's mass or start)"
+        )
+
     def render(self) -> tuple[np.ndarray, ...] | None:
         """In ``"rgb_array"`` mode, one frame per sub-env, as Gymnasium's vector envs give them
         (so that its vector ``RecordVideo`` records them): frame i is what a `CableRobotEnv` in
@@ -373,7 +410,9 @@ class CableRobotVectorEnv(VectorEnv):
         return np.ascontiguousarray(mass, dtype=np.float64)
 
     def _masks(self, mask: np.ndarray) -> dict[str, np.ndarray]:
-        return {key: mask for key in _MASK_KEYS}
+        # One array per key, as Gymnasium's own vector envs give them: a caller that edits one
+        # mask must not edit the others (or the reset_mask it passed).
+        return {key: mask.copy() for key in _MASK_KEYS}
 
     def _metrics(self, done: np.ndarray) -> dict[str, Any]:
         """``episode_metrics`` of the finished episodes, batched as Gymnasium batches a dict."""
@@ -384,6 +423,6 @@ class CableRobotVectorEnv(VectorEnv):
             for k, v in self._core.episode_metrics(int(i)).items():
                 batched.setdefault(k, np.zeros(self.num_envs, dtype=type(v)))[i] = v
         return {
-            "episode_metrics": batched | {f"_{k}": done for k in batched},
-            "_episode_metrics": done,
+            "episode_metrics": batched | {f"_{k}": done.copy() for k in batched},
+            "_episode_metrics": done.copy(),
         }
