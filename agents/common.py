@@ -58,15 +58,14 @@ PATH_TASKS = (*TRACKING_TASKS, *REFERENCE_TASKS, *TASK_VARIANTS)
 
 # The env options that define what a policy's observation and action mean (or, for the base
 # controller, the policy itself): a policy carries these into evaluation. Everything else (task,
-# mass, noise, randomisation, reward) is set by the evaluation, the same for every policy.
+# mass, plant, noise, randomisation, reward, and the 1 kHz control tick and 0.5 ms physics step
+# that chattering and the plant's accuracy are measured at) is set by the evaluation, the same
+# for every policy.
 POLICY_OPTION_KEYS = (
-    "plant",
     "base",
     "integral_gain",
     "action",
     "agent_dt",
-    "control_dt",
-    "physics_dt",
     "residual_scale",
     "residual_rate",
     "action_filter_time",
@@ -236,7 +235,9 @@ def reports_bad_input(
         try:
             main(argv)
         except (ValueError, OSError, yaml.YAMLError) as err:
-            raise SystemExit(f"error: {err}") from None
+            # A note says where it happened (`agents.evaluate.run_episodes`: which policy and cell).
+            where = "".join(f" ({note})" for note in getattr(err, "__notes__", ()))
+            raise SystemExit(f"error: {err}{where}") from None
 
     return checked
 

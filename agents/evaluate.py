@@ -61,7 +61,14 @@ from agents.plots import (
 from agents.policies import resolve_policies
 from agents.policy_format import PICKLE_RISK
 from agents.ray_setup import init_ray
-from agents.targets import SPREAD_NOTE, TARGETS, cells_met, target_rows, target_table
+from agents.targets import (
+    SPREAD_NOTE,
+    TARGETS,
+    Target,
+    cells_met,
+    target_rows,
+    target_table,
+)
 
 TABLE_METRICS = (
     "rmse_pos_mm",
@@ -163,6 +170,23 @@ def run_episodes(
     ``scenario.stochastic`` the training's noisy ones), and ``terminated``: 1.0 for an episode
     that ended before its time (it left the workspace or its state stopped being finite), whose
     tracking figures cover only the time it ran, else 0.0."""
+    try:
+        return _run_episodes(policy, task, mass, episodes, seed, scenario, progress)
+    except (ValueError, TypeError) as err:
+        # The env's and the action check's errors name the option, not the policy.
+        err.add_note(f"running {policy.name} on {task} at {mass:g} kg")
+        raise
+
+
+def _run_episodes(
+    policy: Policy,
+    task: str,
+    mass: float,
+    episodes: int,
+    seed: int,
+    scenario: Scenario,
+    progress: tqdm | None,
+) -> list[dict[str, float]]:
     kwargs = eval_env_kwargs(policy, task, mass, scenario)
     noise = ExplorationNoise(policy, episodes, seed) if scenario.stochastic else None
     env = make_sb3_env(episodes, **kwargs)
@@ -468,12 +492,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--policies",
         type=name_list,
         default=list(BASELINES),
-        help="comma-separated: smc, smc_sign, pid, smc_integral, zoo (every "
+        help=f"comma-separated: a baseline ({', '.join(BASELINES)}), zoo (every "
         "policy in agents/zoo/), zoo:NAME, a policy directory's path, "
         "const:BASE:AX/AY/APHI (a constant residual in m/s², m/s², rad/s² over BASE's "
-        "controller), smc_integral:KI (the integral SMC with integral gain KI, 1/s²) "
-        "or LABEL=ITEM (ITEM's one policy, named LABEL) (default: every baseline of "
-        "agents.baselines.BASELINES)",
+        "controller), smc_integral:KI (the integral SMC with integral gain KI, 1/s²), "
+        "py:MODULE:NAME (a policy of one's own from an importable module; this runs its code: "
+        "docs/your_controller.md) or LABEL=ITEM (ITEM's one policy, named LABEL) (default: "
+        "every baseline)",
     )
     parser.add_argument(
         "--tasks",
@@ -523,8 +548,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--condition",
         choices=list(CONDITIONS),
         default="nominal",
-        help="benchmark condition: the seed's rigid plant, elastic cables, or elastic cables with "
-        "every imperfection drawn per episode (default: %(default)s)",
+        help="benchmark condition: nominal (the seed's rigid plant), elastic (elastic cables), "
+        'full (elastic cables with every imperfection drawn per episode, randomize="full") or '
+        'hard (randomize="hard": larger imperfections, a step wrench, a payload change and '
+        "motor limits; docs/hard.md) (default: %(default)s)",
     )
     parser.add_argument(
         "--window-start",
@@ -600,6 +627,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 f"--target {args.target} is defined on {', '.join(target.tasks)}; "
                 f"not on {', '.join(outside)}"
             )
+        note_cells_beside_the_targets(args.target, target, args.tasks, args.masses)
     unknown = sorted(set(args.tasks) - set(TASK_SECONDS))
     if unknown:
         parser.error(f"unknown task(s) {', '.join(unknown)}; choose from {', '.join(TASK_SECONDS)}")
@@ -624,6 +652,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     elif not 0.0 <= args.window_start < min(lengths):
         parser.error("--window-start must be at least 0 s and shorter than every episode")
     return args
+
+
+def note_cells_beside_the_targets(
+    name: str, target: Target, tasks: list[str], masses: list[float]
+) -> None:
+    """Say on stderr where the run's cells are not the target's own: its verdict ("met in k of
+    n cells") then covers the cells evaluated, not the target as it is reported."""
+    left_out = [t for t in target.tasks if t not in tasks]
+    left_out += [f"{m:g} kg" for m in target.masses if m not in masses]
+    beyond = [f"{m:g} kg" for m in masses if m not in target.masses]
+    if left_out or beyond:
+        masses_text = ", ".join(f"{m:g}" for m in target.masses)
+        print(
+            f"note: --target {name}'s cells are {', '.join(target.tasks)} at {masses_text} kg; "
+            + (f"this run leaves out {', '.join(left_out)}" if left_out else "")
+            + ("; " if left_out and beyond else "")
+            + (f"it adds {', '.join(beyond)}" if beyond else "")
+            + ": its verdict covers the cells it evaluates",
+            file=sys.stderr,
+        )
 
 
 @reports_bad_input

@@ -1,10 +1,12 @@
 """``--policies py:MODULE:NAME``: a controller or policy of one's own, from Python code.
 
-NAME is an attribute of the importable MODULE: a policy (what `agents.baselines.Policy` asks: a
-``name``, ``env_kwargs`` and SB3's ``predict``), or a class or function that returns one when
-called without arguments. Importing MODULE runs it: this is for one's own code, as ``python -m``
-is; shipped and downloaded policies are policy directories, which load without running code
-(`agents.policy_format`). docs/your_controller.md shows one, `agents.examples.task_space_pid`.
+NAME is an attribute of the importable MODULE (a dotted module name on ``sys.path``, as
+``python -m`` takes one: the directory that holds it goes on ``PYTHONPATH``): a policy (what
+`agents.baselines.Policy` asks: a ``name``, ``env_kwargs`` and SB3's ``predict``), or a class or
+function that returns one when called without arguments. Importing MODULE runs it: this is for
+one's own code, as ``python -m`` is; shipped and downloaded policies are policy directories,
+which load without running code (`agents.policy_format`). docs/your_controller.md shows one,
+`agents.examples.task_space_pid`.
 """
 
 from __future__ import annotations
@@ -31,7 +33,11 @@ def load_own_policy(spec: str) -> Policy:
     try:
         module = importlib.import_module(module_name)
     except ImportError as err:
-        raise ValueError(f"--policies {spec}: cannot import {module_name}: {err}") from None
+        # MODULE is a module name, found on sys.path as `python -m` finds one, not a file path.
+        raise ValueError(
+            f"--policies {spec}: cannot import {module_name}: {err} (MODULE is a dotted module "
+            "name, not a path: add the directory that holds it to PYTHONPATH)"
+        ) from None
     if not hasattr(module, attr):
         raise ValueError(f"--policies {spec}: {module_name} has no {attr}")
     found: Any = getattr(module, attr)
@@ -60,5 +66,9 @@ def load_own_policy(spec: str) -> Policy:
             f"--policies {spec}: env_kwargs {', '.join(foreign)} are not a policy's options "
             f"(the benchmark sets the rest); a policy's are {', '.join(POLICY_OPTION_KEYS)}"
         )
-    validate_config(env_options(**policy.env_kwargs))
+    try:
+        validate_config(env_options(**policy.env_kwargs))
+    except (ValueError, TypeError) as err:
+        err.add_note(f"--policies {spec}'s env_kwargs")
+        raise
     return policy

@@ -120,6 +120,12 @@ def test_py_items_load_ones_own_policy(tmp_path, monkeypatch):
         "    def predict(self, obs, state=None, episode_start=None, deterministic=True):\n"
         "        return np.zeros((len(obs), 3), np.float32), None\n"
         "not_a_policy = 3\n"
+        "class Coarse(Hold):\n"
+        "    env_kwargs = {'base': 'none', 'physics_dt': 0.001, 'control_dt': 0.002}\n"
+        "class Rigid(Hold):\n"
+        "    env_kwargs = {'base': 'none', 'plant': 'rigid'}\n"
+        "class Short(Hold):\n"
+        "    env_kwargs = {'base': 'none', 'action': 'torque'}\n"
         "bad_scale = type('B', (), {'name': 'b', 'env_kwargs': {'residual_scale': -1.0},\n"
         "    'predict': lambda self, obs: None})\n"
     )
@@ -130,12 +136,21 @@ def test_py_items_load_ones_own_policy(tmp_path, monkeypatch):
         ("py:my_controllers:Missing", "my_controllers has no Missing"),
         ("py:my_controllers:not_a_policy", "not a policy: it lacks a name"),
         ("py:my_controllers:Hold", "env_kwargs task are not a policy's options"),
+        # The benchmark's own: a coarser step or tick scored as a smoother, closer controller
+        # (chattering is per tick), and the condition overrode a policy's plant unannounced.
+        ("py:my_controllers:Coarse", "env_kwargs control_dt, physics_dt are not a policy's"),
+        ("py:my_controllers:Rigid", "env_kwargs plant are not a policy's options"),
         ("py:my_controllers:bad_scale", "residual_scale"),
         # A function that needs arguments: its TypeError escaped as a traceback.
         ("py:os:system", r"py:os:system: system is called without arguments .* failed"),
     ]:
         with pytest.raises(ValueError, match=message):
             load_own_policy(spec)
+    # An error of the env or of the action check says whose policy and which cell it met.
+    short = load_own_policy("py:my_controllers:Short")
+    with pytest.raises(ValueError, match=r"action must have shape \(2, 4\)") as raised:
+        evaluate([short], ["circle"], [2.0], 2, 0, Scenario())
+    assert raised.value.__notes__ == ["running hold on circle at 2 kg"]
     sys.modules.pop("my_controllers", None)
 
 

@@ -253,8 +253,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | `inertia` | float or (float, float) | `0.05` | true platform inertia (kg·m²; in (0, 100]; (lo, hi): drawn per episode). |
     | `viscous_friction` | float or (float, float) | `0.0` | true viscous motor friction (N·m·s/rad; in [0, 10]; (lo, hi): drawn per episode). |
     | `init_pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | half-widths of the uniform initial pose offset from home, each at most `workspace`'s (m, m, rad; in [0, 0.3]; per episode). |
-    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's) (m, m, rad; in [0, 1]). |
-    | `velocity_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured velocity's noise (the observation's and the base controller's, which its observer and its delay identifier read) (m/s, m/s, rad/s; in [0, 10]). |
+    | `pose_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured pose's noise (the observation's and the base controller's, each its own draw) (m, m, rad; in [0, 1]). |
+    | `velocity_noise` | float or 3 floats | `(0.0, 0.0, 0.0)` | standard deviation of the measured velocity's noise (the observation's and the base controller's, each its own draw; the controller's observer and delay identifier read the controller's) (m/s, m/s, rad/s; in [0, 10]). |
     | `tension_noise` | float | `0.0` | standard deviation of the observed tensions' noise (N; in [0, 1000]). |
     | `integral_time` | float | `1.0` | time constant of the observation's leaky error integral (s; in [0.001, 1000]). |
     | `sigma_pos` | (float, float) | `(0.001, 0.01)` | narrow and wide position widths of the tracking reward (m; in [1e-6, 10]). |

@@ -450,12 +450,12 @@ env_options! {
     "pose_noise" => pose_noise: Vec3 = Vec3::zeros(); {
         kind: Kind::Triple, unit: "m, m, rad", bounds: Some(Bounds::closed(0.0, 1.0)),
         per_episode: false, none_default: false,
-        doc: "standard deviation of the measured pose's noise (the observation's and the base controller's)",
+        doc: "standard deviation of the measured pose's noise (the observation's and the base controller's, each its own draw)",
     }
     "velocity_noise" => velocity_noise: Vec3 = Vec3::zeros(); {
         kind: Kind::Triple, unit: "m/s, m/s, rad/s", bounds: Some(Bounds::closed(0.0, 10.0)),
         per_episode: false, none_default: false,
-        doc: "standard deviation of the measured velocity's noise (the observation's and the base controller's, which its observer and its delay identifier read)",
+        doc: "standard deviation of the measured velocity's noise (the observation's and the base controller's, each its own draw; the controller's observer and delay identifier read the controller's)",
     }
     "tension_noise" => tension_noise: f64 = 0.0; {
         kind: Kind::Number, unit: "N", bounds: Some(Bounds::closed(0.0, 1e3)),
