@@ -49,9 +49,10 @@ test-python: setup ## pytest (warnings are errors)
 	$(PY) -m pytest tests -q
 
 .PHONY: lint
-lint: setup ## rustfmt, clippy -D warnings, ruff (lint and format), the .pyi stubs against the compiled module
+lint: setup ## rustfmt, clippy -D warnings, the core's rustdoc without warnings (broken links), ruff (lint and format), the .pyi stubs against the compiled module
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --release -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --release -p cablegym-core --no-deps
 	$(VENV)/bin/ruff check envs agents tests
 	$(VENV)/bin/ruff format --check envs agents tests
 	$(PY) -m mypy.stubtest cablegym._core

@@ -313,3 +313,15 @@ def test_the_readmes_option_defaults_are_the_real_ones():
             cell = match[2]  # the signature's default, beside what it means
         value = ast.literal_eval(cell.split(" ")[0])
         assert value == real[name], (name, cell)
+
+
+def test_the_shipped_model_reference_is_the_teams():
+    """MODEL.md ships with the code (its sections are cited throughout); where the team's copy
+    beside the repository is present, the shipped one must be the same text."""
+    root = Path(__file__).resolve().parents[1]
+    shipped = (root / "MODEL.md").read_text()
+    assert "## 10. Metrics" in shipped
+    team = root.parent / "shared" / "MODEL.md"
+    if not team.exists():
+        pytest.skip("no team copy of MODEL.md beside this checkout")
+    assert shipped == team.read_text(), "MODEL.md differs from ../shared/MODEL.md: copy it over"

@@ -386,12 +386,19 @@ impl Batch {
     /// the mean wall time per step, s: the cost of the kernel alone, for benchmarks that measure
     /// what a wrapper adds to it.
     pub fn time_steps(&mut self, actions: &[f32], steps: usize) -> Result<f64> {
+        if steps == 0 {
+            return Err(Error::invalid(
+                "steps",
+                0,
+                "at least 1 (the mean of no steps is not a time)",
+            ));
+        }
         let mut out = self.buffers();
         let start = std::time::Instant::now();
         for _ in 0..steps {
             self.step_into(actions, Autoreset::SameStep, &mut out)?;
         }
-        Ok(start.elapsed().as_secs_f64() / steps.max(1) as f64)
+        Ok(start.elapsed().as_secs_f64() / steps as f64)
     }
 
     /// Output buffers sized for this batch.
@@ -441,7 +448,7 @@ impl Batch {
         self.robots.get(i).map(|r| (r.lp.state, r.lp.time))
     }
 
-    /// Robot i's reference pose at its current time.
+    /// Robot i's reference pose at time `t`, s (its episode's reference; None past the batch).
     pub fn reference_pose(&self, i: usize, t: f64) -> Option<Vec3> {
         self.robots.get(i).map(|r| r.reference.sample(t).pose)
     }

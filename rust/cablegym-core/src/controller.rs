@@ -276,8 +276,10 @@ impl Law {
                 let s0 = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
                 for i in 0..3 {
                     if s0[i].abs() < g.boundary[i] {
+                        // max/min, not clamp: a negative or NaN limit must not panic.
                         integral[i] = (integral[i] + e[i] * dt)
-                            .clamp(-ig.integral_limit[i], ig.integral_limit[i]);
+                            .max(-ig.integral_limit[i])
+                            .min(ig.integral_limit[i]);
                     }
                 }
                 let s = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
@@ -286,7 +288,7 @@ impl Law {
             }
             Law::Pid { gains, integral } => {
                 *integral = (*integral + e * dt)
-                    .zip_map(&gains.integral_limit, |v, lim| v.clamp(-lim, lim));
+                    .zip_map(&gains.integral_limit, |v, lim| v.max(-lim).min(lim));
                 gains.kp.component_mul(e)
                     + gains.ki.component_mul(integral)
                     + gains.kd.component_mul(edot)
@@ -370,7 +372,9 @@ pub struct ControlOutput {
 }
 
 impl BaseController {
-    /// A controller with `law` on the nominal parameters `model` (validated).
+    /// A controller with `law` on the nominal parameters `model` (neither is checked here:
+    /// [`EnvConfig::validate`](crate::env::EnvConfig::validate) checks the env's, and a law's
+    /// gains have their own `validate`).
     pub fn new(law: Law, model: Plant) -> Self {
         BaseController {
             law,

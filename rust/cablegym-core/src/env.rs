@@ -96,8 +96,11 @@ impl Task {
     }
 
     /// The reference for a new episode, drawing from `rng` for the random task, whose
-    /// sinusoids' frequencies lie below `random_max_frequency`, Hz, and whose excursions fit
-    /// the `workspace` half-widths (m, m, rad; [`random_reference`]).
+    /// sinusoids' frequencies lie below `random_max_frequency`, Hz (the env's range is
+    /// (0.05, 2]; at or below [`RANDOM_MIN_FREQUENCY`] every sinusoid is at that frequency),
+    /// and whose excursions fit the `workspace` half-widths (m, m, rad; at most
+    /// [`RANDOM_WORKSPACE_SHARE`] of each, and [`RANDOM_POS_AMPLITUDE`],
+    /// [`RANDOM_PHI_AMPLITUDE`]).
     pub fn reference(
         &self,
         rng: &mut impl Rng,
@@ -167,7 +170,10 @@ fn random_reference(rng: &mut impl Rng, max_frequency: f64, workspace: &Vec3) ->
         let weights: [f64; 3] = [rng.random(), rng.random(), rng.random()];
         let scale = rng.random_range(0.3..1.0) * budget / weights.iter().sum::<f64>().max(1e-9);
         for w in weights {
-            let freq = rng.random_range(RANDOM_MIN_FREQUENCY..max_frequency);
+            // A range of positive width for any max_frequency (an empty one would panic); the
+            // env's, above RANDOM_MIN_FREQUENCY, are drawn from as they are.
+            let top = max_frequency.max(RANDOM_MIN_FREQUENCY * (1.0 + f64::EPSILON));
+            let freq = rng.random_range(RANDOM_MIN_FREQUENCY..top);
             axis_terms.push((w * scale, 2.0 * PI * freq, rng.random_range(-PI..PI)));
         }
     }

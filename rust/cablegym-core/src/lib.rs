@@ -3,7 +3,8 @@
 //! The physics of the KNTU planar cable-driven parallel robot (3 DOF, 4 cables, one degree of
 //! actuation redundancy), its tension distribution, the seed paper's controllers and
 //! experiments, and batched stepping of many robots. Everything is in SI units and follows the
-//! project's physics reference, `MODEL.md` (the section numbers below refer to it).
+//! project's physics reference, `MODEL.md` at the repository's root (the § numbers in these docs
+//! refer to it).
 //!
 //! This crate has no Python dependency; the `cablegym-py` crate only converts types.
 #![warn(missing_docs)]

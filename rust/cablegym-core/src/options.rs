@@ -507,6 +507,14 @@ macro_rules! env_options {
                 use $crate::options::OptionField;
                 match name {
                     $($(stringify!($field) => self.$field = <$ty>::from_value(name, v)?,)?)*
+                    // An option without a field of its own: the task holds the waypoints.
+                    "reference" => {
+                        return Err($crate::Error::invalid(
+                            "reference",
+                            "a value for set",
+                            "no value of its own: set task to Task::Custom(waypoints)",
+                        ))
+                    }
                     _ => {
                         return Err($crate::Error::unknown(
                             "option",

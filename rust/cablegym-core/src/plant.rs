@@ -219,9 +219,10 @@ impl Plant {
         self.external_wrench = wrench;
     }
 
-    /// Changes the true platform mass (a payload picked up or dropped), kg.
+    /// Changes the true platform mass (a payload picked up or dropped), kg, in (0, 1000] as
+    /// [`RobotParams::validate`] takes it.
     pub fn set_mass(&mut self, mass: f64) -> Result<()> {
-        self.params.mass = positive("mass", mass)?;
+        self.params.mass = crate::error::positive_at_most("mass", mass, crate::params::MAX_MASS)?;
         Ok(())
     }
 

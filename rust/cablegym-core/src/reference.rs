@@ -119,7 +119,7 @@ impl Waypoints {
             return Err(Error::shape(
                 "reference",
                 format!("{} times and {} poses", times.len(), poses.len()),
-                "at least one row [t, x, y, phi]",
+                "at least one row [t, x, y, phi], as many times as poses",
             ));
         }
         for (i, (t, p)) in times.iter().zip(&poses).enumerate() {
