@@ -7,6 +7,36 @@
 //! refer to it).
 //!
 //! This crate has no Python dependency; the `cablegym-py` crate only converts types.
+//!
+//! ## Quickstart
+//!
+//! A [`batch::Batch`] of robots under one [`env::EnvConfig`] (the options of the Python
+//! environment, checked by `validate`), reset with one seed per robot and stepped with a zero
+//! residual, which is the base sliding mode controller alone:
+//!
+//! ```
+//! use cablegym_core::batch::{Autoreset, Batch, INFO_DIM, INFO_TIME};
+//! use cablegym_core::env::{EnvConfig, Task};
+//!
+//! let task = Task::parse("circle", None)?;
+//! let cfg = EnvConfig { task, episode_time: 1.0, ..EnvConfig::default() };
+//! let (n, seed, threads) = (4, 0, 1);
+//! let mut batch = Batch::new(cfg, n, seed, threads)?;
+//! let mut out = batch.buffers();
+//! batch.reset(Some(&[0, 1, 2, 3]), None, &mut out.obs, &mut out.info)?;
+//! let zero = vec![0.0_f32; n * batch.config().action_dim()];
+//! while !out.truncated[0] {
+//!     batch.step_into(&zero, Autoreset::Disabled, &mut out)?;
+//! }
+//! assert!((out.info[INFO_TIME] - 1.0).abs() < 1e-9); // robot 0's row of INFO_DIM entries
+//! assert_eq!(out.info.len(), n * INFO_DIM);
+//! let metrics = batch.episode_metrics(0).expect("the episode ended");
+//! assert!(metrics.rmse_pos_mm.is_finite() && metrics.slack_events == 0);
+//! # Ok::<(), cablegym_core::Error>(())
+//! ```
+//!
+//! [`experiment::run`] runs the seed's experiments, [`plant::simulate`] the open-loop plant
+//! and [`tension::distribute`] the tension distribution alone.
 #![warn(missing_docs)]
 
 pub mod batch;

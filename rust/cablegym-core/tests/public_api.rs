@@ -46,14 +46,20 @@ fn a_random_task_below_its_lowest_frequency_draws_at_that_frequency() {
     // 0.01 Hz is below RANDOM_MIN_FREQUENCY (0.05): the draw's range was empty and panicked.
     let reference = Task::Random.reference(&mut rng, 0.01, &Vec3::repeat(0.5));
     let pose = reference.sample(7.0).pose;
-    assert!(pose.iter().all(|v| v.is_finite() && v.abs() <= 0.25), "{pose}");
+    assert!(
+        pose.iter().all(|v| v.is_finite() && v.abs() <= 0.25),
+        "{pose}"
+    );
 }
 
 #[test]
 fn a_plants_mass_is_changed_within_the_masses_its_parameters_take() {
     let mut plant = Plant::new(RobotParams::default(), PlantKind::Rigid).unwrap();
     let refused = plant.set_mass(1e300).unwrap_err().to_string();
-    assert!(refused.contains("mass") && refused.contains("1000"), "{refused}");
+    assert!(
+        refused.contains("mass") && refused.contains("1000"),
+        "{refused}"
+    );
     assert!(RobotParams::default().with_mass(1e300).is_err());
     plant.set_mass(1000.0).unwrap();
 }
