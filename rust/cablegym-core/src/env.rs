@@ -291,7 +291,7 @@ const MIN_REWARD_WIDTH: f64 = 1e-6;
 pub const MIN_TENSION_MIN: f64 = 1e-3;
 /// The KNTU robot's largest cable tension τ_max, N: `tension_max`'s default (the tension
 /// distribution's upper bound, [`RobotParams::tau_max`]).
-const TAU_MAX: f64 = 60.0;
+pub const TAU_MAX: f64 = 60.0;
 /// The largest `tension_max`, N: far beyond any cable robot, so that every product stays finite.
 const MAX_TENSION_MAX: f64 = 1e6;
 
