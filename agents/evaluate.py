@@ -69,6 +69,10 @@ from agents.targets import (
     target_rows,
     target_table,
 )
+from cablegym.config import OPTION_DEFAULTS
+
+# The steps the benchmark sets for every policy, at the env's defaults.
+BENCHMARK_STEPS = ("control_dt", "physics_dt")
 
 TABLE_METRICS = (
     "rmse_pos_mm",
@@ -146,6 +150,14 @@ def eval_env_kwargs(
     """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) in ``scenario``
     (whose condition wins over the policy's own plant: the benchmark sets the plant for every
     policy)."""
+    for key in BENCHMARK_STEPS:
+        value = policy.env_kwargs.get(key, OPTION_DEFAULTS[key])
+        if value != OPTION_DEFAULTS[key]:
+            # A policy trained at another tick or step would run at the benchmark's unasked.
+            raise ValueError(
+                f"{policy.name} sets {key} = {value}; the benchmark runs every policy at "
+                f"{key} = {OPTION_DEFAULTS[key]} s (chattering is counted per control tick)"
+            )
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
     return own | task_kwargs(
         task,

@@ -147,10 +147,10 @@ def test_observe_base_command_needs_a_base_controller():
 def test_gym_make_circle_gives_a_cable_robot_that_limits_its_own_episodes():
     env = gym.make("cablegym/CableRobot-v0", task="circle")
     assert isinstance(env.unwrapped, cablegym.CableRobotEnv)
-    # No TimeLimit: the env truncates after episode_time itself (1000 steps by default), and
-    # its spec gives that horizon.
+    # No TimeLimit: the env truncates after episode_time itself (1000 steps by default).
     assert not has_time_limit(env)
-    assert env.spec.max_episode_steps == env.unwrapped.core.max_steps == 1000
+    assert env.spec.max_episode_steps is None
+    assert env.unwrapped.core.max_steps == 1000
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     # The circle's reference starts 0.2 m to the right of home, where the robot rests.
@@ -188,7 +188,8 @@ def test_make_vec_with_vector_entry_point_gives_the_native_vector_env():
 def test_registered_variant_tracks_its_task_and_truncates_at_its_step_limit(name, task, steps):
     env = gym.make(name)
     assert not has_time_limit(env)  # the env's episode_time is the only limit
-    assert env.spec.max_episode_steps == env.unwrapped.core.max_steps == steps
+    assert env.spec.max_episode_steps is None
+    assert env.unwrapped.core.max_steps == steps
     env.reset(seed=0)
     times = np.linspace(0.0, 10.0, 50)
     expected = cablegym.CableRobotEnv(task=task, mass=(1.5, 3.5))
@@ -207,25 +208,39 @@ def has_time_limit(env: gym.Env) -> bool:
 
 
 @pytest.mark.parametrize(("kwargs", "steps"), [({}, 500), ({"episode_time": 0.3}, 30)])
-def test_wrappers_that_read_the_horizon_from_the_spec_see_the_envs_own(kwargs, steps):
-    """TimeAwareObservation refused the registered ids (no max_episode_steps in their spec) and
-    sb3-contrib's TimeFeatureWrapper fell back to 1000 steps: the StepX episode's 500 ended
-    with its time feature at 0.5."""
+def test_wrappers_that_read_the_horizon_see_the_envs_own_given_as_the_docstring_says(kwargs, steps):
+    """max_episode_steps = the env's own steps: TimeAwareObservation ends at 1 and sb3-contrib's
+    TimeFeatureWrapper at 0 on the step where the env truncates (and its episode_metrics)."""
     from sb3_contrib.common.wrappers import TimeFeatureWrapper
 
-    make = lambda: gym.make("cablegym/CableRobotStepX-v0", **kwargs)  # noqa: E731
-    assert make().spec.max_episode_steps == steps
+    steps_of = cablegym.CableRobotEnv(task="step_x", **{"episode_time": 5.0} | kwargs)
+    assert steps_of.core.max_steps == steps
+    make = lambda: gym.make(  # noqa: E731
+        "cablegym/CableRobotStepX-v0", max_episode_steps=steps, **kwargs
+    )
     timed = gym.wrappers.TimeAwareObservation(make(), normalize_time=True)
     featured = TimeFeatureWrapper(make())
     for env, end in ((timed, 1.0), (featured, 0.0)):
         env.reset(seed=0)
         taken, truncated = 0, False
         while not truncated:
-            obs, _, terminated, truncated, _ = env.step(np.zeros(3, dtype=np.float32))
+            obs, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
             assert not terminated
             taken += 1
-        assert taken == steps
+        assert taken == steps and "episode_metrics" in info
         assert obs[-1] == pytest.approx(end)
+
+
+def test_an_env_made_again_from_its_spec_with_a_longer_episode_runs_it_whole():
+    """gym.make(env.spec, episode_time=...) adds no TimeLimit: a spec that held the old horizon
+    would cut the new env's episodes there, without episode_metrics."""
+    spec = gym.make("cablegym/CableRobotCircle-v0", episode_time=0.5).spec
+    again = gym.make(spec, episode_time=0.8)
+    assert not has_time_limit(again)
+    again.reset(seed=0)
+    for _ in range(80):
+        *_, terminated, truncated, info = again.step(np.zeros(3, dtype=np.float32))
+    assert truncated and not terminated and "episode_metrics" in info
 
 
 def test_a_pickled_env_keeps_the_spec_gym_make_gave_it():
@@ -233,7 +248,6 @@ def test_a_pickled_env_keeps_the_spec_gym_make_gave_it():
     clone = pickle.loads(pickle.dumps(env))
     assert clone.unwrapped.spec == env.unwrapped.spec
     assert clone.unwrapped.spec.kwargs["episode_time"] == 2.0
-    assert clone.spec.max_episode_steps == 200
     assert pickle.loads(pickle.dumps(cablegym.CableRobotEnv())).spec is None
 
 

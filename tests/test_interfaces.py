@@ -329,7 +329,7 @@ def assert_reset_infos_alike(native, dummy):
     "options",
     [
         {"mass": 3.0},
-        [{"mass": 2.0}, {}, {"init_pose": (0.01, 0.0, 0.02), "mass": 1.7}],
+        [{"mass": 2.0}, None, {"init_pose": (0.01, 0.0, 0.02), "mass": 1.7}],
     ],
 )
 def test_sb3_vec_env_reset_options_start_the_episodes_dummy_vec_env_starts(options):
@@ -366,6 +366,7 @@ def test_sb3_vec_env_reset_infos_hold_what_the_single_envs_reset_and_autoreset_g
         ({"mass": float("nan")}, cablegym.InvalidParameterError, "mass must be finite"),
         ({"mass": -1.0}, cablegym.InvalidParameterError, r"mass = -1"),
         ({"mass": "3"}, TypeError, "mass must be a number"),
+        ({"mass": (1.5, 2.0)}, TypeError, "mass must be a number per sub-env"),
         ({"init_pose": (0.0, 0.0)}, cablegym.InvalidShapeError, "init_pose must have shape"),
         ([{"mass": 3.0}], TypeError, "a list of 2 dicts"),
     ],

@@ -171,3 +171,19 @@ def test_the_example_runs_at_the_control_rate_in_a_vector_env():
         done |= terminated | truncated
         steps += 1
     assert steps == 500
+
+
+def test_a_policy_trained_at_another_tick_is_refused_not_run_at_the_benchmarks():
+    """A policy directory's control_dt or physics_dt (a py: policy's are refused on load) was
+    dropped and the policy run at 1 kHz unannounced."""
+
+    class Fast:
+        name = "fast"
+        env_kwargs = {"base": "smc", "control_dt": 0.0005}
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros((len(obs), 3), np.float32), None
+
+    message = r"fast sets control_dt = 0\.0005; the benchmark runs every policy at control_dt"
+    with pytest.raises(ValueError, match=message):
+        evaluate([Fast()], ["circle"], [2.5], 1, 0, Scenario())

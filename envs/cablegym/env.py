@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -30,8 +29,6 @@ from cablegym.config import (
 from cablegym.core_io import decode_info, new_info_rows, single_info, single_spaces
 
 if TYPE_CHECKING:
-    from gymnasium.envs.registration import EnvSpec
-
     # Imported where first drawn (`render`): matplotlib more than doubles the time of
     # `import cablegym` and is needed only for rendering.
     from cablegym.rendering import CableRobotRenderer
@@ -196,19 +193,23 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ## Episode End
     Terminated when the platform is outside the box |x| ≤ 0.6 m, |y| ≤ 0.7 m, |φ| ≤ 0.6 rad
-    (`workspace`) at the end of a step, when a cable goes slack and `terminate_on_slack`, or when the simulation
-    diverges: a state component stops being finite or exceeds 10⁶ (m, rad, m/s, rad/s; the
-    observation then holds the last state within that bound); `info["termination_reason"]` says
-    which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`). Truncated after `episode_time`
-    (10 s, 1000 steps; rounded to whole steps), by the env itself: the registered ids add no
-    TimeLimit (`env.spec.max_episode_steps` is the env's own step count, for the wrappers that
-    read the horizon there), so `gym.make(..., episode_time=20)` runs 2000 steps (a TimeLimit
-    added with `gym.make(..., max_episode_steps=N)` ends episodes the env does not know have
-    ended, without `episode_metrics`, and one beyond the env's steps never acts: set
-    `episode_time` instead). `info` always has `"tension"` (4 true tensions, N),
-    `"tracking_error"`
-    (x, y in m, φ in rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m),
-    `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
+    (`workspace`) at the end of a step, when a cable goes slack and `terminate_on_slack`, or
+    when the simulation diverges: a state component stops being finite or exceeds 10⁶ (m, rad,
+    m/s, rad/s; the observation then holds the last state within that bound);
+    `info["termination_reason"]` says which (`"workspace"`, `"slack"`, `"non_finite"`, or `""`).
+    Truncated after `episode_time` (10 s, 1000 steps; rounded to whole steps), by the env
+    itself: the registered ids add no TimeLimit, so `gym.make(..., episode_time=20)` runs 2000
+    steps (a TimeLimit added with `gym.make(..., max_episode_steps=N)` ends episodes the env
+    does not know have ended, without `episode_metrics`, and one beyond the env's steps never
+    acts: set `episode_time` instead). Wrappers that read the horizon from
+    `env.spec.max_episode_steps` (`TimeAwareObservation`, sb3-contrib's `TimeFeatureWrapper`)
+    need `gym.make(..., max_episode_steps=N)` with N the env's own steps, `episode_time /
+    agent_dt` (`env.unwrapped.core.max_steps`): that TimeLimit ends each episode at the step the
+    env does. (The spec holds no horizon of its own because `gym.make(env.spec,
+    episode_time=...)` would enforce it on the new env.)
+
+    `info` always has `"tension"` (4 true tensions, N), `"tracking_error"` (x, y in m, φ in
+    rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m), `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
     step's entries of a cable into slack, τᵢ ≤ 0, counted at every physics step and summed over
     cables), `"slack_time_s"` (the step's time with any cable slack, s), `"infeasible_ticks"`
     (control ticks with a saturated tension distribution), `"measurement_delay"` (the
@@ -309,7 +310,6 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
-    _spec: EnvSpec | None = None
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         check_option_names(kwargs, "CableRobotEnv.__init__")
@@ -365,28 +365,13 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     def __getstate__(self) -> dict[str, Any]:
         # EzPickle's constructor arguments, and the spec that gym.make set after construction.
-        return {**EzPickle.__getstate__(self), "spec": self._spec}
+        return {**EzPickle.__getstate__(self), "spec": self.spec}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
         spec = state.pop("spec", None)
         EzPickle.__setstate__(self, state)
         self.spec = spec
-
-    @property
-    def spec(self) -> EnvSpec | None:
-        """The `gymnasium.envs.registration.EnvSpec` that ``gym.make`` made this env from (None
-        for one constructed directly), its ``max_episode_steps`` the env's own step count
-        (``episode_time / agent_dt``) where the spec leaves it unset, as the registered ids do:
-        the env truncates itself there, and wrappers that read the horizon from the spec
-        (``TimeAwareObservation``, sb3-contrib's ``TimeFeatureWrapper``) see the true one."""
-        return self._spec
-
-    @spec.setter
-    def spec(self, value: EnvSpec | None) -> None:
-        if value is not None and value.max_episode_steps is None:
-            value = dataclasses.replace(value, max_episode_steps=int(self._env_core.max_steps))
-        self._spec = value
 
     @property
     def core(self) -> Any:

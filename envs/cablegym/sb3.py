@@ -131,6 +131,8 @@ class CableRobotVecEnv(VecEnv):
         n = self.num_envs
         if not isinstance(options, list) or len(options) != n:
             raise TypeError(f"set_options takes a dict or a list of {n} dicts (one per sub-env)")
+        # As DummyVecEnv passes them: an empty or None entry is no options.
+        options = [entry or {} for entry in options]
         for i, entry in enumerate(options):
             if not isinstance(entry, dict):
                 raise TypeError(
@@ -148,6 +150,11 @@ class CableRobotVecEnv(VecEnv):
             mass = np.full(n, np.nan)
             for i, entry in enumerate(options):
                 if "mass" in entry:
+                    if isinstance(entry["mass"], (tuple, list)):
+                        raise TypeError(
+                            "set_options: mass must be a number per sub-env (a range drawn per "
+                            "episode is the constructor's mass, or CableRobotEnv.reset's)"
+                        )
                     check_real("mass", entry["mass"])
                     mass[i] = entry["mass"]
         if any("init_pose" in entry for entry in options):

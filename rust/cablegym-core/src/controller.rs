@@ -174,6 +174,16 @@ pub enum Law {
     Zero,
 }
 
+/// An anti-windup bound as used: a negative or NaN one (which `f64::clamp` panics on) holds the
+/// integral at zero; a valid one, ≥ 0, is itself.
+fn at_least_zero(limit: f64) -> f64 {
+    if limit > 0.0 {
+        limit
+    } else {
+        0.0
+    }
+}
+
 impl Law {
     /// The names users pass: `"smc"` (boundary layer), `"smc_sign"` (the seed's), `"pid"`,
     /// `"smc_integral"` (boundary layer with integral action).
@@ -276,10 +286,8 @@ impl Law {
                 let s0 = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
                 for i in 0..3 {
                     if s0[i].abs() < g.boundary[i] {
-                        // max/min, not clamp: a negative or NaN limit must not panic.
-                        integral[i] = (integral[i] + e[i] * dt)
-                            .max(-ig.integral_limit[i])
-                            .min(ig.integral_limit[i]);
+                        let lim = at_least_zero(ig.integral_limit[i]);
+                        integral[i] = (integral[i] + e[i] * dt).clamp(-lim, lim);
                     }
                 }
                 let s = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
@@ -287,8 +295,10 @@ impl Law {
                 acc_d + g.lambda.component_mul(edot) + ig.ki.component_mul(e) + sw
             }
             Law::Pid { gains, integral } => {
-                *integral = (*integral + e * dt)
-                    .zip_map(&gains.integral_limit, |v, lim| v.max(-lim).min(lim));
+                *integral = (*integral + e * dt).zip_map(&gains.integral_limit, |v, lim| {
+                    let lim = at_least_zero(lim);
+                    v.clamp(-lim, lim)
+                });
                 gains.kp.component_mul(e)
                     + gains.ki.component_mul(integral)
                     + gains.kd.component_mul(edot)
@@ -373,8 +383,8 @@ pub struct ControlOutput {
 
 impl BaseController {
     /// A controller with `law` on the nominal parameters `model` (neither is checked here:
-    /// [`EnvConfig::validate`](crate::env::EnvConfig::validate) checks the env's, and a law's
-    /// gains have their own `validate`).
+    /// [`EnvConfig::validate`](crate::env::EnvConfig::validate) checks the env's, and
+    /// [`PidGains::validate`] a PID's).
     pub fn new(law: Law, model: Plant) -> Self {
         BaseController {
             law,

@@ -1165,8 +1165,6 @@ impl EnvConfig {
         }
     }
 
-    /// An option that adds an entry to the residual's action (`value` > 0 turns it on) is valid
-    /// only with `action="residual"` or `"residual_rate"`.
     /// The disturbance's timing against the control tick that holds its wrench: a sinusoid at
     /// or above half the control rate is aliased (at 0.5/`control_dt` it is sampled at its zero
     /// crossings and pushes nothing), and an impulse shorter than a tick would act over one
@@ -1219,6 +1217,8 @@ impl EnvConfig {
         }
     }
 
+    /// An option that adds an entry to the residual's action (`value` > 0 turns it on) is valid
+    /// only with `action="residual"` or `"residual_rate"`.
     fn residual_entry(&self, field: &str, value: f64) -> Result<()> {
         if value > 0.0 && !matches!(self.action, ActionMode::Residual | ActionMode::ResidualRate) {
             return Err(Error::invalid(

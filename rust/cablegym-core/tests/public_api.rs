@@ -34,8 +34,13 @@ fn a_law_with_a_negative_or_nan_integral_limit_commands_without_panicking() {
             },
         ];
         for law in &mut laws {
-            // It panicked in f64::clamp (min > max, or NaN).
-            let _ = law.command(&e, &Vec3::zeros(), &Vec3::zeros(), 0.001);
+            // It panicked in f64::clamp (min > max, or NaN); such a bound holds the integral at 0.
+            let command = law.command(&e, &Vec3::zeros(), &Vec3::zeros(), 0.001);
+            assert!(command.iter().all(|v| v.is_finite()), "{command}");
+            let (Law::Pid { integral, .. } | Law::SmcIntegral { integral, .. }) = law else {
+                unreachable!()
+            };
+            assert_eq!(*integral, Vec3::zeros());
         }
     }
 }
