@@ -37,7 +37,8 @@ from agents.policy_format import (
     save_safe,
 )
 
-PROVENANCE_FILES = ("command.txt", "selection.md", "README.md")
+# The run's record beside the weights: its commands, step count and time, selection, card.
+PROVENANCE_FILES = ("command.txt", "timing.json", "selection.md", "README.md")
 
 
 def compare_rollout(

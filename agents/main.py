@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -226,6 +227,7 @@ def main(argv: list[str] | None = None) -> None:
         config = resolve_config(load_yaml(CONFIG_DIR / "ppo.yml"), "ppo", args.seed, "random", None)
         run_dir = out / f"ppo_random_{args.seed}"
         print(f"training PPO for at most {args.train_minutes:g} min into {run_dir}")
+        shutil.rmtree(run_dir, ignore_errors=True)  # the main job's own run, from its last time
         result = train(config, run_dir, command, max_seconds=60.0 * args.train_minutes)
         learned.append(load_policy_dir(run_dir))
         report.append(

@@ -293,7 +293,10 @@ def resolve_policies(
     names = [p.name for p in policies]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
-        raise ValueError(f"policy names must be distinct; repeated: {', '.join(repeated)}")
+        raise ValueError(
+            f"policy names must be distinct; repeated: {', '.join(repeated)} (name each one: "
+            "LABEL=ITEM, e.g. a=runs/x/checkpoints/step_8192)"
+        )
     return policies
 
 

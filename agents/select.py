@@ -48,6 +48,7 @@ from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
 from agents.policy_format import PICKLE_RISK, destination_problem, save_safe
 from agents.targets import TARGETS, Target, cells_met, target_rows
+from agents.train import TIMING_FILE
 
 DEFAULT_SEED = 5000
 
@@ -79,7 +80,8 @@ def candidate_dirs(run: Path, trust_pickle: bool = False) -> list[tuple[str, Pat
     )
     found = [(p.name, p) for p in checkpoints]
     if is_policy_dir(run, trust_pickle):
-        found.append(("final", run))
+        # A checkpoint given as the run is named by its step, not as a run's final model.
+        found.append((run.name if run.name.startswith("step_") else "final", run))
     if not found:
         raise ValueError(
             f"{run} holds no checkpoint (checkpoints/step_<N>/) and no final model "
@@ -208,8 +210,10 @@ def copy_policy(source: Path, dest: Path, trust_pickle: bool = False) -> None:
     command.txt (if any)."""
     policy: LearnedPolicy = load_policy_dir(source, trust_pickle=trust_pickle)
     save_safe(dest, policy.policy, policy.normalizer, policy.config)
-    if (source / "command.txt").is_file():
-        shutil.copy2(source / "command.txt", dest / "command.txt")
+    # The commands that trained it and its step count and training time (JSON).
+    for name in ("command.txt", TIMING_FILE):
+        if (source / name).is_file():
+            shutil.copy2(source / name, dest / name)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -310,6 +314,14 @@ def main(argv: list[str] | None = None) -> None:
         f"{target.condition}), {args.episodes} episodes per cell from seed {args.seed}.\n\n" + table
     )
     print(table + f"chosen: {chosen.name} ({chosen.path})")
+    if chosen.cells_met < chosen.cells:
+        # The rule still chooses (the least worst), but a copy is not a policy that meets it.
+        note = (
+            f"No candidate meets the target in every cell: {chosen.name} meets "
+            f"{chosen.cells_met} of {chosen.cells}."
+        )
+        print(note, file=sys.stderr)
+        text += f"\n{note}\n"
     if len(args.run) == 1 and ZOO_DIR.resolve() in args.run[0].resolve().parents:
         # A shipped policy's selection.md records how it was chosen: it stays.
         print(f"{args.run[0]} is in the zoo: its selection.md is left as it is", file=sys.stderr)

@@ -374,6 +374,10 @@ def save_checkpoint(
     partial = path.with_name(f".{path.name}.partial")
     shutil.rmtree(partial, ignore_errors=True)
     save_policy_dir(partial, model, config, command)
+    # A checkpoint copied out of its run says which step of that command it is.
+    step = int(model.num_timesteps)
+    with open(partial / "command.txt", "a") as f:
+        f.write(f"step: {step}  # this checkpoint: the first command with --stop-after {step}\n")
     if isinstance(model, OffPolicyAlgorithm):
         model.save_replay_buffer(partial / REPLAY_BUFFER_FILE)
     with open(partial / RESUME_FILE, "wb") as f:
@@ -519,9 +523,17 @@ def train(
     ``init_from`` (a policy directory of the same algorithm, observation and action spaces)
     starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
     Both read SB3's pickles, and are refused (`UnsafePolicyError`, before anything is written)
-    unless ``trust_pickle``.
+    unless ``trust_pickle``. A new run refuses an ``out`` that holds files (ValueError): its
+    checkpoints would sit beside another run's.
     """
     refuse_untrusted_pickles(config, resume_from, trust_pickle)
+    if resume_from is None and out.is_dir() and any(out.iterdir()):
+        # Another run's checkpoints beside this one's model would be judged as this run's.
+        raise ValueError(
+            f"{out} is not empty (a run's directory?): a new run writes into a new or empty "
+            f"directory; continue that run with --resume {out} --trust-pickle, or pass another "
+            "--out"
+        )
     set_torch_threads(config.get("torch_threads", 1))
     out.mkdir(parents=True, exist_ok=True)
     venv = make_sb3_env(int(config["n_envs"]), **config["env"])
@@ -584,7 +596,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.train",
         description="Train a residual policy over the base controller (SB3, CPU).",
-        epilog="Resume an interrupted run with: python -m agents.train --resume runs/<run>",
+        epilog="Resume an interrupted run of your own with: python -m agents.train --resume "
+        "runs/<run> --trust-pickle",
     )
     parser.add_argument(
         "--algo",

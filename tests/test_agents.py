@@ -868,7 +868,7 @@ def test_select_judges_every_checkpoint_and_copies_the_chosen_one(trained, tmp_p
     chosen = [line.split("|")[1].strip() for line in table.splitlines() if "| yes |" in line]
     assert len(chosen) == 1
     source = run if chosen[0] == "final" else run / "checkpoints" / chosen[0]
-    for name in ("vecnormalize.json", "config.yml", "command.txt"):
+    for name in ("vecnormalize.json", "config.yml", "command.txt", "timing.json"):
         assert (dest / name).read_bytes() == (source / name).read_bytes(), name
     # The weights: the same tensors and metadata (the header's key order may differ).
     weights = [safetensors.safe_open(d / "policy.safetensors", "pt") for d in (dest, source)]
@@ -885,6 +885,48 @@ def _selection_rows(text: str) -> dict[str, str]:
     """A selection table's worst ratio per candidate."""
     rows = [line.split("|") for line in text.splitlines() if line.startswith("| ")]
     return {r[1].strip(): r[4].strip() for r in rows[1:]}
+
+
+def test_a_checkpoint_says_its_step_and_is_named_by_it_when_selected_alone(trained, tmp_path):
+    """A checkpoint copied out of its run had the run's whole command and no step (re-running
+    it trained another policy), and selected alone it was called its run's "final"."""
+    checkpoint = sorted(
+        (trained / "checkpoints").glob("step_*"), key=lambda p: int(p.name.split("_")[1])
+    )[0]
+    step = int(checkpoint.name.removeprefix("step_"))
+    lines = (checkpoint / "command.txt").read_text().splitlines()
+    assert lines[0].startswith("python -m agents.train ") and "--stop-after" not in lines[0]
+    note = f"  # this checkpoint: the first command with --stop-after {step}"
+    assert lines[-1] == f"step: {step}{note}"
+    assert json.loads((checkpoint / "timing.json").read_text())["num_timesteps"] == step
+    assert "step:" not in (trained / "command.txt").read_text()  # the final model's
+    dest = tmp_path / "chosen"
+    argv = [str(checkpoint), "--episodes", "1", "--episode-time", "0.3", "--copy-to", str(dest)]
+    select.main(argv)
+    text = (dest / "selection.md").read_text()
+    assert text.startswith(f"Chosen: `{checkpoint.name}`")
+    assert (dest / "timing.json").read_bytes() == (checkpoint / "timing.json").read_bytes()
+    # The record says when the chosen one meets the target nowhere near every cell.
+    (row,) = [line.split("|") for line in text.splitlines() if line.endswith("| yes |")]
+    met, _, cells = row[2].split()
+    assert ("No candidate meets the target in every cell" in text) == (int(met) < int(cells))
+
+
+def test_a_new_run_into_a_directory_that_holds_files_is_refused(trained, tmp_path):
+    """A second run's final model landed beside the first run's checkpoints, which
+    agents.select then judged as the second run's."""
+    out = tmp_path / "run"
+    shutil.copytree(trained, out)
+    before = sorted((p.relative_to(out), p.stat().st_mtime_ns) for p in out.rglob("*"))
+    config_path = save_config_file(tiny_config("ppo"), tmp_path / "tiny.yml")
+    argv = ["--algo", "ppo", "--config", str(config_path), "--seed", "9", "--out", str(out)]
+    with pytest.raises(SystemExit, match=r"is not empty .*--resume .* or pass another --out"):
+        train.main([*argv, "--no-progress-bar"])
+    assert sorted((p.relative_to(out), p.stat().st_mtime_ns) for p in out.rglob("*")) == before
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    train.main([*argv[:-1], str(empty), "--no-progress-bar"])  # an empty one is a new run's
+    assert (empty / "config.yml").is_file()
 
 
 def test_select_judges_several_runs_together_as_each_alone(trained, tmp_path, capsys):
