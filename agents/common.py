@@ -374,3 +374,34 @@ def set_torch_threads(threads: int) -> None:
     import torch
 
     torch.set_num_threads(max(1, int(threads)))
+
+
+def cpu_model() -> str:
+    """The CPU's model as the kernel names it (``platform.processor()`` elsewhere)."""
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    import platform
+
+    return platform.processor()
+
+
+def numerics() -> dict[str, str]:
+    """What fixes a training run's floating-point results besides the code and the command: the
+    numerical libraries' versions, the CPU kernels torch dispatches to and the CPU they run on
+    (its math libraries take other paths on another vendor's CPU of the same capability: with the
+    same three versions and AVX-512, the prefix retrained on an AMD EPYC differed from a reference
+    written on another CPU by 3e-6). `agents.train` writes it beside every model it saves
+    (``numerics.json``): the same command retrains a model bit for bit where these are equal."""
+    import stable_baselines3
+    import torch
+
+    return {
+        "torch": torch.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "numpy": np.__version__,
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "cpu_model": cpu_model(),
+    }

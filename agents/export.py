@@ -38,7 +38,7 @@ from agents.policy_format import (
 )
 
 # The run's record beside the weights: its commands, step count and time, selection, card.
-PROVENANCE_FILES = ("command.txt", "timing.json", "selection.md", "README.md")
+PROVENANCE_FILES = ("command.txt", "timing.json", "numerics.json", "selection.md", "README.md")
 
 
 def compare_rollout(

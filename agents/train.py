@@ -8,8 +8,10 @@ plant). The env is `cablegym.sb3.CableRobotVecEnv` (options from the config's ``
 VecMonitor and VecNormalize. The actor's last layer starts at zero, so training starts from the base
 controller (PPO also starts with a small ``init_log_std``). The output directory (default
 ``runs/<algo>_<task>_<seed>/``) gets a policy directory (the safe format of
-`agents.policy_format`: policy.safetensors, vecnormalize.json, config.yml with the full resolved
-configuration; SB3's model.zip and vecnormalize.pkl, which resuming reads; command.txt),
+`agents.policy_format`: policy.safetensors, vecnormalize.json, config.yml with the resolved
+configuration; SB3's model.zip and vecnormalize.pkl, which resuming reads; command.txt;
+numerics.json, the libraries and CPU kernels it trained on, on which bit-for-bit retraining
+depends; timing.json, its step count and wall time),
 ``checkpoints/step_<N>/`` every ``checkpoint_every`` steps (policy directories that also hold
 what resuming needs), and TensorBoard logs in ``tb/``.
 
@@ -67,6 +69,7 @@ from agents.common import (
     CONFIG_DIR,
     load_yaml,
     make_sb3_env,
+    numerics,
     output_dir,
     reports_bad_input,
     save_yaml,
@@ -327,6 +330,8 @@ RESUME_FILE = "resume.pkl"
 REPLAY_BUFFER_FILE = "replay_buffer.pkl"
 # The step count and the run's wall time of learning up to a checkpoint or final model (JSON).
 TIMING_FILE = "timing.json"
+# The libraries and CPU kernels a model was trained on (`agents.common.numerics`, JSON).
+NUMERICS_FILE = "numerics.json"
 
 
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
@@ -343,6 +348,7 @@ def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], co
         "vecnormalize.pkl": lambda p: vecnormalize.save(str(p)),
         "config.yml": lambda p: save_yaml(config, p),
         "command.txt": lambda p: p.write_text(f"{command}\nseed: {config['seed']}\n"),
+        NUMERICS_FILE: lambda p: p.write_text(json.dumps(numerics(), indent=1) + "\n"),
     }
     for name, write in writers.items():
         temporary = path / f".{name}.partial"

@@ -12,7 +12,14 @@ import pytest
 import safetensors
 from agents import evaluate, export, main, policies, select, targets, time_to_quality, train
 from agents.baselines import BASELINES, IntegralSmc, ZeroResidual, get_policy
-from agents.common import CONFIG_DIR, POLICY_OPTION_KEYS, load_yaml, make_sb3_env, save_yaml
+from agents.common import (
+    CONFIG_DIR,
+    POLICY_OPTION_KEYS,
+    load_yaml,
+    make_sb3_env,
+    numerics,
+    save_yaml,
+)
 from agents.evaluate import Scenario
 from agents.policies import load_policy_dir, resolve_policies
 from agents.references.rounded_square import CSV, reference_rows
@@ -905,7 +912,11 @@ def test_a_checkpoint_says_its_step_and_is_named_by_it_when_selected_alone(train
     select.main(argv)
     text = (dest / "selection.md").read_text()
     assert text.startswith(f"Chosen: `{checkpoint.name}`")
-    assert (dest / "timing.json").read_bytes() == (checkpoint / "timing.json").read_bytes()
+    for name in ("timing.json", "numerics.json"):
+        assert (dest / name).read_bytes() == (checkpoint / name).read_bytes(), name
+    # What bit-for-bit retraining depends on, beside every model the run saved.
+    for model in (checkpoint, trained):
+        assert json.loads((model / "numerics.json").read_text()) == numerics()
     # The record says when the chosen one meets the target nowhere near every cell.
     (row,) = [line.split("|") for line in text.splitlines() if line.endswith("| yes |")]
     met, _, cells = row[2].split()

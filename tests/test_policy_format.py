@@ -284,7 +284,7 @@ def test_select_copies_the_chosen_candidate_in_the_safe_format_only(runs, tmp_pa
     dest = tmp_path / "chosen"
     select.main([str(run), "--episodes", "1", "--episode-time", "0.3", "--copy-to", str(dest)])
     assert sorted(p.name for p in dest.iterdir()) == sorted(
-        [*SAFE_FILES, "command.txt", "timing.json", "selection.md"]
+        [*SAFE_FILES, "command.txt", "timing.json", "numerics.json", "selection.md"]
     )
     chosen = (dest / "selection.md").read_text().split("`")[1]
     source = run if chosen == "final" else run / "checkpoints" / chosen

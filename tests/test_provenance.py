@@ -8,7 +8,6 @@ a checkpoint kept in tests/data/.
 """
 
 import json
-import platform
 import shlex
 import subprocess
 import sys
@@ -17,6 +16,7 @@ from pathlib import Path
 import pytest
 import torch
 from agents import train
+from agents.common import numerics
 from agents.policy_format import STATS_FILE, WEIGHTS_FILE
 from safetensors.torch import load_file
 
@@ -33,34 +33,6 @@ REFERENCE = ROOT / "tests" / "data" / f"ppo_integral_basecmd_lin_step_{PREFIX_ST
 # weights by about 2e-6 after the prefix's 320 gradient steps, where a 3 % change of one reward
 # weight moves them by 3e-3.
 ROUNDING_TOLERANCE = 1e-4
-
-
-def cpu_model() -> str:
-    """The CPU's model as the kernel names it (``platform.processor()`` elsewhere)."""
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.exists():
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor()
-
-
-def numerics() -> dict[str, str]:
-    """What fixes a training run's floating-point results besides the code and the command: the
-    numerical libraries' versions, the CPU kernels torch dispatches to and the CPU they run on
-    (its math libraries take other paths on another vendor's CPU of the same capability: with the
-    same three versions and AVX-512, the prefix retrained on an AMD EPYC differed from a reference
-    written on another CPU by 3e-6)."""
-    import numpy
-    import stable_baselines3
-
-    return {
-        "torch": torch.__version__,
-        "stable_baselines3": stable_baselines3.__version__,
-        "numpy": numpy.__version__,
-        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
-        "cpu_model": cpu_model(),
-    }
 
 
 def assert_close_policy(a: Path, b: Path, tolerance: float) -> None:
