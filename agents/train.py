@@ -633,6 +633,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="agent steps to train, overriding the config's total_timesteps",
     )
     parser.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="save a checkpoint every STEPS agent steps, overriding the config's checkpoint_every "
+        "(the run's config.yml records it)",
+    )
+    parser.add_argument(
         "--stop-after",
         type=int,
         default=None,
@@ -687,6 +695,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 ("--config", args.config),
                 ("--seed", args.seed),
                 ("--total-timesteps", args.total_timesteps),
+                ("--checkpoint-every", args.checkpoint_every),
                 ("--out", args.out),
                 ("--init-from", args.init_from),
             )
@@ -780,6 +789,9 @@ def main(argv: list[str] | None = None) -> None:
     else:
         config_path = args.config or CONFIG_DIR / f"{args.algo}.yml"
         given = load_yaml(config_path)
+        if args.checkpoint_every is not None:
+            # Before the config's check, which judges it as it judges the config's own.
+            given = {**given, "checkpoint_every": args.checkpoint_every}
         # The command line's --seed, else the config's seed (a shipped run's config.yml), else 0.
         seed = args.seed if args.seed is not None else given.get("seed")
         config = resolve_config(

@@ -575,6 +575,8 @@ def test_a_shipped_policys_command_is_bounded_by_steps_and_gives_its_config(path
         )
         if "--init-from" in options:
             resolved["init_from"] = options["--init-from"]
+        if "--checkpoint-every" in options:
+            resolved["checkpoint_every"] = int(options["--checkpoint-every"])
     assert resolved == load_yaml(path / "config.yml")
 
 
@@ -921,6 +923,20 @@ def test_a_checkpoint_says_its_step_and_is_named_by_it_when_selected_alone(train
     (row,) = [line.split("|") for line in text.splitlines() if line.endswith("| yes |")]
     met, _, cells = row[2].split()
     assert ("No candidate meets the target in every cell" in text) == (int(met) < int(cells))
+
+
+def test_checkpoint_every_on_the_command_line_sets_the_runs_checkpoints(tmp_path):
+    config = tiny_config("ppo") | {"checkpoint_every": 10_000, "total_timesteps": 512}
+    config_path = save_config_file(config, tmp_path / "tiny.yml")
+    out = tmp_path / "run"
+    argv = ["--algo", "ppo", "--config", str(config_path), "--out", str(out), "--no-progress-bar"]
+    train.main([*argv, "--checkpoint-every", "64"])
+    steps = sorted(int(p.name.removeprefix("step_")) for p in (out / "checkpoints").iterdir())
+    assert steps == [128, 256, 384]  # at the rollouts (2 envs x 64 steps) from 64 on; none at 10k
+    assert load_yaml(out / "config.yml")["checkpoint_every"] == 64
+    other = [*argv[:-2], str(tmp_path / "other"), "--no-progress-bar"]
+    with pytest.raises(SystemExit, match="checkpoint_every"):  # judged as the config's own
+        train.main([*other, "--checkpoint-every", "-5"])
 
 
 def test_a_new_run_into_a_directory_that_holds_files_is_refused(trained, tmp_path):
