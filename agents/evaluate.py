@@ -144,6 +144,12 @@ def exploration_std(policy: Policy) -> np.ndarray | None:
     return np.exp(log_std.detach().cpu().numpy().astype(np.float64))
 
 
+def progress_off(show_progress: bool) -> bool | None:
+    """tqdm's ``disable``: off where not asked for, and (None) where stderr is no terminal, so
+    that a log file gets no bar redrawn into one line of thousands of characters."""
+    return None if show_progress else True
+
+
 def eval_env_kwargs(
     policy: Policy, task: str, mass: float, scenario: Scenario = Scenario()
 ) -> dict[str, Any]:
@@ -276,7 +282,8 @@ def evaluate(
         )
     )
     records: list[dict[str, Any]] = []
-    with tqdm(total=total, unit="step", desc="evaluate", disable=not show_progress) as bar:
+    quiet = progress_off(show_progress)
+    with tqdm(total=total, unit="step", desc="evaluate", disable=quiet) as bar:
         for policy in policies:
             for task in tasks:
                 for mass in masses:
@@ -461,7 +468,7 @@ def make_figures(
     out.mkdir(parents=True, exist_ok=True)
     mass = trace_mass(masses)
     paths: list[Path] = []
-    for task in tqdm(tasks, desc="figures", disable=not show_progress):
+    for task in tqdm(tasks, desc="figures", disable=progress_off(show_progress)):
         traces = {p.name: record_trace(p, task, mass, seed, scenario) for p in policies}
         paths.append(plot_pose(traces, task, mass, out / f"{task}_pose.png"))
         paths.append(plot_tension(traces, task, mass, out / f"{task}_tension.png"))

@@ -517,6 +517,7 @@ def train(
     resume_from: Path | None = None,
     stop_after: int | None = None,
     trust_pickle: bool = False,
+    verbose: bool = False,
 ) -> TrainResult:
     """Train the resolved ``config`` and save it under ``out``.
 
@@ -530,7 +531,8 @@ def train(
     starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
     Both read SB3's pickles, and are refused (`UnsafePolicyError`, before anything is written)
     unless ``trust_pickle``. A new run refuses an ``out`` that holds files (ValueError): its
-    checkpoints would sit beside another run's.
+    checkpoints would sit beside another run's. ``verbose`` prints SB3's table of the rollout and
+    training statistics after each iteration (TensorBoard's ``tb/`` has them either way).
     """
     refuse_untrusted_pickles(config, resume_from, trust_pickle)
     if resume_from is None and out.is_dir() and any(out.iterdir()):
@@ -576,6 +578,7 @@ def train(
     budget = None if stop_after is None else StepBudget(stop_after)
     if budget is not None:
         callbacks.append(budget)
+    model.verbose = int(verbose)  # SB3 sets its logger's output from it as learning starts
     start_step = int(model.num_timesteps)
     start = time.perf_counter()
     model.learn(
@@ -685,6 +688,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         f"RISK: {PICKLE_RISK}; use it only for a run you trained yourself",
     )
     parser.add_argument("--no-progress-bar", action="store_true", help="hide SB3's progress bar")
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="print SB3's rollout and training statistics after each iteration (ep_rew_mean, "
+        "losses; tb/ holds them either way)",
+    )
     args = parser.parse_args(argv)
     if args.resume is not None:
         clashing = [
@@ -809,6 +818,7 @@ def main(argv: list[str] | None = None) -> None:
         resume_from=resume_from,
         stop_after=args.stop_after,
         trust_pickle=args.trust_pickle,
+        verbose=args.verbose,
     )
     print(
         f"trained {result.timesteps} steps in {result.seconds:.1f} s "

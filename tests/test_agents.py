@@ -1148,3 +1148,18 @@ def test_select_and_export_refuse_a_destination_that_holds_a_policy(trained, tmp
     with pytest.raises(SystemExit):
         select.parse_args([str(trained), "--copy-to", str(file)])
     assert "is a file, not a directory" in capsys.readouterr().err
+
+
+def test_the_progress_bar_stays_out_of_output_that_is_no_terminal(capsys):
+    """A log file got the bar redrawn into one line of some 36,000 characters."""
+    evaluate.evaluate([BASELINES["smc"]], ["step_x"], [2.5], 1, 0, Scenario(episode_time=0.2))
+    assert "evaluate" not in capsys.readouterr().err  # pytest's capture is no terminal
+
+
+def test_verbose_training_prints_sb3s_statistics_and_a_quiet_one_does_not(tmp_path, capsys):
+    config_path = save_config_file(tiny_config("ppo"), tmp_path / "tiny.yml")
+    for flag, out in (("--verbose", tmp_path / "loud"), (None, tmp_path / "quiet")):
+        argv = ["--algo", "ppo", "--config", str(config_path), "--out", str(out)]
+        train.main([*argv, "--no-progress-bar", *([flag] if flag else [])])
+        printed = capsys.readouterr().out
+        assert ("ep_rew_mean" in printed) == (flag is not None), printed
