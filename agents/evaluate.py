@@ -150,20 +150,25 @@ def progress_off(show_progress: bool) -> bool | None:
     return None if show_progress else True
 
 
+def check_benchmark_steps(policy: Policy) -> None:
+    """ValueError where ``policy`` sets a step of `BENCHMARK_STEPS` other than the env's: a
+    policy trained at another tick or step would run at the benchmark's unasked."""
+    for key in BENCHMARK_STEPS:
+        value = policy.env_kwargs.get(key, OPTION_DEFAULTS[key])
+        if value != OPTION_DEFAULTS[key]:
+            raise ValueError(
+                f"{policy.name} sets {key} = {value}; the benchmark runs every policy at "
+                f"{key} = {OPTION_DEFAULTS[key]} s (chattering is counted per control tick)"
+            )
+
+
 def eval_env_kwargs(
     policy: Policy, task: str, mass: float, scenario: Scenario = Scenario()
 ) -> dict[str, Any]:
     """The env options for ``policy`` on ``task`` at true mass ``mass`` (kg) in ``scenario``
     (whose condition wins over the policy's own plant: the benchmark sets the plant for every
     policy)."""
-    for key in BENCHMARK_STEPS:
-        value = policy.env_kwargs.get(key, OPTION_DEFAULTS[key])
-        if value != OPTION_DEFAULTS[key]:
-            # A policy trained at another tick or step would run at the benchmark's unasked.
-            raise ValueError(
-                f"{policy.name} sets {key} = {value}; the benchmark runs every policy at "
-                f"{key} = {OPTION_DEFAULTS[key]} s (chattering is counted per control tick)"
-            )
+    check_benchmark_steps(policy)
     own = {k: v for k, v in policy.env_kwargs.items() if k in POLICY_OPTION_KEYS}
     return own | task_kwargs(
         task,
@@ -310,8 +315,9 @@ def check_arguments(
     """A TypeError or ValueError naming the argument of `evaluate` or `evaluate_ray` that is
     wrong: ``policies``, ``tasks`` and ``masses`` must be non-empty lists (not a string) of
     policies, known task names and real numbers, tasks and masses each given once;
-    ``episodes`` an integer >= 1, ``seed`` one >= 0, ``chunk`` None or an integer >= 1. (An
-    empty list or a chunk of -1 returned no records; ``episodes=0`` failed inside ``range``.)"""
+    ``episodes`` an integer >= 1, ``seed`` one >= 0, ``chunk`` None or an integer >= 1; no
+    policy may set a step of `BENCHMARK_STEPS` (`check_benchmark_steps`). (An empty list or a
+    chunk of -1 returned no records; ``episodes=0`` failed inside ``range``.)"""
     for name, values, kind in (
         ("policies", policies, "policies"),
         ("tasks", tasks, "task names"),
@@ -324,6 +330,8 @@ def check_arguments(
     unknown = [t for t in tasks if t not in TASK_SECONDS]
     if unknown:
         raise ValueError(f"tasks: unknown {unknown[0]!r}; choose from {', '.join(TASK_SECONDS)}")
+    for policy in policies:  # before any cell runs
+        check_benchmark_steps(policy)
     not_numbers = [m for m in masses if isinstance(m, bool) or not isinstance(m, numbers.Real)]
     if not_numbers:
         raise TypeError(f"masses must be real numbers, got {not_numbers[0]!r}")

@@ -5,9 +5,9 @@
 Reads SRC's model.zip, vecnormalize.pkl and config.yml (this UNPICKLES them: a crafted file
 runs arbitrary code as it loads, so convert only a directory one trusts, such as one's own
 training run; hence the required ``--trust-pickle``) and writes OUT's policy.safetensors,
-vecnormalize.json and config.yml (`agents.policy_format`), copying command.txt, selection.md and
-README.md beside them where SRC has them. OUT may be SRC. It then loads OUT the safe way and
-compares its actions with those of SB3's model (``model.predict`` on
+vecnormalize.json and config.yml (`agents.policy_format`), copying command.txt, timing.json,
+numerics.json, selection.md and README.md beside them where SRC has them. OUT may be SRC. It
+then loads OUT the safe way and compares its actions with those of SB3's model (``model.predict`` on
 ``VecNormalize.normalize_obs``, run on the same blocks of rows,
 `agents.policies.predict_in_blocks`) on the observations of ``--envs`` sub-envs of the policy's
 own training env (seeded from ``--seed``) over ``--steps`` agent steps under the policy's

@@ -24,8 +24,8 @@ Prints the candidates' table and writes it to ``RUN/selection.md`` (with several
 policy in agents/zoo/, to ``DIR/selection.md`` of ``--copy-to`` only, so that no run's own
 selection and no shipped policy's record is overwritten);
 ``--copy-to DIR`` writes the winner into DIR in the safe format (policy.safetensors,
-vecnormalize.json, config.yml; `agents.policy_format`) with its command.txt, and the table and
-the command in ``DIR/selection.md``.
+vecnormalize.json, config.yml; `agents.policy_format`) with its command.txt, timing.json and
+numerics.json, and the table and the command in ``DIR/selection.md``.
 
 Candidates load from the safe files that `agents.train` writes into every checkpoint; a run
 written without them holds only SB3's model.zip and vecnormalize.pkl, which unpickle (a crafted
@@ -81,7 +81,7 @@ def candidate_dirs(run: Path, trust_pickle: bool = False) -> list[tuple[str, Pat
     found = [(p.name, p) for p in checkpoints]
     if is_policy_dir(run, trust_pickle):
         # A checkpoint given as the run is named by its step, not as a run's final model.
-        found.append((run.name if run.name.startswith("step_") else "final", run))
+        found.append((run.name if run.parent.name == "checkpoints" else "final", run))
     if not found:
         raise ValueError(
             f"{run} holds no checkpoint (checkpoints/step_<N>/) and no final model "
@@ -158,7 +158,7 @@ def select(
     named = []
     for r in runs:
         dirs = candidate_dirs(r, trust_pickle)
-        if final_only and dirs[-1][0] != "final":
+        if final_only and dirs[-1][1] != r:
             raise ValueError(
                 f"{r} has checkpoints but no final model (an unfinished run?); judge its "
                 "checkpoints without --final"
@@ -207,7 +207,7 @@ def selection_table(candidates: list[Candidate], chosen: Candidate) -> str:
 
 def copy_policy(source: Path, dest: Path, trust_pickle: bool = False) -> None:
     """Write the policy of directory ``source`` into ``dest`` in the safe format, with its
-    command.txt (if any)."""
+    command.txt, timing.json and numerics.json (those it has)."""
     policy: LearnedPolicy = load_policy_dir(source, trust_pickle=trust_pickle)
     save_safe(dest, policy.policy, policy.normalizer, policy.config)
     # The commands that trained it, its step count and training time, and its numerics (JSON).

@@ -126,6 +126,8 @@ def run_trial(config: dict[str, Any], sweep: dict[str, Any]) -> None:
             shutil.copy2(Path(ckpt) / "config.yml", run / "config.yml")
         done = int(meta["step"])
     else:
+        # A retried trial that failed before its first report starts its run again.
+        shutil.rmtree(run, ignore_errors=True)
         run.mkdir(parents=True, exist_ok=True)
         config_path = run.parent / "trial_config.yml"
         with config_path.open("w") as f:

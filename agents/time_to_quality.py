@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import math
 import shlex
+import shutil
 import statistics
 import sys
 from dataclasses import dataclass
@@ -86,6 +87,8 @@ def train_seed(config_path: Path, seed: int, out: Path, trust_pickle: bool = Fal
     there (a config's ``init_from`` unpickles that run: only with ``trust_pickle``)."""
     if (out / TIMING_FILE).is_file():
         return
+    # An unfinished run of this program's own is trained again from its start.
+    shutil.rmtree(out, ignore_errors=True)
     config = load_yaml(config_path)
     algo = config["algo"]
     resolved = resolve_config(config, algo, seed=seed, task=None, total_timesteps=None)

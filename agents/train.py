@@ -79,6 +79,7 @@ from agents.policy_format import (
     ACTIVATIONS,
     ALGOS,
     PICKLE_RISK,
+    WEIGHTS_FILE,
     ObsNormalizer,
     UnsafePolicyError,
     policy_name,
@@ -530,18 +531,13 @@ def train(
     ``init_from`` (a policy directory of the same algorithm, observation and action spaces)
     starts from its network, optimiser state and VecNormalize statistics, not a zeroed actor.
     Both read SB3's pickles, and are refused (`UnsafePolicyError`, before anything is written)
-    unless ``trust_pickle``. A new run refuses an ``out`` that holds files (ValueError): its
-    checkpoints would sit beside another run's. ``verbose`` prints SB3's table of the rollout and
+    unless ``trust_pickle``. A new run refuses an ``out`` that holds a run's model or checkpoints
+    (ValueError, `refuse_a_runs_directory`). ``verbose`` prints SB3's table of the rollout and
     training statistics after each iteration (TensorBoard's ``tb/`` has them either way).
     """
     refuse_untrusted_pickles(config, resume_from, trust_pickle)
-    if resume_from is None and out.is_dir() and any(out.iterdir()):
-        # Another run's checkpoints beside this one's model would be judged as this run's.
-        raise ValueError(
-            f"{out} is not empty (a run's directory?): a new run writes into a new or empty "
-            f"directory; continue that run with --resume {out} --trust-pickle, or pass another "
-            "--out"
-        )
+    if resume_from is None:
+        refuse_a_runs_directory(out)
     set_torch_threads(config.get("torch_threads", 1))
     out.mkdir(parents=True, exist_ok=True)
     venv = make_sb3_env(int(config["n_envs"]), **config["env"])
@@ -601,6 +597,21 @@ def train(
     return TrainResult(model, end_step - start_step, seconds)
 
 
+def refuse_a_runs_directory(out: Path) -> None:
+    """ValueError where ``out`` holds a run's model or checkpoints: a new run's would sit beside
+    them, and `agents.select` would judge them as the new run's. (What a start killed before its
+    first checkpoint leaves, config.yml and tb/, the new run writes over.)"""
+    checkpoints = list((out / "checkpoints").glob("step_*")) if out.is_dir() else []
+    if not (checkpoints or (out / "model.zip").is_file() or (out / WEIGHTS_FILE).is_file()):
+        return
+    advice = (
+        f"continue it with --resume {out} --trust-pickle, or pass another --out"
+        if checkpoints
+        else "pass another --out, or remove it"
+    )
+    raise ValueError(f"{out} holds a run's model or checkpoints: a new run needs its own; {advice}")
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m agents.train",
@@ -640,8 +651,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         type=int,
         default=None,
         metavar="STEPS",
-        help="save a checkpoint every STEPS agent steps, overriding the config's checkpoint_every "
-        "(the run's config.yml records it)",
+        help="save a checkpoint every STEPS agent steps (0: none), overriding the config's "
+        "checkpoint_every (the run's config.yml records it)",
     )
     parser.add_argument(
         "--stop-after",

@@ -939,21 +939,36 @@ def test_checkpoint_every_on_the_command_line_sets_the_runs_checkpoints(tmp_path
         train.main([*other, "--checkpoint-every", "-5"])
 
 
-def test_a_new_run_into_a_directory_that_holds_files_is_refused(trained, tmp_path):
+def test_a_new_run_into_a_runs_directory_is_refused(trained, tmp_path):
     """A second run's final model landed beside the first run's checkpoints, which
-    agents.select then judged as the second run's."""
+    agents.select then judged as the second run's; a start killed before its first checkpoint
+    (config.yml and tb/ only), which --resume cannot continue, is trained over."""
     out = tmp_path / "run"
     shutil.copytree(trained, out)
     before = sorted((p.relative_to(out), p.stat().st_mtime_ns) for p in out.rglob("*"))
     config_path = save_config_file(tiny_config("ppo"), tmp_path / "tiny.yml")
     argv = ["--algo", "ppo", "--config", str(config_path), "--seed", "9", "--out", str(out)]
-    with pytest.raises(SystemExit, match=r"is not empty .*--resume .* or pass another --out"):
+    message = r"holds a run's model or checkpoints: .*--resume .* or pass another --out"
+    with pytest.raises(SystemExit, match=message):
         train.main([*argv, "--no-progress-bar"])
     assert sorted((p.relative_to(out), p.stat().st_mtime_ns) for p in out.rglob("*")) == before
-    empty = tmp_path / "empty"
-    empty.mkdir()
-    train.main([*argv[:-1], str(empty), "--no-progress-bar"])  # an empty one is a new run's
-    assert (empty / "config.yml").is_file()
+    started = tmp_path / "started"
+    started.mkdir()
+    shutil.copy2(trained / "config.yml", started / "config.yml")
+    (started / "tb").mkdir()
+    train.main([*argv[:-1], str(started), "--no-progress-bar"])
+    assert (started / "model.zip").is_file()
+
+
+def test_select_final_takes_a_chosen_checkpoint_as_its_own_final_model(trained, tmp_path):
+    """Named by its step, a checkpoint given as a run was refused by --final as a run without
+    a final model."""
+    checkpoint = next((trained / "checkpoints").glob("step_*"))
+    dest = tmp_path / "chosen"
+    argv = ["--final", "--episodes", "1", "--episode-time", "0.3", "--copy-to", str(dest)]
+    select.main([str(checkpoint), str(trained), *argv])
+    table = (dest / "selection.md").read_text()
+    assert f"| {checkpoint} |" in table and f"| {trained}/final |" in table
 
 
 def test_select_judges_several_runs_together_as_each_alone(trained, tmp_path, capsys):

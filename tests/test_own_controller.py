@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+from agents.baselines import BASELINES
 from agents.evaluate import Scenario, evaluate
 from agents.examples.task_space_pid import TaskSpacePid
 from agents.own_policies import load_own_policy
@@ -185,5 +186,6 @@ def test_a_policy_trained_at_another_tick_is_refused_not_run_at_the_benchmarks()
             return np.zeros((len(obs), 3), np.float32), None
 
     message = r"fast sets control_dt = 0\.0005; the benchmark runs every policy at control_dt"
-    with pytest.raises(ValueError, match=message):
-        evaluate([Fast()], ["circle"], [2.5], 1, 0, Scenario())
+    with pytest.raises(ValueError, match=message) as raised:
+        evaluate([BASELINES["smc"], Fast()], ["circle"], [2.5], 1, 0, Scenario())
+    assert not getattr(raised.value, "__notes__", None)  # refused before any cell ran

@@ -206,7 +206,8 @@ class CableRobotEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     need `gym.make(..., max_episode_steps=N)` with N the env's own steps, `episode_time /
     agent_dt` (`env.unwrapped.core.max_steps`): that TimeLimit ends each episode at the step the
     env does. (The spec holds no horizon of its own because `gym.make(env.spec,
-    episode_time=...)` would enforce it on the new env.)
+    episode_time=...)` would enforce it on the new env; with this recipe the spec holds N, so
+    such a remake needs `max_episode_steps` again.)
 
     `info` always has `"tension"` (4 true tensions, N), `"tracking_error"` (x, y in m, φ in
     rad), `"torque"` (the 4 motor torques of the step's last control tick, N·m), `"time"`, `"mass"` (the true mass, which a payload change alters), `"slack_events"` (the
