@@ -36,9 +36,10 @@ from agents.policy_format import (
     load_sb3,
     save_safe,
 )
+from agents.train import RUN_RECORD_FILES
 
-# The run's record beside the weights: its commands, step count and time, selection, card.
-PROVENANCE_FILES = ("command.txt", "timing.json", "numerics.json", "selection.md", "README.md")
+# The run's record beside the weights, its selection and its model card.
+PROVENANCE_FILES = (*RUN_RECORD_FILES, "selection.md", "README.md")
 
 
 def compare_rollout(

@@ -48,7 +48,7 @@ from agents.evaluate import Scenario, evaluate, summarise
 from agents.policies import POLICY_FILES, LearnedPolicy, is_policy_dir, load_policy_dir
 from agents.policy_format import PICKLE_RISK, destination_problem, save_safe
 from agents.targets import TARGETS, Target, cells_met, target_rows
-from agents.train import NUMERICS_FILE, TIMING_FILE
+from agents.train import RUN_RECORD_FILES
 
 DEFAULT_SEED = 5000
 
@@ -210,8 +210,7 @@ def copy_policy(source: Path, dest: Path, trust_pickle: bool = False) -> None:
     command.txt, timing.json and numerics.json (those it has)."""
     policy: LearnedPolicy = load_policy_dir(source, trust_pickle=trust_pickle)
     save_safe(dest, policy.policy, policy.normalizer, policy.config)
-    # The commands that trained it, its step count and training time, and its numerics (JSON).
-    for name in ("command.txt", TIMING_FILE, NUMERICS_FILE):
+    for name in RUN_RECORD_FILES:
         if (source / name).is_file():
             shutil.copy2(source / name, dest / name)
 

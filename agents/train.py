@@ -333,6 +333,9 @@ REPLAY_BUFFER_FILE = "replay_buffer.pkl"
 TIMING_FILE = "timing.json"
 # The libraries and CPU kernels a model was trained on (`agents.common.numerics`, JSON).
 NUMERICS_FILE = "numerics.json"
+# What a saved model's directory records of the run beside its weights, which a copy of the
+# policy keeps (`agents.select --copy-to`, `agents.export`).
+RUN_RECORD_FILES = ("command.txt", TIMING_FILE, NUMERICS_FILE)
 
 
 def save_policy_dir(path: Path, model: BaseAlgorithm, config: dict[str, Any], command: str) -> None:
