@@ -145,6 +145,13 @@ class CableRobotVecEnv(VecEnv):
                     "takes 'mass' and 'init_pose' (other per-episode option overrides are "
                     "CableRobotEnv.reset's)"
                 )
+
+        # NaN is the core's "keep the draw"; here, as in CableRobotEnv.reset, leaving the key
+        # out keeps it, so a NaN given is a mistake.
+        def refuse_nan(name: str, value: np.ndarray) -> None:
+            if np.isnan(value).any():
+                raise _core.InvalidParameterError(f"set_options: {name} must be finite, got NaN")
+
         mass = pose = None
         if any("mass" in entry for entry in options):
             mass = np.full(n, np.nan)
@@ -157,20 +164,13 @@ class CableRobotVecEnv(VecEnv):
                         )
                     check_real("mass", entry["mass"])
                     mass[i] = entry["mass"]
+                    refuse_nan("mass", mass[i])
         if any("init_pose" in entry for entry in options):
             pose = np.full((n, 3), np.nan)
             for i, entry in enumerate(options):
                 if "init_pose" in entry:
                     pose[i] = pose_rows("init_pose", entry["init_pose"], 1)[0]
-        # NaN is the core's "keep the draw"; here, as in CableRobotEnv.reset, leaving the key
-        # out keeps it, so a NaN is a mistake.
-        for name, values in (("mass", mass), ("init_pose", pose)):
-            if values is not None:
-                given = np.array([name in entry for entry in options])
-                if np.isnan(values[given]).any():
-                    raise _core.InvalidParameterError(
-                        f"set_options: {name} must be finite, got NaN"
-                    )
+                    refuse_nan("init_pose", pose[i])
         return mass, pose
 
     def step_async(self, actions: np.ndarray) -> None:
