@@ -174,16 +174,6 @@ pub enum Law {
     Zero,
 }
 
-/// An anti-windup bound as used: a negative or NaN one (which `f64::clamp` panics on) holds the
-/// integral at zero; a valid one, ≥ 0, is itself.
-fn at_least_zero(limit: f64) -> f64 {
-    if limit > 0.0 {
-        limit
-    } else {
-        0.0
-    }
-}
-
 impl Law {
     /// The names users pass: `"smc"` (boundary layer), `"smc_sign"` (the seed's), `"pid"`,
     /// `"smc_integral"` (boundary layer with integral action).
@@ -286,7 +276,9 @@ impl Law {
                 let s0 = edot + g.lambda.component_mul(e) + ig.ki.component_mul(integral);
                 for i in 0..3 {
                     if s0[i].abs() < g.boundary[i] {
-                        let lim = at_least_zero(ig.integral_limit[i]);
+                        // A negative or NaN bound (f64::clamp panics on it) holds the integral
+                        // at 0: f64::max takes 0 over NaN.
+                        let lim = ig.integral_limit[i].max(0.0);
                         integral[i] = (integral[i] + e[i] * dt).clamp(-lim, lim);
                     }
                 }
@@ -296,7 +288,7 @@ impl Law {
             }
             Law::Pid { gains, integral } => {
                 *integral = (*integral + e * dt).zip_map(&gains.integral_limit, |v, lim| {
-                    let lim = at_least_zero(lim);
+                    let lim = lim.max(0.0); // as the integral SMC's bound above
                     v.clamp(-lim, lim)
                 });
                 gains.kp.component_mul(e)
